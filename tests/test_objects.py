@@ -5,7 +5,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import pickle
-import time
 import warnings
 from pathlib import Path
 
@@ -359,15 +358,11 @@ def test_sample_surface_arguments():
             sample_surface(mesh, bad)  # type: ignore[arg-type]
 
 
-def test_sample_surface_million_is_fast():
-    mesh = builtin_object("mug")
-    best = math.inf
-    for _ in range(3):
-        start = time.perf_counter()
-        pos, _, _ = sample_surface(mesh, 1_000_000, seed=0)
-        best = min(best, time.perf_counter() - start)
-    assert pos.shape == (1_000_000, 3)
-    assert best < 1.0, f"1e6 samples took {best:.2f} s"
+def test_sample_surface_million_shape():
+    # speed is measured in benchmarks/, never asserted here
+    pos, nrm, face = sample_surface(builtin_object("mug"), 1_000_000, seed=0)
+    assert pos.shape == (1_000_000, 3) and nrm.shape == (1_000_000, 3)
+    assert face.shape == (1_000_000,)
 
 
 # --------------------------------------------------------------------------------------

@@ -1,0 +1,320 @@
+"""The ``exgrasp`` command line.
+
+Exit codes: 0 success, 1 a check failed (``verify``), 2 bad input or usage,
+with one line ``exgrasp: error: ...`` on stderr and no traceback.
+Heavy modules are imported inside the commands.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import warnings
+from collections.abc import Callable
+from typing import Any
+
+import click
+
+EXIT_CHECK_FAILED = 1
+EXIT_BAD_INPUT = 2
+
+
+class _State:
+    quiet = False
+    verbose = False
+
+
+def _warn_line(message, category, filename, lineno, file=None, line=None) -> None:  # noqa: ANN001
+    if not _State.quiet:
+        text = str(message).splitlines()[0] if str(message) else category.__name__
+        sys.stderr.write(f"exgrasp: warning: {text}\n")
+
+
+def _info(text: str) -> None:
+    if _State.verbose:
+        sys.stderr.write(f"exgrasp: {text}\n")
+
+
+def _progress(total: int, desc: str) -> tuple[Callable[[int], None] | None, Callable[[], None]]:
+    """A tqdm bar on a terminal (stderr), nothing when piped or with --quiet."""
+    if _State.quiet or not sys.stderr.isatty() or total <= 0:
+        return None, lambda: None
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, desc=desc, unit="", leave=False, file=sys.stderr)
+
+    def update(done: int) -> None:
+        bar.update(done - bar.n)
+
+    return update, bar.close
+
+
+def _emit(data: Any) -> None:
+    click.echo(json.dumps(data, indent=None, allow_nan=False))
+
+
+def _guard_out(path: str, force: bool, name: str) -> None:
+    from .errors import InputError
+
+    target = os.path.join(path, name)
+    if os.path.exists(path) and not os.path.isdir(path):
+        raise InputError(f"--out {path}: exists and is not a directory")
+    if os.path.exists(target) and not force:
+        raise InputError(f"--out {path}: {name} already exists; pass --force to overwrite it")
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="exgrasp")
+@click.option("-q", "--quiet", is_flag=True, help="No warnings, no progress bars.")
+@click.option("-v", "--verbose", is_flag=True, help="Say what is being done, on stderr.")
+def cli(quiet: bool, verbose: bool) -> None:
+    """Many-contact grasp families from one example (Pollard's method).
+
+    Every grasp with one contact in each region of a family is guaranteed
+    force-closure, partial force-closure or at least beta times as good as the
+    example. Lengths are in the units of the input (metres recommended).
+    """
+    _State.quiet = quiet
+    _State.verbose = verbose and not quiet
+
+
+# ------------------------------------------------------------------ quality
+
+
+@cli.command()
+@click.argument("grasp")
+@click.option("--task", "task_spec", default="ball", show_default=True,
+              help="ball, gravity, rotation or a task JSON file.")
+@click.option("--object", "object_spec", default=None,
+              help="Mesh path or builtin:NAME: take the centre of mass from it.")
+def quality(grasp: str, task_spec: str, object_spec: str | None) -> None:
+    """Quality Q(G) of a grasp (Definition 5, eq. 15) and whether it is force-closure.
+
+    GRASP is a grasp JSON file or builtin:NAME. With --object, torques are taken
+    about the object's centre of mass (the grasp is in the object's frame).
+    """
+    from .grasp import Grasp
+    from .hull import Hull
+    from .io import load_grasp, load_task
+    from .quality import quality_from_hull
+
+    g = load_grasp(grasp)
+    task = load_task(task_spec)
+    if object_spec is not None:
+        from .objects import load_object
+
+        obj = load_object(object_spec)
+        g = Grasp(g.positions, g.normals, g.models, obj.center_of_mass, g.torque_scale)
+    w, _, _ = g.extremes()
+    hull = Hull.of(w)
+    q = quality_from_hull(hull.normals, hull.offsets, task)
+    _emit({"quality": q if q != float("inf") else None, "force_closure": hull.force_closure,
+           "facets": hull.n_facets})
+
+
+# ------------------------------------------------------------------ regions
+
+
+def run_regions(
+    example: str, object_spec: str, task_spec: str, goal: str, beta: float, method: str,
+    samples: int, seed: int, out: str, at: str = "area", epsilon: float | None = None,
+    progress: bool = True, extra_options: dict | None = None,
+) -> dict:
+    """Compute regions and write ``out/regions.json``; return the summary."""
+    from .family import Family
+    from .io import dumps, load_grasp, load_task, write_atomic
+    from .objects import load_object
+    from .regions import compute_regions
+    from .results import regions_to_dict
+
+    g = load_grasp(example)
+    task = load_task(task_spec)
+    obj = load_object(object_spec)
+    fam = Family.build(g, task, goal, beta, closure_margin=epsilon)
+    _info(f"hull: {fam.hull.n_facets} facets, Q(G) = {fam.example_quality:.6g}")
+    total = samples * g.n_contacts if at == "area" else len(obj.vertices) * g.n_contacts
+    update, close = _progress(total, "regions") if progress else (None, lambda: None)
+    try:
+        regions = compute_regions(fam, obj, method=method, samples=samples, seed=seed, at=at,
+                                  progress=update, **(extra_options or {}))
+    finally:
+        close()
+    doc = regions_to_dict(regions, example_source=example, task_source=task_spec,
+                          object_source=object_spec)
+    write_atomic(os.path.join(out, "regions.json"), dumps(doc))
+    if regions.empty:
+        warnings.warn(
+            f"the region of contact(s) {regions.empty} is empty on {object_spec}: no grasp of "
+            "this family fits the object", stacklevel=1,
+        )
+    return {
+        "out": os.path.join(out, "regions.json"),
+        "example_quality": doc["example_quality"],
+        "guaranteed_quality": doc["guaranteed_quality"],
+        "force_closure": doc["force_closure"],
+        "areas": [c["area"] for c in doc["contacts"]],
+        "fractions": [c["fraction"] for c in doc["contacts"]],
+        "empty_regions": regions.empty,
+        "timings": doc["timings"],
+        "_regions": regions,
+    }
+
+
+@cli.command()
+@click.argument("example")
+@click.option("--object", "object_spec", required=True, help="Mesh path or builtin:NAME.")
+@click.option("--task", "task_spec", default="ball", show_default=True,
+              help="ball, gravity, rotation or a task JSON file.")
+@click.option("--goal", type=click.Choice(["quality", "any-task", "closure"]), default="quality",
+              show_default=True)
+@click.option("--beta", type=float, default=0.8, show_default=True,
+              help="Guaranteed fraction of the example's quality (> 0).")
+@click.option("--epsilon", type=float, default=None,
+              help="closure goal: the facet margin eps (default 1e-3 of the smallest d_h).")
+@click.option("--method", type=click.Choice(["sample"]), default="sample", show_default=True)
+@click.option("--samples", type=int, default=20000, show_default=True,
+              help="Surface samples (candidate contacts).")
+@click.option("--at", type=click.Choice(["area", "vertices"]), default="area", show_default=True,
+              help="Candidates at area-uniform samples or at mesh vertices.")
+@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--out", required=True, help="Output directory (regions.json goes there).")
+@click.option("--force", is_flag=True, help="Overwrite an existing regions.json.")
+def regions(example: str, object_spec: str, task_spec: str, goal: str, beta: float,
+            epsilon: float | None, method: str, samples: int, at: str, seed: int, out: str,
+            force: bool) -> None:
+    """Contact regions of the family of EXAMPLE on an object (section 8).
+
+    EXAMPLE is a grasp JSON file or builtin:NAME. Writes OUT/regions.json and
+    prints a one-line JSON summary.
+    """
+    from .errors import InputError
+
+    if beta is not None and not beta > 0:
+        raise InputError(f"--beta: expected a number > 0, got {beta}")
+    if samples < 1:
+        raise InputError(f"--samples: expected an integer >= 1, got {samples}")
+    _guard_out(out, force, "regions.json")
+    summary = run_regions(example, object_spec, task_spec, goal, beta, method, samples, seed,
+                          out, at=at, epsilon=epsilon)
+    summary.pop("_regions")
+    _emit(summary)
+
+
+# ------------------------------------------------------------------ sample / verify
+
+
+@cli.command()
+@click.argument("regions_file", metavar="REGIONS")
+@click.option("--count", type=int, default=10, show_default=True)
+@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--out", default=None, help="Write the JSON lines here instead of stdout.")
+def sample(regions_file: str, count: int, seed: int, out: str | None) -> None:
+    """Draw grasps from regions.json: one grasp JSON per line."""
+    from .draw import draw_grasps
+    from .io import grasp_to_dict, write_atomic
+    from .results import load_regions
+
+    rf = load_regions(regions_file)
+    grasps = draw_grasps(rf.example, rf.regions, count, seed)
+    lines = "".join(json.dumps(grasp_to_dict(g)) + "\n" for g in grasps)
+    if out:
+        write_atomic(out, lines)
+    else:
+        click.echo(lines, nl=False)
+
+
+@cli.command()
+@click.argument("regions_file", metavar="REGIONS")
+@click.option("--count", type=int, default=1000, show_default=True)
+@click.option("--seed", type=int, default=0, show_default=True)
+def verify(regions_file: str, count: int, seed: int) -> None:
+    """Draw grasps from regions.json and check Q(C) >= the guarantee (eq. 17).
+
+    Prints min / median / all_pass as JSON; exits 1 if any grasp falls short.
+    """
+    from .draw import draw_grasps, verify_grasps
+    from .results import load_regions
+
+    rf = load_regions(regions_file)
+    grasps = draw_grasps(rf.example, rf.regions, count, seed)
+    update, close = _progress(len(grasps), "verify")
+    try:
+        report = verify_grasps(grasps, rf.task, rf.guaranteed_quality, update)
+    finally:
+        close()
+    _emit(report.to_dict())
+    if not report.all_pass:
+        sys.stderr.write(
+            f"exgrasp: check failed: {report.failures} of {len(grasps)} grasps fall below the "
+            f"guaranteed quality {rf.guaranteed_quality:.6g}\n"
+        )
+        sys.exit(EXIT_CHECK_FAILED)
+
+
+# ------------------------------------------------------------------ listings / demo
+
+
+@cli.command()
+def objects() -> None:
+    """List the built-in objects."""
+    from .objects import BUILTIN_OBJECTS
+
+    for name, text in BUILTIN_OBJECTS.items():
+        click.echo(f"builtin:{name}\t{text}")
+
+
+@cli.command()
+def examples() -> None:
+    """List the built-in example grasps."""
+    from .examples import BUILTIN_EXAMPLES
+
+    for name, (obj, text, _) in BUILTIN_EXAMPLES.items():
+        click.echo(f"builtin:{name}\t(on builtin:{obj})\t{text}")
+
+
+@cli.command()
+@click.option("--out", default="demo-output", show_default=True)
+@click.option("--count", type=int, default=1000, show_default=True,
+              help="Grasps drawn per case to check the guarantee.")
+def demo(out: str, count: int) -> None:
+    """Run the paper's main setups on built-ins and print a table."""
+    from .demo import run_demo
+
+    ok = run_demo(out, count, echo=click.echo, progress=_progress)
+    if not ok:
+        sys.exit(EXIT_CHECK_FAILED)
+
+
+# ------------------------------------------------------------------ entry point
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Console entry point with the exit-code contract."""
+    from .errors import ExgraspError
+
+    warnings.showwarning = _warn_line
+    warnings.simplefilter("default")
+    try:
+        cli.main(args=argv, prog_name="exgrasp", standalone_mode=False)
+    except click.exceptions.Exit as exc:
+        sys.exit(exc.exit_code)
+    except click.exceptions.Abort:
+        sys.stderr.write("exgrasp: error: interrupted\n")
+        sys.exit(130)
+    except click.ClickException as exc:
+        msg = " ".join(exc.format_message().split())
+        sys.stderr.write(f"exgrasp: error: {msg}\n")
+        sys.exit(EXIT_BAD_INPUT)
+    except ExgraspError as exc:
+        msg = " ".join(str(exc).split())
+        sys.stderr.write(f"exgrasp: error: {msg}\n")
+        sys.exit(EXIT_BAD_INPUT)
+    except KeyboardInterrupt:
+        sys.stderr.write("exgrasp: error: interrupted\n")
+        sys.exit(130)
+    sys.exit(0)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

@@ -1,0 +1,130 @@
+"""Drawing grasps from contact regions, and checking the guarantee (Proposition 2, eq. 17)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .errors import InputError
+from .grasp import Grasp
+from .quality import quality
+from .task import Task
+
+VERIFY_RTOL = 1e-9
+"""A drawn grasp passes when ``Q(C) >= guarantee * (1 - VERIFY_RTOL)``."""
+
+
+@dataclass(frozen=True)
+class RegionPoints:
+    """The candidate contacts of one region: positions (k, 3), normals (k, 3), weights (k,)."""
+
+    positions: NDArray[np.float64]
+    normals: NDArray[np.float64]
+    weights: NDArray[np.float64] | None = None
+
+
+def draw_contacts(
+    regions: Sequence[RegionPoints], count: int, seed: int | None = 0
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Draw ``count`` grasps, one point per region, area-uniformly within each.
+
+    Returns
+    -------
+    positions, normals : ndarray, shape (count, N, 3)
+
+    Raises
+    ------
+    InputError
+        When a region is empty (no grasp can be drawn).
+    """
+    if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
+        raise InputError(f"--count: expected an integer >= 1, got {count!r}")
+    empty = [n for n, r in enumerate(regions) if len(r.positions) == 0]
+    if empty:
+        raise InputError(
+            f"regions: cannot draw grasps, the region of contact(s) {empty} is empty"
+        )
+    rng = np.random.default_rng(seed)
+    pos = np.empty((count, len(regions), 3))
+    nor = np.empty((count, len(regions), 3))
+    for n, r in enumerate(regions):
+        if r.weights is None:
+            idx = rng.integers(0, len(r.positions), size=count)
+        else:
+            p = np.asarray(r.weights, dtype=np.float64)
+            idx = rng.choice(len(p), size=count, p=p / p.sum())
+        pos[:, n] = r.positions[idx]
+        nor[:, n] = r.normals[idx]
+    return pos, nor
+
+
+def draw_grasps(
+    example: Grasp, regions: Sequence[RegionPoints], count: int, seed: int | None = 0
+) -> list[Grasp]:
+    """Grasps with the example's contact models, one contact in each region."""
+    pos, nor = draw_contacts(regions, count, seed)
+    return [example.with_contacts(pos[i], nor[i]) for i in range(count)]
+
+
+@dataclass(frozen=True)
+class VerifyReport:
+    """Qualities of drawn grasps against the guarantee."""
+
+    qualities: NDArray[np.float64]
+    guarantee: float
+
+    @property
+    def minimum(self) -> float:
+        return float(self.qualities.min())
+
+    @property
+    def median(self) -> float:
+        return float(np.median(self.qualities))
+
+    @property
+    def failures(self) -> int:
+        return int(np.sum(self.qualities < self.guarantee * (1 - VERIFY_RTOL)))
+
+    @property
+    def all_pass(self) -> bool:
+        return self.failures == 0
+
+    def to_dict(self) -> dict:
+        return {"count": int(len(self.qualities)), "guaranteed_quality": self.guarantee,
+                "min": self.minimum, "median": self.median, "failures": self.failures,
+                "all_pass": self.all_pass}
+
+
+def grasp_quality(grasp: Grasp, task: Task) -> float:
+    """``Q(C)`` of one grasp (eq. 15 on its own hull with the zero wrench); 0 if it is flat."""
+    from .errors import DegenerateExampleError
+
+    w, _, _ = grasp.extremes()
+    try:
+        return quality(w, task)
+    except DegenerateExampleError:
+        # wrenches that do not span R^6 still may do a task lying in their span;
+        # fall back to the LP form, which needs no hull
+        if task.kind == "polytope":
+            from .quality import quality_lp
+
+            return quality_lp(w, task.points)
+        return 0.0
+
+
+def verify_grasps(
+    grasps: Sequence[Grasp],
+    task: Task,
+    guarantee: float,
+    progress: Callable[[int], None] | None = None,
+) -> VerifyReport:
+    """Quality of every grasp, compared with ``guarantee``."""
+    q = np.empty(len(grasps))
+    for i, g in enumerate(grasps):
+        q[i] = grasp_quality(g, task)
+        if progress is not None:
+            progress(i + 1)
+    return VerifyReport(q, float(guarantee))

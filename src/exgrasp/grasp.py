@@ -1,0 +1,100 @@
+"""Grasps: sets of contacts with their models, and their wrench extremes ``G`` (eq. 3)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .contact import ContactModel, contact_wrenches
+
+
+def _frozen(a: ArrayLike, shape: tuple[int, ...] | None = None) -> NDArray[np.float64]:
+    arr = np.array(a, dtype=np.float64)
+    if shape is not None:
+        arr = arr.reshape(shape)
+    arr.flags.writeable = False
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class Grasp:
+    """A grasp: N point contacts on an object.
+
+    Parameters
+    ----------
+    positions : ndarray, shape (N, 3)
+        Contact points, in the object's frame (length units).
+    normals : ndarray, shape (N, 3)
+        Outward unit surface normals at the contacts.
+    models : tuple of ContactModel, length N
+    center_of_mass : ndarray, shape (3,)
+    torque_scale : float
+        Length that divides torques (default 1).
+    """
+
+    positions: NDArray[np.float64]
+    normals: NDArray[np.float64]
+    models: tuple[ContactModel, ...]
+    center_of_mass: NDArray[np.float64] = field(default_factory=lambda: _frozen([0.0, 0.0, 0.0]))
+    torque_scale: float = 1.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "positions", _frozen(self.positions).reshape(-1, 3))
+        object.__setattr__(self, "normals", _frozen(self.normals).reshape(-1, 3))
+        object.__setattr__(self, "center_of_mass", _frozen(self.center_of_mass, (3,)))
+        models = tuple(self.models)
+        if len(models) == 1 and len(self.positions) > 1:
+            models = models * len(self.positions)
+        object.__setattr__(self, "models", models)
+        object.__setattr__(self, "torque_scale", float(self.torque_scale))
+        if not (len(self.positions) == len(self.normals) == len(self.models)):
+            raise ValueError("positions, normals and models must have one entry per contact")
+
+    @property
+    def n_contacts(self) -> int:
+        return len(self.positions)
+
+    def contact_extremes(self, n: int) -> NDArray[np.float64]:
+        """``Y(g_n)`` as rows: the unit wrench extremes of contact ``n``, shape (L_n, 6)."""
+        return contact_wrenches(
+            self.positions[n : n + 1],
+            self.normals[n : n + 1],
+            self.models[n],
+            self.center_of_mass,
+            self.torque_scale,
+        )[0]
+
+    def extremes(self) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
+        """All wrench extremes of the grasp.
+
+        Returns
+        -------
+        wrenches : ndarray, shape (M, 6)
+            ``M = sum_n L_n``, contact by contact.
+        contact : ndarray of int, shape (M,)
+            Index ``n`` of the contact each extreme belongs to.
+        extreme : ndarray of int, shape (M,)
+            Index ``l`` of the extreme within its contact.
+        """
+        blocks = [self.contact_extremes(n) for n in range(self.n_contacts)]
+        wrenches = np.concatenate(blocks, axis=0) if blocks else np.zeros((0, 6))
+        contact = np.concatenate([np.full(len(b), n) for n, b in enumerate(blocks)]).astype(np.int64)
+        extreme = np.concatenate([np.arange(len(b)) for b in blocks]).astype(np.int64)
+        return wrenches, contact, extreme
+
+    def with_contacts(self, positions: ArrayLike, normals: ArrayLike) -> Grasp:
+        """The same models, centre of mass and torque scale at new contact points."""
+        return Grasp(
+            np.asarray(positions), np.asarray(normals), self.models, self.center_of_mass,
+            self.torque_scale,
+        )
+
+    def translated(self, offset: ArrayLike) -> Grasp:
+        """The grasp moved rigidly by ``offset`` (centre of mass included)."""
+        off = np.asarray(offset, dtype=np.float64)
+        return Grasp(
+            self.positions + off, self.normals, self.models, self.center_of_mass + off,
+            self.torque_scale,
+        )

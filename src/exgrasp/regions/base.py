@@ -1,0 +1,130 @@
+"""The :class:`Regions` result and the method dispatch."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import InputError
+from ..family import Family, MembershipStats
+from ..objects import ObjectMesh
+
+METHODS: tuple[str, ...] = ("sample",)
+CANDIDATES: tuple[str, ...] = ("area", "vertices")
+
+
+def place_object(obj: ObjectMesh, family: Family) -> ObjectMesh:
+    """The object moved so its centre of mass is the example's ``center_of_mass``."""
+    return obj.translated(family.example.center_of_mass - obj.center_of_mass)
+
+
+@dataclass(frozen=True, eq=False)
+class Regions:
+    """Contact regions of a family on one object.
+
+    Attributes
+    ----------
+    family : Family
+    object : ObjectMesh
+        In the example's frame.
+    method : str
+    positions, normals : ndarray, shape (S, 3)
+        Candidate contacts (sample method) with outward normals.
+    weights : ndarray, shape (S,)
+        Surface area each candidate stands for (m^2 for metres).
+    members : ndarray of bool, shape (N, S)
+        ``members[n, s]``: candidate ``s`` lies in ``W_n``.
+    params : dict
+        ``samples``, ``seed``, ``at`` and the like.
+    timings : dict
+        Seconds: ``hull``, ``epsilon``, ``regions``, ``total``.
+    stats : MembershipStats
+    extra : dict
+        Method-specific results (projection patches, for example).
+    """
+
+    family: Family
+    object: ObjectMesh
+    method: str
+    positions: NDArray[np.float64]
+    normals: NDArray[np.float64]
+    weights: NDArray[np.float64]
+    members: NDArray[np.bool_]
+    params: dict
+    timings: dict
+    stats: MembershipStats = field(default_factory=MembershipStats)
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def n_contacts(self) -> int:
+        return self.members.shape[0]
+
+    @property
+    def areas(self) -> NDArray[np.float64]:
+        """Region areas, shape (N,)."""
+        if "areas" in self.extra:
+            return np.asarray(self.extra["areas"], dtype=np.float64)
+        return self.members.astype(np.float64) @ self.weights
+
+    @property
+    def fractions(self) -> NDArray[np.float64]:
+        """Region area over the object's surface area, shape (N,)."""
+        return self.areas / self.object.area
+
+    @property
+    def empty(self) -> list[int]:
+        """Contacts whose region is empty."""
+        return [int(n) for n in np.flatnonzero(~self.members.any(axis=1))]
+
+    def points(self, n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Candidate contacts in region ``n``: positions (k, 3), normals (k, 3)."""
+        m = self.members[n]
+        return self.positions[m], self.normals[m]
+
+
+def compute_regions(
+    family: Family,
+    obj: ObjectMesh,
+    method: str = "sample",
+    samples: int = 20000,
+    seed: int = 0,
+    at: str = "area",
+    progress: Any = None,
+) -> Regions:
+    """Contact regions of ``family`` on ``obj`` (section 8).
+
+    Parameters
+    ----------
+    family : Family
+    obj : ObjectMesh
+        In its own frame; it is moved so its centre of mass meets the example's.
+    method : {"sample"}
+    samples : int
+        Number of area-uniform surface samples (``at="area"``).
+    seed : int
+        Seed of the surface sampler.
+    at : {"area", "vertices"}
+        Candidate contacts at area samples or at mesh vertices.
+    progress : callable, optional
+        Called with the number of candidates decided so far (for progress bars).
+    """
+    if method not in METHODS:
+        raise InputError(f"--method: expected one of {', '.join(METHODS)}, got {method!r}")
+    if at not in CANDIDATES:
+        raise InputError(f"--at: expected one of {', '.join(CANDIDATES)}, got {at!r}")
+    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1:
+        raise InputError(f"--samples: expected an integer >= 1, got {samples!r}")
+    t0 = time.perf_counter()
+    placed = place_object(obj, family)
+    from .sample import sample_regions
+
+    result = sample_regions(family, placed, int(samples), int(seed), at, progress)
+    elapsed = time.perf_counter() - t0
+    timings = dict(family.timings)
+    timings["regions"] = elapsed
+    timings["total"] = timings.get("hull", 0.0) + timings.get("epsilon", 0.0) + elapsed
+    return Regions(family=family, object=placed, method=method, timings=timings, **result)

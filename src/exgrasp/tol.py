@@ -1,0 +1,51 @@
+"""The one home for numerical tolerances.
+
+Every tolerance is *relative*: it is multiplied by a scale computed from the data
+(the largest wrench norm of the example, the size of a mesh), so results do not
+change with the unit of length or with ``torque_scale``.
+
+The policy that keeps the guarantee under floating point: every tolerance that
+takes part in deciding region membership can only *shrink* regions.
+
+* ``incidence``: a hull facet h is counted in ``rho_{n,l}`` when the extreme lies
+  within ``incidence * scale`` of it. Counting a facet that the exact extreme is
+  not on adds a constraint, which can only shrink ``W_n``; so this is generous.
+* ``membership``: a candidate joins ``W_n`` only when its certified margin
+  ``min_h (Y(c) alpha . n_h - eps_h)`` is at least ``membership * scale``, a
+  strictly positive threshold above the rounding error of the dot products.
+  (One documented exception, ``zero_facet_slack``, relaxes facets through the
+  origin that the task does not face, where the guarantee provably survives;
+  see ``Family.acceptance``.)
+* ``facet_merge``: Qhull triangulates non-simplicial facets; facets whose
+  (normal, offset) differ by less than this are one facet.
+* ``zero_offset``: a facet with ``d_h <= zero_offset * scale`` passes through
+  the origin (``rho_zero``, eq. 22).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """Relative tolerances; see the module docstring for how each is used."""
+
+    incidence: float = 1e-9
+    membership: float = 1e-12
+    facet_merge: float = 1e-10
+    zero_offset: float = 1e-10
+    unit_normal: float = 1e-6
+    """Relative deviation of ``|normal|`` from 1 accepted without a warning."""
+    rank: float = 1e-9
+    """Relative singular value below which a wrench direction counts as missing."""
+    lp: float = 1e-9
+    """Feasibility tolerance asked of HiGHS; answers are re-certified exactly."""
+    zero_facet_slack: float = 1e-9
+    """Largest relaxation of a bound on a facet through the origin that the task
+    does not face (quality goal only; see ``Family.acceptance``)."""
+    closure_margin: float = 1e-3
+    """Default ``eps`` of the ``closure`` goal, relative to the smallest ``d_h > 0``."""
+
+
+TOL = Tolerances()
