@@ -36,15 +36,19 @@ def _info(text: str) -> None:
         sys.stderr.write(f"exgrasp: {text}\n")
 
 
-def _progress(total: int, desc: str) -> tuple[Callable[[int], None] | None, Callable[[], None]]:
-    """A tqdm bar on a terminal (stderr), nothing when piped or with --quiet."""
+def _progress(total: float, desc: str) -> tuple[Callable[[float], None] | None, Callable[[], None]]:
+    """A tqdm bar on a terminal (stderr), nothing when piped or with --quiet.
+
+    The returned callable takes the amount done so far (out of ``total``).
+    """
     if _State.quiet or not sys.stderr.isatty() or total <= 0:
         return None, lambda: None
     from tqdm import tqdm
 
-    bar = tqdm(total=total, desc=desc, unit="", leave=False, file=sys.stderr)
+    bar = tqdm(total=total, desc=desc, leave=False, file=sys.stderr,
+               bar_format="{l_bar}{bar}| {elapsed}<{remaining}")
 
-    def update(done: int) -> None:
+    def update(done: float) -> None:
         bar.update(done - bar.n)
 
     return update, bar.close
@@ -116,51 +120,6 @@ def quality(grasp: str, task_spec: str, object_spec: str | None) -> None:
 # ------------------------------------------------------------------ regions
 
 
-def run_regions(
-    example: str, object_spec: str, task_spec: str, goal: str, beta: float, method: str,
-    samples: int, seed: int, out: str, at: str = "area", epsilon: float | None = None,
-    progress: bool = True, extra_options: dict | None = None,
-) -> dict:
-    """Compute regions and write ``out/regions.json``; return the summary."""
-    from .family import Family
-    from .io import dumps, load_grasp, load_task, write_atomic
-    from .objects import load_object
-    from .regions import compute_regions
-    from .results import regions_to_dict
-
-    g = load_grasp(example)
-    task = load_task(task_spec)
-    obj = load_object(object_spec)
-    fam = Family.build(g, task, goal, beta, closure_margin=epsilon)
-    _info(f"hull: {fam.hull.n_facets} facets, Q(G) = {fam.example_quality:.6g}")
-    total = samples * g.n_contacts if at == "area" else len(obj.vertices) * g.n_contacts
-    update, close = _progress(total, "regions") if progress else (None, lambda: None)
-    try:
-        regions = compute_regions(fam, obj, method=method, samples=samples, seed=seed, at=at,
-                                  progress=update, **(extra_options or {}))
-    finally:
-        close()
-    doc = regions_to_dict(regions, example_source=example, task_source=task_spec,
-                          object_source=object_spec)
-    write_atomic(os.path.join(out, "regions.json"), dumps(doc))
-    if regions.empty:
-        warnings.warn(
-            f"the region of contact(s) {regions.empty} is empty on {object_spec}: no grasp of "
-            "this family fits the object", stacklevel=1,
-        )
-    return {
-        "out": os.path.join(out, "regions.json"),
-        "example_quality": doc["example_quality"],
-        "guaranteed_quality": doc["guaranteed_quality"],
-        "force_closure": doc["force_closure"],
-        "areas": [c["area"] for c in doc["contacts"]],
-        "fractions": [c["fraction"] for c in doc["contacts"]],
-        "empty_regions": regions.empty,
-        "timings": doc["timings"],
-        "_regions": regions,
-    }
-
-
 @cli.command()
 @click.argument("example")
 @click.option("--object", "object_spec", required=True, help="Mesh path or builtin:NAME.")
@@ -194,9 +153,15 @@ def regions(example: str, object_spec: str, task_spec: str, goal: str, beta: flo
         raise InputError(f"--beta: expected a number > 0, got {beta}")
     if samples < 1:
         raise InputError(f"--samples: expected an integer >= 1, got {samples}")
+    from .pipeline import run_regions
+
     _guard_out(out, force, "regions.json")
-    summary = run_regions(example, object_spec, task_spec, goal, beta, method, samples, seed,
-                          out, at=at, epsilon=epsilon)
+    update, close = _progress(1, "regions")
+    try:
+        summary = run_regions(example, object_spec, task_spec, goal, beta, method, samples,
+                              seed, out, at=at, epsilon=epsilon, progress=update)
+    finally:
+        close()
     summary.pop("_regions")
     _emit(summary)
 
@@ -285,6 +250,16 @@ def demo(out: str, count: int) -> None:
     if not ok:
         sys.exit(EXIT_CHECK_FAILED)
 
+
+# ------------------------------------------------------------------ projection and space (issue 3)
+
+# ------------------------------------------------------------------ pictures and viewer (issue 4)
+
+# ------------------------------------------------------------------ planar grasps and figures (issue 4)
+
+# ------------------------------------------------------------------ schemas and robustness (issue 5)
+
+# ------------------------------------------------------------------ batch (issue 6)
 
 # ------------------------------------------------------------------ entry point
 

@@ -47,8 +47,8 @@ def run_demo(out: str, count: int, echo: Callable[[str], None], progress=None) -
 
     Returns True when every drawn grasp of every case meets its guarantee.
     """
-    from .cli import run_regions
     from .draw import draw_grasps, verify_grasps
+    from .pipeline import run_regions
     from .results import load_regions
 
     rows = []

@@ -84,6 +84,18 @@ class Grasp:
         extreme = np.concatenate([np.arange(len(b)) for b in blocks]).astype(np.int64)
         return wrenches, contact, extreme
 
+    def candidate_wrenches(
+        self, n: int, positions: ArrayLike, normals: ArrayLike
+    ) -> NDArray[np.float64]:
+        """``Y(c)`` of candidate contacts that take the role of contact ``n``.
+
+        The candidates get contact ``n``'s model, this grasp's centre of mass and
+        torque scale. Shape (S, L_n, 6). Any grasp type (planar ones too) offers
+        this method and :meth:`extremes`; that is all a family needs of it.
+        """
+        return contact_wrenches(positions, normals, self.models[n], self.center_of_mass,
+                                self.torque_scale)
+
     def with_contacts(self, positions: ArrayLike, normals: ArrayLike) -> Grasp:
         """The same models, centre of mass and torque scale at new contact points."""
         return Grasp(
