@@ -261,6 +261,68 @@ def demo(out: str, count: int) -> None:
 
 # ------------------------------------------------------------------ batch (issue 6)
 
+
+def _batch_bar() -> tuple[Callable[[int, int, int], None] | None, Callable[[], None]]:
+    """One tqdm bar over jobs (ETA, failures so far) on a terminal; nothing otherwise."""
+    if _State.quiet or not sys.stderr.isatty():
+        return None, lambda: None
+    from tqdm import tqdm
+
+    state: dict[str, Any] = {}
+
+    def update(done: int, total: int, failed: int) -> None:
+        bar = state.get("bar")
+        if bar is None:
+            bar = state["bar"] = tqdm(total=total, initial=done, desc="batch", unit="job",
+                                      file=sys.stderr, dynamic_ncols=True)
+        bar.set_postfix_str(f"failed {failed}", refresh=False)
+        bar.update(done - bar.n)
+
+    def close() -> None:
+        if "bar" in state:
+            state["bar"].close()
+
+    return update, close
+
+
+@cli.command()
+@click.argument("manifest")
+@click.option("--out", required=True,
+              help="Output directory: jobs/<job-id>/regions.json, summary.csv, plan.json.")
+@click.option("--workers", type=int, default=None,
+              help="Worker processes [default: number of cores]; with --engine dask and no "
+                   "--scheduler, the LocalCluster's size.")
+@click.option("--engine", type=click.Choice(["local", "dask"]), default="local", show_default=True,
+              help="local: a process pool here; dask: dask.distributed (pip install exgrasp[dask]).")
+@click.option("--scheduler", default=None,
+              help="Address of a running Dask scheduler (tcp://HOST:8786) [default: a LocalCluster "
+                   "on this machine].")
+@click.option("--resume", is_flag=True, help="Keep jobs whose regions.json is complete and valid; redo the rest.")
+@click.option("--force", is_flag=True, help="Redo every job in an OUT that already holds a batch.")
+def batch(manifest: str, out: str, workers: int | None, engine: str, scheduler: str | None,
+          resume: bool, force: bool) -> None:
+    """Run every job of a batch MANIFEST (exgrasp.batch/1 JSON).
+
+    Each job writes OUT/jobs/<job-id>/regions.json; OUT/summary.csv (and
+    summary.parquet with pyarrow) has one row per job. A failing job is recorded
+    and never stops the others. Prints a one-line JSON summary; exits 1 if any
+    job failed.
+    """
+    from .batch import run_batch
+
+    update, close = _batch_bar()
+    try:
+        report = run_batch(manifest, out, workers=workers, engine=engine, scheduler=scheduler,
+                           resume=resume, force=force, progress=update)
+    finally:
+        close()
+    _emit(report.to_dict())
+    if report.failed:
+        sys.stderr.write(f"exgrasp: check failed: {report.failed} of {report.total} jobs failed; "
+                         f"see {os.path.join(report.out, 'summary.csv')}\n")
+        sys.exit(EXIT_CHECK_FAILED)
+
+
 # ------------------------------------------------------------------ entry point
 
 
