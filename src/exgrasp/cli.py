@@ -104,7 +104,11 @@ def quality(grasp: str, task_spec: str, object_spec: str | None) -> None:
     from .quality import quality_from_hull
 
     g = load_grasp(grasp)
-    task = load_task(task_spec)
+    planar = _planar_quality_inputs(g, task_spec, object_spec)  # issue 4
+    if planar is not None:
+        g, task, object_spec = planar
+    else:
+        task = load_task(task_spec)
     if object_spec is not None:
         from .objects import load_object
 
@@ -153,6 +157,10 @@ def regions(example: str, object_spec: str, task_spec: str, goal: str, beta: flo
         raise InputError(f"--beta: expected a number > 0, got {beta}")
     if samples < 1:
         raise InputError(f"--samples: expected an integer >= 1, got {samples}")
+    if _is_planar(example, object_spec):  # planar example or polygon object (issue 4)
+        _planar_regions(example, object_spec, task_spec, goal, beta, epsilon, method, samples, at,
+                        out, force)
+        return
     from .pipeline import run_regions
 
     _guard_out(out, force, "regions.json")
@@ -256,6 +264,82 @@ def demo(out: str, count: int) -> None:
 # ------------------------------------------------------------------ pictures and viewer (issue 4)
 
 # ------------------------------------------------------------------ planar grasps and figures (issue 4)
+
+
+def _is_planar(example: str, object_spec: str) -> bool:
+    """Whether ``exgrasp regions`` takes the planar path (planar example or polygon object)."""
+    from .outline import is_outline_spec
+    from .planar import is_planar_example
+
+    return is_planar_example(example) or is_outline_spec(object_spec)
+
+
+def _planar_quality_inputs(g: Any, task_spec: str, object_spec: str | None) -> tuple | None:
+    """For a planar grasp: ``(grasp, planar task, None)``, the grasp moved onto the outline's
+    centre of mass when ``--object`` names one; None for a 3-D grasp."""
+    from .planar import PlanarGrasp, planar_task
+
+    if not isinstance(g, PlanarGrasp):
+        return None
+    if object_spec is not None:
+        from .outline import load_outline
+
+        com = load_outline(object_spec).center_of_mass
+        g = type(g)(g.positions, g.normals, g.models, com, g.torque_scale, g.dim)
+    return g, planar_task(task_spec, g.dim), None
+
+
+def _planar_regions(example: str, object_spec: str, task_spec: str, goal: str, beta: float,
+                    epsilon: float | None, method: str, samples: int, at: str, out: str,
+                    force: bool) -> None:
+    """The planar branch of ``exgrasp regions``: regions.json (exgrasp.regions2d/1) and two plots."""
+    from .errors import InputError
+    from .planar_regions import run_planar_regions
+
+    if method != "sample":
+        raise InputError(f"--method {method}: planar regions are computed by sampling the outline only")
+    if at != "area":
+        raise InputError(f"--at {at}: planar candidates are evenly spaced along the outline; "
+                         "use the default --at area")
+    _guard_out(out, force, "regions.json")
+    _info(f"planar regions of {example} on {object_spec} ({samples} outline samples)")
+    update, close = _progress(1, "regions")
+    try:
+        summary = run_planar_regions(example, object_spec, task_spec, goal, beta, samples, out,
+                                     epsilon=epsilon, progress=update)
+    finally:
+        close()
+    summary.pop("_regions")
+    _emit(summary)
+
+
+@cli.command()
+@click.option("--out", default="figures", show_default=True, help="Gallery directory.")
+@click.option("--only", default=None,
+              help="Comma-separated figure ids to make (for example 5,7,13); all by default.")
+@click.option("--fast", is_flag=True,
+              help="A quick preview: fewer samples and drawn grasps, smaller pictures.")
+@click.option("--samples", type=int, default=None,
+              help="Surface samples per 3-D case (default 20000, 2000 with --fast).")
+@click.option("--count", type=int, default=None,
+              help="Grasps drawn per distribution in fig. 13 (default 1000, 100 with --fast).")
+def figures(out: str, only: str | None, fast: bool, samples: int | None, count: int | None) -> None:
+    """Reproduce the paper's figures from built-ins: OUT/index.html and PNGs.
+
+    Figures 2, 3, 5-14, with the parameters the captions state; each caption
+    gives the measured numbers next to the paper's. Prints a JSON summary.
+    """
+    from .figures import FIGURE_IDS, make_gallery, parse_only
+
+    ids = parse_only(only)
+    total = len(ids) if ids else len(FIGURE_IDS)
+    update, close = _progress(total, "figures")
+    try:
+        summary = make_gallery(out, ids, fast=fast, samples=samples, count=count, progress=update,
+                               info=_info)
+    finally:
+        close()
+    _emit(summary)
 
 # ------------------------------------------------------------------ schemas and robustness (issue 5)
 

@@ -1,0 +1,593 @@
+"""Planar grasps: objects in the xy-plane, wrenches ``(fx, fy, tau)`` or forces ``(fx, fy)``.
+
+The paper's figures 5-7 are planar. A :class:`PlanarGrasp` offers what a
+:class:`~exgrasp.family.Family` needs of a grasp (``extremes``,
+``candidate_wrenches``, ``n_contacts``, ``models``), so the hull, epsilon and
+membership code runs unchanged with the wrench dimension as data:
+
+* ``dim = 3``: wrench ``[fx, fy, tau / torque_scale]`` with
+  ``tau = (p - com) x f = rx fy - ry fx`` (a rigid lamina in the plane);
+* ``dim = 2``: forces only, ``[fx, fy]``: the paper's frictionless disk, on
+  which contacts cannot apply torque about the centre.
+
+Conventions (those of :mod:`exgrasp.contact`, in 2-D): contacts carry the
+OUTWARD unit normal of the outline; the finger pushes along ``d = -normal``;
+the tangent is ``t = (-d_y, d_x)`` (``d`` turned +90 degrees); every extreme has
+unit normal force. A frictionless contact has the one extreme ``d``; a hard
+contact with friction ``mu`` has the two edges ``d + mu t`` and ``d - mu t`` of
+its friction cone (the planar cone is exact: no pyramid approximation).
+
+Planar tasks (:func:`planar_task`): the ball of radius ``r`` in R^dim, the
+gravity set (forces of unit magnitude within ``cone_deg`` of ``up``, default
+``+y``, represented by the two cone edges), a rotation (that set swept toward
+``toward``) and explicit polytopes.
+
+The JSON form of a planar grasp is ``exgrasp.grasp2d/1`` (see
+``docs/figures.md``); built-in planar examples are in :data:`PLANAR_EXAMPLES`.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .errors import InputError
+from .task import Task, ball_task, polytope_task
+
+PLANAR_GRASP_FORMAT = "exgrasp.grasp2d/1"
+PLANAR_CONTACT_TYPES: tuple[str, ...] = ("frictionless", "hard")
+PLANAR_DIMS: tuple[int, ...] = (2, 3)
+WRENCH_LABELS = {3: ("fx", "fy", "tau"), 2: ("fx", "fy")}
+
+
+# --------------------------------------------------------------------------- contact models
+
+
+@dataclass(frozen=True)
+class PlanarContactModel:
+    """A point contact in the plane.
+
+    Parameters
+    ----------
+    type : {"frictionless", "hard"}
+    friction : float
+        Coulomb coefficient ``mu >= 0`` of a hard contact (ignored when frictionless).
+    """
+
+    type: str = "hard"
+    friction: float = 0.5
+
+    def __post_init__(self) -> None:
+        if self.type not in PLANAR_CONTACT_TYPES:
+            raise InputError(
+                f"contact_model.type: expected one of {', '.join(PLANAR_CONTACT_TYPES)} for a planar "
+                f"contact, got {self.type!r}"
+            )
+        f = self.friction
+        if isinstance(f, bool) or not isinstance(f, (int, float)) or not math.isfinite(f) or f < 0:
+            raise InputError(f"contact_model.friction: expected a finite number >= 0, got {f!r}")
+        if self.type == "frictionless":
+            object.__setattr__(self, "friction", 0.0)
+        else:
+            object.__setattr__(self, "friction", float(f))
+
+    @property
+    def n_extremes(self) -> int:
+        """``L``: 1 (frictionless) or 2 (the two edges of the friction cone)."""
+        return 1 if self.type == "frictionless" else 2
+
+    def to_dict(self) -> dict:
+        if self.type == "frictionless":
+            return {"type": "frictionless"}
+        return {"type": "hard", "friction": self.friction}
+
+
+PLANAR_FRICTIONLESS = PlanarContactModel("frictionless", 0.0)
+
+
+def planar_tangent(d: ArrayLike) -> NDArray[np.float64]:
+    """``t = (-d_y, d_x)``: the pushing direction turned +90 degrees, shape like ``d`` (..., 2)."""
+    d = np.asarray(d, dtype=np.float64)
+    return np.stack([-d[..., 1], d[..., 0]], axis=-1)
+
+
+def planar_contact_forces(normals: ArrayLike, model: PlanarContactModel) -> NDArray[np.float64]:
+    """Force extremes of ``model`` at outward ``normals``.
+
+    Parameters
+    ----------
+    normals : array_like, shape (S, 2)
+        Outward unit normals.
+    model : PlanarContactModel
+
+    Returns
+    -------
+    ndarray, shape (S, L, 2)
+        ``d`` (frictionless) or ``d + mu t, d - mu t`` (hard), ``d = -normal``.
+    """
+    d = -np.asarray(normals, dtype=np.float64).reshape(-1, 2)
+    if model.type == "frictionless":
+        return d[:, None, :].copy()
+    t = planar_tangent(d)
+    mu = model.friction
+    return np.stack([d + mu * t, d - mu * t], axis=1)
+
+
+def planar_contact_wrenches(
+    positions: ArrayLike,
+    normals: ArrayLike,
+    model: PlanarContactModel,
+    center_of_mass: ArrayLike = (0.0, 0.0),
+    torque_scale: float = 1.0,
+    dim: int = 3,
+) -> NDArray[np.float64]:
+    """Unit wrench extremes ``Y(c)`` of planar contacts (eq. 1 in the plane).
+
+    Parameters
+    ----------
+    positions, normals : array_like, shape (S, 2)
+        Contact points (length units) and outward unit normals.
+    model : PlanarContactModel
+    center_of_mass : array_like, shape (2,)
+        Torques are taken about this point.
+    torque_scale : float
+        A length dividing the torque.
+    dim : {3, 2}
+        3: rows ``[fx, fy, (rx fy - ry fx) / torque_scale]``; 2: rows ``[fx, fy]``.
+
+    Returns
+    -------
+    ndarray, shape (S, L, dim)
+    """
+    forces = planar_contact_forces(normals, model)
+    if dim == 2:
+        return forces
+    r = np.asarray(positions, dtype=np.float64).reshape(-1, 2) - np.asarray(center_of_mass, dtype=np.float64)
+    tau = (r[:, None, 0] * forces[..., 1] - r[:, None, 1] * forces[..., 0]) / float(torque_scale)
+    return np.concatenate([forces, tau[..., None]], axis=-1)
+
+
+# --------------------------------------------------------------------------- grasps
+
+
+def _frozen(a: ArrayLike, shape: tuple[int, ...]) -> NDArray[np.float64]:
+    arr = np.array(a, dtype=np.float64).reshape(shape)
+    arr.flags.writeable = False
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class PlanarGrasp:
+    """A grasp of an object in the xy-plane: N point contacts.
+
+    Parameters
+    ----------
+    positions : ndarray, shape (N, 2)
+        Contact points in the object's frame (length units).
+    normals : ndarray, shape (N, 2)
+        Outward unit normals of the outline at the contacts.
+    models : tuple of PlanarContactModel, length N (or 1, shared)
+    center_of_mass : ndarray, shape (2,)
+    torque_scale : float
+        Length dividing torques (``dim = 3``).
+    dim : {3, 2}
+        Wrench dimension: ``(fx, fy, tau)`` or forces only ``(fx, fy)``.
+    """
+
+    positions: NDArray[np.float64]
+    normals: NDArray[np.float64]
+    models: tuple[PlanarContactModel, ...]
+    center_of_mass: NDArray[np.float64] = field(default_factory=lambda: _frozen([0.0, 0.0], (2,)))
+    torque_scale: float = 1.0
+    dim: int = 3
+
+    def __post_init__(self) -> None:
+        pos = _frozen(self.positions, (-1, 2))
+        nor = np.array(self.normals, dtype=np.float64).reshape(-1, 2)
+        length = np.linalg.norm(nor, axis=1)
+        if np.any(length == 0) or not np.all(np.isfinite(nor)) or not np.all(np.isfinite(pos)):
+            raise InputError("planar grasp: positions and normals must be finite, normals nonzero")
+        nor = _frozen(nor / length[:, None], (-1, 2))
+        object.__setattr__(self, "positions", pos)
+        object.__setattr__(self, "normals", nor)
+        object.__setattr__(self, "center_of_mass", _frozen(self.center_of_mass, (2,)))
+        models = tuple(self.models)
+        if len(models) == 1 and len(pos) > 1:
+            models = models * len(pos)
+        if not all(isinstance(m, PlanarContactModel) for m in models):
+            raise InputError("planar grasp: every contact model must be a PlanarContactModel")
+        object.__setattr__(self, "models", models)
+        ts = float(self.torque_scale)
+        if not math.isfinite(ts) or ts <= 0:
+            raise InputError(f"torque_scale: expected a number > 0, got {self.torque_scale!r}")
+        object.__setattr__(self, "torque_scale", ts)
+        if self.dim not in PLANAR_DIMS:
+            raise InputError(f"dim: expected 3 (fx, fy, tau) or 2 (fx, fy), got {self.dim!r}")
+        object.__setattr__(self, "dim", int(self.dim))
+        if not (len(pos) == len(nor) == len(models)):
+            raise InputError("planar grasp: positions, normals and models need one entry per contact")
+
+    @property
+    def n_contacts(self) -> int:
+        return len(self.positions)
+
+    def contact_extremes(self, n: int) -> NDArray[np.float64]:
+        """``Y(g_n)``: the unit wrench extremes of contact ``n``, shape (L_n, dim)."""
+        return self.candidate_wrenches(n, self.positions[n : n + 1], self.normals[n : n + 1])[0]
+
+    def extremes(self) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
+        """All wrench extremes: ``(wrenches (M, dim), contact (M,), extreme (M,))``, contact by contact."""
+        blocks = [self.contact_extremes(n) for n in range(self.n_contacts)]
+        wrenches = np.concatenate(blocks, axis=0) if blocks else np.zeros((0, self.dim))
+        contact = np.concatenate([np.full(len(b), n) for n, b in enumerate(blocks)]).astype(np.int64)
+        extreme = np.concatenate([np.arange(len(b)) for b in blocks]).astype(np.int64)
+        return wrenches, contact, extreme
+
+    def candidate_wrenches(
+        self, n: int, positions: ArrayLike, normals: ArrayLike
+    ) -> NDArray[np.float64]:
+        """``Y(c)`` of candidates taking the role of contact ``n``, shape (S, L_n, dim)."""
+        return planar_contact_wrenches(positions, normals, self.models[n], self.center_of_mass,
+                                       self.torque_scale, self.dim)
+
+    def with_contacts(self, positions: ArrayLike, normals: ArrayLike) -> PlanarGrasp:
+        """The same models, centre of mass, torque scale and dimension at new contacts."""
+        return PlanarGrasp(np.asarray(positions), np.asarray(normals), self.models,
+                           self.center_of_mass, self.torque_scale, self.dim)
+
+    def translated(self, offset: ArrayLike) -> PlanarGrasp:
+        """The grasp moved rigidly by ``offset`` (shape (2,)), centre of mass included."""
+        off = np.asarray(offset, dtype=np.float64).reshape(2)
+        return PlanarGrasp(self.positions + off, self.normals, self.models, self.center_of_mass + off,
+                           self.torque_scale, self.dim)
+
+
+# --------------------------------------------------------------------------- tasks
+
+
+def planar_ball_task(radius: float = 1.0, dim: int = 3) -> Task:
+    """The ball of ``radius`` about the origin of the planar wrench space R^dim."""
+    task = ball_task(radius, dim)
+    spec = dict(task.spec or {})
+    spec["dim"] = int(dim)
+    return Task("ball", int(dim), radius=task.radius, spec=spec)
+
+
+def _unit2(v: ArrayLike, name: str) -> NDArray[np.float64]:
+    a = np.asarray(v, dtype=np.float64)
+    if a.shape != (2,) or not np.all(np.isfinite(a)) or np.linalg.norm(a) == 0:
+        raise InputError(f"{name}: expected 2 finite numbers, not both zero, got {v!r}")
+    return a / np.linalg.norm(a)
+
+
+def _turn(v: NDArray[np.float64], angle: float) -> NDArray[np.float64]:
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
+
+
+def _cone2(axis: NDArray[np.float64], cone_deg: float, magnitude: float, samples: int):
+    if samples == 1:
+        return magnitude * axis[None, :]
+    half = math.radians(cone_deg)
+    angles = np.linspace(-half, half, samples)
+    return magnitude * np.array([_turn(axis, a) for a in angles])
+
+
+def _check_cone(cone_deg: float, magnitude: float, samples: int) -> None:
+    if not math.isfinite(cone_deg) or not 0 <= cone_deg < 90:
+        raise InputError(f"task.cone_deg: expected a number in [0, 90), got {cone_deg!r}")
+    if not math.isfinite(magnitude) or magnitude <= 0:
+        raise InputError(f"task.magnitude: expected a number > 0, got {magnitude!r}")
+    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1:
+        raise InputError(f"task.samples: expected an integer >= 1, got {samples!r}")
+
+
+def _force_task(forces: NDArray[np.float64], dim: int, spec: dict) -> Task:
+    points = forces if dim == 2 else np.hstack([forces, np.zeros((len(forces), 1))])
+    points.flags.writeable = False
+    return Task("polytope", dim, points=points, spec=spec)
+
+
+def planar_gravity_task(
+    up: ArrayLike = (0.0, 1.0), cone_deg: float = 20.0, magnitude: float = 1.0, samples: int = 2,
+    dim: int = 3,
+) -> Task:
+    """Support against gravity in the plane: forces of ``magnitude`` within ``cone_deg`` of ``up``.
+
+    The cone is represented by ``samples`` forces spread evenly from
+    ``-cone_deg`` to ``+cone_deg`` (by default its two edges), with zero torque.
+    The grasp APPLIES these forces to the object.
+    """
+    axis = _unit2(up, "task.up")
+    _check_cone(cone_deg, magnitude, samples)
+    forces = _cone2(axis, cone_deg, magnitude, int(samples))
+    spec = {"type": "gravity", "dim": int(dim), "up": axis.tolist(), "cone_deg": float(cone_deg),
+            "magnitude": float(magnitude), "samples": int(samples)}
+    return _force_task(forces, dim, spec)
+
+
+def planar_rotation_task(
+    up: ArrayLike = (0.0, 1.0), toward: ArrayLike = (1.0, 0.0), sweep_deg: float = 90.0, steps: int = 4,
+    cone_deg: float = 20.0, magnitude: float = 1.0, samples: int = 2, dim: int = 3,
+) -> Task:
+    """The planar gravity set swept from ``up`` toward ``toward`` through ``sweep_deg``.
+
+    ``steps + 1`` axis positions, both ends included; at each, the gravity set
+    of :func:`planar_gravity_task`.
+    """
+    axis = _unit2(up, "task.up")
+    tow = _unit2(toward, "task.toward")
+    _check_cone(cone_deg, magnitude, samples)
+    if not math.isfinite(sweep_deg) or not 0 <= sweep_deg <= 180:
+        raise InputError(f"task.sweep_deg: expected a number in [0, 180], got {sweep_deg!r}")
+    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
+        raise InputError(f"task.steps: expected an integer >= 1, got {steps!r}")
+    cross = axis[0] * tow[1] - axis[1] * tow[0]
+    if abs(cross) < 1e-12 and float(axis @ tow) > 0:
+        raise InputError(f"task.toward: must not point along up, got {list(np.asarray(toward))!r}")
+    sign = 1.0 if cross >= 0 else -1.0
+    forces = [_cone2(_turn(axis, sign * math.radians(sweep_deg) * i / steps), cone_deg, magnitude,
+                     int(samples)) for i in range(int(steps) + 1)]
+    spec = {"type": "rotation", "dim": int(dim), "up": axis.tolist(), "toward": tow.tolist(),
+            "sweep_deg": float(sweep_deg), "steps": int(steps), "cone_deg": float(cone_deg),
+            "magnitude": float(magnitude), "samples": int(samples)}
+    return _force_task(np.concatenate(forces), dim, spec)
+
+
+PLANAR_TASK_TYPES = ("ball", "gravity", "rotation", "polytope")
+
+
+def planar_task_from_dict(data: Any, dim: int, source: str = "<task>") -> Task:
+    """A planar task from its JSON form, in wrench dimension ``dim`` (that of the grasp).
+
+    ``{"type": "ball", "radius": r}``, ``{"type": "gravity", "up": [x, y],
+    "cone_deg", "magnitude", "samples"}``, ``{"type": "rotation", ... "toward",
+    "sweep_deg", "steps"}`` or ``{"type": "polytope", "wrenches": [[...dim], ...]}``.
+    A ``"dim"`` field, when present, must equal the grasp's.
+    """
+    from .io import _check_keys, _Ctx, _number, _object, _vector
+
+    ctx = _Ctx(source)
+    obj = _object(ctx, data)
+    kind = obj.get("type")
+    if kind not in PLANAR_TASK_TYPES:
+        raise ctx.at("type").fail(f"one of {', '.join(PLANAR_TASK_TYPES)}", kind)
+    if "dim" in obj and obj["dim"] != dim:
+        raise ctx.at("dim").fail(f"{dim} (the planar grasp's wrench dimension)", obj["dim"])
+    common = {"type", "format", "name", "description", "dim"}
+    if kind == "ball":
+        _check_keys(ctx, obj, common | {"radius"})
+        r = _number(ctx.at("radius"), obj.get("radius", 1.0), minimum=0.0, exclusive=True)
+        return planar_ball_task(r, dim)
+    if kind == "polytope":
+        _check_keys(ctx, obj, common | {"wrenches"})
+        w = obj.get("wrenches")
+        wctx = ctx.at("wrenches")
+        if not isinstance(w, list) or not w:
+            raise wctx.fail("a non-empty list of wrenches", w)
+        rows = np.array([_vector(wctx.at(i), row, dim) for i, row in enumerate(w)])
+        task = polytope_task(rows)
+        return Task("polytope", dim, points=task.points, spec={**(task.spec or {}), "dim": dim})
+    grav = {"up", "cone_deg", "magnitude", "samples"}
+    up = _vector(ctx.at("up"), obj.get("up", [0.0, 1.0]), 2)
+    cone = _number(ctx.at("cone_deg"), obj.get("cone_deg", 20.0), minimum=0.0)
+    mag = _number(ctx.at("magnitude"), obj.get("magnitude", 1.0), minimum=0.0, exclusive=True)
+    samples = _number(ctx.at("samples"), obj.get("samples", 2), minimum=1, integer=True)
+    try:
+        if kind == "gravity":
+            _check_keys(ctx, obj, common | grav)
+            return planar_gravity_task(up, cone, mag, int(samples), dim)
+        _check_keys(ctx, obj, common | grav | {"toward", "sweep_deg", "steps"})
+        toward = _vector(ctx.at("toward"), obj.get("toward", [1.0, 0.0]), 2)
+        sweep = _number(ctx.at("sweep_deg"), obj.get("sweep_deg", 90.0), minimum=0.0)
+        steps = _number(ctx.at("steps"), obj.get("steps", 4), minimum=1, integer=True)
+        return planar_rotation_task(up, toward, sweep, int(steps), cone, mag, int(samples), dim)
+    except InputError as exc:
+        raise InputError(f"{source}: {exc}") from None
+
+
+def planar_task(spec: str | dict, dim: int) -> Task:
+    """A planar task from ``ball``, ``gravity``, ``rotation`` (defaults), a dict or a JSON file."""
+    if isinstance(spec, dict):
+        return planar_task_from_dict(spec, dim)
+    if spec.startswith("builtin:"):
+        spec = spec[len("builtin:"):]
+    if spec in ("ball", "gravity", "rotation"):
+        return planar_task_from_dict({"type": spec}, dim, spec)
+    if not os.path.exists(spec) and not spec.endswith(".json"):
+        raise InputError(
+            f"--task: unknown task {spec!r}; expected ball, gravity, rotation or a task JSON file"
+        )
+    from .io import read_json
+
+    return planar_task_from_dict(read_json(spec), dim, spec)
+
+
+# --------------------------------------------------------------------------- JSON
+
+
+def _unit_normal2(ctx: Any, value: Any) -> NDArray[np.float64]:
+    from .io import _vector
+    from .tol import TOL
+
+    v = _vector(ctx, value, 2)
+    norm = float(np.linalg.norm(v))
+    if norm == 0.0:
+        raise ctx.fail("a nonzero normal vector", value)
+    if abs(norm - 1.0) > TOL.unit_normal:
+        ctx.warn(f"normal has length {norm:.6g}; normalised to unit length")
+    return v / norm
+
+
+def planar_contact_model_from_dict(data: Any, ctx: Any) -> PlanarContactModel:
+    from .io import _check_keys, _number, _object
+
+    obj = _object(ctx, data)
+    _check_keys(ctx, obj, {"type", "friction"})
+    kind = obj.get("type")
+    if kind not in PLANAR_CONTACT_TYPES:
+        raise ctx.at("type").fail(f"one of {', '.join(PLANAR_CONTACT_TYPES)} (planar contacts)", kind)
+    if kind == "frictionless":
+        return PLANAR_FRICTIONLESS
+    return PlanarContactModel("hard", _number(ctx.at("friction"), obj.get("friction", 0.5), minimum=0.0))
+
+
+def planar_grasp_from_dict(data: Any, source: str = "<grasp2d>") -> PlanarGrasp:
+    """Build a :class:`PlanarGrasp` from its ``exgrasp.grasp2d/1`` JSON form, validating every field."""
+    from .io import _check_keys, _Ctx, _number, _object, _vector
+
+    ctx = _Ctx(source)
+    obj = _object(ctx, data)
+    if obj.get("format") != PLANAR_GRASP_FORMAT:
+        raise ctx.at("format").fail(f'"{PLANAR_GRASP_FORMAT}"', obj.get("format"))
+    _check_keys(ctx, obj, {"format", "dim", "center_of_mass", "torque_scale", "contact_model",
+                           "contacts", "name", "description", "object"})
+    dim = obj.get("dim", 3)
+    if dim not in PLANAR_DIMS or isinstance(dim, bool):
+        raise ctx.at("dim").fail("3 (fx, fy, tau) or 2 (fx, fy: forces only)", dim)
+    com = _vector(ctx.at("center_of_mass"), obj.get("center_of_mass", [0.0, 0.0]), 2)
+    ts = _number(ctx.at("torque_scale"), obj.get("torque_scale", 1.0), minimum=0.0, exclusive=True)
+    default = None
+    if "contact_model" in obj:
+        default = planar_contact_model_from_dict(obj["contact_model"], ctx.at("contact_model"))
+    contacts = obj.get("contacts")
+    cctx = ctx.at("contacts")
+    if not isinstance(contacts, list) or not contacts:
+        raise cctx.fail("a non-empty list of contacts", contacts)
+    positions, normals, models = [], [], []
+    for i, c in enumerate(contacts):
+        ci = cctx.at(i)
+        c = _object(ci, c)
+        _check_keys(ci, c, {"position", "normal", "contact_model", "name"})
+        for key in ("position", "normal"):
+            if key not in c:
+                raise ci.at(key).fail("2 finite numbers", None)
+        positions.append(_vector(ci.at("position"), c["position"], 2))
+        normals.append(_unit_normal2(ci.at("normal"), c["normal"]))
+        if "contact_model" in c:
+            models.append(planar_contact_model_from_dict(c["contact_model"], ci.at("contact_model")))
+        elif default is not None:
+            models.append(default)
+        else:
+            raise ci.at("contact_model").fail("a contact model (here or at the top level)", None)
+    return PlanarGrasp(np.array(positions), np.array(normals), tuple(models), com, ts, int(dim))
+
+
+def planar_grasp_to_dict(grasp: PlanarGrasp) -> dict:
+    """The ``exgrasp.grasp2d/1`` JSON form of a planar grasp."""
+    out: dict[str, Any] = {"format": PLANAR_GRASP_FORMAT, "dim": grasp.dim,
+                           "center_of_mass": grasp.center_of_mass.tolist(),
+                           "torque_scale": grasp.torque_scale}
+    shared = len(set(grasp.models)) == 1
+    if shared:
+        out["contact_model"] = grasp.models[0].to_dict()
+    contacts = []
+    for n in range(grasp.n_contacts):
+        c: dict[str, Any] = {"position": grasp.positions[n].tolist(), "normal": grasp.normals[n].tolist()}
+        if not shared:
+            c["contact_model"] = grasp.models[n].to_dict()
+        contacts.append(c)
+    out["contacts"] = contacts
+    return out
+
+
+# --------------------------------------------------------------------------- built-in examples
+
+
+def _on_disk(angles_deg: ArrayLike, radius: float, model: PlanarContactModel, dim: int) -> PlanarGrasp:
+    a = np.radians(np.asarray(angles_deg, dtype=np.float64))
+    normals = np.stack([np.cos(a), np.sin(a)], axis=1)
+    return PlanarGrasp(radius * normals, normals, (model,), (0.0, 0.0), 1.0, dim)
+
+
+def disk_example(count: int, radius: float = 0.05, offset_deg: float = 90.0) -> PlanarGrasp:
+    """``count`` frictionless contacts evenly spread on a disk, forces only (dim 2; figs. 5, 6).
+
+    The first contact is at ``offset_deg`` (90: the top of the disk), the others
+    follow counter-clockwise every ``360 / count`` degrees.
+    """
+    return _on_disk(offset_deg + 360.0 * np.arange(count) / count, radius, PLANAR_FRICTIONLESS, 2)
+
+
+FIG7_ANGLES_DEG = (80.0, 150.0, 200.0, 275.0, 330.0)
+"""Contact angles of the five-contact frictionless example of fig. 7 (unevenly spread)."""
+
+
+def _square(model: PlanarContactModel, placements: list[tuple[str, float]]) -> PlanarGrasp:
+    half = 0.05
+    sides = {"right": ((half, 0.0), (1.0, 0.0), 1), "left": ((-half, 0.0), (-1.0, 0.0), 1),
+             "top": ((0.0, half), (0.0, 1.0), 0), "bottom": ((0.0, -half), (0.0, -1.0), 0)}
+    pos, nor = [], []
+    for side, along in placements:
+        p, n, free = sides[side]
+        q = list(p)
+        q[free] = along
+        pos.append(q)
+        nor.append(n)
+    return PlanarGrasp(np.array(pos), np.array(nor), (model,), (0.0, 0.0), 1.0, 3)
+
+
+PLANAR_EXAMPLES: dict[str, tuple[str, str, Callable[[], PlanarGrasp]]] = {
+    "disk-3-frictionless": ("disk", "3 frictionless contacts 120 deg apart, forces only (fig. 5)",
+                            lambda: disk_example(3)),
+    "disk-4-frictionless": ("disk", "4 frictionless contacts 90 deg apart, forces only (fig. 6)",
+                            lambda: disk_example(4)),
+    "disk-5-frictionless": ("disk", "5 frictionless contacts 72 deg apart, forces only (fig. 6)",
+                            lambda: disk_example(5)),
+    "disk-5-uneven": ("disk", "5 frictionless contacts unevenly spread, forces only (fig. 7)",
+                      lambda: _on_disk(FIG7_ANGLES_DEG, 0.05, PLANAR_FRICTIONLESS, 2)),
+    "square-4-frictionless": (
+        "square", "4 frictionless contacts, one per side, off-centre so that they resist "
+        "both rotations: form closure in (fx, fy, tau)",
+        lambda: _square(PLANAR_FRICTIONLESS, [("right", 0.03), ("left", -0.03), ("top", 0.03),
+                                              ("bottom", -0.03)])),
+    "square-3-hard": (
+        "square", "3 hard contacts, mu 0.5: both sides and the bottom, wrench (fx, fy, tau)",
+        lambda: _square(PlanarContactModel("hard", 0.5), [("right", 0.01), ("left", 0.01),
+                                                          ("bottom", 0.0)])),
+}
+"""Name -> (built-in outline it was made on, description, factory)."""
+
+
+def planar_example(name: str) -> PlanarGrasp:
+    """The built-in planar example ``name``."""
+    entry = PLANAR_EXAMPLES.get(name)
+    if entry is None:
+        raise InputError(
+            f"builtin:{name}: unknown planar example; known: {', '.join(sorted(PLANAR_EXAMPLES))}"
+        )
+    return entry[2]()
+
+
+def is_planar_example(spec: str) -> bool:
+    """Whether ``spec`` (``builtin:NAME`` or a JSON path) names a planar grasp.
+
+    A file counts when it is JSON whose ``format`` is ``exgrasp.grasp2d/1``;
+    files that cannot be read are not planar (the 3-D loader then reports them).
+    """
+    if spec.startswith("builtin:"):
+        return spec[len("builtin:"):] in PLANAR_EXAMPLES
+    if not os.path.isfile(spec):
+        return False
+    try:
+        from .io import read_json
+
+        data = read_json(spec)
+    except InputError:
+        return False
+    return isinstance(data, dict) and data.get("format") == PLANAR_GRASP_FORMAT
+
+
+def load_planar_grasp(spec: str) -> PlanarGrasp:
+    """A planar grasp from ``builtin:NAME`` or an ``exgrasp.grasp2d/1`` file."""
+    if spec.startswith("builtin:"):
+        return planar_example(spec[len("builtin:"):])
+    from .io import read_json
+
+    return planar_grasp_from_dict(read_json(spec), spec)

@@ -1,0 +1,503 @@
+"""Contact regions of a planar family on a polygon outline, and the ``exgrasp.regions2d/1`` file.
+
+Method (section 8.1 in the plane): candidates are evenly spaced along the
+outline (:func:`~exgrasp.outline.sample_outline`); each is tested against
+every region with :meth:`Family.contains`, so membership is decided by the same
+exact-certificate engine as in 3-D. Runs of consecutive member samples form
+the region's arcs; each end of an arc is then refined by bisection between the
+last member sample and the first non-member one (about 40 halvings, to
+``1e-12`` of the perimeter), every refined end point itself a decided member.
+Arc lengths are thus exact at the ends; between two samples inside a run, a
+non-member gap narrower than the spacing could go unseen, as with any sampling.
+Grasps are drawn only from the decided member samples.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .errors import InputError
+from .family import Family
+from .membership import MembershipStats
+from .outline import Outline, sample_outline
+from .planar import PlanarGrasp
+
+PLANAR_REGIONS_FORMAT = "exgrasp.regions2d/1"
+_BATCH = 50_000
+_REFINE_REL = 1e-12
+
+
+def place_outline(outline: Outline, family: Family) -> Outline:
+    """The outline moved so that its centre of mass is the example's ``center_of_mass``."""
+    return outline.translated(np.asarray(family.example.center_of_mass) - outline.center_of_mass)
+
+
+def runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
+    """Maximal circular runs of True in ``mask``: ``(first, count)`` pairs, first in ``[0, S)``.
+
+    A mask that is all True is one run starting at 0.
+    """
+    m = np.asarray(mask, dtype=bool)
+    s = len(m)
+    if not m.any():
+        return []
+    if m.all():
+        return [(0, s)]
+    starts = np.flatnonzero(m & ~np.roll(m, 1))
+    out = []
+    for a in starts:
+        k = 0
+        while m[(a + k) % s]:
+            k += 1
+        out.append((int(a), int(k)))
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class PlanarRegions:
+    """Contact regions of a planar family on one outline.
+
+    Attributes
+    ----------
+    family : Family
+        Built from a :class:`~exgrasp.planar.PlanarGrasp`.
+    outline : Outline
+        In the example's frame.
+    s : ndarray, shape (S,)
+        Arc lengths of the candidates (counter-clockwise from vertex 0).
+    positions, normals : ndarray, shape (S, 2)
+    spacing : float
+        Arc length each candidate stands for (perimeter / S).
+    members : ndarray of bool, shape (N, S)
+    arcs : tuple of ndarray, each shape (k_n, 2)
+        Per contact, its arcs as ``[start, length]`` rows (``start`` in
+        ``[0, perimeter)``; an arc may run past arc length 0).
+    params, timings : dict
+    stats : MembershipStats
+    """
+
+    family: Family
+    outline: Outline
+    s: NDArray[np.float64]
+    positions: NDArray[np.float64]
+    normals: NDArray[np.float64]
+    spacing: float
+    members: NDArray[np.bool_]
+    arcs: tuple[NDArray[np.float64], ...]
+    params: dict
+    timings: dict
+    stats: MembershipStats = field(default_factory=MembershipStats)
+
+    @property
+    def n_contacts(self) -> int:
+        return self.members.shape[0]
+
+    @property
+    def lengths(self) -> NDArray[np.float64]:
+        """Total arc length of every region, shape (N,) (length units)."""
+        return np.array([float(a[:, 1].sum()) if len(a) else 0.0 for a in self.arcs])
+
+    @property
+    def sampled_lengths(self) -> NDArray[np.float64]:
+        """Member count times the spacing, shape (N,): the length without refinement."""
+        return self.members.sum(axis=1) * self.spacing
+
+    @property
+    def fractions(self) -> NDArray[np.float64]:
+        """Region length over the perimeter, shape (N,)."""
+        return self.lengths / self.outline.perimeter
+
+    @property
+    def empty(self) -> list[int]:
+        return [int(n) for n in np.flatnonzero(~self.members.any(axis=1))]
+
+    def points(self, n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Member candidates of region ``n``: positions (k, 2), normals (k, 2)."""
+        m = self.members[n]
+        return self.positions[m], self.normals[m]
+
+    def arc_points(self, n: int, step: float | None = None) -> list[NDArray[np.float64]]:
+        """Each arc of region ``n`` as a polyline (k, 2) along the outline, vertices included."""
+        out = []
+        step = step or self.outline.perimeter / 2000.0
+        cum = np.concatenate([[0.0], np.cumsum(self.outline.edge_lengths)])
+        per = self.outline.perimeter
+        for start, length in self.arcs[n]:
+            ts = np.linspace(start, start + length, max(2, int(math.ceil(length / step)) + 1))
+            # include the polygon's vertices inside the arc so corners are drawn sharp
+            k = np.arange(-1, 2)[:, None] * per + cum[None, :]
+            inside = k[(k > start) & (k < start + length)]
+            ts = np.unique(np.concatenate([ts, inside]))
+            pos, _ = self.outline.point_at(ts)
+            out.append(pos)
+        return out
+
+
+def _contains(family: Family, n: int, outline: Outline, s: NDArray[np.float64],
+              stats: MembershipStats | None) -> NDArray[np.bool_]:
+    pos, nor = outline.point_at(s)
+    return family.contains(n, pos, nor, stats)
+
+
+def _refine(family: Family, n: int, outline: Outline, inside: NDArray[np.float64],
+            outside: NDArray[np.float64], tol: float) -> NDArray[np.float64]:
+    """Bisect between member arc lengths ``inside`` and non-member ``outside``; return members."""
+    lo, hi = inside.copy(), outside.copy()
+    if len(lo) == 0:
+        return lo
+    steps = int(math.ceil(math.log2(max(float(np.abs(hi - lo).max()), tol) / tol))) + 1
+    for _ in range(min(steps, 80)):
+        mid = 0.5 * (lo + hi)
+        ok = _contains(family, n, outline, mid, None)
+        lo = np.where(ok, mid, lo)
+        hi = np.where(ok, hi, mid)
+    return lo
+
+
+def compute_planar_regions(
+    family: Family,
+    outline: Outline,
+    samples: int = 20000,
+    refine: bool = True,
+    progress: Callable[[int], None] | None = None,
+) -> PlanarRegions:
+    """Regions of a planar ``family`` on ``outline`` (moved to the example's frame).
+
+    Parameters
+    ----------
+    family : Family
+        Built from a :class:`~exgrasp.planar.PlanarGrasp`.
+    outline : Outline
+        In its own frame.
+    samples : int
+        Candidates evenly spaced along the outline.
+    refine : bool
+        Bisect the ends of every arc (exact arc lengths).
+    progress : callable, optional
+        Called with the number of candidate decisions done (out of ``N * samples``).
+    """
+    if not isinstance(family.example, PlanarGrasp):
+        raise InputError("planar regions: the family's example is not a planar grasp (exgrasp.grasp2d/1)")
+    t0 = time.perf_counter()
+    placed = place_outline(outline, family)
+    s, pos, nor = _sample(placed, samples)
+    spacing = placed.perimeter / len(s)
+    n_contacts = family.n_contacts
+    members = np.zeros((n_contacts, len(s)), dtype=bool)
+    stats = MembershipStats()
+    done = 0
+    for n in range(n_contacts):
+        for start in range(0, len(s), _BATCH):
+            stop = min(len(s), start + _BATCH)
+            members[n, start:stop] = family.contains(n, pos[start:stop], nor[start:stop], stats)
+            done += stop - start
+            if progress is not None:
+                progress(done)
+    tol = _REFINE_REL * placed.perimeter
+    arcs = []
+    for n in range(n_contacts):
+        rs = runs(members[n])
+        if not rs:
+            arcs.append(np.zeros((0, 2)))
+            continue
+        if len(rs) == 1 and rs[0][1] == len(s):
+            arcs.append(np.array([[0.0, placed.perimeter]]))
+            continue
+        first = np.array([s[a] for a, _ in rs])
+        last = np.array([s[(a + k - 1) % len(s)] + (placed.perimeter if a + k - 1 >= len(s) else 0.0)
+                         for a, k in rs])
+        if refine:
+            begin = _refine(family, n, placed, first, first - spacing, tol)
+            end = _refine(family, n, placed, last, last + spacing, tol)
+        else:
+            begin, end = first - spacing / 2, last + spacing / 2
+        arcs.append(np.stack([np.mod(begin, placed.perimeter), end - begin], axis=1))
+    for a in (s, pos, nor, members, *arcs):
+        a.flags.writeable = False
+    elapsed = time.perf_counter() - t0
+    timings = dict(family.timings)
+    timings["regions"] = elapsed
+    timings["total"] = timings.get("hull", 0.0) + timings.get("epsilon", 0.0) + elapsed
+    params = {"samples": int(len(s)), "refine": bool(refine), "spacing": float(spacing)}
+    return PlanarRegions(family, placed, s, pos, nor, float(spacing), members, tuple(arcs), params,
+                         timings, stats)
+
+
+def _sample(outline: Outline, samples: int):
+    pos, nor, s = sample_outline(outline, samples)
+    return s, pos, nor
+
+
+# --------------------------------------------------------------------------- drawing grasps
+
+
+@dataclass(frozen=True)
+class PlanarRegionPoints:
+    """The member candidates of one planar region: positions (k, 2), normals (k, 2)."""
+
+    positions: NDArray[np.float64]
+    normals: NDArray[np.float64]
+
+
+def region_points(regions: PlanarRegions) -> tuple[PlanarRegionPoints, ...]:
+    return tuple(PlanarRegionPoints(*regions.points(n)) for n in range(regions.n_contacts))
+
+
+def draw_planar_grasps(
+    example: PlanarGrasp, regions: Sequence[PlanarRegionPoints], count: int, seed: int | None = 0
+) -> list[PlanarGrasp]:
+    """``count`` grasps with one contact drawn uniformly among each region's members.
+
+    Raises
+    ------
+    InputError
+        When a region is empty.
+    """
+    if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
+        raise InputError(f"--count: expected an integer >= 1, got {count!r}")
+    empty = [n for n, r in enumerate(regions) if len(r.positions) == 0]
+    if empty:
+        raise InputError(f"regions: cannot draw grasps, the region of contact(s) {empty} is empty")
+    rng = np.random.default_rng(seed)
+    idx = [rng.integers(0, len(r.positions), size=count) for r in regions]
+    return [example.with_contacts(np.array([r.positions[i[k]] for r, i in zip(regions, idx, strict=True)]),
+                                  np.array([r.normals[i[k]] for r, i in zip(regions, idx, strict=True)]))
+            for k in range(count)]
+
+
+# --------------------------------------------------------------------------- JSON
+
+
+def _finite(x: float) -> float | None:
+    return float(x) if np.isfinite(x) else None
+
+
+def planar_regions_to_dict(
+    regions: PlanarRegions, *, example_source: str = "", task_source: str = "",
+    object_source: str | None = None,
+) -> dict[str, Any]:
+    """The ``exgrasp.regions2d/1`` JSON form (see ``docs/figures.md``)."""
+    from . import __version__
+    from .planar import planar_grasp_to_dict
+    from .results import file_sha256
+
+    fam = regions.family
+    out_line = regions.outline
+    src = object_source if object_source is not None else out_line.source
+    contacts = []
+    for n in range(regions.n_contacts):
+        pos, nor = regions.points(n)
+        s = regions.s[regions.members[n]]
+        arcs = []
+        for start, length in regions.arcs[n]:
+            a, _ = out_line.point_at([start])
+            b, _ = out_line.point_at([start + length])
+            arcs.append({"start": float(start), "length": float(length), "from": a[0].tolist(),
+                         "to": b[0].tolist()})
+        contacts.append({
+            "index": n,
+            "length": float(regions.lengths[n]),
+            "fraction": float(regions.fractions[n]),
+            "arcs": arcs,
+            "samples": np.round(np.hstack([pos, nor, s[:, None]]), 12).tolist(),
+        })
+    return {
+        "format": PLANAR_REGIONS_FORMAT,
+        "dim": int(fam.example.dim),
+        "object": {"source": src, "center_of_mass": out_line.center_of_mass.tolist(),
+                   "perimeter": out_line.perimeter, "area": out_line.area,
+                   "vertices": out_line.vertices.tolist()},
+        "example": planar_grasp_to_dict(fam.example),
+        "task": fam.task.to_dict(),
+        "goal": fam.goal,
+        "beta": fam.beta,
+        "epsilon": fam.epsilon.tolist(),
+        "example_quality": _finite(fam.example_quality),
+        "guaranteed_quality": _finite(fam.guaranteed_quality),
+        "force_closure": bool(fam.hull.force_closure),
+        "facets": int(fam.hull.n_facets),
+        "method": "sample",
+        "samples": int(len(regions.s)),
+        "spacing": float(regions.spacing),
+        "params": dict(regions.params),
+        "empty_regions": regions.empty,
+        "timings": {k: float(v) for k, v in regions.timings.items()},
+        "membership": {"candidates": regions.stats.candidates,
+                       "rejected_fast": regions.stats.rejected_fast,
+                       "accepted_fast": regions.stats.accepted_fast, "lp": regions.stats.lp,
+                       "lp_accepted": regions.stats.lp_accepted},
+        "provenance": {"exgrasp_version": __version__, "example": example_source,
+                       "example_sha256": file_sha256(example_source) if example_source else None,
+                       "object_sha256": file_sha256(src), "task": task_source,
+                       "task_sha256": file_sha256(task_source) if task_source else None},
+        "contacts": contacts,
+    }
+
+
+@dataclass(frozen=True)
+class PlanarRegionsFile:
+    """What a ``regions2d`` file holds that drawing and checking grasps need."""
+
+    source: str
+    example: PlanarGrasp
+    task: Any
+    goal: str
+    beta: float
+    example_quality: float
+    guaranteed_quality: float
+    regions: tuple[PlanarRegionPoints, ...]
+    arcs: tuple[NDArray[np.float64], ...]
+    data: dict
+
+
+def planar_regions_from_dict(data: Any, source: str = "<regions2d>") -> PlanarRegionsFile:
+    """Validate and read back an ``exgrasp.regions2d/1`` document."""
+    from .io import _Ctx, _number, _object
+    from .planar import planar_grasp_from_dict, planar_task_from_dict
+
+    ctx = _Ctx(source)
+    obj = _object(ctx, data)
+    if obj.get("format") != PLANAR_REGIONS_FORMAT:
+        raise ctx.at("format").fail(f'"{PLANAR_REGIONS_FORMAT}"', obj.get("format"))
+    for key in ("example", "task", "goal", "beta", "contacts"):
+        if key not in obj:
+            raise ctx.at(key).fail("a value (required field is missing)", None)
+    example = planar_grasp_from_dict(obj["example"], f"{source}: example")
+    task = planar_task_from_dict(obj["task"], example.dim, f"{source}: task")
+    beta = _number(ctx.at("beta"), obj["beta"], minimum=0.0, exclusive=True)
+    gq = obj.get("guaranteed_quality")
+    gq = 0.0 if gq is None else _number(ctx.at("guaranteed_quality"), gq, minimum=0.0)
+    eq = obj.get("example_quality")
+    eq = float("inf") if eq is None else _number(ctx.at("example_quality"), eq, minimum=0.0)
+    contacts = obj["contacts"]
+    cctx = ctx.at("contacts")
+    if not isinstance(contacts, list) or len(contacts) != example.n_contacts:
+        raise cctx.fail(f"a list of {example.n_contacts} regions (one per example contact)",
+                        contacts if not isinstance(contacts, list) else f"{len(contacts)} items")
+    regions, arcs = [], []
+    for i, c in enumerate(contacts):
+        ci = cctx.at(i)
+        c = _object(ci, c)
+        sctx = ci.at("samples")
+        try:
+            arr = np.array(c.get("samples"), dtype=np.float64).reshape(-1, 5)
+        except (ValueError, TypeError):
+            raise sctx.fail("a list of [x, y, nx, ny, s] rows", c.get("samples")) from None
+        if not np.all(np.isfinite(arr)):
+            raise sctx.fail("finite numbers", "non-finite value")
+        norms = np.linalg.norm(arr[:, 2:4], axis=1)
+        if np.any(norms == 0):
+            raise sctx.fail("nonzero normals", "a zero normal")
+        regions.append(PlanarRegionPoints(arr[:, :2], arr[:, 2:4] / norms[:, None]))
+        actx = ci.at("arcs")
+        raw = c.get("arcs", [])
+        if not isinstance(raw, list):
+            raise actx.fail("a list of arcs", raw)
+        rows = []
+        for k, a in enumerate(raw):
+            a = _object(actx.at(k), a)
+            rows.append([_number(actx.at(k).at("start"), a.get("start"), minimum=0.0),
+                         _number(actx.at(k).at("length"), a.get("length"), minimum=0.0)])
+        arcs.append(np.array(rows, dtype=np.float64).reshape(-1, 2))
+    goal = obj["goal"]
+    if not isinstance(goal, str):
+        raise ctx.at("goal").fail("a string", goal)
+    return PlanarRegionsFile(source, example, task, goal, beta, eq, gq, tuple(regions), tuple(arcs), obj)
+
+
+def load_planar_regions(path: str) -> PlanarRegionsFile:
+    """Read a ``regions2d`` file (``path`` or ``path/regions.json``)."""
+    from .io import read_json
+
+    if os.path.isdir(path):
+        path = os.path.join(path, "regions.json")
+    return planar_regions_from_dict(read_json(path), path)
+
+
+def is_planar_regions_file(path: str) -> bool:
+    """Whether ``path`` (or ``path/regions.json``) is an ``exgrasp.regions2d/1`` file."""
+    from .io import read_json
+
+    if os.path.isdir(path):
+        path = os.path.join(path, "regions.json")
+    if not os.path.isfile(path):
+        return False
+    try:
+        data = read_json(path)
+    except InputError:
+        return False
+    return isinstance(data, dict) and data.get("format") == PLANAR_REGIONS_FORMAT
+
+
+# --------------------------------------------------------------------------- pipeline
+
+
+def run_planar_regions(
+    example: str, object_spec: str, task_spec: str, goal: str, beta: float, samples: int, out: str,
+    epsilon: float | None = None, progress: Callable[[float], None] | None = None, plots: bool = True,
+) -> dict:
+    """``exgrasp regions`` for a planar example: regions.json plus the fig. 5 B/C plots.
+
+    Writes ``out/regions.json`` (``exgrasp.regions2d/1``) and, with ``plots``,
+    ``out/force_space.png`` and ``out/outline.png``. Returns a summary dict
+    (key ``_regions`` holds the :class:`PlanarRegions`).
+    """
+    import warnings
+
+    from .io import dumps, write_atomic
+    from .outline import is_outline_spec, load_outline
+    from .planar import is_planar_example, load_planar_grasp, planar_task
+
+    if not is_planar_example(example):
+        raise InputError(
+            f"--object {object_spec}: a planar object needs a planar example (an exgrasp.grasp2d/1 "
+            f"file or a planar builtin), got {example!r}"
+        )
+    if not is_outline_spec(object_spec):
+        raise InputError(
+            f"--object {object_spec}: a planar example needs a planar object (builtin:disk, "
+            "builtin:square, ..., a .svg file or an exgrasp.polygon/1 JSON file)"
+        )
+    g = load_planar_grasp(example)
+    task = planar_task(task_spec, g.dim)
+    outline = load_outline(object_spec)
+    fam = Family.build(g, task, goal, beta, closure_margin=epsilon)
+    total = samples * g.n_contacts
+    update = None
+    if progress is not None:
+        def update(done: int) -> None:
+            progress(done / total)
+    regions = compute_planar_regions(fam, outline, samples, progress=update)
+    doc = planar_regions_to_dict(regions, example_source=example, task_source=task_spec,
+                                 object_source=object_spec)
+    target = os.path.join(out, "regions.json")
+    write_atomic(target, dumps(doc))
+    files = {"regions": target}
+    if plots:
+        from .planar_plot import save_planar_plots
+
+        files.update(save_planar_plots(regions, out))
+    if regions.empty:
+        warnings.warn(f"the region of contact(s) {regions.empty} is empty on {object_spec}: no grasp "
+                      "of this family fits the object", stacklevel=1)
+    return {
+        "out": target,
+        "files": files,
+        "dim": g.dim,
+        "example_quality": doc["example_quality"],
+        "guaranteed_quality": doc["guaranteed_quality"],
+        "force_closure": doc["force_closure"],
+        "lengths": [c["length"] for c in doc["contacts"]],
+        "fractions": [c["fraction"] for c in doc["contacts"]],
+        "empty_regions": regions.empty,
+        "timings": doc["timings"],
+        "_regions": regions,
+    }
