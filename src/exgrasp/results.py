@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 from dataclasses import dataclass
 from typing import Any
@@ -13,16 +14,7 @@ from . import __version__
 from .draw import RegionPoints
 from .errors import InputError
 from .grasp import Grasp
-from .io import (
-    REGIONS_FORMAT,
-    _Ctx,
-    _number,
-    _object,
-    grasp_from_dict,
-    grasp_to_dict,
-    read_json,
-    task_from_dict,
-)
+from .io import REGIONS_FORMAT, grasp_to_dict, parse_regions, read_json
 from .regions import Regions
 from .task import Task
 
@@ -36,6 +28,70 @@ def file_sha256(path: str) -> str | None:
         for block in iter(lambda: fh.read(1 << 20), b""):
             h.update(block)
     return h.hexdigest()
+
+
+def _canonical_sha256(data: Any) -> str:
+    """SHA-256 of the canonical JSON text of ``data`` (sorted keys, no spaces)."""
+    text = json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def _versions() -> dict[str, str]:
+    import platform
+
+    import scipy
+
+    out = {"exgrasp": __version__, "python": platform.python_version(), "numpy": np.__version__,
+           "scipy": scipy.__version__}
+    try:
+        import trimesh
+
+        out["trimesh"] = trimesh.__version__
+    except ImportError:  # pragma: no cover - trimesh is a core dependency
+        pass
+    return out
+
+
+def provenance(regions: Regions, example_source: str, task_source: str,
+               object_source: str) -> dict[str, Any]:
+    """What is needed to reproduce a regions result.
+
+    Input names as given and their SHA-256 (``*_sha256``: of the file's bytes,
+    null for built-ins), SHA-256 of the inputs as read (``*_content_sha256``:
+    of the canonical JSON of the grasp and task, of the mesh's vertex and face
+    arrays; these identify built-ins too), package versions, every parameter
+    of the run (goal, beta, closure margin, method, samples, seed, candidate
+    placement) and the tolerances in force (:data:`exgrasp.tol.TOL`).
+    """
+    from dataclasses import asdict
+
+    from .tol import TOL
+
+    fam = regions.family
+    obj = regions.object
+    mesh = hashlib.sha256()
+    mesh.update(np.ascontiguousarray(obj.vertices - obj.center_of_mass, dtype="<f8").tobytes())
+    mesh.update(np.ascontiguousarray(obj.faces, dtype="<i8").tobytes())
+    params: dict[str, Any] = {"goal": fam.goal, "beta": fam.beta, "method": regions.method}
+    if fam.goal == "closure":
+        positive = fam.epsilon[fam.epsilon > 0]
+        params["epsilon"] = float(positive.max()) if len(positive) else 0.0
+    params.update({k: v for k, v in regions.params.items()})
+    return {
+        "exgrasp_version": __version__,
+        "example": example_source,
+        "example_sha256": file_sha256(example_source) if example_source else None,
+        "example_content_sha256": _canonical_sha256(grasp_to_dict(fam.example)),
+        "object": object_source,
+        "object_sha256": file_sha256(object_source),
+        "object_content_sha256": mesh.hexdigest(),
+        "task": task_source,
+        "task_sha256": file_sha256(task_source) if task_source else None,
+        "task_content_sha256": _canonical_sha256(fam.task.to_dict()),
+        "parameters": params,
+        "tolerances": asdict(TOL),
+        "versions": _versions(),
+    }
 
 
 def _finite(x: float) -> float | None:
@@ -59,7 +115,8 @@ def regions_to_dict(
         }
         if regions.method == "sample" or "patches" not in regions.extra:
             pos, nor = regions.points(n)
-            entry["samples"] = np.round(np.hstack([pos, nor]), 12).tolist()
+            # not rounded: the file holds exactly the contacts that were certified
+            entry["samples"] = np.hstack([pos, nor]).tolist()
             if regions.params.get("at") == "vertices":
                 entry["weights"] = regions.weights[regions.members[n]].tolist()
         if "patches" in regions.extra:
@@ -95,14 +152,7 @@ def regions_to_dict(
             "lp": regions.stats.lp,
             "lp_accepted": regions.stats.lp_accepted,
         },
-        "provenance": {
-            "exgrasp_version": __version__,
-            "example": example_source,
-            "example_sha256": file_sha256(example_source) if example_source else None,
-            "object_sha256": file_sha256(src),
-            "task": task_source,
-            "task_sha256": file_sha256(task_source) if task_source else None,
-        },
+        "provenance": provenance(regions, example_source, task_source, src),
         "contacts": contacts,
     }
     return out
@@ -124,57 +174,12 @@ class RegionsFile:
 
 
 def regions_from_dict(data: Any, source: str = "<regions>") -> RegionsFile:
-    """Validate and read back a ``regions.json`` document."""
-    ctx = _Ctx(source)
-    obj = _object(ctx, data)
-    fmt = obj.get("format")
-    if fmt != REGIONS_FORMAT:
-        raise ctx.at("format").fail(f'"{REGIONS_FORMAT}"', fmt)
-    for key in ("example", "task", "goal", "beta", "contacts"):
-        if key not in obj:
-            raise ctx.at(key).fail("a value (required field is missing)", None)
-    example = grasp_from_dict(obj["example"], f"{source}: example")
-    task = task_from_dict(obj["task"], f"{source}: task")
-    beta = _number(ctx.at("beta"), obj["beta"], minimum=0.0, exclusive=True)
-    gq = obj.get("guaranteed_quality")
-    gq = 0.0 if gq is None else _number(ctx.at("guaranteed_quality"), gq, minimum=0.0)
-    eq = obj.get("example_quality")
-    eq = float("inf") if eq is None else _number(ctx.at("example_quality"), eq, minimum=0.0)
-    contacts = obj["contacts"]
-    cctx = ctx.at("contacts")
-    if not isinstance(contacts, list) or len(contacts) != example.n_contacts:
-        raise cctx.fail(f"a list of {example.n_contacts} regions (one per example contact)",
-                        contacts if not isinstance(contacts, list) else f"{len(contacts)} items")
-    regions = []
-    for i, c in enumerate(contacts):
-        ci = cctx.at(i)
-        c = _object(ci, c)
-        samples = c.get("samples")
-        if samples is None and "patches" in c:
-            samples = c.get("points", [])
-        sctx = ci.at("samples")
-        if not isinstance(samples, list):
-            raise sctx.fail("a list of [x, y, z, nx, ny, nz] rows", samples)
-        try:
-            arr = np.array(samples, dtype=np.float64).reshape(-1, 6)
-        except (ValueError, TypeError):
-            raise sctx.fail("a list of [x, y, z, nx, ny, nz] rows", samples) from None
-        if not np.all(np.isfinite(arr)):
-            raise sctx.fail("finite numbers", "non-finite value")
-        norms = np.linalg.norm(arr[:, 3:], axis=1)
-        if np.any(norms == 0):
-            raise sctx.fail("nonzero normals", "a zero normal")
-        weights = c.get("weights")
-        w = None
-        if weights is not None:
-            w = np.array(weights, dtype=np.float64)
-            if w.shape != (len(arr),) or not np.all(np.isfinite(w)) or np.any(w < 0):
-                raise ci.at("weights").fail("one finite weight >= 0 per sample", weights)
-        regions.append(RegionPoints(arr[:, :3], arr[:, 3:] / norms[:, None], w))
-    goal = obj["goal"]
-    if not isinstance(goal, str):
-        raise ctx.at("goal").fail("a string", goal)
-    return RegionsFile(source, example, task, goal, beta, eq, gq, tuple(regions), obj)
+    """Validate (schema ``regions``, see :func:`exgrasp.io.parse_regions`) and read back a
+    ``regions.json`` document."""
+    parsed = parse_regions(data, source)
+    regions = tuple(RegionPoints(p, n, w) for p, n, w in parsed["regions"])
+    return RegionsFile(source, parsed["example"], parsed["task"], parsed["goal"], parsed["beta"],
+                       parsed["example_quality"], parsed["guaranteed_quality"], regions, data)
 
 
 def load_regions(path: str) -> RegionsFile:
