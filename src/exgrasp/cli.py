@@ -263,6 +263,70 @@ def demo(out: str, count: int) -> None:
 
 # ------------------------------------------------------------------ pictures and viewer (issue 4)
 
+
+@cli.command()
+@click.argument("regions_file", metavar="REGIONS")
+@click.option("--out", default=None, help="PNG to write [default: regions.png beside REGIONS].")
+@click.option("--views", default="front,back", show_default=True,
+              help="Comma-separated: front, back, side, other-side, top, bottom, +x, -x, +y, -y, "
+                   "+z, -z, or AZ:EL in degrees (camera azimuth from +x about z, elevation).")
+@click.option("--size", default="512x512", show_default=True, help="Pixels of each view, WxH.")
+@click.option("--supersample", type=int, default=3, show_default=True,
+              help="Sub-samples per pixel along each axis (anti-aliasing; 1 is off).")
+@click.option("--object", "object_spec", default=None,
+              help="Mesh path or builtin:NAME instead of the file's object.source.")
+@click.option("--glb", "glb_out", default=None,
+              help="Also write the regions as glTF binary to this path.")
+def render(regions_file: str, out: str | None, views: str, size: str, supersample: int,
+           object_spec: str | None, glb_out: str | None) -> None:
+    """Draw regions.json as a PNG: shaded object, regions in colour, example contacts, legend.
+
+    REGIONS is a regions.json file or the directory holding one. Headless: a
+    software z-buffer, no display or GPU needed. Prints the path written.
+    """
+    from .render import parse_size, parse_views, region_scene, render_regions, save_png
+
+    vs = parse_views(views)
+    sz = parse_size(size)
+    src = os.path.join(regions_file, "regions.json") if os.path.isdir(regions_file) else regions_file
+    if out is None:
+        out = os.path.join(os.path.dirname(os.path.abspath(src)), "regions.png")
+    _info(f"rendering {src} ({', '.join(v.name for v in vs)}, {sz[0]}x{sz[1]} per view)")
+    scene = region_scene(src, object_spec=object_spec)
+    save_png(render_regions(scene, views=vs, size=sz, supersample=supersample), out)
+    click.echo(out)
+    if glb_out:
+        from .export import export_glb
+
+        click.echo(export_glb(scene, glb_out))
+
+
+@cli.command()
+@click.argument("regions_file", metavar="REGIONS")
+@click.option("--out", default=None, help="HTML file to write [default: regions.html beside REGIONS].")
+@click.option("--object", "object_spec", default=None,
+              help="Mesh path or builtin:NAME instead of the file's object.source.")
+@click.option("--open", "open_it", is_flag=True, help="Open the page in the default web browser.")
+def view(regions_file: str, out: str | None, object_spec: str | None, open_it: bool) -> None:
+    """Write a self-contained interactive 3-D viewer (one HTML file, works offline).
+
+    Orbit by dragging, zoom with the wheel, toggle each contact's region, hover
+    for the contact index and region area. Prints the path written.
+    """
+    from .viewer import write_viewer
+
+    src = os.path.join(regions_file, "regions.json") if os.path.isdir(regions_file) else regions_file
+    if out is None:
+        out = os.path.join(os.path.dirname(os.path.abspath(src)), "regions.html")
+    path = write_viewer(src, out, object_spec=object_spec)
+    click.echo(path)
+    if open_it:
+        import pathlib
+        import webbrowser
+
+        if not webbrowser.open(pathlib.Path(path).resolve().as_uri()):
+            warnings.warn(f"could not open a web browser; open {path} by hand", stacklevel=1)
+
 # ------------------------------------------------------------------ planar grasps and figures (issue 4)
 
 

@@ -14,12 +14,15 @@ def run_regions(
     example: str, object_spec: str, task_spec: str, goal: str, beta: float, method: str,
     samples: int, seed: int, out: str, at: str = "area", epsilon: float | None = None,
     progress: Callable[[float], None] | None = None, extra_options: dict | None = None,
+    render: bool = True,
 ) -> dict:
     """Load the inputs, compute regions and write ``out/regions.json`` atomically.
 
     Parameters are those of ``exgrasp regions``; ``progress`` is called with the
-    fraction of candidate decisions done. Returns a summary dict (the key
-    ``_regions`` holds the :class:`~exgrasp.regions.Regions` object).
+    fraction of candidate decisions done. With ``render`` (the default) the
+    picture ``out/regions.png`` and ``out/regions.glb`` are written too; a
+    failure there only warns, ``regions.json`` is kept. Returns a summary dict
+    (the key ``_regions`` holds the :class:`~exgrasp.regions.Regions` object).
     """
     from .family import Family
     from .io import dumps, load_grasp, load_task, write_atomic
@@ -41,6 +44,7 @@ def run_regions(
     doc = regions_to_dict(regions, example_source=example, task_source=task_spec,
                           object_source=object_spec)
     write_atomic(os.path.join(out, "regions.json"), dumps(doc))
+    pictures = _write_pictures(doc, regions.object, out) if render else []
     if regions.empty:
         warnings.warn(
             f"the region of contact(s) {regions.empty} is empty on {object_spec}: no grasp of "
@@ -55,5 +59,26 @@ def run_regions(
         "fractions": [c["fraction"] for c in doc["contacts"]],
         "empty_regions": regions.empty,
         "timings": doc["timings"],
+        "pictures": pictures,
         "_regions": regions,
     }
+
+
+def _write_pictures(doc: dict, mesh: object, out: str) -> list[str]:
+    """``regions.png`` and ``regions.glb`` beside ``regions.json``; warn and go on if that fails."""
+    from .errors import ExgraspWarning
+
+    written: list[str] = []
+    try:
+        from .export import export_glb
+        from .render import region_scene, render_regions, save_png
+
+        scene = region_scene(doc, mesh=mesh)
+        png = os.path.join(out, "regions.png")
+        save_png(render_regions(scene), png)
+        written.append(png)
+        written.append(export_glb(scene, os.path.join(out, "regions.glb")))
+    except Exception as exc:  # a picture must never cost the result
+        warnings.warn(f"regions.json written, but drawing its pictures failed: "
+                      f"{type(exc).__name__}: {exc}", ExgraspWarning, stacklevel=2)
+    return written
