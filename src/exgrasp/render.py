@@ -42,9 +42,9 @@ OKABE_ITO: tuple[str, ...] = ("#E69F00", "#56B4E9", "#009E73", "#F0E442", "#0072
 TOL_MUTED: tuple[str, ...] = ("#CC6677", "#332288", "#DDCC77", "#117733", "#88CCEE", "#882255",
                               "#44AA99", "#999933", "#AA4499")
 #: Past 9: colours from Paul Tol's 'vibrant' and 'light' schemes chosen to stay apart from
-#: the muted ones (orange, pear, blue, magenta, pink, mint, pale yellow, grey-blue).
-TOL_EXTRA: tuple[str, ...] = ("#EE7733", "#BBCC33", "#0077BB", "#EE3377", "#FFAABB", "#44BB99",
-                              "#EEDD88", "#77AADD")
+#: the muted ones (orange, pear, blue, magenta, pink, brown, red, grey-blue).
+TOL_EXTRA: tuple[str, ...] = ("#EE7733", "#BBCC33", "#0077BB", "#EE3377", "#FFAABB", "#663300",
+                              "#CC3311", "#77AADD")
 
 OBJECT_COLOR = (0.80, 0.80, 0.80)
 BACKGROUND = (1.0, 1.0, 1.0)
@@ -459,12 +459,12 @@ def rasterize(screen: NDArray[np.float64], depth: NDArray[np.float64], width: in
     # One pixel triangles are the bulk of a fine mesh: do those in one vectorised
     # pass (nearest first), the rest one bounding box at a time.
     single = todo[(hi_x[todo] == lo_x[todo]) & (hi_y[todo] == lo_y[todo])]
-    if len(single):
-        px = lo_x[single] + 0.5
-        py = lo_y[single] + 0.5
-        lam = coef[single, :, 0] * px[:, None] + coef[single, :, 1] * py[:, None] + coef[single, :, 2]
-        inside = (lam >= tol).all(1)
-        t1 = single[inside]
+    px = lo_x[single] + 0.5
+    py = lo_y[single] + 0.5
+    lam = coef[single, :, 0] * px[:, None] + coef[single, :, 1] * py[:, None] + coef[single, :, 2]
+    inside = (lam >= tol).all(1)
+    t1 = single[inside]
+    if len(t1):
         zz = zc[t1, 0] * px[inside] + zc[t1, 1] * py[inside] + zc[t1, 2]
         pix = lo_y[t1] * width + lo_x[t1]
         order = np.lexsort((zz, pix))                      # by pixel, nearest first
