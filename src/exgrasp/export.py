@@ -26,7 +26,7 @@ from .render import (
 
 #: Disc radius over ``sqrt(area per sample)`` in the glTF file (smaller than the
 #: picture's splats: discs overlap instead of being clipped to the nearest sample).
-DISC_SCALE = 0.75
+DISC_SCALE = 1.1
 
 
 def srgb_to_linear(color: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -63,7 +63,7 @@ def viewer_data(scene: RegionScene) -> dict[str, Any]:
         }
         if sp is not None and sp.membership[:, n].any():
             idx = np.flatnonzero(sp.membership[:, n])
-            radii = sp.radii[idx] * 0.8
+            radii = sp.radii[idx]
             if len(idx) > MAX_DISCS:
                 keep = np.linspace(0, len(idx) - 1, MAX_DISCS).round().astype(np.int64)
                 radii = radii[keep] * np.sqrt(len(idx) / MAX_DISCS)
