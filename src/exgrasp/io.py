@@ -375,12 +375,24 @@ def grasp_to_dict(grasp: Grasp) -> dict:
 
 
 def load_grasp(spec: str) -> Grasp:
-    """A grasp from a JSON file path or ``builtin:NAME``."""
+    """A grasp from a JSON file path or ``builtin:NAME``.
+
+    Planar grasps (``exgrasp.grasp2d/1`` files and the planar built-ins of
+    :mod:`exgrasp.planar`) come back as :class:`~exgrasp.planar.PlanarGrasp`.
+    """
+    from .planar import PLANAR_EXAMPLES, PLANAR_GRASP_FORMAT, planar_example, planar_grasp_from_dict
+
     if spec.startswith("builtin:"):
         from .examples import builtin_example
 
-        return builtin_example(spec[len("builtin:"):])
-    return grasp_from_dict(read_json(spec), spec)
+        name = spec[len("builtin:"):]
+        if name in PLANAR_EXAMPLES:
+            return planar_example(name)  # type: ignore[return-value]
+        return builtin_example(name)
+    data = read_json(spec)
+    if isinstance(data, dict) and data.get("format") == PLANAR_GRASP_FORMAT:
+        return planar_grasp_from_dict(data, spec)  # type: ignore[return-value]
+    return grasp_from_dict(data, spec)
 
 
 # --------------------------------------------------------------------------- tasks

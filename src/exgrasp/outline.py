@@ -8,7 +8,7 @@ vertex 0. Regions on an outline are sets of arcs.
 
 Sources (:func:`load_outline`):
 
-* ``builtin:disk`` (radius 0.05 m, a 720-sided regular polygon),
+* ``builtin:disk`` (radius 0.05 m, a 3600-sided regular polygon),
   ``builtin:square`` (0.1 m side), ``builtin:rectangle``, ``builtin:triangle``;
   ``builtin:disk-N`` is a disk with N sides;
 * a JSON file ``{"format": "exgrasp.polygon/1", "vertices": [[x, y], ...]}``
@@ -43,7 +43,7 @@ MAX_OUTLINE_BYTES = 16 * 2**20
 CURVE_SEGMENTS = 16
 
 BUILTIN_OUTLINES: dict[str, str] = {
-    "disk": "disk of radius 0.05 m (regular 720-gon); disk-N for N sides",
+    "disk": "disk of radius 0.05 m (regular 3600-gon, 0.1 degree edges); disk-N for N sides",
     "square": "square of side 0.1 m centred on the origin",
     "rectangle": "rectangle 0.16 x 0.08 m centred on the origin",
     "triangle": "equilateral triangle, circumradius 0.06 m, one vertex up",
@@ -139,8 +139,8 @@ def clean_vertices(vertices: ArrayLike, source: str = "polygon") -> NDArray[np.f
     a = signed_area(v)
     if abs(a) <= 1e-12 * max(scale, 1e-300) ** 2:
         raise InputError(f"{source}: vertices: the polygon has zero area")
-    if a < 0:
-        v = v[::-1].copy()
+    if a < 0:  # clockwise: reverse, keeping the first vertex first
+        v = np.roll(v[::-1], 1, axis=0)
     bad = self_intersection(v)
     if bad is not None:
         raise InputError(
@@ -306,7 +306,7 @@ def regular_polygon(sides: int, radius: float, start_deg: float = 0.0) -> NDArra
     return radius * np.stack([np.cos(a), np.sin(a)], axis=1)
 
 
-def disk_outline(radius: float = 0.05, sides: int = 720) -> Outline:
+def disk_outline(radius: float = 0.05, sides: int = 3600) -> Outline:
     """A disk as a regular ``sides``-gon of circumradius ``radius``.
 
     The vertices sit at angles ``(k + 1/2) 360 / sides`` degrees, so the edge

@@ -258,7 +258,7 @@ def draw_force_space(
         if not len(pos):
             continue
         f = fam.example.candidate_wrenches(n, pos, nor)[..., :2].reshape(-1, 2)
-        ax.scatter(f[:, 0], f[:, 1], s=3, color=c, lw=0, zorder=3)
+        ax.scatter(f[:, 0], f[:, 1], s=7, color=c, lw=0, zorder=3)
     for m in range(len(w)):
         n = owner[m]
         c = col[n] if highlight is None or n == highlight else GREY
@@ -300,6 +300,7 @@ def _levels(arcs: Sequence[NDArray[np.float64]], perimeter: float) -> list[int]:
 def draw_outline(
     ax: Any, regions: Any, colors: ArrayLike | None = None, highlight: int | None = None,
     grasp: Any = None, grasp_forces: ArrayLike | None = None, example: bool = True,
+    show_regions: bool = True,
 ) -> None:
     """Regions on the outline (fig. 5 C): each region's arcs drawn just outside the boundary.
 
@@ -310,6 +311,10 @@ def draw_outline(
     grasp_forces : array_like, shape (N,), optional
         Relative contact force magnitudes of ``grasp`` (for example an
         equilibrium), scaling its arrows.
+    example : bool
+        Draw the example's contacts (dots) and forces (arrows).
+    show_regions : bool
+        Draw the regions' arcs.
     """
     out = regions.outline
     fam = regions.family
@@ -321,11 +326,9 @@ def draw_outline(
     ax.plot(v[:, 0], v[:, 1], color="#333333", lw=1.0, zorder=2)
     levels = _levels(regions.arcs, out.perimeter)
     base = 0.025 * size
-    for n in range(n_c):
+    for n in range(n_c if show_regions else 0):
         c = col[n] if highlight is None or n == highlight else GREY
-        for pts in regions.arc_points(n):
-            s = out.arclength_of(pts)
-            _, nor = out.point_at(s)
+        for pts, nor in regions.arc_points(n):
             off = pts + (base * (1 + 1.1 * levels[n])) * nor
             ax.plot(off[:, 0], off[:, 1], color=c, lw=4.5, solid_capstyle="butt", zorder=3)
     arrow = 0.18 * size

@@ -124,20 +124,42 @@ class PlanarRegions:
         m = self.members[n]
         return self.positions[m], self.normals[m]
 
-    def arc_points(self, n: int, step: float | None = None) -> list[NDArray[np.float64]]:
-        """Each arc of region ``n`` as a polyline (k, 2) along the outline, vertices included."""
+    def arc_points(
+        self, n: int, step: float | None = None
+    ) -> list[tuple[NDArray[np.float64], NDArray[np.float64]]]:
+        """Each arc of region ``n`` as a polyline along the outline, with offset directions.
+
+        Returns
+        -------
+        list of (points, directions)
+            ``points`` (k, 2) on the boundary, the polygon's vertices inside the
+            arc included; ``directions`` (k, 2) the outward edge normal there,
+            or at a vertex the miter vector (``(n_a + n_b) / (1 + n_a . n_b)``,
+            length capped at 3), so that ``points + r * directions`` is the
+            boundary offset outward by ``r``.
+        """
         out = []
-        step = step or self.outline.perimeter / 2000.0
-        cum = np.concatenate([[0.0], np.cumsum(self.outline.edge_lengths)])
-        per = self.outline.perimeter
+        line = self.outline
+        step = step or line.perimeter / 2000.0
+        cum = np.concatenate([[0.0], np.cumsum(line.edge_lengths)])
+        per = line.perimeter
+        normals = line.edge_normals
         for start, length in self.arcs[n]:
             ts = np.linspace(start, start + length, max(2, int(math.ceil(length / step)) + 1))
-            # include the polygon's vertices inside the arc so corners are drawn sharp
-            k = np.arange(-1, 2)[:, None] * per + cum[None, :]
-            inside = k[(k > start) & (k < start + length)]
-            ts = np.unique(np.concatenate([ts, inside]))
-            pos, _ = self.outline.point_at(ts)
-            out.append(pos)
+            k = np.arange(-1, 3)[:, None] * per + cum[None, :-1]
+            corners = k[(k > start) & (k < start + length)]
+            ts = np.unique(np.concatenate([ts, corners]))
+            pos, nor = line.point_at(ts)
+            at_corner = np.isin(ts, corners)
+            if np.any(at_corner):
+                e = line.edge_at(ts[at_corner])
+                a, b = normals[(e - 1) % line.n_vertices], normals[e]
+                m = (a + b) / np.maximum(1.0 + np.sum(a * b, axis=1), 1e-12)[:, None]
+                length_m = np.linalg.norm(m, axis=1)
+                m *= (np.minimum(length_m, 3.0) / np.maximum(length_m, 1e-300))[:, None]
+                nor = nor.copy()
+                nor[at_corner] = m
+            out.append((pos, nor))
         return out
 
 
@@ -214,9 +236,10 @@ def compute_planar_regions(
         first = np.array([s[a] for a, _ in rs])
         last = np.array([s[(a + k - 1) % len(s)] + (placed.perimeter if a + k - 1 >= len(s) else 0.0)
                          for a, k in rs])
-        if refine:
-            begin = _refine(family, n, placed, first, first - spacing, tol)
-            end = _refine(family, n, placed, last, last + spacing, tol)
+        if refine:  # both ends of every arc in one bisection
+            both = _refine(family, n, placed, np.concatenate([first, last]),
+                           np.concatenate([first - spacing, last + spacing]), tol)
+            begin, end = both[: len(first)], both[len(first):]
         else:
             begin, end = first - spacing / 2, last + spacing / 2
         arcs.append(np.stack([np.mod(begin, placed.perimeter), end - begin], axis=1))
