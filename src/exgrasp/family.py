@@ -259,4 +259,9 @@ class Family:
         if not groups:
             return np.full(len(wrenches), np.inf)
         p = np.matmul(wrenches, self.hull.normals[union].T) - self._acceptance[union]
-        return np.min([_lp_margins(p[:, :, cols]) for cols in groups], axis=0)
+        step = 32  # small block-diagonal LPs: HiGHS slows down on very large ones
+        return np.min([
+            np.concatenate([_lp_margins(p[i : i + step][:, :, cols])
+                            for i in range(0, len(p), step)])
+            for cols in groups
+        ], axis=0)

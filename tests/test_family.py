@@ -1,0 +1,286 @@
+"""The family construction and its guarantee (Proposition 2, Lemma 1, eqs. 14-18, 27-28)."""
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from exgrasp.contact import ContactModel
+from exgrasp.draw import RegionPoints, draw_grasps
+from exgrasp.errors import DegenerateExampleError, InputError
+from exgrasp.examples import builtin_example
+from exgrasp.family import Family
+from exgrasp.grasp import Grasp
+from exgrasp.hull import Hull
+from exgrasp.objects import builtin_object, sample_surface
+from exgrasp.quality import quality_lp
+from exgrasp.regions import compute_regions
+from exgrasp.task import ball_task, gravity_task, polytope_task, rotation_task
+
+from .helpers import independent_quality, random_example, random_model, task_named
+
+RTOL = 1e-6  # the guarantee's relative tolerance in these tests (issue: 1e-6)
+
+
+def _candidates(obj_name, example, count, seed):
+    """Surface samples plus the example's own contacts (so no region is empty)."""
+    obj = builtin_object(obj_name)
+    pos, nor, _ = sample_surface(obj, count, seed=seed)
+    return np.vstack([pos, example.positions]), np.vstack([nor, example.normals])
+
+
+def _regions(family, pos, nor):
+    out = []
+    for n in range(family.n_contacts):
+        m = family.contains(n, pos, nor)
+        out.append(RegionPoints(pos[m], nor[m]))
+    return out
+
+
+GUARANTEE_CASES = [
+    # (seed, object, N, task)
+    (s, ["sphere", "box", "cylinder", "mug", "octahedron"][s % 5], 4 + (s * 5) % 9,
+     ["ball", "gravity", "rotation", "polytope"][s % 4])
+    for s in range(24)
+]
+
+
+@pytest.mark.parametrize("seed,obj,n,task_name", GUARANTEE_CASES)
+def test_guarantee_every_drawn_grasp_meets_beta_q(seed, obj, n, task_name):
+    """Proposition 2 / eq. 17, checked by the LP form of Definition 5."""
+    rng = np.random.default_rng(seed)
+    mu_choice = [0.0, 0.3, 0.5, 1.0][seed % 4]
+    kind = "soft" if seed % 6 == 5 else ("frictionless" if mu_choice == 0.0 else "hard")
+    if kind == "frictionless":  # 7 frictionless contacts at least for force-closure
+        n, obj = max(n, 9), {"sphere": "box", "cylinder": "octahedron"}.get(obj, obj)
+    model = ContactModel(kind, mu_choice, [4, 6, 8][seed % 3], torsion=0.005)
+    # force-closure examples: their contacts are strictly inside their regions
+    # (d_h > 0); non-force-closure ones are covered by the partial-closure tests
+    example = random_example(rng, obj, n, model, force_closure=True)
+    task = task_named(task_name, rng)
+    beta = float(rng.uniform(0.05, 1.0))
+    goal = "quality" if seed % 3 else "any-task"
+    fam = Family.build(example, task, goal, beta)
+    pos, nor = _candidates(obj, example, 3000, seed)
+    regions = _regions(fam, pos, nor)
+    assert all(len(r.positions) for r in regions), "example contacts must be in their regions"
+    bound = fam.guaranteed_quality
+    assert_allclose(bound, beta * fam.example_quality, rtol=1e-9)
+    for g in draw_grasps(example, regions, 25, seed=seed):
+        q = independent_quality(g, task)
+        assert q >= bound * (1 - RTOL), (q, bound)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_closure_family_contains_only_force_closure_grasps(seed):
+    rng = np.random.default_rng(100 + seed)
+    obj = ["sphere", "box", "cylinder"][seed % 3]
+    example = random_example(rng, obj, 6, ContactModel("hard", 0.5, 6))
+    if not Hull.of(example.extremes()[0]).force_closure:
+        example = builtin_example("octahedron-8-hard")
+        obj = "octahedron"
+    fam = Family.build(example, ball_task(), "closure")
+    assert np.all(fam.epsilon > 0)
+    pos, nor = _candidates(obj, example, 3000, seed)
+    regions = _regions(fam, pos, nor)
+    for g in draw_grasps(example, regions, 30, seed=seed):
+        w, _, _ = g.extremes()
+        assert Hull.of(w).force_closure
+        # force-closure by an LP too: every signed unit direction has a finite gauge
+        dirs = np.vstack([np.eye(6), -np.eye(6)])
+        assert quality_lp(w, dirs) > 0
+
+
+def test_partial_closure_family_supports_the_object():
+    """Fig. 14: 12 frictionless contacts, not force-closure; the gravity task (Lemma 1)."""
+    example = builtin_example("octahedron-12-frictionless")
+    task = gravity_task()
+    fam = Family.build(example, task, "quality", 0.8)
+    assert not fam.hull.force_closure and len(fam.hull.zero_facets) > 0
+    assert np.all(fam.epsilon[fam.hull.zero_facets] == 0)  # eq. 23
+    regions = compute_regions(fam, builtin_object("octahedron"), samples=20000, seed=0)
+    assert not regions.empty
+    pts = [RegionPoints(*regions.points(n)) for n in range(fam.n_contacts)]
+    for g in draw_grasps(example, pts, 40, seed=3):
+        w, _, _ = g.extremes()
+        q = quality_lp(w, task.points)
+        assert q >= fam.guaranteed_quality * (1 - RTOL) and q > 0
+        assert not Hull.of(w).force_closure
+
+
+def test_partial_closure_refuses_a_task_it_cannot_do():
+    example = builtin_example("octahedron-12-frictionless")
+    with pytest.raises(DegenerateExampleError, match="cannot perform the task"):
+        Family.build(example, ball_task(), "quality", 0.8)
+    down = polytope_task([[0, 0, -1, 0, 0, 0]])
+    with pytest.raises(DegenerateExampleError, match="eq. 28"):
+        Family.build(example, down, "quality", 0.8)
+
+
+def test_epsilon_formulas():
+    example = builtin_example("octahedron-8-hard")
+    task = gravity_task()
+    q = Family.build(example, task, "quality", 0.7)
+    sigma = task.support(q.hull.normals)
+    assert_allclose(q.epsilon, 0.7 * q.example_quality * np.maximum(sigma, 0), rtol=1e-12,
+                    atol=1e-15)  # eq. 16
+    a = Family.build(example, task, "any-task", 0.7)
+    assert_allclose(a.epsilon, 0.7 * a.hull.offsets, rtol=1e-15)  # eq. 18
+    assert np.all(q.epsilon <= a.epsilon + 1e-15)  # eq. 16 <= eq. 18
+    c = Family.build(example, task, "closure")
+    assert np.all(c.epsilon > 0) and np.all(c.epsilon <= c.hull.offsets)  # eq. 14
+
+
+@pytest.mark.parametrize("name,obj", [("octahedron-8-hard", "octahedron"),
+                                      ("mug-5-hard", "mug"), ("basket-8-hard", "basket"),
+                                      ("octahedron-8-frictionless", "octahedron")])
+@pytest.mark.parametrize("goal", ["quality", "any-task"])
+def test_example_contacts_lie_in_their_own_regions(name, obj, goal):
+    example = builtin_example(name)
+    task = gravity_task()
+    for beta in (0.3, 0.8, 0.999):
+        fam = Family.build(example, task, goal, beta)
+        for n in range(example.n_contacts):
+            assert fam.contains(n, example.positions[n : n + 1], example.normals[n : n + 1])[0]
+    # beta = 1 puts the example contacts exactly on their regions' boundaries
+    fam = Family.build(example, task, "any-task", 1.0)
+    y = fam.candidate_wrenches(0, example.positions[:1], example.normals[:1])
+    union, groups = fam.constraints(0)
+    gap = y @ fam.hull.normals[union].T - fam.epsilon[union]
+    assert_allclose(max(gap[0][:, c].min(axis=1).max() for c in groups), 0.0, atol=1e-12)
+
+
+def test_regions_grow_as_beta_falls():
+    example = builtin_example("octahedron-8-hard")
+    obj = builtin_object("octahedron")
+    pos, nor, _ = sample_surface(obj, 6000, seed=2)
+    previous = None
+    for beta in (0.9, 0.6, 0.4, 0.2):
+        fam = Family.build(example, ball_task(), "quality", beta)
+        members = np.array([fam.contains(n, pos, nor) for n in range(8)])
+        if previous is not None:
+            assert np.all(members[previous])  # nested: W(beta) within W(beta') for beta' < beta
+            assert members.sum() > previous.sum()
+        previous = members
+
+
+def _lp_margin(a):
+    """max_alpha min_h (alpha A)_h by a fresh HiGHS LP (independent of membership.py)."""
+    from scipy.optimize import linprog
+
+    big_l, r = a.shape
+    c = np.zeros(big_l + 1)
+    c[-1] = -1.0
+    a_ub = np.hstack([-a.T, np.ones((r, 1))])
+    res = linprog(c, A_ub=a_ub, b_ub=np.zeros(r), A_eq=[[1.0] * big_l + [0.0]], b_eq=[1.0],
+                  bounds=[(0, None)] * big_l + [(None, None)], method="highs")
+    assert res.status == 0
+    return -res.fun
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_fast_decisions_equal_the_lp(seed):
+    """Brute force: an LP per candidate and extreme (eqs. 30-34) agrees with the fast path."""
+    rng = np.random.default_rng(seed)
+    example = random_example(rng, "sphere", 6, ContactModel("hard", 0.5, 6), force_closure=True)
+    fam = Family.build(example, gravity_task(), "quality", 0.5)
+    pos, nor, _ = sample_surface(builtin_object("sphere"), 4000, seed=seed)
+    for n in range(2):
+        y = fam.candidate_wrenches(n, pos, nor)
+        fast = fam.contains_wrenches(n, y)
+        pick = np.concatenate([np.flatnonzero(fast)[:40], rng.choice(len(pos), 40, replace=False)])
+        union, groups = fam.constraints(n)
+        p = y[pick] @ fam.hull.normals[union].T - fam.acceptance[union]
+        margin = np.array([min(_lp_margin(p[i][:, cols]) for cols in groups)
+                           for i in range(len(pick))])
+        clear = np.abs(margin) > 1e-9 * fam.hull.scale
+        assert clear.sum() > 60
+        assert np.array_equal(fast[pick][clear], margin[clear] >= 0)
+        assert np.all(margin[fast[pick]] >= -1e-12)  # every accept is certified
+
+
+def _rot(seed):
+    q, _ = np.linalg.qr(np.random.default_rng(seed).normal(size=(3, 3)))
+    return q * np.sign(np.linalg.det(q))
+
+
+def test_translation_invariance():
+    example = builtin_example("mug-5-hard")
+    obj = builtin_object("mug")
+    off = np.array([0.3, -1.2, 2.0])
+    pos, nor, _ = sample_surface(obj, 4000, seed=5)
+    fam = Family.build(example, gravity_task(), "quality", 0.8)
+    fam2 = Family.build(example.translated(off), gravity_task(), "quality", 0.8)
+    assert_allclose(fam2.example_quality, fam.example_quality, rtol=1e-9)
+    for n in range(example.n_contacts):
+        a = fam.contains(n, pos, nor)
+        b = fam2.contains(n, pos + off, nor)
+        differ = np.flatnonzero(a != b)
+        if len(differ):  # only candidates on the boundary may flip under rounding
+            y = fam.candidate_wrenches(n, pos[differ], nor[differ])
+            assert np.all(np.abs(fam.margin(n, y)) < 1e-9)
+
+
+def test_uniform_scaling_with_torque_scale_leaves_everything_unchanged():
+    example = builtin_example("octahedron-8-hard")
+    obj = builtin_object("octahedron")
+    pos, nor, _ = sample_surface(obj, 4000, seed=6)
+    k = 1000.0
+    big = Grasp(example.positions * k, example.normals, example.models,
+                example.center_of_mass * k, example.torque_scale * k)
+    fam = Family.build(example, ball_task(), "quality", 0.5)
+    fam2 = Family.build(big, ball_task(), "quality", 0.5)
+    assert_allclose(fam2.example_quality, fam.example_quality, rtol=1e-9)
+    for n in range(8):
+        a = fam.contains(n, pos, nor)
+        b = fam2.contains(n, pos * k, nor)
+        assert np.sum(a != b) <= 1 and a.sum() > 0
+
+
+def test_rotation_invariance_frictionless_exact():
+    example = builtin_example("octahedron-8-frictionless")
+    r = _rot(7)
+    rotated = Grasp(example.positions @ r.T, example.normals @ r.T, example.models)
+    for task in (ball_task(), gravity_task()):
+        t2 = task if task.kind == "ball" else polytope_task(
+            np.hstack([task.points[:, :3] @ r.T, task.points[:, 3:] @ r.T]))
+        q1 = Family.build(example, task, "any-task", 0.5).example_quality
+        q2 = Family.build(rotated, t2, "any-task", 0.5).example_quality
+        assert_allclose(q2, q1, rtol=1e-9)
+
+
+def test_rotation_invariance_with_friction_basis_rotated_along():
+    """With friction the pyramid's orientation follows the fixed tangent rule, so we
+    rotate the example's wrench extremes themselves (force and torque blocks by R):
+    wrench space is rotated by the orthogonal block-diag(R, R), Q must not change."""
+    example = builtin_example("mug-5-hard")
+    r = _rot(8)
+    w, _, _ = example.extremes()
+    w_rot = np.hstack([w[:, :3] @ r.T, w[:, 3:] @ r.T])
+    task = gravity_task()
+    t_rot = polytope_task(np.hstack([task.points[:, :3] @ r.T, task.points[:, 3:] @ r.T]))
+    from exgrasp.quality import quality
+
+    assert_allclose(quality(w_rot, t_rot), quality(w, task), rtol=1e-9)
+    assert_allclose(quality(w_rot, ball_task()), quality(w, ball_task()), rtol=1e-9)
+
+
+def test_bad_goal_and_beta():
+    example = builtin_example("octahedron-8-hard")
+    with pytest.raises(InputError, match="goal"):
+        Family.build(example, ball_task(), "best", 0.5)
+    for beta in (0.0, -1.0, float("nan")):
+        with pytest.raises(InputError, match="beta"):
+            Family.build(example, ball_task(), "quality", beta)
+
+
+def test_random_model_helper_covers_all_types():
+    rng = np.random.default_rng(0)
+    kinds = {random_model(rng).type for _ in range(40)}
+    assert kinds == {"frictionless", "hard", "soft"}
+
+
+def test_rotation_task_family_beta_above_one():
+    """Fig. 11's 115%: beta > 1 is allowed when the example is strong where the task is not."""
+    example = builtin_example("mug-5-hard")
+    fam = Family.build(example, rotation_task(), "quality", 1.15)
+    assert_allclose(fam.guaranteed_quality, 1.15 * fam.example_quality, rtol=1e-12)
