@@ -95,11 +95,10 @@ def _line_in_box(n: NDArray[np.float64], d: float, box: float) -> NDArray[np.flo
 def _acceptable_wedge(
     normals: NDArray[np.float64], eps: NDArray[np.float64], box: float
 ) -> NDArray[np.float64]:
-    """Polygon (k, 2) of ``{w : n_h . w >= eps_h for all h} within the box``."""
-    from shapely.geometry import Polygon
-    from shapely.geometry import box as sbox
+    """Polygon (k, 2) of ``{w : n_h . w >= eps_h for all h}`` within the disk of radius ``box``."""
+    from shapely.geometry import Point, Polygon
 
-    region = sbox(-box, -box, box, box)
+    region = Point(0.0, 0.0).buffer(box, 128)
     for nh, e in zip(normals, eps, strict=True):
         t = np.array([-nh[1], nh[0]])
         p = nh * e
@@ -160,6 +159,7 @@ def draw_construction(
     col = colors_for(n_c) if colors is None else np.asarray(colors)
     hull = family.hull
     box = 1.45
+    note = ""
     _circle(ax, 1.0, color="#999999", lw=0.8, ls=":")
     orig = halfplane_polygon(hull.normals, hull.offsets)
     if stage in ("B", "C"):
@@ -169,7 +169,7 @@ def draw_construction(
             for nh, dh in zip(hull.normals, hull.offsets, strict=True):
                 seg = _line_in_box(nh, dh, box)
                 ax.plot(seg[:, 0], seg[:, 1], color="#777777", lw=0.6, ls="--", zorder=1)
-            _label(ax, (0.0, -0.12), "CH_orig", "#333333")
+            note = "grey: CH_orig\ndashed: half-space boundaries"
     if stage == "C":
         eps = np.asarray(family.epsilon)
         inner = halfplane_polygon(hull.normals, np.maximum(eps, 1e-9))
@@ -179,7 +179,7 @@ def draw_construction(
             if highlight is not None and n != highlight:
                 continue
             union, _ = family.constraints(n)
-            wedge = _acceptable_wedge(hull.normals[union], eps[union], box)
+            wedge = _acceptable_wedge(hull.normals[union], eps[union], 1.3)
             if len(wedge):
                 ax.fill(wedge[:, 0], wedge[:, 1], color=col[n], alpha=0.25, zorder=2, lw=0)
             for h in union:
@@ -191,8 +191,7 @@ def draw_construction(
             ok = np.all(u @ hull.normals[union].T >= eps[union] - 1e-12, axis=1)
             for run in _mask_runs(ok):
                 ax.plot(u[run, 0], u[run, 1], color=col[n], lw=4, solid_capstyle="butt", zorder=4)
-        if highlight is None:
-            _label(ax, (0.0, 0.0), "CH_eps", "#111111")
+        note = "light: CH_orig, dark: CH_eps\ncoloured: exterior half-spaces"
     for m in range(len(w)):
         n = owner[m]
         c = col[n] if (highlight is None or n == highlight or stage == "A") else GREY
@@ -202,6 +201,8 @@ def draw_construction(
         _label(ax, 1.16 * w[m] / max(np.linalg.norm(w[m]), 1e-12), str(n), size=7)
     ax.plot(0, 0, "+", color="black", ms=6, zorder=6)
     _square_axes(ax, box)
+    if note:
+        ax.set_xlabel(note, fontsize=7, color="#333333")
 
 
 def _mask_runs(mask: NDArray[np.bool_]) -> list[NDArray[np.int64]]:
