@@ -1,15 +1,47 @@
-"""Regions by sampling the surface and testing each sample (section 8.1, eqs. 30-35)."""
+"""Regions by sampling the surface and testing each sample (section 8.1, eqs. 30-35).
+
+Every candidate contact is decided exactly against every region. Two things
+make that fast without changing a single decision:
+
+* candidates that take the roles of several contacts with the same model share
+  one ``Y(c)`` (the wrenches depend on the model, the centre of mass and the
+  torque scale, not on the contact index), and share the training of the
+  screening facets;
+* area samples are decided cell by cell (``cells=True``): each face that holds
+  samples is a planar cell; a cell is rejected or accepted as a whole when a
+  certificate holds at its three corners (:func:`~exgrasp.membership.decide_cells`:
+  ``Y`` is affine on a planar cell, so a corner certificate covers the cell),
+  otherwise it is split into four and the test repeats. Only the samples of
+  small undecided cells along region boundaries are decided one by one. A
+  cell certificate carries an extra margin of ``TOL.membership`` times the
+  wrench scale, so it agrees with the sample-by-sample answer.
+"""
 
 from __future__ import annotations
 
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..family import Family, MembershipStats
+from ..grasp import Grasp
+from ..membership import (
+    ConstraintSet,
+    Screen,
+    _component_major,
+    _greedy_cover,
+    decide_cells,
+    decide_prepared,
+    single_threaded_blas,
+)
 from ..objects import ObjectMesh, sample_surface, vertex_candidates
+from ..tol import TOL
 
-_BATCH = 50_000
+_BATCH = 100_000
+_TRAIN = 256
+_SPLIT_MIN = 12
+_MAX_DEPTH = 12
 
 
 def vertex_areas(obj: ObjectMesh) -> np.ndarray:
@@ -19,6 +51,195 @@ def vertex_areas(obj: ObjectMesh) -> np.ndarray:
     return out
 
 
+def contact_classes(family: Family) -> list[list[int]]:
+    """Contacts whose candidates have the same wrenches ``Y(c)``, grouped.
+
+    For a :class:`~exgrasp.grasp.Grasp` (one centre of mass and torque scale)
+    these are the contacts with equal models; any other grasp type gets one
+    class per contact.
+    """
+    ex = family.example
+    if isinstance(ex, Grasp) and type(ex).candidate_wrenches is Grasp.candidate_wrenches:
+        classes: dict[Any, list[int]] = {}
+        for n, model in enumerate(ex.models):
+            classes.setdefault(model, []).append(n)
+        return list(classes.values())
+    return [[n] for n in range(family.n_contacts)]
+
+
+class _Constraints:
+    """Facets, bounds, groups and screening facets of each contact of a family."""
+
+    def __init__(self, family: Family) -> None:
+        self.family = family
+        self.acceptance = family.acceptance
+        self.union: list[NDArray[np.int64]] = []
+        self.groups: list[list[NDArray[np.int64]]] = []
+        for n in range(family.n_contacts):
+            u, g = family.constraints(n)
+            self.union.append(u)
+            self.groups.append(g)
+        self.screen: dict[int, Screen] = {}
+        self.sets = [ConstraintSet.of(self.normals(n), self.bounds(n), self.groups[n])
+                     for n in range(family.n_contacts)]
+        self.margin = TOL.membership * family.hull.scale
+
+    def normals(self, n: int) -> NDArray[np.float64]:
+        return self.family.hull.normals[self.union[n]]
+
+    def bounds(self, n: int) -> NDArray[np.float64]:
+        return self.acceptance[self.union[n]]
+
+    def train(self, contacts: list[int], positions: NDArray[np.float64],
+              normals: NDArray[np.float64], seed: int) -> None:
+        """Screening facets for ``contacts`` (one class) from one shared subset of candidates."""
+        todo = [n for n in contacts if n not in self.screen and len(self.union[n])]
+        if not todo or not len(positions):
+            return
+        rng = np.random.default_rng(seed)
+        pick = np.sort(rng.choice(len(positions), size=min(len(positions), _TRAIN), replace=False))
+        y = self.family.candidate_wrenches(todo[0], positions[pick], normals[pick])
+        used = np.unique(np.concatenate([self.union[n] for n in todo]))
+        best = np.full((len(pick), self.family.hull.n_facets), np.inf)
+        best[:, used] = (np.matmul(y, self.family.hull.normals[used].T).max(axis=1)
+                         - self.acceptance[used])
+        for n in todo:
+            self.screen[n] = Screen(first=_greedy_cover(best[:, self.union[n]] < 0.0))
+
+
+def _barycentric(obj: ObjectMesh, positions: NDArray[np.float64], face: NDArray[np.int64]):
+    """``(u, v)`` with ``x = P0 + u (P1 - P0) + v (P2 - P0)`` on each sample's face."""
+    tri = obj.vertices[obj.faces[face]]
+    e1 = tri[:, 1] - tri[:, 0]
+    e2 = tri[:, 2] - tri[:, 0]
+    d = positions - tri[:, 0]
+    g11 = np.einsum("ij,ij->i", e1, e1)
+    g12 = np.einsum("ij,ij->i", e1, e2)
+    g22 = np.einsum("ij,ij->i", e2, e2)
+    b1 = np.einsum("ij,ij->i", e1, d)
+    b2 = np.einsum("ij,ij->i", e2, d)
+    det = g11 * g22 - g12 * g12
+    det = np.where(det > 0, det, 1.0)
+    u = np.clip((g22 * b1 - g12 * b2) / det, 0.0, 1.0)
+    v = np.clip((g11 * b2 - g12 * b1) / det, 0.0, 1.0)
+    over = u + v > 1.0
+    s = np.where(over, u + v, 1.0)
+    return u / s, v / s
+
+
+def _split(corners: NDArray[np.float64], u: NDArray[np.float64], v: NDArray[np.float64]):
+    """Child (0-3) of each point in the 4-split of its triangle, its child corners and coordinates.
+
+    Children: 0 ``(P0, m01, m02)``, 1 ``(m01, P1, m12)``, 2 ``(m02, m12, P2)``,
+    3 ``(m12, m02, m01)`` (the middle one).
+    """
+    p0, p1, p2 = corners[:, 0], corners[:, 1], corners[:, 2]
+    m01, m02, m12 = (p0 + p1) / 2, (p0 + p2) / 2, (p1 + p2) / 2
+    child = np.full(len(u), 3, dtype=np.int64)
+    child[u >= 0.5] = 1
+    child[v >= 0.5] = 2
+    child[(u < 0.5) & (v < 0.5) & (u + v < 0.5)] = 0
+    nu = np.select([child == 0, child == 1, child == 2], [2 * u, 2 * u - 1, 2 * u], 1 - 2 * u)
+    nv = np.select([child == 0, child == 1, child == 2], [2 * v, 2 * v, 2 * v - 1], 1 - 2 * v)
+    kids = np.stack([
+        np.stack([p0, m01, m02], axis=1), np.stack([m01, p1, m12], axis=1),
+        np.stack([m02, m12, p2], axis=1), np.stack([m12, m02, m01], axis=1),
+    ], axis=1)  # (C, 4, 3, 3)
+    return child, kids, np.clip(nu, 0.0, 1.0), np.clip(nv, 0.0, 1.0)
+
+
+def _decide_by_cells(
+    family: Family,
+    con: _Constraints,
+    n: int,
+    obj: ObjectMesh,
+    positions: NDArray[np.float64],
+    normals: NDArray[np.float64],
+    face: NDArray[np.int64],
+    uv: tuple[NDArray[np.float64], NDArray[np.float64]],
+    stats: MembershipStats,
+) -> NDArray[np.bool_]:
+    """Members of region ``n`` among area samples, deciding planar cells first."""
+    s = len(positions)
+    out = np.zeros(s, dtype=bool)
+    nrm, bnd, groups = con.normals(n), con.bounds(n), con.groups[n]
+    screen = con.screen.get(n)
+    cell_face, cell_of = np.unique(face, return_inverse=True)
+    corners = obj.vertices[obj.faces[cell_face]]  # (C, 3, 3)
+    u, v = uv
+    pending = np.arange(s)
+    direct: list[NDArray[np.int64]] = []
+    by_cells = 0
+    for depth in range(_MAX_DEPTH + 1):
+        c = len(cell_face)
+        if c == 0:
+            break
+        cn = obj.face_normals[cell_face]
+        y = family.candidate_wrenches(n, corners.reshape(-1, 3), np.repeat(cn, 3, axis=0))
+        status = decide_cells(y.reshape(c, 3, *y.shape[1:]), nrm, bnd, groups, 0.0, con.margin,
+                              screen.first if screen is not None else None)
+        st = status[cell_of]
+        out[pending[st == 1]] = True
+        by_cells += int(np.count_nonzero(st))
+        left = st == 0
+        pending, cell_of, u, v = pending[left], cell_of[left], u[left], v[left]
+        if not len(pending):
+            break
+        count = np.bincount(cell_of, minlength=c)
+        split = (count > _SPLIT_MIN) & (depth < _MAX_DEPTH)
+        small = ~split[cell_of]
+        if np.any(small):
+            direct.append(pending[small])
+            keep = ~small
+            pending, cell_of, u, v = pending[keep], cell_of[keep], u[keep], v[keep]
+        if not len(pending):
+            break
+        child, kids, u, v = _split(corners[cell_of], u, v)
+        key = cell_of * 4 + child
+        uniq, cell_of = np.unique(key, return_inverse=True)
+        # corners of each new cell: the child of its parent
+        first = np.zeros(len(uniq), dtype=np.int64)
+        first[cell_of] = np.arange(len(key))
+        corners = kids[first, child[first]]
+        cell_face = cell_face[uniq // 4]
+    stats.candidates += by_cells
+    stats.by_cells += by_cells
+    accepted = int(out.sum())
+    stats.accepted_fast += accepted
+    stats.rejected_fast += by_cells - accepted
+    if direct:
+        idx = np.concatenate(direct)
+        y = family.candidate_wrenches(n, positions[idx], normals[idx])
+        out[idx] = decide_prepared(_component_major(y), con.sets[n], 0.0, stats,
+                                   con.screen.setdefault(n, Screen()))
+    return out
+
+
+def _decide_all(family, con, obj, positions, normals, face, uv, members, stats, seed,
+                use_cells, progress) -> None:
+    """Fill ``members`` (N, S), contact class by class, batch by batch."""
+    n_cand = len(positions)
+    done = 0
+    for contacts in contact_classes(family):
+        con.train(contacts, positions, normals, seed)
+        for start in range(0, n_cand, _BATCH):
+            stop = min(n_cand, start + _BATCH)
+            sl = slice(start, stop)
+            yt = None if use_cells else _component_major(
+                family.candidate_wrenches(contacts[0], positions[sl], normals[sl]))
+            for n in contacts:
+                if use_cells:
+                    members[n, sl] = _decide_by_cells(
+                        family, con, n, obj, positions[sl], normals[sl], face[sl],
+                        (uv[0][sl], uv[1][sl]), stats)
+                else:
+                    members[n, sl] = decide_prepared(yt, con.sets[n], 0.0, stats,
+                                                     con.screen.setdefault(n, Screen()))
+                done += stop - start
+                if progress is not None:
+                    progress(done)
+
+
 def sample_regions(
     family: Family,
     obj: ObjectMesh,
@@ -26,31 +247,46 @@ def sample_regions(
     seed: int,
     at: str = "area",
     progress: Any = None,
+    cells: bool = False,
 ) -> dict:
     """Decide every candidate contact against every region.
 
-    Returns the fields of :class:`~exgrasp.regions.Regions` that the method
-    fills: positions, normals, weights, members, params, stats.
+    Parameters
+    ----------
+    family : Family
+    obj : ObjectMesh
+        In the example's frame.
+    samples : int
+        Area-uniform samples (``at="area"``).
+    seed : int
+    at : {"area", "vertices"}
+    progress : callable, optional
+        Called with the number of (candidate, contact) decisions made so far.
+    cells : bool
+        Decide area samples cell by cell first (same answers, faster).
+
+    Returns
+    -------
+    dict
+        The fields of :class:`~exgrasp.regions.Regions` that the method fills:
+        positions, normals, weights, members, params, stats.
     """
     if at == "vertices":
         positions, normals = vertex_candidates(obj)
         weights = vertex_areas(obj)
+        face = None
     else:
-        positions, normals, _ = sample_surface(obj, samples, seed)
+        positions, normals, face = sample_surface(obj, samples, seed)
         weights = np.full(len(positions), obj.area / len(positions))
     n_cand = len(positions)
     members = np.zeros((family.n_contacts, n_cand), dtype=bool)
     stats = MembershipStats()
-    done = 0
-    for n in range(family.n_contacts):
-        for start in range(0, n_cand, _BATCH):
-            stop = min(n_cand, start + _BATCH)
-            members[n, start:stop] = family.contains(
-                n, positions[start:stop], normals[start:stop], stats
-            )
-            done += stop - start
-            if progress is not None:
-                progress(done)
+    con = _Constraints(family)
+    use_cells = cells and face is not None
+    uv = _barycentric(obj, positions, face) if use_cells else None
+    with single_threaded_blas():
+        _decide_all(family, con, obj, positions, normals, face, uv, members, stats, seed,
+                    use_cells, progress)
     for a in (positions, normals, weights, members):
         a.flags.writeable = False
     params = {"samples": int(n_cand), "seed": int(seed), "at": at}
