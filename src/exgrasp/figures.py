@@ -504,7 +504,7 @@ def fig10(gal: _Gallery) -> FigureResult:
     panels, numbers, parts = [], {}, []
     for tag, task in (("(A)", "ball"), ("(B)", "gravity"), ("(C)", "rotation")):
         reg = gal.regions("builtin:octahedron-8-hard", "builtin:octahedron", task, "quality", 0.8)
-        panels.append(gal.render(reg, octa_views(False), _case_label(tag, reg)))
+        panels.append(gal.render(reg, octa_views(False), _case_label(tag, reg), sphere_scale=0.6))
         numbers[task] = gal.case_numbers(reg)
         parts.append(f"{task}: Q(G) = {_q(reg.family.example_quality)}, guarantee "
                      f"{_q(reg.family.guaranteed_quality)}, total area {reg.areas.sum() * 1e4:.3g} cm²")
@@ -587,7 +587,7 @@ def fig12(gal: _Gallery) -> FigureResult:
     panels, numbers, parts = [], {}, []
     for tag, beta in (("(A)", 0.8), ("(B)", 0.6), ("(C)", 0.4)):
         reg = gal.regions("builtin:octahedron-8-hard", "builtin:octahedron", "ball", "quality", beta)
-        panels.append(gal.render(reg, octa_views(False), _case_label(tag, reg)))
+        panels.append(gal.render(reg, octa_views(False), _case_label(tag, reg), sphere_scale=0.6))
         numbers[str(beta)] = gal.case_numbers(reg)
         parts.append(f"β = {beta:g}: guarantee {_q(reg.family.guaranteed_quality)}, total area "
                      f"{reg.areas.sum() * 1e4:.3g} cm²")
@@ -689,11 +689,12 @@ def fig14(gal: _Gallery) -> FigureResult:
     reg = gal.regions("builtin:octahedron-12-frictionless", "builtin:octahedron", "gravity", "quality",
                       0.8)
     whole = gal.render(reg, [View("below, front", -60.0, -30.0), View("below, back", 120.0, -30.0)],
-                       _case_label("(A) whole grasp ·", reg))
+                       _case_label("(A) whole grasp ·", reg), sphere_scale=0.6)
     # close-up of the lower face with normal (1, 1, -1) / sqrt(3)
     centre = np.array([1.0, 1.0, -1.0]) * 0.1 / 3.0 + reg.family.example.center_of_mass * 0
-    close = gal.render(reg, [View("face (+x, +y, −z)", 45.0, -math.degrees(math.atan(1 / math.sqrt(2))))],
-                       "(B) close-up of one face", frame=Frame(centre, 0.085), legend=False)
+    close = gal.render(reg, [View("face (+x, +y, −z)", 45.0, -35.26)],
+                       "(B) close-up of one face", frame=Frame(centre, 0.085), legend=False,
+                       sphere_scale=0.6)
     name = gal.save(hstack([whole, close]), "fig14.png")
     numbers = gal.case_numbers(reg)
     caption = (
