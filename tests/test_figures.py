@@ -49,11 +49,11 @@ def gallery(tmp_path_factory):
 
 def test_fast_gallery(gallery, capsys):
     with pytest.raises(SystemExit) as exc:
-        main(["-v", "figures", "--fast", "--only", "5,3,13", "--count", "40", "--out", str(gallery)])
+        main(["-v", "figures", "--fast", "--only", "5,3,13,8", "--count", "40", "--out", str(gallery)])
     assert exc.value.code == 0
     cap = capsys.readouterr()
     summary = json.loads(cap.out)
-    assert [f["id"] for f in summary["figures"]] == ["5", "3", "13"]
+    assert [f["id"] for f in summary["figures"]] == ["5", "3", "13", "8"]
     # --verbose: one line per figure on stderr
     assert all(f"exgrasp: figure {i}:" in cap.err for i in ("5", "3", "13"))
     index = (gallery / "index.html").read_text()
@@ -84,6 +84,14 @@ def test_fast_gallery(gallery, capsys):
     # region colours are on screen (Okabe-Ito orange of contact 0 in fig. 5; the rendered basket)
     assert _colour_fraction(gallery / "fig05.png", (0xE6, 0x9F, 0x00)) > 1e-3
     assert _colour_fraction(gallery / "fig03.png", (0x00, 0x9E, 0x73)) > 1e-4
+    # fig. 8: sampling, and projection when the installation offers it (else the caption says so)
+    from exgrasp.regions import base
+
+    note = by_id["8"]["caption"][0]
+    if "project" in base.METHODS:
+        assert "projection method (section 8.2)" in note and "project" in by_id["8"]["numbers"]
+    else:
+        assert "not available" in note and set(by_id["8"]["numbers"]) == {"sample"}
 
 
 def test_quiet_gallery_and_bad_ids(tmp_path, capsys):

@@ -460,8 +460,15 @@ def _sample_vs_projection(gal: _Gallery, fid: str, title: str, example: str, tas
     numbers: dict[str, Any] = {"sample": gal.case_numbers(reg)}
     measured = [f"Q(G) = {_q(reg.family.example_quality)}, guarantee {_q(reg.family.guaranteed_quality)}; "
                 f"sampling region areas {_areas_text(reg.areas)}"]
+    proj = None
     if gal.has_projection():
-        proj = gal.regions(example, "builtin:octahedron", task, goal, beta, method="project")
+        from .errors import ExgraspError
+
+        try:
+            proj = gal.regions(example, "builtin:octahedron", task, goal, beta, method="project")
+        except ExgraspError as exc:  # shown in the caption rather than losing the gallery
+            method_note = f"(B) is not shown: the projection method failed: {exc}"
+    if proj is not None:
         rows.append(gal.render(proj, octa_views(), _case_label("(B) projection ·", proj),
                                sphere_scale=0.6))
         numbers["project"] = gal.case_numbers(proj)
@@ -469,7 +476,7 @@ def _sample_vs_projection(gal: _Gallery, fid: str, title: str, example: str, tas
         measured.append(f"projection areas {_areas_text(proj.areas)}; projection / sampling = "
                         f"{ratio.min():.3f} to {ratio.max():.3f}")
         method_note = "(B) the projection method (section 8.2) on the same family."
-    else:
+    elif not gal.has_projection():
         method_note = ("(B) is not shown: the projection method (--method project) is not available "
                        "in this installation; only sampling.")
     name = gal.save(vstack(rows), f"fig{int(fid):02d}.png")
