@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from .render import (
     OBJECT_COLOR,
+    SPLAT_SCALE,
     RegionScene,
     disc_triangles,
     region_scene,
@@ -63,7 +64,7 @@ def region_geometry(scene: RegionScene, n: int, disc_segments: int = 8) -> NDArr
         if mine.any():
             off = (1e-3 + 2e-4 * n) * diag
             centers = sp.positions[mine] + off * sp.normals[mine]
-            radii = sp.radii[mine] * (DISC_SCALE / 1.3)
+            radii = sp.radii[mine] * (DISC_SCALE / SPLAT_SCALE)
             parts.append(disc_triangles(centers, sp.normals[mine], radii, disc_segments))
     if len(scene.patches[n]):
         parts.append(scene.patches[n])
