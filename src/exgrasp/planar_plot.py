@@ -414,8 +414,9 @@ def save_planar_plots(regions: Any, out: str, dpi: int = 110) -> dict[str, str]:
     fig = new_figure(4.6, 4.8, dpi)
     ax = fig.add_subplot(1, 1, 1)
     draw_force_space(ax, regions)
-    labels = ", ".join(WRENCH_NAMES[fam.hull.dim])
-    ax.set_title(f"regions in force space (wrench space ({labels}); forces shown)\n{head}", fontsize=7)
+    what = ("regions in force space (fx, fy)" if fam.hull.dim == 2 else
+            "regions in force space: the (fx, fy) part of wrenches (fx, fy, tau)")
+    ax.set_title(f"{what}\n{head}", fontsize=7)
     files["force_space"] = save_figure(fig, os.path.join(out, "force_space.png"))
     fig = new_figure(4.6, 4.8, dpi)
     ax = fig.add_subplot(1, 1, 1)
@@ -424,9 +425,6 @@ def save_planar_plots(regions: Any, out: str, dpi: int = 110) -> dict[str, str]:
     ax.set_title(f"regions on the outline (arc lengths {text})\n{head}", fontsize=7)
     files["outline"] = save_figure(fig, os.path.join(out, "outline.png"))
     return files
-
-
-WRENCH_NAMES = {3: ("fx", "fy", "tau"), 2: ("fx", "fy")}
 
 
 def arc_degrees(arcs: NDArray[np.float64], outline: Any) -> NDArray[np.float64]:

@@ -210,7 +210,7 @@ def compute_planar_regions(
         raise InputError("planar regions: the family's example is not a planar grasp (exgrasp.grasp2d/1)")
     t0 = time.perf_counter()
     placed = place_outline(outline, family)
-    s, pos, nor = _sample(placed, samples)
+    pos, nor, s = sample_outline(placed, samples)
     spacing = placed.perimeter / len(s)
     n_contacts = family.n_contacts
     members = np.zeros((n_contacts, len(s)), dtype=bool)
@@ -252,11 +252,6 @@ def compute_planar_regions(
     params = {"samples": int(len(s)), "refine": bool(refine), "spacing": float(spacing)}
     return PlanarRegions(family, placed, s, pos, nor, float(spacing), members, tuple(arcs), params,
                          timings, stats)
-
-
-def _sample(outline: Outline, samples: int):
-    pos, nor, s = sample_outline(outline, samples)
-    return s, pos, nor
 
 
 # --------------------------------------------------------------------------- drawing grasps
