@@ -19,10 +19,16 @@ resubmitted on a fresh pool, at most :data:`MAX_ATTEMPTS` times each) and
 ``dask`` (``dask.distributed``: a loopback ``LocalCluster`` or ``Client(ADDRESS)``;
 the scheduler retries a job whose worker died).
 
+A worker that dies while running a job charges that job and every job running
+beside it; the local engine then reruns each charged job alone, so a job that
+kills its worker fails after :data:`MAX_ATTEMPTS` lone runs and the jobs that only
+happened to share the pool with it are not failed.
+
 Fault injection for tests: when the environment variable ``EXGRASP_BATCH_FAULT``
-is ``PATTERN`` or ``PATTERN@MARKER`` in the driver, a worker that starts a job
-whose id matches the shell pattern ``PATTERN`` kills itself with SIGKILL; with
-``@MARKER`` only if it can create the file ``MARKER`` (so only the first time).
+is a comma-separated list of ``PATTERN`` or ``PATTERN@MARKER`` in the driver, a
+worker that starts a job whose id matches the shell pattern ``PATTERN`` kills
+itself with SIGKILL; with ``@MARKER`` only if it can create the file ``MARKER``
+(so only the first time).
 """
 
 from __future__ import annotations
@@ -31,6 +37,7 @@ import csv
 import glob
 import hashlib
 import io as _stdio
+import itertools
 import json
 import math
 import os
@@ -43,7 +50,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .errors import ExgraspError, InputError
+from .errors import ExgraspError, ExgraspWarning, InputError
 from .io import _Ctx, _number, _object, dumps, read_json, write_atomic
 
 BATCH_FORMAT = "exgrasp.batch/1"
@@ -51,6 +58,8 @@ JOB_FORMAT = "exgrasp.batch-job/1"
 PLAN_FORMAT = "exgrasp.batch-plan/1"
 ENGINES: tuple[str, ...] = ("local", "dask")
 MAX_ATTEMPTS = 3
+MAX_JOBS = 1_000_000
+"""Most jobs one manifest may expand to."""
 """Times a job is started before a dying worker process counts as the job's failure."""
 
 SUMMARY_COLUMNS: tuple[str, ...] = (
@@ -249,7 +258,8 @@ class _Resolver:
 def _check_keys(ctx: _Ctx, obj: dict, allowed: set[str]) -> None:
     for key in obj:
         if key not in allowed:
-            raise ctx.at(key).fail(f"one of the fields {', '.join(sorted(allowed))}", key)
+            raise InputError(f"{ctx.source}: {ctx.at(key).path}: unknown field {json.dumps(key)}; "
+                             f"expected one of {', '.join(sorted(allowed))}")
 
 
 def _param(c: _Ctx, key: str, value: Any, goals: Sequence[str], methods: Sequence[str]) -> Any:
@@ -321,9 +331,10 @@ def load_manifest(path: str | os.PathLike[str]) -> Manifest:
     _check_keys(ctx, top, _TOP_KEYS)
     if "jobs" not in top and "product" not in top:
         raise ctx.at("jobs").fail("a list of jobs (or a product)", None)
+    for key in ("name", "description"):
+        if not isinstance(top.get(key, ""), str):
+            raise ctx.at(key).fail("a string", top[key])
     name = top.get("name", "")
-    if not isinstance(name, str):
-        raise ctx.at("name").fail("a string", name)
     base_dir = os.path.dirname(os.path.abspath(source))
     resolver = _Resolver(base_dir)
 
@@ -373,6 +384,8 @@ def load_manifest(path: str | os.PathLike[str]) -> Manifest:
         items = top["jobs"]
         if not isinstance(items, list):
             raise jctx.fail("a list of jobs", items)
+        if len(items) > MAX_JOBS:
+            raise jctx.fail(f"at most {MAX_JOBS} jobs", f"{len(items)} jobs")
         for i, item in enumerate(items):
             ictx = jctx.at(i)
             item = _object(ictx, item)
@@ -416,17 +429,14 @@ def load_manifest(path: str | os.PathLike[str]) -> Manifest:
                     if v not in axis:
                         axis.append(v)
             axes[single] = axis
-        for o in axes["object"]:
-            for e in axes["example"]:
-                for t in axes["task"]:
-                    for g in axes["goal"]:
-                        for b in axes["beta"]:
-                            for m in axes["method"]:
-                                params = {k: defaults[k] for k in ("samples", "at", "epsilon", "options")}
-                                params.update(goal=g, beta=b, method=m, seed=None)
-                                where = f"product (object {o[0]}, example {e[0]}, task {t[0]}, goal {g}, " \
-                                        f"beta {b:g}, method {m})"
-                                add({"object": o, "example": e, "task": t}, params, where, dedupe=True)
+        size = math.prod(len(a) for a in axes.values())
+        if size + len(jobs) > MAX_JOBS:
+            raise pctx.fail(f"at most {MAX_JOBS} jobs in all", f"{size} combinations")
+        fixed = {k: defaults[k] for k in ("samples", "at", "epsilon", "options")}
+        for o, e, t, g, b, m in itertools.product(*(axes[k] for k in _PRODUCT_KEYS.values())):
+            where = f"product (object {o[0]}, example {e[0]}, task {t[0]}, goal {g}, beta {b:g}, method {m})"
+            params = dict(fixed, goal=g, beta=b, method=m, seed=None)
+            add({"object": o, "example": e, "task": t}, params, where, dedupe=True)
     if not jobs:
         raise ctx.at("jobs").fail("at least one job", [])
     return Manifest(source, base_dir, tuple(jobs), name)
@@ -441,15 +451,19 @@ def _fault(spec: str | None, job_id: str) -> None:
         return
     import fnmatch
 
-    pattern, _, marker = spec.partition("@")
-    if not fnmatch.fnmatchcase(job_id, pattern):
+    for item in spec.split(","):
+        pattern, _, marker = item.strip().partition("@")
+        if not pattern or not fnmatch.fnmatchcase(job_id, pattern):
+            continue
+        if marker:
+            try:
+                fd = os.open(marker, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+            except FileExistsError:
+                continue
+            os.close(fd)
+        break
+    else:
         return
-    if marker:
-        try:
-            fd = os.open(marker, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
-        except FileExistsError:
-            return
-        os.close(fd)
     import signal
 
     kill = getattr(signal, "SIGKILL", None)
@@ -801,7 +815,7 @@ def _run_local(jobs: list[Job], payloads: dict[str, dict], workers: int,
         ctx.set_forkserver_preload(["exgrasp.batch", "exgrasp.pipeline", "exgrasp.regions",
                                     "exgrasp.results"])
     pending = deque(jobs)
-    attempts = dict.fromkeys(payloads, 0)
+    crashes = dict.fromkeys(payloads, 0)  # times a job was running when its pool broke
     idle_breaks = 0
     while pending:
         n = max(1, min(workers, len(pending)))
@@ -812,14 +826,17 @@ def _run_local(jobs: list[Job], payloads: dict[str, dict], workers: int,
         try:
             while pending or inflight:
                 while pending and len(inflight) < n and not (crashed or broken):
-                    job = pending.popleft()
+                    job = pending[0]
+                    # A job that was running when a pool broke runs alone: if it breaks the
+                    # pool again, no other job is charged.
+                    if inflight and (crashes[job.id] or any(crashes[j.id] for j in inflight.values())):
+                        break
                     try:
                         fut = executor.submit(run_job, payloads[job.id])
                     except BrokenProcessPool:
-                        pending.appendleft(job)
                         broken = True
                         break
-                    attempts[job.id] += 1
+                    pending.popleft()
                     inflight[fut] = job
                 if not inflight:
                     break
@@ -848,11 +865,12 @@ def _run_local(jobs: list[Job], payloads: dict[str, dict], workers: int,
                                "try --engine dask or fewer --workers")
         retry = []
         for job in crashed:
-            if attempts[job.id] >= max_attempts:
-                finish(job, _crash_record(job, attempts[job.id], "the local process pool broke"))
+            crashes[job.id] += 1
+            if crashes[job.id] >= max_attempts:
+                finish(job, _crash_record(job, crashes[job.id], "the local process pool broke"))
             else:
                 retry.append(job)
-        # Suspects go to the back so that they seldom share a pool with one another again.
+        # Charged jobs go to the back, where they run one at a time.
         pending.extend(retry)
 
 
@@ -881,6 +899,8 @@ def _run_dask(jobs: list[Job], payloads: dict[str, dict], workers: int | None,
             cluster = stack.enter_context(LocalCluster(
                 n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                 dashboard_address=None, silence_logs=logging.CRITICAL,
+                # no dashboard; its HTTP endpoints on a free loopback port, not *:8787
+                scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
             ))
             client = stack.enter_context(Client(cluster))
         futures = {}
@@ -893,7 +913,8 @@ def _run_dask(jobs: list[Job], payloads: dict[str, dict], workers: int | None,
                 record = fut.result()
             except Exception as exc:  # noqa: BLE001 - recorded as the job's failure
                 if type(exc).__name__ == "KilledWorker":
-                    record = _crash_record(job, max_attempts, "Dask KilledWorker")
+                    tries = getattr(exc, "allowed_failures", max_attempts - 1) + 1
+                    record = _crash_record(job, tries, "Dask KilledWorker")
                 else:
                     record = dict(_crash_record(job, 1, "Dask"), error=f"Dask: {_one_line(exc)}")
             finish(job, record)
@@ -960,6 +981,9 @@ def run_batch(
         raise InputError(f"--workers: expected an integer >= 1, got {workers!r}")
     if resume and force:
         raise InputError("--resume and --force exclude each other")
+    if scheduler and workers is not None:
+        warnings.warn(f"--workers {workers} is ignored with --scheduler: the cluster has its own workers",
+                      ExgraspWarning, stacklevel=2)
     if not isinstance(max_attempts, int) or max_attempts < 1:
         raise InputError(f"max_attempts: expected an integer >= 1, got {max_attempts!r}")
     man = manifest if isinstance(manifest, Manifest) else load_manifest(manifest)

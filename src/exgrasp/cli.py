@@ -445,7 +445,8 @@ def _batch_bar() -> tuple[Callable[[int, int, int], None] | None, Callable[[], N
 @click.option("--scheduler", default=None,
               help="Address of a running Dask scheduler (tcp://HOST:8786) [default: a LocalCluster "
                    "on this machine].")
-@click.option("--resume", is_flag=True, help="Keep jobs whose regions.json is complete and valid; redo the rest.")
+@click.option("--resume", is_flag=True,
+              help="Keep jobs whose regions.json is complete and valid; redo the rest.")
 @click.option("--force", is_flag=True, help="Redo every job in an OUT that already holds a batch.")
 def batch(manifest: str, out: str, workers: int | None, engine: str, scheduler: str | None,
           resume: bool, force: bool) -> None:
