@@ -7,6 +7,7 @@ contain the zero wrench (Lemma 1), so ``d_h >= 0``.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -14,7 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import ConvexHull, QhullError, cKDTree
 
-from .errors import DegenerateExampleError
+from .errors import DegenerateExampleError, ExgraspWarning
 from .tol import TOL
 
 
@@ -56,6 +57,65 @@ def _merge_facets(equations: NDArray[np.float64], tol: float) -> NDArray[np.int6
     return labels
 
 
+MAX_HULL_POINTS: dict[int, int] = {5: 1000, 6: 1000}
+"""Most wrench extremes a hull is built from, by dimension (others: 100000).
+
+In 6-D the facet count grows roughly like ``M^2`` to ``M^3``: 600 extremes of
+random hard contacts give about 200,000 facets (9 s), 1600 give 850,000 (90 s,
+several GB); beyond the limit the example is refused with the limit stated."""
+
+
+def _qhull_options(dim: int, joggle: bool) -> str:
+    # Qt is implied; "Qbb" must not be used: it rescales a coordinate and the
+    # returned equations no longer describe the input points.
+    if joggle:
+        return "QJ"
+    return "Qx" if dim > 4 else ""
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip()
+    first = text.splitlines()[0].strip() if text else type(exc).__name__
+    return first if len(first) <= 160 else first[:157] + "..."
+
+
+def _certified_facets(
+    hull: ConvexHull, p: NDArray[np.float64], origin: int | None
+) -> tuple[NDArray[np.float64], NDArray[np.float64]] | str:
+    """Merged facets of a Qhull result, checked against the points; a reason string if not.
+
+    ``p`` are the (scaled, unjoggled) points the hull was asked for. The
+    guarantee needs, for every direction, an extreme whose incidence set
+    generates a cone containing it (appendix A of the paper). Qhull's facets
+    form a closed convex surface, so its combinatorial incidences (which
+    facet has which vertex) give such cones; we therefore require that every
+    combinatorial vertex of every (merged) facet lies within ``TOL.incidence``
+    of it, so that the geometric incidence of :func:`incidence` contains the
+    combinatorial one. Offsets are the exact support of the merged unit
+    normal over ``p``; a facet with the origin as a vertex is a facet
+    through the origin (``d_h = 0``).
+    """
+    dim = p.shape[1]
+    eq = hull.equations
+    labels = _merge_facets(eq, TOL.facet_merge)
+    n_groups = int(labels.max()) + 1
+    summed = np.zeros((n_groups, dim))
+    np.add.at(summed, labels, eq[:, :dim])
+    normals = summed / np.linalg.norm(summed, axis=1, keepdims=True)
+    offsets = (p @ normals.T).max(axis=0)
+    simplices = np.asarray(hull.simplices, dtype=np.int64)
+    gap = np.einsum("fkd,fd->fk", p[simplices], normals[labels]) - offsets[labels][:, None]
+    worst = float(-gap.min()) if gap.size else 0.0
+    # half the incidence tolerance: rounding in incidence() must not undo the check
+    if worst > 0.5 * TOL.incidence:
+        return (f"a facet vertex lies {worst:.2g} (relative) inside its facet, over half the "
+                f"incidence tolerance {TOL.incidence:g}")
+    if origin is not None:
+        through = np.unique(labels[np.any(simplices == origin, axis=1)])
+        offsets[through] = 0.0
+    return normals, offsets
+
+
 def hull_halfspaces(
     points: ArrayLike, *, include_origin: bool = True
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -65,6 +125,15 @@ def hull_halfspaces(
     (``TOL.facet_merge``), and every offset is recomputed as the exact support
     ``d_h = max_i n_h . p_i`` of the merged unit normal, so each half-space
     contains every point.
+
+    Robustness: when Qhull fails on the exact input (precision errors on nearly
+    degenerate sets), it is run again with joggle (``QJ``), which perturbs the
+    points by a tiny random amount. Either result is used only after it is
+    certified against the unperturbed points: every vertex of every facet must
+    lie within ``TOL.incidence`` of it (so the incidence sets the guarantee
+    rests on are complete, see Proposition 2's proof). A joggled hull that
+    passes keeps the guarantee and is used with an :class:`ExgraspWarning`;
+    otherwise the example is refused with both reasons.
 
     Parameters
     ----------
@@ -80,48 +149,78 @@ def hull_halfspaces(
     Raises
     ------
     DegenerateExampleError
-        When the points do not span R^D (the message names the missing
-        directions) or Qhull fails.
+        When the points are not finite, do not span R^D (the message names the
+        missing directions), are more than :data:`MAX_HULL_POINTS`, or no
+        certified hull can be built.
     """
     p = np.ascontiguousarray(points, dtype=np.float64)
+    if p.ndim != 2 or p.shape[0] == 0 or p.shape[1] < 1:
+        raise DegenerateExampleError(f"expected a non-empty (M, D) array of wrenches, got shape {p.shape}")
     dim = p.shape[1]
+    if not np.isfinite(p).all():
+        raise DegenerateExampleError(
+            "the example's wrenches are not finite (NaN or overflow: coordinates, torque_scale "
+            "or friction too large?)"
+        )
+    limit = MAX_HULL_POINTS.get(dim, 100_000)
+    if len(p) > limit:
+        raise DegenerateExampleError(
+            f"the example has {len(p)} wrench extremes; the {dim}-D hull is limited to {limit} "
+            "(its facet count grows like a power of the number of extremes): use fewer contacts "
+            "or fewer friction pyramid edges"
+        )
+    origin = None
     if include_origin:
+        origin = len(p)
         p = np.vstack([p, np.zeros((1, dim))])
     missing = missing_directions(p)
     if len(missing):
-        raise DegenerateExampleError(describe_missing(missing))
+        raise DegenerateExampleError(describe_missing(missing, p))
     scale = wrench_scale(p)
-    # Qt is implied; "Qbb" must not be used: it rescales a coordinate and the
-    # returned equations no longer describe the input points.
-    options = "Qx" if dim > 4 else ""
-    try:
-        hull = ConvexHull(p / scale, qhull_options=options)
-    except QhullError as exc:  # pragma: no cover - depends on Qhull's precision limits
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else "Qhull failed"
-        raise DegenerateExampleError(
-            f"Qhull could not build the {dim}-D hull of the example wrenches: {first}"
-        ) from None
-    eq = hull.equations  # n . x + b <= 0 on the scaled points
-    support = (p / scale) @ eq[:, :dim].T
-    drift = float(np.abs(support.max(axis=0) + eq[:, dim]).max())
-    if drift > TOL.incidence:
-        raise DegenerateExampleError(
-            f"Qhull returned facets that do not support the example's {dim}-D wrench set "
-            f"(offset error {drift:.2g}); the example is too degenerate to build a hull exactly"
-        )
-    labels = _merge_facets(eq, TOL.facet_merge)
-    n_groups = labels.max() + 1
-    summed = np.zeros((n_groups, dim))
-    np.add.at(summed, labels, eq[:, :dim])
-    normals = summed / np.linalg.norm(summed, axis=1, keepdims=True)
-    offsets = (p @ normals.T).max(axis=0)
-    if include_origin:
-        offsets[offsets <= TOL.zero_offset * scale] = 0.0  # rho_zero is exactly zero
-    return normals, offsets
+    ps = p / scale
+    reasons = []
+    for joggle in (False, True):
+        try:
+            hull = ConvexHull(ps, qhull_options=_qhull_options(dim, joggle))
+        except (QhullError, ValueError) as exc:
+            reasons.append(f"Qhull failed: {_first_line(exc)}")
+            continue
+        if not joggle:
+            support = ps @ hull.equations[:, :dim].T
+            drift = float(np.abs(support.max(axis=0) + hull.equations[:, dim]).max())
+            if drift > TOL.incidence:
+                reasons.append(f"Qhull's facets miss the points by {drift:.2g} (relative)")
+                continue
+        result = _certified_facets(hull, ps, origin)
+        if isinstance(result, str):
+            reasons.append(result)
+            continue
+        normals, offsets = result
+        if joggle:
+            warnings.warn(
+                f"the exact {dim}-D hull of the example wrenches failed ({reasons[0]}); used "
+                "Qhull with joggle (QJ), whose facets were certified against the exact wrenches",
+                ExgraspWarning, stacklevel=3,
+            )
+        offsets = offsets * scale
+        if include_origin:
+            offsets[offsets <= TOL.zero_offset * scale] = 0.0  # rho_zero is exactly zero
+        return normals, offsets
+    raise DegenerateExampleError(
+        f"no certified {dim}-D hull of the example wrenches: exact Qhull: {reasons[0]}; "
+        f"with joggle (QJ): {reasons[-1]}. A joggled hull is used only when its facets pass "
+        "through the exact wrenches (else the guarantee would not hold): the example is too "
+        "degenerate (nearly coincident or coplanar contacts?)"
+    )
 
 
-def describe_missing(missing: NDArray[np.float64]) -> str:
-    """A one-line message naming the directions a wrench set does not span."""
+def describe_missing(missing: NDArray[np.float64], points: ArrayLike | None = None) -> str:
+    """A one-line message naming the directions a wrench set does not span.
+
+    With ``points`` (the wrenches, shape (M, 6)), a hint is added when forces
+    and torques differ in size by more than 1e6 (lengths in mm with the
+    default ``torque_scale``, say), which makes the smaller ones look missing.
+    """
     dim = missing.shape[1]
     names = {6: ("fx", "fy", "fz", "tx", "ty", "tz"), 3: ("fx", "fy", "tau"), 2: ("fx", "fy")}
     labels = names.get(dim, tuple(f"w{i}" for i in range(dim)))
@@ -130,10 +229,18 @@ def describe_missing(missing: NDArray[np.float64]) -> str:
         v = v / v[np.argmax(np.abs(v))]
         terms = [f"{c:+.3g}*{lab}" for c, lab in zip(v, labels, strict=True) if abs(c) > 1e-6]
         parts.append(" ".join(terms))
+    hint = " (add contacts or friction that can push or twist that way)"
+    if points is not None and dim == 6:
+        p = np.asarray(points, dtype=np.float64)
+        force = float(np.linalg.norm(p[:, :3], axis=1).max())
+        torque = float(np.linalg.norm(p[:, 3:], axis=1).max())
+        if force > 0 and torque > 0 and not 1e-6 <= torque / force <= 1e6:
+            hint = (f" (torques are {torque / force:.2g} times the forces: set torque_scale to a "
+                    "length of the object's size so that both count)")
     return (
         f"the example's wrenches do not span R^{dim}: missing direction(s) "
         + "; ".join(f"[{t}]" for t in parts)
-        + " (add contacts or friction that can push or twist that way)"
+        + hint
     )
 
 
