@@ -495,9 +495,9 @@ def test_dask_engine_without_dask_says_how_to_install(tmp_path: Path, monkeypatc
 
 
 def test_entry_point_runs_a_batch(tmp_path: Path) -> None:
-    """The installed console script, end to end (one small job)."""
+    """The installed console script, end to end (two small jobs, with their pictures)."""
     path = tmp_path / "m.json"
-    path.write_text(json.dumps({"format": "exgrasp.batch/1", "defaults": {"samples": 100},
+    path.write_text(json.dumps({"format": "exgrasp.batch/1", "defaults": {"samples": 100, "render": True},
                                 "product": {"objects": ["builtin:octahedron"],
                                             "examples": ["builtin:octahedron-8-frictionless"],
                                             "tasks": ["ball", "gravity"]}}))
@@ -507,4 +507,20 @@ def test_entry_point_runs_a_batch(tmp_path: Path) -> None:
                          capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr
     assert json.loads(res.stdout)["ok"] == 2
-    assert [r["status"] for r in B.read_summary(tmp_path / "out" / "summary.csv")] == ["ok", "ok"]
+    rows = B.read_summary(tmp_path / "out" / "summary.csv")
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    for r in rows:  # pictures beside the result, as `exgrasp regions` draws them
+        assert (tmp_path / "out" / "jobs" / r["job"] / "regions.png").stat().st_size > 0
+
+
+def test_two_drivers_cannot_share_an_output_directory(tmp_path: Path) -> None:
+    fcntl = pytest.importorskip("fcntl", reason="the output lock uses flock (POSIX)")
+    path = tmp_path / "m.json"
+    path.write_text(json.dumps({"format": "exgrasp.batch/1", "jobs": [
+        {"example": "builtin:octahedron-8-frictionless", "object": "builtin:octahedron"}]}))
+    (tmp_path / "out").mkdir()
+    with open(tmp_path / "out" / ".batch.lock", "a+") as held:
+        fcntl.flock(held.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)  # another driver holds it
+        with pytest.raises(InputError, match="another exgrasp batch is running in this directory"):
+            B.run_batch(path, tmp_path / "out", workers=1)
+    assert not (tmp_path / "out" / "plan.json").exists()

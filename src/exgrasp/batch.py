@@ -604,14 +604,30 @@ def _worker_init() -> None:
 # --------------------------------------------------------------------------- results on disk
 
 
-def check_result(job: Job, job_dir: str) -> dict[str, Any] | None:
+def check_result(job: Job, job_dir: str, hashes: dict[str, str | None] | None = None
+                 ) -> dict[str, Any] | None:
     """The summary row of a job whose result on disk is complete and valid, else None.
 
     Valid: ``regions.json`` parses with :func:`exgrasp.results.load_regions` and
     its goal, beta, method, seed, candidate placement, sample count (area
     samples), input sources and input file hashes match ``job``.
+
+    Parameters
+    ----------
+    job : Job
+    job_dir : str
+        The job's directory (``OUT/jobs/<job-id>``).
+    hashes : dict, optional
+        A cache path -> SHA-256 shared between calls (inputs are hashed once).
     """
     from .results import file_sha256, load_regions
+
+    cache = hashes if hashes is not None else {}
+
+    def sha(p: str) -> str | None:
+        if p not in cache:
+            cache[p] = file_sha256(p)
+        return cache[p]
 
     path = os.path.join(job_dir, "regions.json")
     if not os.path.isfile(path):
@@ -631,9 +647,9 @@ def check_result(job: Job, job_dir: str) -> dict[str, Any] | None:
             and (job.at != "area" or d.get("samples") == job.samples)
             and prov.get("example") == job.example_path and prov.get("task") == job.task_path
             and obj.get("source") == job.object_path
-            and prov.get("example_sha256") == file_sha256(job.example_path)
-            and prov.get("task_sha256") == file_sha256(job.task_path)
-            and prov.get("object_sha256") == file_sha256(job.object_path)
+            and prov.get("example_sha256") == sha(job.example_path)
+            and prov.get("task_sha256") == sha(job.task_path)
+            and prov.get("object_sha256") == sha(job.object_path)
         )
     except OSError:
         return None
@@ -921,6 +937,21 @@ def _run_dask(jobs: list[Job], payloads: dict[str, dict], workers: int | None,
             fut.release()
 
 
+def _lock_out(out_dir: str, name: str) -> Any:
+    """Hold an exclusive lock on ``out_dir`` (released when this process ends, even by SIGKILL)."""
+    fh = open(os.path.join(out_dir, ".batch.lock"), "a+")  # noqa: SIM115 - held for the whole run
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX: no lock
+        return fh
+    try:
+        fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        fh.close()
+        raise InputError(f"--out {name}: another exgrasp batch is running in this directory") from None
+    return fh
+
+
 # --------------------------------------------------------------------------- the driver
 
 
@@ -995,70 +1026,76 @@ def run_batch(
         raise InputError(f"--out {out}: holds a batch already ({held[0]}); pass --resume to continue "
                          "it or --force to redo every job")
     os.makedirs(os.path.join(out_dir, "jobs"), exist_ok=True)
-    _clean_tmp(out_dir)
-    plan = {"format": PLAN_FORMAT, "manifest": os.path.abspath(man.source), "name": man.name,
-            "jobs": [j.to_dict() for j in man.jobs]}
-    write_atomic(os.path.join(out_dir, "plan.json"), dumps(plan))
+    lock = _lock_out(out_dir, os.fspath(out))
+    try:
+        _clean_tmp(out_dir)
+        plan = {"format": PLAN_FORMAT, "manifest": os.path.abspath(man.source), "name": man.name,
+                "jobs": [j.to_dict() for j in man.jobs]}
+        write_atomic(os.path.join(out_dir, "plan.json"), dumps(plan))
 
-    order = {j.id: i for i, j in enumerate(man.jobs)}
-    summary = _Summary(out_dir, order, flush_interval)
-    if not resume:
-        for name in ("summary.csv", "summary.parquet"):
-            try:
-                os.unlink(os.path.join(out_dir, name))
-            except FileNotFoundError:
-                pass
-    todo: list[Job] = []
-    resumed = 0
-    for job in man.jobs:
-        job_dir = os.path.join(out_dir, "jobs", job.id)
-        row = check_result(job, job_dir) if resume else None
-        if row is None:
-            todo.append(job)
-        else:
-            _clean_tmp(job_dir)
-            summary.rows[job.id] = row
-            resumed += 1
-    total = len(man.jobs)
-    counts = {"done": resumed, "failed": 0}
-    if progress is not None:
-        progress(counts["done"], total, counts["failed"])
-
-    fault = os.environ.get(_FAULT_ENV) or None
-    payloads = {}
-    for job in todo:
-        payloads[job.id] = {
-            "id": job.id, "dir": os.path.join(out_dir, "jobs", job.id), "example": job.example_path,
-            "object": job.object_path, "task": job.task_path, "goal": job.goal, "beta": job.beta,
-            "method": job.method, "samples": job.samples, "seed": job.seed, "at": job.at,
-            "epsilon": job.epsilon, "options": job.options, "render": job.render, "fault": fault,
-        }
-
-    def finish(job: Job, record: dict[str, Any]) -> None:
-        if record.get("status") != "ok" and "pid" not in record:
-            # Written here: the worker died before it could write its own.
-            write_atomic(os.path.join(out_dir, "jobs", job.id, "job.json"), dumps(_jsonable(record)))
-        summary.add(_row(job, record))
-        counts["done"] += 1
-        if record.get("status") != "ok":
-            counts["failed"] += 1
+        order = {j.id: i for i, j in enumerate(man.jobs)}
+        summary = _Summary(out_dir, order, flush_interval)
+        if not resume:
+            for name in ("summary.csv", "summary.parquet"):
+                try:
+                    os.unlink(os.path.join(out_dir, name))
+                except FileNotFoundError:
+                    pass
+        todo: list[Job] = []
+        resumed = 0
+        hashes: dict[str, str | None] = {}
+        for job in man.jobs:
+            job_dir = os.path.join(out_dir, "jobs", job.id)
+            row = check_result(job, job_dir, hashes) if resume else None
+            if row is None:
+                todo.append(job)
+            else:
+                _clean_tmp(job_dir)
+                summary.rows[job.id] = row
+                resumed += 1
+        total = len(man.jobs)
+        counts = {"done": resumed, "failed": 0}
         if progress is not None:
             progress(counts["done"], total, counts["failed"])
 
-    n_workers = workers if workers is not None else (os.cpu_count() or 1)
-    try:
-        if todo:
-            if engine == "local":
-                _run_local(todo, payloads, n_workers, finish, max_attempts)
-            else:
-                _run_dask(todo, payloads, None if scheduler else n_workers, scheduler, finish,
-                          max_attempts)
+        fault = os.environ.get(_FAULT_ENV) or None
+        payloads = {}
+        for job in todo:
+            payloads[job.id] = {
+                "id": job.id, "dir": os.path.join(out_dir, "jobs", job.id), "example": job.example_path,
+                "object": job.object_path, "task": job.task_path, "goal": job.goal, "beta": job.beta,
+                "method": job.method, "samples": job.samples, "seed": job.seed, "at": job.at,
+                "epsilon": job.epsilon, "options": job.options, "render": job.render, "fault": fault,
+            }
+
+        def finish(job: Job, record: dict[str, Any]) -> None:
+            if record.get("status") != "ok" and "pid" not in record:
+                # Written here: the worker died before it could write its own.
+                write_atomic(os.path.join(out_dir, "jobs", job.id, "job.json"), dumps(_jsonable(record)))
+            summary.add(_row(job, record))
+            counts["done"] += 1
+            if record.get("status") != "ok":
+                counts["failed"] += 1
+            if progress is not None:
+                progress(counts["done"], total, counts["failed"])
+
+        n_workers = workers if workers is not None else (os.cpu_count() or 1)
+        try:
+            if todo:
+                if engine == "local":
+                    _run_local(todo, payloads, n_workers, finish, max_attempts)
+                else:
+                    _run_dask(todo, payloads, None if scheduler else n_workers, scheduler, finish,
+                              max_attempts)
+        finally:
+            summary.flush()
+        rows = tuple(sorted(summary.rows.values(), key=lambda r: order[r["job"]]))
+        ok = sum(r["status"] == "ok" for r in rows)
+        return BatchReport(out_dir, total, ok, len(rows) - ok, resumed, time.perf_counter() - start,
+                           engine, None if scheduler else n_workers, rows)
+
     finally:
-        summary.flush()
-    rows = tuple(sorted(summary.rows.values(), key=lambda r: order[r["job"]]))
-    ok = sum(r["status"] == "ok" for r in rows)
-    return BatchReport(out_dir, total, ok, len(rows) - ok, resumed, time.perf_counter() - start,
-                       engine, None if scheduler else n_workers, rows)
+        lock.close()
 
 
 __all__ = [
