@@ -20,7 +20,7 @@ $(TEST_STAMP): $(BIN)/python pyproject.toml
 	touch $@ $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/exgrasp demo --out demo-output
+	$(BIN)/exgrasp demo --out demo-output --force
 
 # Debian's chromium for the viewer test (tests/test_viewer.py skips, saying why, without it).
 deps-browser:

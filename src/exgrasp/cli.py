@@ -59,13 +59,24 @@ def _emit(data: Any) -> None:
 
 
 def _guard_out(path: str, force: bool, name: str) -> None:
+    """Refuse an --out directory that is a file, or that holds ``name`` (without --force)."""
     from .errors import InputError
 
     target = os.path.join(path, name)
     if os.path.exists(path) and not os.path.isdir(path):
         raise InputError(f"--out {path}: exists and is not a directory")
-    if os.path.exists(target) and not force:
+    if os.path.lexists(target) and not force:
         raise InputError(f"--out {path}: {name} already exists; pass --force to overwrite it")
+
+
+def _guard_file(path: str, force: bool) -> None:
+    """Refuse an --out file that exists (without --force) or is a directory."""
+    from .errors import InputError
+
+    if os.path.isdir(path):
+        raise InputError(f"--out {path}: is a directory, expected a file name")
+    if os.path.lexists(path) and not force:
+        raise InputError(f"--out {path}: already exists; pass --force to overwrite it")
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -136,11 +147,11 @@ def quality(grasp: str, task_spec: str, object_spec: str | None) -> None:
 @click.option("--epsilon", type=float, default=None,
               help="closure goal: the facet margin eps (default 1e-3 of the smallest d_h).")
 @click.option("--method", type=click.Choice(["sample"]), default="sample", show_default=True)
-@click.option("--samples", type=int, default=20000, show_default=True,
+@click.option("--samples", type=click.IntRange(1, 10_000_000), default=20000, show_default=True,
               help="Surface samples (candidate contacts).")
 @click.option("--at", type=click.Choice(["area", "vertices"]), default="area", show_default=True,
               help="Candidates at area-uniform samples or at mesh vertices.")
-@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--seed", type=click.IntRange(0, 2**63 - 1), default=0, show_default=True)
 @click.option("--out", required=True, help="Output directory (regions.json goes there).")
 @click.option("--force", is_flag=True, help="Overwrite an existing regions.json.")
 def regions(example: str, object_spec: str, task_spec: str, goal: str, beta: float,
@@ -157,6 +168,8 @@ def regions(example: str, object_spec: str, task_spec: str, goal: str, beta: flo
         raise InputError(f"--beta: expected a number > 0, got {beta}")
     if samples < 1:
         raise InputError(f"--samples: expected an integer >= 1, got {samples}")
+    if epsilon is not None and not (0 < epsilon < float("inf")):
+        raise InputError(f"--epsilon: expected a finite number > 0, got {epsilon}")
     if _is_planar(example, object_spec):  # planar example or polygon object (issue 4)
         _planar_regions(example, object_spec, task_spec, goal, beta, epsilon, method, samples, at,
                         out, force)
@@ -179,15 +192,18 @@ def regions(example: str, object_spec: str, task_spec: str, goal: str, beta: flo
 
 @cli.command()
 @click.argument("regions_file", metavar="REGIONS")
-@click.option("--count", type=int, default=10, show_default=True)
-@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--count", type=click.IntRange(1, 10_000_000), default=10, show_default=True)
+@click.option("--seed", type=click.IntRange(0, 2**63 - 1), default=0, show_default=True)
 @click.option("--out", default=None, help="Write the JSON lines here instead of stdout.")
-def sample(regions_file: str, count: int, seed: int, out: str | None) -> None:
+@click.option("--force", is_flag=True, help="Overwrite an existing --out file.")
+def sample(regions_file: str, count: int, seed: int, out: str | None, force: bool) -> None:
     """Draw grasps from regions.json: one grasp JSON per line."""
     from .draw import draw_grasps
     from .io import grasp_to_dict, write_atomic
     from .results import load_regions
 
+    if out:
+        _guard_file(out, force)
     rf = load_regions(regions_file)
     grasps = draw_grasps(rf.example, rf.regions, count, seed)
     lines = "".join(json.dumps(grasp_to_dict(g)) + "\n" for g in grasps)
@@ -199,8 +215,8 @@ def sample(regions_file: str, count: int, seed: int, out: str | None) -> None:
 
 @cli.command()
 @click.argument("regions_file", metavar="REGIONS")
-@click.option("--count", type=int, default=1000, show_default=True)
-@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--count", type=click.IntRange(1, 10_000_000), default=1000, show_default=True)
+@click.option("--seed", type=click.IntRange(0, 2**63 - 1), default=0, show_default=True)
 def verify(regions_file: str, count: int, seed: int) -> None:
     """Draw grasps from regions.json and check Q(C) >= the guarantee (eq. 17).
 
@@ -248,12 +264,14 @@ def examples() -> None:
 
 @cli.command()
 @click.option("--out", default="demo-output", show_default=True)
-@click.option("--count", type=int, default=1000, show_default=True,
+@click.option("--count", type=click.IntRange(1, 10_000_000), default=1000, show_default=True,
               help="Grasps drawn per case to check the guarantee.")
-def demo(out: str, count: int) -> None:
+@click.option("--force", is_flag=True, help="Overwrite the results of an earlier demo in OUT.")
+def demo(out: str, count: int, force: bool) -> None:
     """Run the paper's main setups on built-ins and print a table."""
     from .demo import run_demo
 
+    _guard_out(out, force, "summary.json")
     ok = run_demo(out, count, echo=click.echo, progress=_progress)
     if not ok:
         sys.exit(EXIT_CHECK_FAILED)
@@ -387,7 +405,9 @@ def _planar_regions(example: str, object_spec: str, task_spec: str, goal: str, b
               help="Surface samples per 3-D case (default 20000, 2000 with --fast).")
 @click.option("--count", type=int, default=None,
               help="Grasps drawn per distribution in fig. 13 (default 1000, 100 with --fast).")
-def figures(out: str, only: str | None, fast: bool, samples: int | None, count: int | None) -> None:
+@click.option("--force", is_flag=True, help="Overwrite a gallery already in OUT.")
+def figures(out: str, only: str | None, fast: bool, samples: int | None, count: int | None,
+            force: bool) -> None:
     """Reproduce the paper's figures from built-ins: OUT/index.html and PNGs.
 
     Figures 2, 3, 5-14, with the parameters the captions state; each caption
@@ -396,6 +416,7 @@ def figures(out: str, only: str | None, fast: bool, samples: int | None, count: 
     from .figures import FIGURE_IDS, make_gallery, parse_only
 
     ids = parse_only(only)
+    _guard_out(out, force, "index.html")
     total = len(ids) if ids else len(FIGURE_IDS)
     update, close = _progress(total, "figures")
     try:
@@ -406,6 +427,57 @@ def figures(out: str, only: str | None, fast: bool, samples: int | None, count: 
     _emit(summary)
 
 # ------------------------------------------------------------------ schemas and robustness (issue 5)
+
+
+@cli.command()
+@click.argument("name", required=False)
+@click.option("--check", "check_file", default=None, metavar="FILE",
+              help="Instead of printing the schema, validate FILE against it (exit 2 if invalid).")
+def schema(name: str | None, check_file: str | None) -> None:
+    """Print the JSON Schema of a file format: grasp, task, regions, batch.
+
+    Without NAME, list the schemas. With --check FILE, read FILE as the
+    loaders do (every check of the schema and the few it cannot express) and
+    print "FILE: valid".
+    """
+    from .io import load_schema, read_json, schema_names, schema_text
+
+    if name is None:
+        for n in schema_names():
+            click.echo(f"{n}\t{load_schema(n).get('title', '')}")
+        return
+    text = schema_text(name)
+    if check_file is None:
+        click.echo(text, nl=False)
+        return
+    data = read_json(check_file)
+    if name == "grasp":
+        from .io import grasp_from_dict
+
+        grasp_from_dict(data, check_file)
+    elif name == "task":
+        from .io import task_from_dict
+
+        task_from_dict(data, check_file)
+    elif name == "regions":
+        from .results import regions_from_dict
+
+        regions_from_dict(data, check_file)
+    else:
+        from .errors import InputError
+        from .io import schema_errors
+
+        try:
+            errors = schema_errors(data, name, check_file)
+        except ImportError:
+            raise InputError(
+                f"schema {name}: checking it here needs the jsonschema package "
+                "(pip install jsonschema); the command that reads such files checks them itself"
+            ) from None
+        if errors:
+            raise InputError(errors[0])
+    click.echo(f"{check_file}: valid")
+
 
 # ------------------------------------------------------------------ batch (issue 6)
 
@@ -475,12 +547,42 @@ def batch(manifest: str, out: str, workers: int | None, engine: str, scheduler: 
 # ------------------------------------------------------------------ entry point
 
 
+EXIT_INTERNAL = 70
+
+
+class _Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that cleanup (temporary files) runs."""
+
+
+def _on_sigterm(signum: int, frame: Any) -> None:  # noqa: ARG001
+    raise _Terminated()
+
+
 def main(argv: list[str] | None = None) -> None:
-    """Console entry point with the exit-code contract."""
+    """Console entry point with the exit-code contract.
+
+    0 success, 1 a check failed, 2 bad input (one line ``exgrasp: error: ...``),
+    70 an internal error (a bug; one line, the traceback with
+    ``EXGRASP_DEBUG=1``), 130 interrupted (SIGINT), 143 terminated (SIGTERM).
+    """
+    import signal
+    import threading
+
     from .errors import ExgraspError
 
     warnings.showwarning = _warn_line
     warnings.simplefilter("default")
+    old_term = None
+    if threading.current_thread() is threading.main_thread():
+        old_term = signal.signal(signal.SIGTERM, _on_sigterm)
+    try:
+        _main(argv, ExgraspError)
+    finally:
+        if old_term is not None:
+            signal.signal(signal.SIGTERM, old_term)
+
+
+def _main(argv: list[str] | None, ExgraspError: type) -> None:  # noqa: N803
     try:
         cli.main(args=argv, prog_name="exgrasp", standalone_mode=False)
     except click.exceptions.Exit as exc:
@@ -499,6 +601,19 @@ def main(argv: list[str] | None = None) -> None:
     except KeyboardInterrupt:
         sys.stderr.write("exgrasp: error: interrupted\n")
         sys.exit(130)
+    except _Terminated:
+        sys.stderr.write("exgrasp: error: terminated\n")
+        sys.exit(143)
+    except MemoryError:
+        sys.stderr.write("exgrasp: error: out of memory (an input too large for this machine?)\n")
+        sys.exit(EXIT_BAD_INPUT)
+    except Exception as exc:  # noqa: BLE001 - the one place that turns bugs into one line
+        if os.environ.get("EXGRASP_DEBUG"):
+            raise
+        msg = " ".join(str(exc).split())[:300]
+        sys.stderr.write(f"exgrasp: internal error: {type(exc).__name__}: {msg} (this is a bug; "
+                         "EXGRASP_DEBUG=1 shows the traceback)\n")
+        sys.exit(EXIT_INTERNAL)
     sys.exit(0)
 
 
