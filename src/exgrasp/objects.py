@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -36,6 +37,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "BUILTIN_OBJECTS",
+    "MAX_FACES",
     "MAX_FILE_BYTES",
     "ObjectMesh",
     "builtin_object",
@@ -50,6 +52,15 @@ __all__ = [
 
 MAX_FILE_BYTES: int = 512 * 2**20
 """Largest mesh file :func:`load_object` accepts, in bytes (512 MiB)."""
+
+MAX_FACES: int = 2_000_000
+"""Most triangles :func:`load_object` accepts.
+
+Loading and repairing takes about 1.1 kB of memory per triangle at its peak
+(measured: 1.3 million triangles, 1.0-1.6 GB and 11-20 s depending on the
+format), so the limit keeps a load under about 2.5 GB. Binary STL, PLY and OFF
+files are refused from their header before anything is read; other formats
+after parsing."""
 
 BUILTIN_OBJECTS: dict[str, str] = {
     "octahedron": "regular octahedron, vertices 0.1 m from the center on each axis (8 faces)",
@@ -693,6 +704,43 @@ def _check_stl(path: Path, size: int, spec: str) -> None:
     )
 
 
+def _too_many_faces(spec: str, count: int) -> InputError:
+    return InputError(
+        f"{spec}: mesh has {count} triangles, over the limit of {MAX_FACES} (about 1.1 kB of "
+        f"memory per triangle while loading); simplify it first (for example with a "
+        f"quadric-decimation tool)"
+    )
+
+
+def _header_face_count(path: Path, ext: str, size: int) -> int | None:
+    """The triangle count a binary STL, PLY or OFF header announces (None if unknown).
+
+    For PLY and OFF the face count is a lower bound on triangles (polygons are
+    split into at least one triangle each).
+    """
+    with path.open("rb") as fh:
+        head = fh.read(65536)
+    if ext == "stl":
+        if size >= 84:
+            n_tri = int(np.frombuffer(head[80:84], dtype="<u4")[0])
+            if size == 84 + 50 * n_tri:
+                return n_tri
+        return None
+    text = head.decode("latin-1")
+    if ext == "ply":
+        m = re.search(r"^element\s+face\s+(\d+)\s*$", text, flags=re.MULTILINE)
+        return int(m.group(1)) if m else None
+    if ext == "off":
+        lines = [ln.split("#")[0].strip() for ln in text.splitlines()[:64]]
+        lines = [ln for ln in lines if ln]
+        if lines and lines[0].split()[0].upper().endswith("OFF"):
+            # "OFF" alone, then "V F E"; or "OFF V F E" on one line
+            counts = lines[0].split()[1:] or (lines[1].split() if len(lines) > 1 else [])
+            if len(counts) >= 2 and counts[1].isdigit():
+                return int(counts[1])
+    return None
+
+
 def _read_arrays(path: Path, ext: str, spec: str) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """Raw vertices and faces of a file, scenes concatenated; InputError on any failure."""
     try:
@@ -742,8 +790,13 @@ def _load_file(spec: str) -> tuple[ObjectMesh, list[str]]:
         raise InputError(f"{spec}: cannot read mesh: the file is empty")
     if ext == "stl":
         _check_stl(path, size, spec)
+    announced = _header_face_count(path, ext, size)
+    if announced is not None and announced > MAX_FACES:
+        raise _too_many_faces(spec, announced)
 
     vertices, faces = _read_arrays(path, ext, spec)
+    if len(faces) > MAX_FACES:
+        raise _too_many_faces(spec, len(faces))
     bad = ~np.isfinite(vertices).all(axis=1)
     if bad.any():
         raise InputError(
@@ -835,7 +888,7 @@ def load_object(spec: str | os.PathLike[str]) -> ObjectMesh:
     ------
     InputError
         One line naming the file: missing file, file over :data:`MAX_FILE_BYTES`,
-        unknown extension, empty or unparseable file, no triangles, NaN or inf
+        more than :data:`MAX_FACES` triangles, unknown extension, empty or unparseable file, no triangles, NaN or inf
         vertex coordinates, face indices out of range, unknown built-in.
 
     Warns
