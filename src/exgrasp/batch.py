@@ -905,7 +905,10 @@ def _run_dask(jobs: list[Job], payloads: dict[str, dict], workers: int | None,
 
     token = uuid.uuid4().hex[:8]
     with contextlib.ExitStack() as stack:
-        stack.enter_context(dask.config.set({"distributed.scheduler.allowed-failures": max_attempts - 1}))
+        # For the LocalCluster's scheduler (an existing one keeps its own settings): a worker
+        # holds one job at a time, so a dying worker charges only the job it was running.
+        stack.enter_context(dask.config.set({"distributed.scheduler.allowed-failures": max_attempts - 1,
+                                             "distributed.scheduler.worker-saturation": 1.0}))
         if scheduler:
             try:
                 client = stack.enter_context(Client(scheduler, timeout="20s"))
