@@ -13,8 +13,10 @@ from ..errors import InputError
 from ..family import Family, MembershipStats
 from ..objects import ObjectMesh
 
-METHODS: tuple[str, ...] = ("sample",)
+METHODS: tuple[str, ...] = ("sample", "project")
 CANDIDATES: tuple[str, ...] = ("area", "vertices")
+_PROJECT_POINTS = 2000
+"""Points drawn from each region's patches (``project``) for drawing grasps."""
 
 
 def place_object(obj: ObjectMesh, family: Family) -> ObjectMesh:
@@ -94,6 +96,9 @@ def compute_regions(
     seed: int = 0,
     at: str = "area",
     progress: Any = None,
+    wrench_samples: int | None = None,
+    construction: str = "certified",
+    depth: int | None = None,
 ) -> Regions:
     """Contact regions of ``family`` on ``obj`` (section 8).
 
@@ -102,15 +107,25 @@ def compute_regions(
     family : Family
     obj : ObjectMesh
         In its own frame; it is moved so its centre of mass meets the example's.
-    method : {"sample"}
+    method : {"sample", "project"}
+        ``sample``: test candidate contacts (section 8.1); ``project``: exact
+        polygons on the planar faces (section 8.2, :mod:`exgrasp.regions.project`).
     samples : int
-        Number of area-uniform surface samples (``at="area"``).
+        ``sample``: number of area-uniform surface samples (``at="area"``);
+        ``project``: points drawn from each region's patches for drawing grasps.
     seed : int
-        Seed of the surface sampler.
+        Seed of the surface sampler (or of the points drawn from patches).
     at : {"area", "vertices"}
-        Candidate contacts at area samples or at mesh vertices.
+        ``sample``: candidates at area samples or at mesh vertices.
     progress : callable, optional
-        Called with the number of candidates decided so far (for progress bars).
+        Called with the number of decisions (``sample``) or contacts
+        (``project``) done so far.
+    wrench_samples : int, optional
+        ``project``: ``J``, wrench samples on the friction pyramid's boundary.
+    construction : {"certified", "hull"}
+        ``project``: certified patches (default) or eqs. 38-39 as printed.
+    depth : int, optional
+        ``project``: splits of an uncertified triangle before it is dropped.
     """
     if method not in METHODS:
         raise InputError(f"--method: expected one of {', '.join(METHODS)}, got {method!r}")
@@ -120,9 +135,17 @@ def compute_regions(
         raise InputError(f"--samples: expected an integer >= 1, got {samples!r}")
     t0 = time.perf_counter()
     placed = place_object(obj, family)
-    from .sample import sample_regions
+    if method == "project":
+        from .project import DEFAULT_DEPTH, project_regions
 
-    result = sample_regions(family, placed, int(samples), int(seed), at, progress)
+        result = project_regions(family, placed, wrench_samples, construction,
+                                 DEFAULT_DEPTH if depth is None else depth,
+                                 points=min(int(samples), _PROJECT_POINTS), seed=int(seed),
+                                 progress=progress)
+    else:
+        from .sample import sample_regions
+
+        result = sample_regions(family, placed, int(samples), int(seed), at, progress)
     elapsed = time.perf_counter() - t0
     timings = dict(family.timings)
     timings["regions"] = elapsed
