@@ -453,6 +453,49 @@ def fig7(gal: _Gallery) -> FigureResult:
 # --------------------------------------------------------------------------- 3-D figures
 
 
+def patch_agreement(sampled: Any, projected: Any) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """How the projection patches and the sampled regions agree, contact by contact.
+
+    Every surface sample of ``sampled`` is tested against the patches of
+    ``projected`` (same family and object; point in polygon on the patch's face).
+
+    Returns
+    -------
+    inside : ndarray, shape (N,)
+        Of the samples inside region n's patches, the fraction the sampling
+        method accepted (1 means the patches hold no sampled non-member).
+    covered : ndarray, shape (N,)
+        Of region n's sampled members, the fraction inside its patches.
+    """
+    import shapely
+
+    pos, nor = sampled.positions, sampled.normals
+    scale = float(np.linalg.norm(np.ptp(pos, axis=0))) or 1.0
+    inside, covered = [], []
+    for n in range(sampled.n_contacts):
+        hit = np.zeros(len(pos), dtype=bool)
+        for patch in projected.extra.get("patches", [[]] * sampled.n_contacts)[n]:
+            poly = np.asarray(patch["polygon"], dtype=np.float64)
+            f = np.asarray(patch["normal"], dtype=np.float64)
+            f = f / np.linalg.norm(f)
+            e1 = poly[1] - poly[0]
+            e1 = e1 / np.linalg.norm(e1)
+            e2 = np.cross(f, e1)
+            rel = pos - poly[0]
+            near = (np.abs(rel @ f) <= 1e-6 * scale) & (nor @ f > 0.999)
+            if not near.any():
+                continue
+            uv = np.stack([rel[near] @ e1, rel[near] @ e2], axis=1)
+            shape = shapely.Polygon(np.stack([(poly - poly[0]) @ e1, (poly - poly[0]) @ e2], axis=1))
+            idx = np.flatnonzero(near)
+            hit[idx] |= shapely.contains_xy(shape, uv[:, 0], uv[:, 1])
+        mem = sampled.members[n]
+        both = float(np.sum(hit & mem))
+        inside.append(both / hit.sum() if hit.any() else float("nan"))
+        covered.append(both / mem.sum() if mem.any() else float("nan"))
+    return np.array(inside), np.array(covered)
+
+
 def _sample_vs_projection(gal: _Gallery, fid: str, title: str, example: str, task: str, goal: str,
                           beta: float, paper: str, params: str) -> FigureResult:
     reg = gal.regions(example, "builtin:octahedron", task, goal, beta)
@@ -472,10 +515,18 @@ def _sample_vs_projection(gal: _Gallery, fid: str, title: str, example: str, tas
         rows.append(gal.render(proj, octa_views(), _case_label("(B) projection ·", proj),
                                sphere_scale=0.6))
         numbers["project"] = gal.case_numbers(proj)
-        ratio = proj.areas / np.maximum(reg.areas, 1e-300)
-        measured.append(f"projection areas {_areas_text(proj.areas)}; projection / sampling = "
-                        f"{ratio.min():.3f} to {ratio.max():.3f}")
-        method_note = "(B) the projection method (section 8.2) on the same family."
+        inside, covered = patch_agreement(reg, proj)
+        numbers["patch_samples_accepted"] = inside.tolist()
+        numbers["members_in_patches"] = covered.tolist()
+        measured.append(
+            f"projection areas {_areas_text(proj.areas)} (exact areas of the patches; the sampled "
+            f"areas are estimates from {reg.params.get('samples')} samples, about "
+            f"±{100 / math.sqrt(max(1.0, reg.members.sum(axis=1).mean())):.0f}% each); of the surface "
+            f"samples inside the patches, {100 * np.nanmin(inside):.1f}% to {100 * np.nanmax(inside):.1f}% "
+            f"were accepted by sampling; of the sampled members, {100 * np.nanmin(covered):.1f}% to "
+            f"{100 * np.nanmax(covered):.1f}% lie inside the patches")
+        method_note = ("(B) the projection method (section 8.2, exgrasp's certified construction: "
+                       "every patch point is a decided member) on the same family.")
     elif not gal.has_projection():
         method_note = ("(B) is not shown: the projection method (--method project) is not available "
                        "in this installation; only sampling.")
