@@ -829,36 +829,47 @@ def decide_cells(
     low = threshold - margin
     high = threshold + margin
     with single_threaded_blas():
-        yt = _component_major(w.reshape(c * k, big_l, dim))  # candidate index = cell * K + corner
+        y4 = np.ascontiguousarray(np.transpose(w, (3, 2, 1, 0)))  # (D, L, K, C)
+        alive = np.arange(c)
         if screen is not None and len(screen):
-            alive = _cascade(yt, cs.normals, cs.bounds, low, screen, corners=k)
-        else:
-            alive = np.arange(c)
-        status[np.setdiff1d(np.arange(c), alive, assume_unique=True)] = -1
+            start, size = 0, 2
+            while start < len(screen) and len(alive):
+                block = screen[start : start + size]
+                sub = y4[:, :, :, alive].reshape(dim, big_l, -1)
+                best = _products(cs.normals[block], sub).max(axis=1)  # (b, K * s)
+                best = best.reshape(len(block), k, -1).max(axis=1)
+                rej = (best < (cs.bounds[block] + low)[:, None]).any(axis=0)
+                status[alive[rej]] = -1
+                alive = alive[~rej]
+                start += size
+                size *= 2
         r_tot = len(cs.ordered_bounds)
         chunk = max(1, int(_CHUNK_BYTES // (8 * k * big_l * r_tot)))
         for start in range(0, len(alive), chunk):
             rows = alive[start : start + chunk]
-            cand = (rows[:, None] * k + np.arange(k)).reshape(-1)
-            p = _products(cs.ordered_normals, yt[:, :, cand])  # (R, L, s*K)
+            sub = y4[:, :, :, rows].reshape(dim, big_l, -1)
+            p = _products(cs.ordered_normals, sub)  # (R, L, K * s)
             p -= cs.ordered_bounds[:, None, None]
-            p = p.reshape(r_tot, big_l, len(rows), k)
-            rej = (p.max(axis=1).max(axis=2) < low).any(axis=0)
+            p = p.reshape(r_tot, big_l, k, len(rows))
+            rej = (p.max(axis=1).max(axis=1) < low).any(axis=0)
             status[rows[rej]] = -1
             if rej.any():
-                rows, p = rows[~rej], p[:, :, ~rej]
+                rows, p = rows[~rej], p[:, :, :, ~rej]
             if not len(rows):
                 continue
             # a vertex j per group that holds at every corner
-            vert = np.minimum.reduceat(p, cs.starts, axis=0).min(axis=3).max(axis=1)  # (G, s)
+            vert = np.minimum.reduceat(p, cs.starts, axis=0).min(axis=2).max(axis=1)  # (G, s)
             ok = vert >= high
+            failed = np.zeros(len(rows), dtype=bool)  # a group's game could not certify it
             for g in range(len(cs.groups)):
-                und = np.flatnonzero(~ok[g])
+                und = np.flatnonzero(~ok[g] & ~failed)
                 if not len(und):
                     continue
                 # the corners' constraints side by side: (s, L, K * R_g)
-                blk = np.transpose(p[cs.block(g)][:, :, und], (2, 1, 3, 0)).reshape(len(und), big_l, -1)
+                blk = np.transpose(p[cs.block(g)][:, :, :, und], (3, 1, 2, 0)).reshape(
+                    len(und), big_l, -1)
                 lo, _ = game_bounds(blk - high)
                 ok[g, und] = lo >= 0
+                failed[und[lo < 0]] = True
             status[rows[ok.all(axis=0)]] = 1
     return status

@@ -1,0 +1,342 @@
+"""Regions in 3-D space for expected surface normals (section 8.3, eqs. 40-41).
+
+For an expected outward normal ``f``, a wrench sample ``w_j(x) = Y(x) alpha_j``
+is affine in the contact position ``x`` (eq. 40): with ``z = x - com``, the
+constraint ``w_j . n_h >= b_h`` reads ``z . (F_j x n_h^tau) / ts + n_h^F . F_j +
+n_h^tau . M_j / ts >= b_h``. Per contact ``n`` (eq. 41):
+
+* ``P_jl``: the box ``bounds`` cut by the half-spaces of ``rho_{n,l}`` for sample j;
+* ``P(W_{n,l}) = ConvexHull(union_j P_jl)``; ``P_3D(W_n) = intersection_l``,
+  and, with several normals, the intersection over them.
+
+A frictionless contact has one wrench, which does not change when the contact
+moves along ``f`` (``(x + t f) x f = x x f``): the region is an infinite
+extrusion along ``f``, reported as such and clipped to ``bounds``.
+
+As on faces (:mod:`exgrasp.regions.project`), the hull is not guaranteed with
+friction. The polyhedron is therefore checked: split into tetrahedra, each
+certified as a whole by :func:`~exgrasp.membership.decide_cells` for every
+normal (``Y`` is affine in ``x`` for a fixed normal, so one ``alpha`` per
+extreme that holds at the four corners holds inside), undecided ones split in
+eight up to ``depth`` times. ``certified: true`` means every point of the
+polyhedron is a member; otherwise the certified tetrahedra (``pieces``) are
+the part a user can rely on.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..contact import contact_forces
+from ..errors import InputError
+from ..family import Family
+from ..grasp import Grasp
+from ..membership import decide_cells, single_threaded_blas
+from ..tol import TOL
+from .project import wrench_samples
+
+DEFAULT_DEPTH = 2
+
+
+@dataclass(frozen=True)
+class SpaceRegion:
+    """The region of one contact in 3-D space.
+
+    Attributes
+    ----------
+    index : int
+    halfspaces : ndarray, shape (H, 4)
+        Rows ``(a, b, c, d)``: ``a x + b y + c z <= d`` (unit ``(a, b, c)``).
+    vertices : ndarray, shape (V, 3)
+    volume : float
+    certified : bool
+        Every point of the polyhedron passed the exact test (as a whole).
+    pieces : ndarray, shape (P, 4, 3)
+        Certified tetrahedra (all of the polyhedron when ``certified``).
+    certified_volume : float
+    extrusion : ndarray of shape (3,) or None
+        Frictionless: the direction of the infinite extrusion (clipped to bounds).
+    """
+
+    index: int
+    halfspaces: NDArray[np.float64]
+    vertices: NDArray[np.float64]
+    volume: float
+    certified: bool
+    pieces: NDArray[np.float64]
+    certified_volume: float
+    extrusion: NDArray[np.float64] | None = None
+
+    @property
+    def empty(self) -> bool:
+        return len(self.vertices) == 0
+
+    def contains(self, points: ArrayLike, tol: float = 0.0) -> NDArray[np.bool_]:
+        """Whether points (k, 3) lie in the polyhedron (within ``tol``)."""
+        p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        if self.empty:
+            return np.zeros(len(p), dtype=bool)
+        return np.all(p @ self.halfspaces[:, :3].T <= self.halfspaces[:, 3] + tol, axis=1)
+
+    def to_dict(self) -> dict:
+        out = {"index": self.index, "empty": self.empty,
+               "halfspaces": self.halfspaces.tolist(), "vertices": self.vertices.tolist(),
+               "volume": self.volume, "certified": self.certified,
+               "certified_volume": self.certified_volume,
+               "extrusion": None if self.extrusion is None else self.extrusion.tolist()}
+        if not self.certified:
+            out["pieces"] = self.pieces.tolist()
+        return out
+
+
+@dataclass(frozen=True)
+class SpaceResult:
+    """Regions of every contact in space, for the given normals and bounds."""
+
+    family: Family
+    normals: NDArray[np.float64]
+    bounds: NDArray[np.float64]
+    regions: tuple[SpaceRegion, ...]
+    wrench_samples: int
+    timings: dict = field(default_factory=dict)
+
+
+def default_bounds(example: Grasp, factor: float = 1.5) -> NDArray[np.float64]:
+    """A cube about the centre of mass, ``factor`` times the farthest contact away: (2, 3)."""
+    reach = float(np.linalg.norm(example.positions - example.center_of_mass, axis=1).max())
+    half = factor * (reach if reach > 0 else 1.0)
+    return np.stack([example.center_of_mass - half, example.center_of_mass + half])
+
+
+def _box(bounds: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Half-spaces ``[a, b, c, d]`` (``a x + b y + c z <= d``) of an axis box."""
+    lo, hi = bounds
+    eye = np.eye(3)
+    return np.vstack([np.hstack([eye, hi[:, None]]), np.hstack([-eye, -lo[:, None]])])
+
+
+def _polytope(halfspaces: NDArray[np.float64], scale: float) -> NDArray[np.float64]:
+    """Vertices of ``{x : A x <= d}`` (bounded), or an empty (0, 3) array."""
+    from scipy.optimize import linprog
+    from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
+
+    a, d = halfspaces[:, :3], halfspaces[:, 3]
+    norm = np.linalg.norm(a, axis=1)
+    # Chebyshev centre: max r s.t. a x + |a| r <= d
+    res = linprog(np.array([0.0, 0.0, 0.0, -1.0]), A_ub=np.hstack([a, norm[:, None]]), b_ub=d,
+                  bounds=[(None, None)] * 3 + [(0, None)], method="highs")
+    if res.status != 0 or res.x[3] <= 1e-9 * scale:
+        return np.zeros((0, 3))
+    try:
+        hs = HalfspaceIntersection(np.hstack([a, -d[:, None]]), res.x[:3])
+        pts = hs.intersections
+        hull = ConvexHull(pts)
+    except (QhullError, ValueError):
+        return np.zeros((0, 3))
+    return pts[hull.vertices]
+
+
+def _hull_halfspaces(points: NDArray[np.float64]) -> tuple[NDArray[np.float64], float]:
+    """Facets ``[a, b, c, d]`` and volume of the convex hull of 3-D points."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    try:
+        hull = ConvexHull(points)
+    except (QhullError, ValueError):
+        return np.zeros((0, 4)), 0.0
+    eq = hull.equations  # a x + e <= 0
+    return np.hstack([eq[:, :3], -eq[:, 3:4]]), float(hull.volume)
+
+
+def _sample_halfspaces(family: Family, n: int, normal: NDArray[np.float64],
+                       alphas: NDArray[np.float64], rho: NDArray[np.int64],
+                       bounds_h: NDArray[np.float64]) -> list[NDArray[np.float64]]:
+    """Eq. 40: for each sample j, the half-spaces ``a x <= d`` of ``rho`` (list of (R, 4))."""
+    ex = family.example
+    forces, moments = contact_forces(normal[None], ex.models[n])
+    fj = alphas @ forces[0]
+    mj = alphas @ moments[0]
+    ts = ex.torque_scale
+    nh = family.hull.normals[rho]
+    nf, nt = nh[:, :3], nh[:, 3:]
+    com = ex.center_of_mass
+    out = []
+    for j in range(len(fj)):
+        g = np.cross(fj[j][None, :], nt) / ts  # (R, 3): z . g + c >= b
+        c = nf @ fj[j] + nt @ mj[j] / ts
+        # g . (x - com) + c >= b  <=>  -g . x <= c - b - g . com
+        out.append(np.hstack([-g, (c - bounds_h[rho] - g @ com)[:, None]]))
+    return out
+
+
+def _tets(vertices: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Delaunay tetrahedra (T, 4, 3) of a convex polytope's vertices."""
+    from scipy.spatial import Delaunay, QhullError
+
+    try:
+        tri = Delaunay(vertices)
+    except (QhullError, ValueError):
+        return np.zeros((0, 4, 3))
+    return vertices[tri.simplices]
+
+
+def _split_tet(t: NDArray[np.float64]) -> list[NDArray[np.float64]]:
+    """Eight tetrahedra of the midpoint subdivision of one."""
+    a, b, c, d = t
+    ab, ac, ad, bc, bd, cd = (a + b) / 2, (a + c) / 2, (a + d) / 2, (b + c) / 2, (b + d) / 2, (c + d) / 2
+    return [np.stack(x) for x in (
+        (a, ab, ac, ad), (ab, b, bc, bd), (ac, bc, c, cd), (ad, bd, cd, d),
+        (ab, ac, ad, bd), (ab, ac, bc, bd), (ac, ad, bd, cd), (ac, bc, bd, cd))]
+
+
+def _volume(t: NDArray[np.float64]) -> float:
+    return abs(float(np.linalg.det(t[1:] - t[0]))) / 6.0
+
+
+def _certify(family: Family, n: int, tets: NDArray[np.float64], normals: NDArray[np.float64],
+             depth: int, margin: float) -> tuple[list[NDArray[np.float64]], bool]:
+    """Certified tetrahedra and whether all of ``tets`` was certified."""
+    union, groups = family.constraints(n)
+    nrm = family.hull.normals[union]
+    bnd = family.acceptance[union]
+    cells = list(tets)
+    kept: list[NDArray[np.float64]] = []
+    complete = True
+    for level in range(depth + 1):
+        if not cells:
+            break
+        arr = np.stack(cells)
+        ok = np.ones(len(arr), dtype=bool)
+        rejected = np.zeros(len(arr), dtype=bool)
+        for f in normals:
+            y = family.candidate_wrenches(n, arr.reshape(-1, 3), np.repeat(f[None], arr.size // 3, 0))
+            st = decide_cells(y.reshape(len(arr), 4, *y.shape[1:]), nrm, bnd, groups, 0.0, margin)
+            ok &= st == 1
+            rejected |= st == -1
+        nxt = []
+        for t, good, bad in zip(cells, ok.tolist(), rejected.tolist(), strict=True):
+            if good:
+                kept.append(t)
+            else:
+                complete = False
+                if not bad and level < depth:
+                    nxt += _split_tet(t)
+        cells = nxt
+    return kept, complete
+
+
+def space_regions(
+    family: Family,
+    normals: ArrayLike,
+    bounds: ArrayLike | None = None,
+    wrench_samples_count: int | None = None,
+    depth: int = DEFAULT_DEPTH,
+) -> SpaceResult:
+    """Eq. 41 for every contact of ``family``: where a surface with ``normals`` would be in ``W_n``.
+
+    Parameters
+    ----------
+    family : Family
+        Its example must be a 3-D :class:`~exgrasp.grasp.Grasp`.
+    normals : array_like, shape (F, 3)
+        Expected outward surface normals (normalised here); the region is the
+        intersection over them.
+    bounds : array_like, shape (2, 3), optional
+        ``[[xmin, ymin, zmin], [xmax, ymax, zmax]]`` in the example's frame;
+        default :func:`default_bounds`.
+    wrench_samples_count : int, optional
+        ``J`` (default: the friction pyramid's edges).
+    depth : int
+        Splits of an uncertified tetrahedron before it is dropped.
+    """
+    t0 = time.perf_counter()
+    ex = family.example
+    if not isinstance(ex, Grasp):
+        raise InputError("space: needs a 3-D grasp example (contacts with 3-D normals)")
+    f = np.asarray(normals, dtype=np.float64).reshape(-1, 3)
+    if not len(f) or not np.all(np.isfinite(f)) or np.any(np.linalg.norm(f, axis=1) == 0):
+        raise InputError(f"--normal: expected nonzero finite nx,ny,nz, got {f.tolist()!r}")
+    f = f / np.linalg.norm(f, axis=1, keepdims=True)
+    box = default_bounds(ex) if bounds is None else np.asarray(bounds, dtype=np.float64)
+    if box.shape != (2, 3) or not np.all(np.isfinite(box)) or np.any(box[1] <= box[0]):
+        raise InputError(f"--bounds: expected xmin,ymin,zmin,xmax,ymax,zmax with min < max, got "
+                         f"{np.asarray(bounds).tolist()!r}")
+    if isinstance(depth, bool) or not isinstance(depth, (int, np.integer)) or depth < 0:
+        raise InputError(f"depth: expected an integer >= 0, got {depth!r}")
+    scale = float(np.linalg.norm(box[1] - box[0]))
+    margin = TOL.membership * family.hull.scale
+    bounds_h = family.acceptance + 2.0 * margin
+    box_hs = _box(box)
+    regions = []
+    with single_threaded_blas():
+        for n in range(family.n_contacts):
+            model = ex.models[n]
+            alphas = wrench_samples(model, wrench_samples_count)
+            pieces_hs = [box_hs]
+            empty = False
+            for normal in f:
+                for rho in family.rho[n]:
+                    if not len(rho):
+                        continue
+                    pts = []
+                    for hs in _sample_halfspaces(family, n, normal, alphas, rho, bounds_h):
+                        v = _polytope(np.vstack([box_hs, hs]), scale)
+                        if len(v):
+                            pts.append(v)
+                    if not pts:
+                        empty = True
+                        break
+                    hull_hs, _ = _hull_halfspaces(np.concatenate(pts))
+                    if not len(hull_hs):
+                        empty = True
+                        break
+                    pieces_hs.append(hull_hs)
+                if empty:
+                    break
+            verts = np.zeros((0, 3)) if empty else _polytope(np.vstack(pieces_hs), scale)
+            extrusion = -f[0] if model.type == "frictionless" and len(f) == 1 else None
+            if len(verts) < 4:
+                regions.append(SpaceRegion(n, np.zeros((0, 4)), np.zeros((0, 3)), 0.0, True,
+                                           np.zeros((0, 4, 3)), 0.0, extrusion))
+                continue
+            hs, vol = _hull_halfspaces(verts)
+            kept, complete = _certify(family, n, _tets(verts), f, int(depth), margin)
+            pieces = np.stack(kept) if kept else np.zeros((0, 4, 3))
+            cvol = float(sum(_volume(t) for t in kept))
+            regions.append(SpaceRegion(n, hs, verts, vol, complete, pieces, cvol, extrusion))
+    return SpaceResult(family, f, box, tuple(regions),
+                       int(len(wrench_samples(ex.models[0], wrench_samples_count))),
+                       {"space": time.perf_counter() - t0})
+
+
+def space_to_dict(result: SpaceResult, example_source: str = "", task_source: str = "") -> dict:
+    """The ``exgrasp.space/1`` JSON form."""
+    from ..io import grasp_to_dict
+
+    fam = result.family
+    frictionless = any(m.type == "frictionless" for m in fam.example.models)
+    note = ("frictionless contacts: each region is an infinite extrusion along the expected "
+            "normal, clipped to bounds" if frictionless and len(result.normals) == 1 else None)
+    return {
+        "format": "exgrasp.space/1",
+        "example": grasp_to_dict(fam.example),
+        "example_source": example_source,
+        "task": fam.task.to_dict(),
+        "task_source": task_source,
+        "goal": fam.goal,
+        "beta": fam.beta,
+        "guaranteed_quality": float(fam.guaranteed_quality),
+        "normals": result.normals.tolist(),
+        "bounds": result.bounds.tolist(),
+        "wrench_samples": result.wrench_samples,
+        "construction": "eq. 41 clipped to bounds; 'certified' regions passed the exact test "
+                        "as a whole, otherwise 'pieces' are the certified part",
+        "note": note,
+        "timings": {**{k: float(v) for k, v in fam.timings.items()},
+                    **{k: float(v) for k, v in result.timings.items()}},
+        "contacts": [r.to_dict() for r in result.regions],
+    }
