@@ -98,6 +98,9 @@ def _short(value: Any, limit: int = 60) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
+_PLAIN_KEY = re.compile(r"^[A-Za-z0-9_\-]{1,60}$")
+
+
 class _Ctx:
     """Where a value came from: file name and JSON path, for messages."""
 
@@ -108,6 +111,8 @@ class _Ctx:
     def at(self, key: str | int) -> _Ctx:
         if isinstance(key, int):
             return _Ctx(self.source, f"{self.path}[{key}]")
+        if not _PLAIN_KEY.match(key):  # odd keys (spaces, newlines, dots) in JSON notation
+            return _Ctx(self.source, f"{self.path}[{_short(key, 40)}]")
         return _Ctx(self.source, f"{self.path}.{key}" if self.path else key)
 
     @property
@@ -505,6 +510,53 @@ def _samples(ctx: _Ctx, value: Any) -> NDArray[np.float64]:
 
 
 _REGIONS_REQUIRED = ("format", "example", "task", "goal", "beta", "contacts")
+_REGIONS_FIELDS = {"force_closure": "bool", "facets": "count", "samples": "count", "seed": "count",
+                   "method": "name", "object": "object", "params": "object", "timings": "object",
+                   "membership": "object", "provenance": "object"}
+_OBJECT_FIELDS = {"source": "string", "center_of_mass": "real3", "area": "real>=0",
+                  "faces": "count", "watertight": "bool"}
+_PROVENANCE_FIELDS = {
+    "exgrasp_version": "string", "example": "string", "example_sha256": "string|null",
+    "example_content_sha256": "string", "object": "string", "object_sha256": "string|null",
+    "object_content_sha256": "string", "task": "string", "task_sha256": "string|null",
+    "task_content_sha256": "string", "parameters": "object", "tolerances": "object",
+    "versions": "object",
+}
+_KINDS = {
+    "bool": "true or false", "count": "an integer >= 0", "name": "a string of at most 100 characters",
+    "object": "a JSON object", "string": "a string", "string|null": "a string or null",
+    "real>=0": "a number >= 0", "real3": "3 numbers",
+}
+
+
+def _typed(ctx: _Ctx, value: Any, kind: str) -> Any:
+    """``value`` checked against one of the informative field kinds of the regions format."""
+    if kind == "bool":
+        ok = isinstance(value, bool)
+    elif kind == "count":
+        ok = (_is_number(value) and value >= 0
+              and (isinstance(value, int) or float(value).is_integer()))
+    elif kind == "name":
+        ok = isinstance(value, str) and len(value) <= 100
+    elif kind == "object":
+        ok = isinstance(value, dict)
+    elif kind == "string":
+        ok = isinstance(value, str)
+    elif kind == "string|null":
+        ok = value is None or isinstance(value, str)
+    elif kind == "real>=0":
+        ok = _is_number(value) and value >= 0
+    else:  # real3
+        ok = isinstance(value, list) and len(value) == 3 and all(_is_number(v) for v in value)
+    if not ok:
+        raise ctx.fail(_KINDS[kind], value)
+    return float(value) if kind == "real>=0" else value
+
+
+def _fields(ctx: _Ctx, obj: dict, kinds: dict[str, str]) -> None:
+    for key, kind in kinds.items():
+        if key in obj:
+            _typed(ctx.at(key), obj[key], kind)
 
 
 def parse_regions(data: Any, source: str = "<regions>") -> dict[str, Any]:
@@ -535,21 +587,12 @@ def parse_regions(data: Any, source: str = "<regions>") -> dict[str, Any]:
     out: dict[str, Any] = {"example": example, "task": task, "goal": goal, "beta": beta}
     for key, default in (("example_quality", float("inf")), ("guaranteed_quality", 0.0)):
         value = obj.get(key)
-        if value is not None and not (_is_number(value) and value >= 0 and math.isfinite(value)):
-            raise ctx.at(key).fail("a finite number >= 0 or null", value)
-        out[key] = default if value is None else float(value)
-    for key in ("force_closure",):
-        if key in obj and not isinstance(obj[key], bool):
-            raise ctx.at(key).fail("true or false", obj[key])
-    for key in ("facets", "samples", "seed"):
-        if key in obj:
-            _number(ctx.at(key), obj[key], minimum=0, integer=True)
-    for key in ("method",):
-        if key in obj:
-            _string(ctx.at(key), obj[key], 100)
-    for key in ("object", "params", "timings", "membership", "provenance"):
-        if key in obj:
-            _object(ctx.at(key), obj[key])
+        out[key] = default if value is None else _typed(ctx.at(key), value, "real>=0")
+    _fields(ctx, obj, _REGIONS_FIELDS)
+    if isinstance(obj.get("object"), dict):
+        _fields(ctx.at("object"), obj["object"], _OBJECT_FIELDS)
+    if isinstance(obj.get("provenance"), dict):
+        _fields(ctx.at("provenance"), obj["provenance"], _PROVENANCE_FIELDS)
     if "empty_regions" in obj:
         er = obj["empty_regions"]
         ectx = ctx.at("empty_regions")
@@ -571,9 +614,7 @@ def parse_regions(data: Any, source: str = "<regions>") -> dict[str, Any]:
         for key in ("index",):
             if key in c and _number(ci.at(key), c[key], minimum=0, integer=True) != i:
                 raise ci.at(key).fail(f"{i} (regions are listed in contact order)", c[key])
-        for key in ("area", "fraction"):
-            if key in c:
-                _number(ci.at(key), c[key], minimum=0.0)
+        _fields(ci, c, {"area": "real>=0", "fraction": "real>=0"})
         if "samples" in c:
             arr = _samples(ci.at("samples"), c["samples"])
         elif "patches" in c:

@@ -888,8 +888,9 @@ def load_object(spec: str | os.PathLike[str]) -> ObjectMesh:
     ------
     InputError
         One line naming the file: missing file, file over :data:`MAX_FILE_BYTES`,
-        more than :data:`MAX_FACES` triangles, unknown extension, empty or unparseable file, no triangles, NaN or inf
-        vertex coordinates, face indices out of range, unknown built-in.
+        more than :data:`MAX_FACES` triangles, unknown extension, empty or unparseable
+        file, no triangles, NaN or inf vertex coordinates, face indices out of range,
+        unknown built-in.
 
     Warns
     -----
