@@ -10,8 +10,11 @@ samples (about 0.1 s of work each). Columns:
 - ``jobs_per_s``: jobs / seconds; ``speedup``: over the local engine with one
   worker;
 - ``job_seconds``: the sum of the jobs' own run times (inside the worker);
-- ``overhead_ms_per_job``: (seconds x workers - job_seconds) / jobs, the time an
-  engine spends per job outside the method (start-up amortised included).
+- ``startup_s``: from the call to the first finished job, less that job's own
+  time (pool or cluster start, first imports);
+- ``overhead_ms_per_job``: ((seconds - startup_s) x workers - job_seconds) / jobs,
+  the time an engine spends per job outside the method once it runs;
+  ``amortised_ms_per_job`` is the same with the start-up included.
 """
 
 from __future__ import annotations
@@ -81,11 +84,18 @@ def run(jobs: int = N_JOBS) -> list[dict]:
                          "jobs": jobs, "note": "skipped: pip install exgrasp[dask]"})
         for engine, workers in cases:
             out = folder / f"{engine}-{workers}"
-            report = run_batch(manifest, out, workers=workers, engine=engine)
+            stamps: list[tuple[float, int]] = []
+            start = time.perf_counter()
+            report = run_batch(manifest, out, workers=workers, engine=engine,
+                               progress=_stamper(stamps))
             if report.failed:
                 raise RuntimeError(f"{report.failed} benchmark jobs failed; see {out}/summary.csv")
             inside = sum(r["seconds"] for r in report.rows)
-            rows.append(_row(f"{engine} x{workers}", workers, jobs, report.seconds, inside, engine))
+            first = min(report.rows, key=lambda r: r["seconds"])["seconds"]  # a lower bound
+            t_first = next(t for t, done in stamps if done >= 1)
+            startup = max(0.0, t_first - start - first)
+            rows.append(_row(f"{engine} x{workers}", workers, jobs, report.seconds, inside, engine,
+                             startup))
     base = next(r for r in rows if r["case"] == "local x1")["seconds"]
     for r in rows:
         if "seconds" in r:
@@ -93,24 +103,37 @@ def run(jobs: int = N_JOBS) -> list[dict]:
     return rows
 
 
-def _row(case: str, workers: int, jobs: int, wall: float, inside: float, engine: str = "inline") -> dict:
+def _stamper(stamps: list[tuple[float, int]]):  # noqa: ANN202
+    def progress(done: int, total: int, failed: int) -> None:
+        stamps.append((time.perf_counter(), done))
+
+    return progress
+
+
+def _row(case: str, workers: int, jobs: int, wall: float, inside: float, engine: str = "inline",
+         startup: float = 0.0) -> dict:
     return {
         "bench": "batch", "case": case, "engine": engine, "workers": workers, "jobs": jobs,
         "cpus": os.cpu_count(), "seconds": round(wall, 3), "jobs_per_s": round(jobs / wall, 2),
-        "job_seconds": round(inside, 3),
-        "overhead_ms_per_job": round(1000.0 * (wall * workers - inside) / jobs, 1),
+        "job_seconds": round(inside, 3), "startup_s": round(startup, 3),
+        "overhead_ms_per_job": round(1000.0 * ((wall - startup) * workers - inside) / jobs, 1),
+        "amortised_ms_per_job": round(1000.0 * (wall * workers - inside) / jobs, 1),
     }
 
 
 def _table(rows: list[dict]) -> str:
-    cols = ["case", "workers", "jobs", "seconds", "jobs_per_s", "speedup", "job_seconds",
-            "overhead_ms_per_job"]
-    lines = ["  ".join(f"{c:>19}" if i else f"{c:<20}" for i, c in enumerate(cols))]
+    cols = ["case", "workers", "seconds", "jobs_per_s", "speedup", "job_seconds", "startup_s",
+            "overhead_ms_per_job", "amortised_ms_per_job"]
+    width = [max(len(c), 9) for c in cols]
+    width[0] = 20
+    pairs = list(zip(cols, width, strict=True))
+    lines = ["  ".join(c.rjust(w) if i else c.ljust(w) for i, (c, w) in enumerate(pairs))]
     for r in rows:
         if "note" in r:
             lines.append(f"{r['case']:<20}  {r['note']}")
             continue
-        lines.append("  ".join(f"{r[c]!s:>19}" if i else f"{r[c]!s:<20}" for i, c in enumerate(cols)))
+        lines.append("  ".join(str(r[c]).rjust(w) if i else str(r[c]).ljust(w)
+                               for i, (c, w) in enumerate(pairs)))
     return "\n".join(lines)
 
 

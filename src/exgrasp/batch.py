@@ -727,10 +727,17 @@ def read_summary(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
 
 
 class _Summary:
-    """Rows of finished jobs, rewritten to disk atomically (throttled)."""
+    """Rows of finished jobs, rewritten to disk atomically.
+
+    A finished job is on disk in the summary within ``interval`` seconds: the file
+    is rewritten at once when the last rewrite is older than that, otherwise by a
+    timer when it is (so a burst of short jobs costs one rewrite, and a row never
+    waits for the next job to finish).
+    """
 
     def __init__(self, out: str, order: dict[str, int], interval: float) -> None:
         import importlib.util
+        import threading
 
         self.out = out
         self.order = order
@@ -738,13 +745,39 @@ class _Summary:
         self.rows: dict[str, dict[str, Any]] = {}
         self.last = -math.inf
         self.parquet = importlib.util.find_spec("pyarrow") is not None
+        self._lock = threading.Lock()
+        self._timer: Any = None
+        self._dirty = False
 
     def add(self, row: dict[str, Any]) -> None:
-        self.rows[row["job"]] = row
-        if time.monotonic() - self.last >= self.interval:
-            self.flush()
+        import threading
+
+        with self._lock:
+            self.rows[row["job"]] = row
+            self._dirty = True
+            wait = self.interval - (time.monotonic() - self.last)
+            if wait <= 0:
+                self._write()
+            elif self._timer is None:
+                self._timer = threading.Timer(wait, self._deferred)
+                self._timer.daemon = True
+                self._timer.start()
+
+    def _deferred(self) -> None:
+        with self._lock:
+            self._timer = None
+            if self._dirty:
+                self._write()
 
     def flush(self) -> None:
+        """Write now and stop the timer (the end of a run)."""
+        with self._lock:
+            if self._timer is not None:
+                self._timer.cancel()
+                self._timer = None
+            self._write()
+
+    def _write(self) -> None:
         rows = sorted(self.rows.values(), key=lambda r: self.order[r["job"]])
         buf = _stdio.StringIO()
         writer = csv.writer(buf, lineterminator="\n")
@@ -755,6 +788,7 @@ class _Summary:
         if self.parquet:
             write_atomic(os.path.join(self.out, "summary.parquet"), _parquet_bytes(rows))
         self.last = time.monotonic()
+        self._dirty = False
 
 
 def _parquet_bytes(rows: list[dict[str, Any]]) -> bytes:
@@ -994,8 +1028,9 @@ def run_batch(
     max_attempts : int
         Starts of a job before a dying worker counts as its failure.
     flush_interval : float
-        Least seconds between two rewrites of the summary (it is also written at
-        the end, and every job's own files are written when it finishes).
+        A finished job is in ``summary.csv`` within this many seconds (rewrites
+        are at least this far apart; every job's own files are written when it
+        finishes, and the summary once more at the end).
 
     Returns
     -------
