@@ -89,7 +89,8 @@ def test_fast_gallery(gallery, capsys):
 
     note = by_id["8"]["caption"][0]
     if "project" in base.METHODS:
-        assert "projection method (section 8.2)" in note and "project" in by_id["8"]["numbers"]
+        assert "the projection method (section 8.2" in note and "project" in by_id["8"]["numbers"]
+        assert min(by_id["8"]["numbers"]["patch_samples_accepted"]) >= 0.95  # frictionless: the same regions
     else:
         assert "not available" in note and set(by_id["8"]["numbers"]) == {"sample"}
 
