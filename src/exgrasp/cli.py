@@ -146,16 +146,28 @@ def quality(grasp: str, task_spec: str, object_spec: str | None) -> None:
               help="Guaranteed fraction of the example's quality (> 0).")
 @click.option("--epsilon", type=float, default=None,
               help="closure goal: the facet margin eps (default 1e-3 of the smallest d_h).")
-@click.option("--method", type=click.Choice(["sample"]), default="sample", show_default=True)
+@click.option("--method", type=click.Choice(["sample", "project"]), default="sample",
+              show_default=True,
+              help="sample: test surface samples (sec. 8.1); project: exact polygons on the "
+                   "planar faces (sec. 8.2).")
 @click.option("--samples", type=click.IntRange(1, 10_000_000), default=20000, show_default=True,
-              help="Surface samples (candidate contacts).")
+              help="Surface samples (candidate contacts); with --method project, points drawn "
+                   "from each region's patches (at most 2000).")
 @click.option("--at", type=click.Choice(["area", "vertices"]), default="area", show_default=True,
               help="Candidates at area-uniform samples or at mesh vertices.")
+@click.option("--wrench-samples", "wrench_samples", type=click.IntRange(1, 10_000), default=None,
+              help="--method project: J wrench samples on the friction pyramid's boundary "
+                   "[default: its edges, 6].")
+@click.option("--construction", type=click.Choice(["certified", "hull"]), default="certified",
+              show_default=True,
+              help="--method project: certified patches (every point passes the exact test) or "
+                   "the paper's hull (eqs. 38-39, not guaranteed with friction).")
 @click.option("--seed", type=click.IntRange(0, 2**63 - 1), default=0, show_default=True)
 @click.option("--out", required=True, help="Output directory (regions.json goes there).")
 @click.option("--force", is_flag=True, help="Overwrite an existing regions.json.")
 def regions(example: str, object_spec: str, task_spec: str, goal: str, beta: float,
-            epsilon: float | None, method: str, samples: int, at: str, seed: int, out: str,
+            epsilon: float | None, method: str, samples: int, at: str,
+            wrench_samples: int | None, construction: str, seed: int, out: str,
             force: bool) -> None:
     """Contact regions of the family of EXAMPLE on an object (section 8).
 
@@ -179,8 +191,11 @@ def regions(example: str, object_spec: str, task_spec: str, goal: str, beta: flo
     _guard_out(out, force, "regions.json")
     update, close = _progress(1, "regions")
     try:
+        extra = ({"wrench_samples": wrench_samples, "construction": construction}
+                 if method == "project" else None)
         summary = run_regions(example, object_spec, task_spec, goal, beta, method, samples,
-                              seed, out, at=at, epsilon=epsilon, progress=update)
+                              seed, out, at=at, epsilon=epsilon, progress=update,
+                              extra_options=extra)
     finally:
         close()
     summary.pop("_regions")
@@ -278,6 +293,81 @@ def demo(out: str, count: int, force: bool) -> None:
 
 
 # ------------------------------------------------------------------ projection and space (issue 3)
+
+
+def _floats(text: str, count: int, option: str) -> list[float]:
+    """``count`` comma-separated finite numbers from ``text``, or an InputError naming ``option``."""
+    from .errors import InputError
+
+    try:
+        vals = [float(x) for x in text.split(",")]
+    except ValueError:
+        vals = []
+    if len(vals) != count or not all(v == v and abs(v) != float("inf") for v in vals):
+        raise InputError(f"{option}: expected {count} comma-separated numbers, got {text!r}")
+    return vals
+
+
+@cli.command()
+@click.argument("example")
+@click.option("--task", "task_spec", default="ball", show_default=True,
+              help="ball, gravity, rotation or a task JSON file.")
+@click.option("--goal", type=click.Choice(["quality", "any-task", "closure"]), default="quality",
+              show_default=True)
+@click.option("--beta", type=float, default=0.8, show_default=True,
+              help="Guaranteed fraction of the example's quality (> 0).")
+@click.option("--epsilon", type=float, default=None,
+              help="closure goal: the facet margin eps (default 1e-3 of the smallest d_h).")
+@click.option("--normal", "normals", multiple=True, required=True, metavar="NX,NY,NZ",
+              help="Expected outward surface normal; repeat to intersect over several.")
+@click.option("--bounds", default=None, metavar="XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX",
+              help="Box the regions are clipped to, in the example's frame [default: a cube "
+                   "about the centre of mass, 1.5 times the farthest contact away].")
+@click.option("--wrench-samples", "wrench_samples", type=click.IntRange(1, 10_000), default=None,
+              help="J wrench samples on the friction pyramid's boundary [default: its edges].")
+@click.option("--depth", type=click.IntRange(0, 6), default=2, show_default=True,
+              help="Splits of a tetrahedron the exact check could not certify whole.")
+@click.option("--out", required=True, help="Output directory (space.json goes there).")
+@click.option("--force", is_flag=True, help="Overwrite an existing space.json.")
+def space(example: str, task_spec: str, goal: str, beta: float, epsilon: float | None,
+          normals: tuple[str, ...], bounds: str | None, wrench_samples: int | None, depth: int,
+          out: str, force: bool) -> None:
+    """Where in 3-D space each contact's region lies for expected normals (sec. 8.3, eq. 41).
+
+    For each contact of EXAMPLE (a grasp JSON file or builtin:NAME): the
+    polyhedron of positions where a surface with the given outward normal(s)
+    would be in region n, as half-spaces and vertices, clipped to --bounds,
+    with 'certified' telling whether every point of it passed the exact test
+    (otherwise 'pieces' are the certified tetrahedra). Frictionless regions are
+    infinite extrusions along the normal, clipped. Writes OUT/space.json and
+    prints a one-line JSON summary.
+    """
+    from .errors import InputError
+    from .family import Family
+    from .io import dumps, load_grasp, load_task, write_atomic
+    from .regions.space import space_regions, space_to_dict
+
+    if not beta > 0:
+        raise InputError(f"--beta: expected a number > 0, got {beta}")
+    _guard_out(out, force, "space.json")
+    f = [_floats(t, 3, "--normal") for t in normals]
+    box = None
+    if bounds is not None:
+        b = _floats(bounds, 6, "--bounds")
+        box = [b[:3], b[3:]]
+    g = load_grasp(example)
+    fam = Family.build(g, load_task(task_spec), goal, beta, closure_margin=epsilon)
+    result = space_regions(fam, f, box, wrench_samples, depth)
+    doc = space_to_dict(result, example_source=example, task_source=task_spec)
+    path = os.path.join(out, "space.json")
+    write_atomic(path, dumps(doc))
+    _emit({"out": path, "guaranteed_quality": doc["guaranteed_quality"],
+           "volumes": [c["volume"] for c in doc["contacts"]],
+           "certified": [c["certified"] for c in doc["contacts"]],
+           "certified_volumes": [c["certified_volume"] for c in doc["contacts"]],
+           "empty_regions": [c["index"] for c in doc["contacts"] if c["empty"]],
+           "note": doc["note"], "timings": doc["timings"]})
+
 
 # ------------------------------------------------------------------ pictures and viewer (issue 4)
 

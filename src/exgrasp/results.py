@@ -120,7 +120,13 @@ def regions_to_dict(
             if regions.params.get("at") == "vertices":
                 entry["weights"] = regions.weights[regions.members[n]].tolist()
         if "patches" in regions.extra:
+            # method project: the polygons, and points drawn area-uniformly from them
+            # (every one inside a certified patch) for `exgrasp sample` / `verify`
             entry["patches"] = regions.extra["patches"][n]
+            pos, nor = regions.points(n)
+            entry["points"] = np.hstack([pos, nor]).tolist()
+            if "hull_areas" in regions.extra:
+                entry["hull_area"] = float(regions.extra["hull_areas"][n])
         contacts.append(entry)
     out: dict[str, Any] = {
         "format": REGIONS_FORMAT,

@@ -138,10 +138,12 @@ def compute_regions(
     if method == "project":
         from .project import DEFAULT_DEPTH, project_regions
 
+        # progress in the units of the sample method: decisions (contacts x samples)
+        step = None if progress is None else (lambda k: progress(k * int(samples)))
         result = project_regions(family, placed, wrench_samples, construction,
                                  DEFAULT_DEPTH if depth is None else depth,
                                  points=min(int(samples), _PROJECT_POINTS), seed=int(seed),
-                                 progress=progress)
+                                 progress=step)
     else:
         from .sample import sample_regions
 
