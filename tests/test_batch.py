@@ -386,22 +386,25 @@ def test_resume_keeps_complete_results_and_redoes_the_rest(local_run, tmp_path: 
     out = tmp_path / "out"
     shutil.copytree(local_run[0], out)
     good = [j.id for j in manifest.jobs if j.id in reference]
-    partial, missing, stale = good[0], good[5], good[10]
+    partial, missing, stale, older = good[0], good[5], good[10], good[15]
     text = (out / "jobs" / partial / "regions.json").read_text()
     (out / "jobs" / partial / "regions.json").write_text(text[: len(text) // 2])
     (out / "jobs" / missing / "regions.json").unlink()
     doc = json.loads((out / "jobs" / stale / "regions.json").read_text())
     doc["seed"] += 1
     (out / "jobs" / stale / "regions.json").write_text(json.dumps(doc))
+    doc = json.loads((out / "jobs" / older / "regions.json").read_text())
+    doc["provenance"]["exgrasp_version"] = "0.0.1"  # made by another exgrasp
+    (out / "jobs" / older / "regions.json").write_text(json.dumps(doc))
     (out / "jobs" / good[1] / ".regions.json.x.tmp").write_text("{")  # left by a killed worker
     (out / "summary.csv").unlink()
     kept = {j: os.stat(out / "jobs" / j / "regions.json").st_mtime_ns for j in good
-            if j not in (partial, missing, stale)}
+            if j not in (partial, missing, stale, older)}
 
     with pytest.raises(InputError, match="holds a batch already.*--resume"):
         B.run_batch(MANIFEST, out, workers=2)
     report = B.run_batch(MANIFEST, out, workers=2, resume=True)
-    assert report.resumed == len(kept) == N_JOBS - 5
+    assert report.resumed == len(kept) == N_JOBS - 6
     assert {j: os.stat(out / "jobs" / j / "regions.json").st_mtime_ns for j in kept} == kept
     rows = _check_results(out, manifest, reference)
     assert [{k: v for k, v in r.items() if k != "seconds"} for r in rows] == [

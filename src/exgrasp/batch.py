@@ -50,6 +50,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from . import __version__
 from .errors import ExgraspError, ExgraspWarning, InputError
 from .io import _Ctx, _number, _object, dumps, read_json, write_atomic
 
@@ -610,7 +611,8 @@ def check_result(job: Job, job_dir: str, hashes: dict[str, str | None] | None = 
 
     Valid: ``regions.json`` parses with :func:`exgrasp.results.load_regions` and
     its goal, beta, method, seed, candidate placement, sample count (area
-    samples), input sources and input file hashes match ``job``.
+    samples), input sources, input file hashes and exgrasp version match ``job``
+    and this installation.
 
     Parameters
     ----------
@@ -647,6 +649,7 @@ def check_result(job: Job, job_dir: str, hashes: dict[str, str | None] | None = 
             and (job.at != "area" or d.get("samples") == job.samples)
             and prov.get("example") == job.example_path and prov.get("task") == job.task_path
             and obj.get("source") == job.object_path
+            and prov.get("exgrasp_version") == __version__
             and prov.get("example_sha256") == sha(job.example_path)
             and prov.get("task_sha256") == sha(job.task_path)
             and prov.get("object_sha256") == sha(job.object_path)
