@@ -775,6 +775,31 @@ def _decide_candidates(
     return lp_cand
 
 
+def _interpolated(p: NDArray[np.float64], high: float) -> NDArray[np.bool_]:
+    """Cells certified for one group by interpolating per-corner ``alpha`` s.
+
+    ``p[h, j, k, c] = n_h . Y_j(x_k) - b_h`` at corner ``k`` of cell ``c``. Each
+    corner gets its best ``alpha_k`` (the simplex point of its own game). At
+    the point ``x = sum_k t_k x_k`` take ``alpha = sum_k t_k alpha_k``; then
+    ``n_h . Y(x) alpha - b_h = sum_{k,m} t_k t_m Q_km`` with the symmetric
+    ``Q_km = (alpha_m . p[h, :, k] + alpha_k . p[h, :, m]) / 2`` (``Y`` is affine
+    on the cell and ``sum t = 1``). All ``Q_km >= high`` makes that form ``>= high``
+    for every ``t >= 0``: an exact certificate for the whole cell.
+
+    Returns
+    -------
+    ndarray of bool, shape (C,)
+    """
+    r, big_l, k, c = p.shape
+    corners = np.transpose(p, (3, 2, 1, 0)).reshape(c * k, big_l, r)  # (C K, L, R)
+    _, _, alpha = _simplex_game(corners - high, _GAME_ITER, False)
+    alpha = alpha.reshape(c, k, big_l)
+    # m[h, a, b, c] = alpha_b . p[h, :, a, c]
+    m = np.einsum("hjac,cbj->habc", p, alpha)
+    q = 0.5 * (m + np.transpose(m, (0, 2, 1, 3)))
+    return (q >= high).all(axis=(0, 1, 2))
+
+
 def decide_cells(
     corner_wrenches: NDArray[np.float64],
     normals: NDArray[np.float64],
@@ -860,16 +885,21 @@ def decide_cells(
             # a vertex j per group that holds at every corner
             vert = np.minimum.reduceat(p, cs.starts, axis=0).min(axis=2).max(axis=1)  # (G, s)
             ok = vert >= high
-            failed = np.zeros(len(rows), dtype=bool)  # a group's game could not certify it
+            failed = np.zeros(len(rows), dtype=bool)  # no certificate found for some group
             for g in range(len(cs.groups)):
                 und = np.flatnonzero(~ok[g] & ~failed)
                 if not len(und):
                     continue
-                # the corners' constraints side by side: (s, L, K * R_g)
-                blk = np.transpose(p[cs.block(g)][:, :, :, und], (3, 1, 2, 0)).reshape(
-                    len(und), big_l, -1)
-                lo, _ = game_bounds(blk - high)
-                ok[g, und] = lo >= 0
-                failed[und[lo < 0]] = True
+                pg = p[cs.block(g)][:, :, :, und]  # (R_g, L, K, u)
+                good = _interpolated(pg, high)
+                if not good.all():
+                    # one alpha for all corners: the corners' constraints side by side
+                    rest = np.flatnonzero(~good)
+                    blk = np.transpose(pg[:, :, :, rest], (3, 1, 2, 0)).reshape(
+                        len(rest), big_l, -1)
+                    lo, _ = game_bounds(blk - high)
+                    good[rest] = lo >= 0
+                ok[g, und] = good
+                failed[und[~good]] = True
             status[rows[ok.all(axis=0)]] = 1
     return status

@@ -52,7 +52,7 @@ from ..objects import ObjectMesh
 from ..tol import TOL
 
 CONSTRUCTIONS: tuple[str, ...] = ("certified", "hull")
-DEFAULT_DEPTH = 6
+DEFAULT_DEPTH = 3
 _AREA_REL = 1e-12
 
 
@@ -283,9 +283,17 @@ def _halfplane_polygons(
         pad = np.arange(width)[None, :] >= ncut[:, None]
         coef = np.where(pad[:, :, None], np.array([0.0, 0.0, 1.0]), coef)
         for k in range(min(per_round, width)):
-            use = ncut > k
-            hp = np.where(use[:, None], coef[:, k], np.array([0.0, 0.0, 1.0]))
-            pts, cnt = _clip_batch(pts, cnt, hp)
+            use = np.flatnonzero(ncut > k)
+            if len(use) == len(cnt):
+                pts, cnt = _clip_batch(pts, cnt, coef[:, k])
+            else:  # only the polygons that still have a k-th cutting half-plane
+                sub, sub_cnt = _clip_batch(pts[use], cnt[use], coef[use, k])
+                if sub.shape[1] > pts.shape[1]:
+                    pts = np.concatenate([pts, np.repeat(pts[:, :1], sub.shape[1] - pts.shape[1],
+                                                         axis=1)], axis=1)
+                pts[use, : sub.shape[1]] = sub
+                pts[use, sub.shape[1]:] = sub[:, :1]
+                cnt[use] = sub_cnt
         coef = coef[:, min(per_round, width):]
     return pts, cnt
 
