@@ -59,9 +59,9 @@ JOB_FORMAT = "exgrasp.batch-job/1"
 PLAN_FORMAT = "exgrasp.batch-plan/1"
 ENGINES: tuple[str, ...] = ("local", "dask")
 MAX_ATTEMPTS = 3
+"""Times a job may be running when its worker dies before that counts as the job's failure."""
 MAX_JOBS = 1_000_000
 """Most jobs one manifest may expand to."""
-"""Times a job is started before a dying worker process counts as the job's failure."""
 
 SUMMARY_COLUMNS: tuple[str, ...] = (
     "job", "object", "example", "task", "goal", "beta", "method", "samples", "at", "seed",
@@ -243,7 +243,9 @@ class _Resolver:
         if _GLOB_CHARS.search(value) and not os.path.exists(full):
             if not allow_glob:
                 raise ctx.fail("a path (globs are allowed in product lists only)", value)
-            hits = sorted(p for p in glob.glob(full, recursive=True) if os.path.isfile(p))
+            pattern = value if os.path.isabs(value) else os.path.join(glob.escape(self.base_dir), value)
+            hits = sorted(os.path.normpath(p) for p in glob.glob(pattern, recursive=True)
+                          if os.path.isfile(p))
             if not hits:
                 raise ctx.fail("a glob that matches at least one file", value)
             absolute = os.path.isabs(value)
