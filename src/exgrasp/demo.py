@@ -21,6 +21,7 @@ class DemoCase:
     goal: str
     beta: float
     samples: int = 20000
+    method: str = "sample"
 
 
 CASES: tuple[DemoCase, ...] = (
@@ -35,6 +36,11 @@ CASES: tuple[DemoCase, ...] = (
              "quality", 0.9),
     DemoCase("octahedron-closure", "builtin:octahedron-8-hard", "builtin:octahedron", "ball",
              "closure", 1.0),
+    # projection onto planar faces (sec. 8.2, certified patches), beside sampling above
+    DemoCase("proj:octahedron-ball", "builtin:octahedron-8-hard", "builtin:octahedron", "ball",
+             "quality", 0.4, method="project"),
+    DemoCase("proj:octahedron-bowl", "builtin:octahedron-8-hard", "builtin:bowl", "gravity",
+             "quality", 0.8, method="project"),
 )
 
 
@@ -60,9 +66,9 @@ def run_demo(out: str, count: int, echo: Callable[[str], None], progress=None) -
     all_ok = True
     for case in CASES:
         t0 = time.perf_counter()
-        case_dir = os.path.join(out, case.name)
+        case_dir = os.path.join(out, case.name.replace(":", "-"))
         summary = run_regions(case.example, case.object, case.task, case.goal, case.beta,
-                              "sample", case.samples, 0, case_dir)
+                              case.method, case.samples, 0, case_dir)
         summary.pop("_regions")
         rf = load_regions(os.path.join(case_dir, "regions.json"))
         areas = np.array(summary["areas"]) * 1e4
@@ -76,7 +82,8 @@ def run_demo(out: str, count: int, echo: Callable[[str], None], progress=None) -
             write_atomic(os.path.join(case_dir, "verify.json"), dumps(report.to_dict()))
         all_ok &= passed
         elapsed = time.perf_counter() - t0
-        row = {"case": case.name, "example": case.example, "object": case.object,
+        row = {"case": case.name, "method": case.method, "example": case.example,
+               "object": case.object,
                "task": case.task, "goal": case.goal, "beta": case.beta,
                "example_quality": summary["example_quality"],
                "guaranteed_quality": summary["guaranteed_quality"],
