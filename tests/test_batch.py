@@ -430,7 +430,11 @@ def test_killed_driver_then_resume_equals_an_uninterrupted_run(local_run, tmp_pa
     assert 4 <= len(finished) < N_JOBS  # killed mid-batch
     if sig == "SIGINT":
         assert proc.returncode == 130 and "exgrasp: error: interrupted" in err
-        assert len(B.read_summary(out / "summary.csv")) == len(finished)
+        # the summary was written on the way out; it lacks at most the one job (one worker)
+        # whose files were written after the driver stopped collecting
+        rows = B.read_summary(out / "summary.csv")
+        assert {r["job"] for r in rows} <= {Path(f).parent.name for f in finished}
+        assert len(rows) >= len(finished) - 1
     else:
         assert proc.returncode == -signal.SIGKILL
     # the pool's processes do not outlive the driver
