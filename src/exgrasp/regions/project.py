@@ -54,6 +54,7 @@ from ..tol import TOL
 CONSTRUCTIONS: tuple[str, ...] = ("certified", "hull")
 DEFAULT_DEPTH = 3
 _AREA_REL = 1e-12
+_BATCH_BYTES = 64 * 2**20
 
 
 # --------------------------------------------------------------------------- planar faces
@@ -416,21 +417,28 @@ def _hull_patches(
     nb = len(meta)
     vmax = max(len(o) for o in outlines)
     rmax = max(len(c) for c in coefs)
-    pts = np.zeros((nb, vmax, 2))
-    cnt = np.zeros(nb, dtype=np.int64)
-    coef = np.tile(np.array([0.0, 0.0, 1.0]), (nb, rmax, 1))
-    for b, (o, c) in enumerate(zip(outlines, coefs, strict=True)):
-        pts[b, : len(o)] = o
-        pts[b, len(o) :] = o[0]
-        cnt[b] = len(o)
-        coef[b, : len(c)] = c
-    pts, cnt = _halfplane_polygons(pts, cnt, coef)
+    polys: list[NDArray[np.float64]] = []
+    step = max(1, _BATCH_BYTES // (8 * 3 * rmax * max(vmax, 8)))
+    for start in range(0, nb, step):
+        stop = min(nb, start + step)
+        pts = np.zeros((stop - start, vmax, 2))
+        cnt = np.zeros(stop - start, dtype=np.int64)
+        coef = np.tile(np.array([0.0, 0.0, 1.0]), (stop - start, rmax, 1))
+        for b in range(start, stop):
+            o, c = outlines[b], coefs[b]
+            pts[b - start, : len(o)] = o
+            pts[b - start, len(o) :] = o[0]
+            cnt[b - start] = len(o)
+            coef[b - start, : len(c)] = c
+        pts, cnt = _halfplane_polygons(pts, cnt, coef)
+        polys += [pts[i, : cnt[i]] for i in range(len(cnt))]
+    cnt = np.array([len(q) for q in polys])
     # eq. 38: hull of the union over samples j, per (pair, outline, group)
     hulls: dict[tuple[int, int, int], list] = {}
     for b, (p, o, g, _) in enumerate(meta):
         hulls.setdefault((p, o, g), [])
         if cnt[b] >= 3:
-            hulls[(p, o, g)].append(pts[b, : cnt[b]])
+            hulls[(p, o, g)].append(polys[b])
     per_piece: dict[tuple[int, int], list[NDArray[np.float64]] | None] = {}
     for (p, o, _g), polys in hulls.items():
         key = (p, o)
