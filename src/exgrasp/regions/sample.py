@@ -97,7 +97,8 @@ class _Constraints:
         if not todo or not len(positions):
             return
         rng = np.random.default_rng(seed)
-        pick = np.sort(rng.choice(len(positions), size=min(len(positions), _TRAIN), replace=False))
+        size = min(len(positions), _TRAIN, max(64, len(positions) // 16))
+        pick = np.sort(rng.choice(len(positions), size=size, replace=False))
         y = self.family.candidate_wrenches(todo[0], positions[pick], normals[pick])
         used = np.unique(np.concatenate([self.union[n] for n in todo]))
         best = np.full((len(pick), self.family.hull.n_facets), np.inf)

@@ -1,0 +1,354 @@
+"""``make bench``: every speed target of issue 3, the paper's figures beside them, a table.
+
+Writes ``benchmarks/results.json``. Each case is run several times in this
+process (imports and first-call set-up excluded by one warm-up run); the table
+gives the median, min and max wall time, the peak memory of one extra run
+(``tracemalloc``, or the peak RSS of a child process for the 10^6-sample case),
+the paper's figure, the ratio paper / median and whether the target is met.
+Benchmarks are not tests: nothing here asserts a timing.
+
+Every ``benchmarks/bench_*.py`` module with ``run() -> list[dict]`` is run too
+and its rows are printed and stored under ``modules``.
+
+Options: ``--quick`` (fewer repeats, smaller growth sweep), ``--only NAME``
+(cases whose name contains NAME), ``--out PATH``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import os
+import platform
+import subprocess
+import sys
+import time
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+sys.path.insert(0, str(ROOT / "src"))
+
+from exgrasp.contact import ContactModel  # noqa: E402
+from exgrasp.draw import draw_grasps, grasp_quality  # noqa: E402
+from exgrasp.examples import builtin_example  # noqa: E402
+from exgrasp.family import Family  # noqa: E402
+from exgrasp.grasp import Grasp  # noqa: E402
+from exgrasp.membership import single_threaded_blas  # noqa: E402
+from exgrasp.objects import ObjectMesh, builtin_object, sample_surface  # noqa: E402
+from exgrasp.regions import compute_regions  # noqa: E402
+from exgrasp.task import ball_task, gravity_task  # noqa: E402
+
+HARD = ContactModel("hard", 0.5, 6)
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def _measure(fn, repeats: int, memory: bool = True) -> dict:
+    """Median / min / max seconds of ``fn()`` over ``repeats`` runs (after one warm-up)."""
+    info = fn()
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        info = fn()
+        times.append(time.perf_counter() - t0)
+    peak = None
+    if memory:
+        tracemalloc.start()
+        fn()
+        peak = tracemalloc.get_traced_memory()[1] / 2**20
+        tracemalloc.stop()
+    return {"median": float(np.median(times)), "min": float(min(times)),
+            "max": float(max(times)), "runs": repeats, "peak_mb": peak,
+            "info": info if isinstance(info, dict) else {}}
+
+
+def _fibonacci(n: int) -> np.ndarray:
+    i = np.arange(n) + 0.5
+    phi = np.arccos(1 - 2 * i / n)
+    th = np.pi * (1 + 5**0.5) * i
+    return np.stack([np.cos(th) * np.sin(phi), np.sin(th) * np.sin(phi), np.cos(phi)], axis=1)
+
+
+def sphere_example(n: int, radius: float = 0.05) -> Grasp:
+    """``n`` hard contacts (mu 0.5, L 6) spread evenly over a sphere about the origin."""
+    d = _fibonacci(n)
+    return Grasp(d * radius, d, (HARD,))
+
+
+def icosphere(subdivisions: int, radius: float = 0.05) -> ObjectMesh:
+    import trimesh
+
+    m = trimesh.creation.icosphere(subdivisions=subdivisions, radius=radius)
+    return ObjectMesh(np.asarray(m.vertices), np.asarray(m.faces, dtype=np.int64),
+                      f"icosphere({subdivisions})", np.zeros(3), True)
+
+
+def _row(name, metric, m, paper=None, target=None, unit="s", note="", value=None):
+    value = m["median"] if value is None else value
+    ratio = (paper / value) if (paper is not None and value) else None
+    met = None if target is None else bool(value <= target)
+    return {"case": name, "metric": metric, "unit": unit, "median": value, "min": m.get("min"),
+            "max": m.get("max"), "runs": m.get("runs"), "peak_mb": m.get("peak_mb"),
+            "paper": paper, "ratio": ratio, "target": target, "met": met, "note": note,
+            "info": m.get("info", {})}
+
+
+# --------------------------------------------------------------------------- cases
+
+
+def case_projection(repeats: int) -> list[dict]:
+    """Footnote 3: 8 hard contacts, mu 0.5, L 6, gravity K 4; hull + epsilon + projection."""
+    g = builtin_example("octahedron-8-hard")
+    rows = []
+    for obj_name, paper, target in (("octahedron", 50.0, 0.05), ("bowl", 660.0, 1.0)):
+        obj = builtin_object(obj_name)
+        for construction in ("certified", "hull"):
+            def run(obj=obj, construction=construction):
+                with single_threaded_blas():
+                    fam = Family.build(g, gravity_task(), "quality", 0.8)
+                    r = compute_regions(fam, obj, method="project", construction=construction,
+                                        samples=200)
+                return {"hull_s": fam.timings["hull"], "regions_s": r.timings["regions"],
+                        "facets": fam.hull.n_facets, "faces": r.params["faces"],
+                        "area_cm2": [round(a * 1e4, 4) for a in r.extra["areas"]],
+                        "hull_area_cm2": [round(a * 1e4, 4) for a in r.extra["hull_areas"]]}
+            m = _measure(run, repeats)
+            note = ("every patch point certified (default)" if construction == "certified"
+                    else "eqs. 38-39 as printed; leaks with friction")
+            rows.append(_row(f"projection {obj_name} ({construction})", "total s (hull incl.)", m,
+                             paper, target, note=note))
+    return rows
+
+
+def case_sampling(repeats: int) -> list[dict]:
+    """Decisions per second, N 8, L 6: 100,000 area samples x 8 contacts."""
+    g = builtin_example("octahedron-8-hard")
+    rows = []
+    for obj_name in ("octahedron", "bowl"):
+        obj = builtin_object(obj_name)
+        fam = Family.build(g, gravity_task(), "quality", 0.8)
+
+        def run(obj=obj, fam=fam):
+            with single_threaded_blas():
+                r = compute_regions(fam, obj, samples=100_000)
+            return {"stats": vars(r.stats).copy()}
+        m = _measure(run, repeats)
+        rate = 800_000 / m["median"]
+        rows.append(_row(f"sampling {obj_name} 1e5 x 8", "decisions / s", m, None, None,
+                         unit="1/s", value=rate,
+                         note=f"median {m['median']:.3f} s; target >= 1e6 / s") | {
+            "target": 1e6, "met": bool(rate >= 1e6), "ratio": None})
+    # peak memory for 10^6 samples, in a child process (peak RSS of the whole process)
+    code = ("import resource,time;from exgrasp.membership import single_threaded_blas;"
+            "from exgrasp.examples import builtin_example;from exgrasp.family import Family;"
+            "from exgrasp.task import gravity_task;from exgrasp.objects import builtin_object;"
+            "from exgrasp.regions import compute_regions;"
+            "fam=Family.build(builtin_example('octahedron-8-hard'),gravity_task(),'quality',0.8);"
+            "t=time.perf_counter()\nwith single_threaded_blas():\n"
+            " r=compute_regions(fam,builtin_object('octahedron'),samples=1_000_000)\n"
+            "print(time.perf_counter()-t, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss/1024)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env={**os.environ, "PYTHONPATH": str(ROOT / "src")}, timeout=900)
+    if out.returncode == 0:
+        secs, rss = (float(x) for x in out.stdout.split())
+        rows.append(_row("sampling octahedron 1e6 x 8", "peak RSS MB", {"runs": 1}, None, 1024.0,
+                         unit="MB", value=rss,
+                         note=f"{secs:.2f} s, {8e6 / secs:.3g} decisions / s (one run)"))
+    else:
+        rows.append(_row("sampling octahedron 1e6 x 8", "peak RSS MB", {"runs": 0}, None, 1024.0,
+                         unit="MB", value=float("nan"), note=out.stderr.strip()[-200:]))
+    return rows
+
+
+def case_vertices(repeats: int) -> list[dict]:
+    """icrcpp's setup: 8 contacts, a 2,562-vertex icosphere, every vertex decided, hull included."""
+    g = sphere_example(8)
+    obj = icosphere(4)
+
+    def run():
+        with single_threaded_blas():
+            t0 = time.perf_counter()
+            fam = Family.build(g, ball_task(), "quality", 0.5)
+            t1 = time.perf_counter()
+            r = compute_regions(fam, obj, at="vertices", samples=1)
+            t2 = time.perf_counter()
+        return {"hull_s": t1 - t0, "regions_s": t2 - t1, "vertices": len(obj.vertices),
+                "facets": fam.hull.n_facets, "members": int(r.members.sum())}
+    m = _measure(run, max(repeats, 7))
+    return [_row("vertices 8 x 2562 (hull incl.)", "total s", m, 0.009, 0.020,
+                 note="icrcpp (C++, region growth from the prototype) ~9 ms on this machine "
+                      "(hull 4.5 ms); paper column = icrcpp")]
+
+
+def case_rejection(repeats: int, budget_s: float) -> list[dict]:
+    """1000 grasps that meet beta Q(G) on the mug (gravity): regions vs random contact sets."""
+    g = builtin_example("mug-5-hard")
+    mug = builtin_object("mug")
+    beta = 0.8
+
+    def regions_way():
+        with single_threaded_blas():
+            fam = Family.build(g, gravity_task(), "quality", beta)
+            r = compute_regions(fam, mug, samples=20000)
+            from exgrasp.draw import RegionPoints
+
+            pts = [RegionPoints(*r.points(n)) for n in range(r.n_contacts)]
+            grasps = draw_grasps(g, pts, 1000, seed=1)
+        return {"grasps": len(grasps), "guarantee": fam.guaranteed_quality}
+    m = _measure(regions_way, repeats, memory=False)
+    fam = Family.build(g, gravity_task(), "quality", beta)
+    bound = fam.guaranteed_quality
+    task = fam.task
+    rng = np.random.default_rng(0)
+    tried = accepted = 0
+    t0 = time.perf_counter()
+    while accepted < 1000 and time.perf_counter() - t0 < budget_s:
+        pos, nor, _ = sample_surface(mug, g.n_contacts, seed=rng)
+        cand = Grasp(pos, nor, g.models, mug.center_of_mass, g.torque_scale)
+        tried += 1
+        if grasp_quality(cand, task) >= bound:
+            accepted += 1
+    elapsed = time.perf_counter() - t0
+    rate = accepted / tried
+    per_grasp = elapsed / accepted if accepted else float("inf")
+    projected = per_grasp * 1000 if accepted else elapsed / (1.0 / tried) * 1000
+    ratio = projected / m["median"]
+    note = (f"random sets: {tried} tried, {accepted} accepted (rate {rate:.2e}) in {elapsed:.1f} s;"
+            f" 1000 grasps would take {projected:.3g} s"
+            + ("" if accepted >= 1000 else " (extrapolated)" if accepted else " (lower bound)"))
+    row = _row("rejection vs regions, mug gravity", "regions s for 1000 grasps", m, None, None,
+               note=note)
+    row.update({"ratio": ratio, "target": 10.0, "met": bool(ratio >= 10.0),
+                "info": {"acceptance_rate": rate, "tried": tried, "accepted": accepted,
+                         "rejection_seconds_for_1000": projected, "speedup": ratio}})
+    return [row]
+
+
+def case_growth(quick: bool) -> list[dict]:
+    """Time of each stage against N contacts on a sphere, fitted as c N^k."""
+    ns = [4, 8, 16] if quick else [4, 6, 8, 12, 16, 24, 32]
+    nproj = [4, 6, 8] if quick else [4, 6, 8, 12]
+    sphere = builtin_object("sphere")
+    coarse = icosphere(2)
+    stages: dict[str, list[tuple[int, float]]] = {"hull+epsilon": [], "sampling 10k": [],
+                                                  "projection (320 faces)": []}
+    for n in ns:
+        g = sphere_example(n)
+        with single_threaded_blas():
+            t0 = time.perf_counter()
+            fam = Family.build(g, ball_task(), "quality", 0.5)
+            t1 = time.perf_counter()
+            compute_regions(fam, sphere, samples=10_000)
+            t2 = time.perf_counter()
+            stages["hull+epsilon"].append((n, t1 - t0))
+            stages["sampling 10k"].append((n, t2 - t1))
+            if n in nproj:
+                t3 = time.perf_counter()
+                compute_regions(fam, coarse, method="project", samples=100)
+                stages["projection (320 faces)"].append((n, time.perf_counter() - t3))
+    rows = []
+    for stage, pts in stages.items():
+        x = np.log([p[0] for p in pts])
+        y = np.log([max(p[1], 1e-9) for p in pts])
+        k, c = np.polyfit(x, y, 1)
+        rows.append(_row(f"growth: {stage}", "exponent k in t = c N^k", {"runs": 1}, None, None,
+                         unit="", value=float(k),
+                         note="N, s: " + ", ".join(f"{a}: {b:.3g}" for a, b in pts)))
+        rows[-1]["info"] = {"points": pts, "c": float(np.exp(c))}
+    return rows
+
+
+# --------------------------------------------------------------------------- modules
+
+
+def run_modules() -> dict[str, list[dict]]:
+    """``run()`` of every ``benchmarks/bench_*.py``."""
+    out: dict[str, list[dict]] = {}
+    for path in sorted(HERE.glob("bench_*.py")):
+        spec = importlib.util.spec_from_file_location(path.stem, path)
+        if spec is None or spec.loader is None:
+            continue
+        mod = importlib.util.module_from_spec(spec)
+        try:
+            spec.loader.exec_module(mod)
+            if hasattr(mod, "run"):
+                out[path.stem] = list(mod.run())
+        except Exception as exc:  # a broken module must not hide the other results
+            out[path.stem] = [{"error": f"{type(exc).__name__}: {exc}"}]
+    return out
+
+
+# --------------------------------------------------------------------------- table
+
+
+def _fmt(x, unit=""):
+    if x is None:
+        return "-"
+    if isinstance(x, bool):
+        return "yes" if x else "NO"
+    if isinstance(x, float) and not np.isfinite(x):
+        return "nan"
+    if unit == "1/s":
+        return f"{x:.3g}"
+    return f"{x:.3g}"
+
+
+def print_table(rows: list[dict], modules: dict[str, list[dict]]) -> None:
+    head = (f"{'case':<40} {'metric':<28} {'median':>9} {'min':>9} {'max':>9} {'peak MB':>8} "
+            f"{'paper':>8} {'ratio':>8} {'target':>8} {'met':>4}")
+    print(head)
+    print("-" * len(head))
+    for r in rows:
+        print(f"{r['case']:<40} {r['metric']:<28} {_fmt(r['median'], r['unit']):>9} "
+              f"{_fmt(r['min']):>9} {_fmt(r['max']):>9} {_fmt(r['peak_mb']):>8} "
+              f"{_fmt(r['paper']):>8} {_fmt(r['ratio']):>8} {_fmt(r['target']):>8} "
+              f"{_fmt(r['met']):>4}")
+        if r.get("note"):
+            print(f"{'':<40} {r['note']}")
+    for name, mrows in modules.items():
+        print(f"\n{name}:")
+        for r in mrows:
+            print("  " + ", ".join(f"{k}={_fmt(v) if isinstance(v, float) else v}"
+                                   for k, v in r.items()))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="fewer repeats, smaller sweeps")
+    ap.add_argument("--only", default=None, help="run only cases whose name contains this")
+    ap.add_argument("--out", default=str(HERE / "results.json"))
+    ap.add_argument("--no-modules", action="store_true", help="skip benchmarks/bench_*.py")
+    args = ap.parse_args(argv)
+    repeats = 3 if args.quick else 5
+    cases = {
+        "projection": lambda: case_projection(repeats),
+        "sampling": lambda: case_sampling(3),
+        "vertices": lambda: case_vertices(repeats),
+        "rejection": lambda: case_rejection(3, 30.0 if args.quick else 120.0),
+        "growth": lambda: case_growth(args.quick),
+    }
+    rows: list[dict] = []
+    for name, fn in cases.items():
+        if args.only and args.only not in name:
+            continue
+        rows += fn()
+    modules = {} if (args.no_modules or args.only) else run_modules()
+    print_table(rows, modules)
+    doc = {"machine": {"platform": platform.platform(), "python": platform.python_version(),
+                       "cpus": os.cpu_count(), "load_average": list(os.getloadavg())},
+           "command": "make bench  (python benchmarks/run.py" + (" --quick" if args.quick else "")
+                      + ")",
+           "when": time.strftime("%Y-%m-%d %H:%M:%S %Z"), "cases": rows, "modules": modules}
+    Path(args.out).write_text(json.dumps(doc, indent=1, default=float))
+    print(f"\nwrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
