@@ -3,18 +3,23 @@
 ``run()`` returns one row per engine; ``python benchmarks/bench_batch.py`` prints
 them as a table. Each job is ``builtin:mug-5-hard`` on one of five built-in
 objects, task ball or gravity, one of 20 quality levels beta, 300 surface
-samples (about 0.1 s of work each). Columns:
+samples (about 0.05-0.1 s of work each). Columns:
 
-- ``seconds``: wall time of the whole batch (manifest, pool or cluster start,
-  every job, summary writes);
+- ``seconds``: wall time of the whole 200-job batch (manifest, pool or cluster
+  start and stop, every job, summary writes);
 - ``jobs_per_s``: jobs / seconds; ``speedup``: over the local engine with one
   worker;
-- ``job_seconds``: the sum of the jobs' own run times (inside the worker);
-- ``startup_s``: from the call to the first finished job, less that job's own
-  time (pool or cluster start, first imports);
-- ``overhead_ms_per_job``: ((seconds - startup_s) x workers - job_seconds) / jobs,
-  the time an engine spends per job outside the method once it runs;
-  ``amortised_ms_per_job`` is the same with the start-up included.
+- ``job_seconds``: the sum of the jobs' own run times (measured inside the worker);
+- ``startup_s``: wall time of the same engine on a one-job batch, less that
+  job's own time (pool or cluster start and stop, first imports);
+- ``overhead_ms_per_job``: ((seconds - one-job seconds) x workers - (job_seconds -
+  one job's seconds)) / 199: what the engine costs per job once it runs, spread
+  over its workers (scheduling, transfer, summary rewrites, idle workers);
+- ``amortised_ms_per_job``: (seconds x workers - job_seconds) / 200, start-up
+  included.
+
+Timings are one run each; on a shared machine other processes inflate
+``job_seconds`` and the speed-ups, so compare rows of one run only.
 """
 
 from __future__ import annotations
@@ -33,13 +38,13 @@ TASKS = ["ball", "gravity"]
 BETAS = [round(0.05 * k, 2) for k in range(1, 21)]
 
 
-def _manifest(folder: Path, samples: int = 300) -> Path:
-    path = folder / "bench-manifest.json"
+def _manifest(path: Path, betas: list[float], samples: int = 300) -> Path:
     path.write_text(json.dumps({
         "format": "exgrasp.batch/1", "name": "bench-batch",
         "defaults": {"samples": samples, "seed": 0},
-        "product": {"objects": OBJECTS, "examples": ["builtin:mug-5-hard"], "tasks": TASKS,
-                    "betas": BETAS},
+        "product": {"objects": OBJECTS if len(betas) > 1 else OBJECTS[:1],
+                    "examples": ["builtin:mug-5-hard"], "tasks": TASKS if len(betas) > 1 else TASKS[:1],
+                    "betas": betas},
     }))
     return path
 
@@ -63,17 +68,28 @@ def _inline(manifest: Path, out: Path) -> tuple[float, float]:
     return time.perf_counter() - start, inside
 
 
-def run(jobs: int = N_JOBS) -> list[dict]:
-    """Rows: engine, workers, jobs, seconds, jobs_per_s, speedup, job_seconds, overhead_ms_per_job."""
+def _batch(manifest: Path, out: Path, engine: str, workers: int) -> tuple[float, float]:
     from exgrasp.batch import run_batch
 
-    assert jobs == N_JOBS, "the manifest is a fixed product of 200 jobs"
+    start = time.perf_counter()
+    report = run_batch(manifest, out, workers=workers, engine=engine)
+    wall = time.perf_counter() - start
+    if report.failed:
+        raise RuntimeError(f"{report.failed} benchmark jobs failed; see {out}/summary.csv")
+    return wall, sum(r["seconds"] for r in report.rows)
+
+
+def run(jobs: int = N_JOBS) -> list[dict]:
+    """One row per engine: see the module docstring for the columns."""
+    if jobs != N_JOBS:
+        raise ValueError(f"the benchmark manifest is a fixed product of {N_JOBS} jobs")
     rows: list[dict] = []
     with tempfile.TemporaryDirectory(prefix="exgrasp-bench-batch-") as tmp:
         folder = Path(tmp)
-        manifest = _manifest(folder)
-        wall, inside = _inline(manifest, folder / "inline")
-        rows.append(_row("inline (no engine)", 1, jobs, wall, inside))
+        many = _manifest(folder / "many.json", BETAS)
+        one = _manifest(folder / "one.json", [0.8])
+        wall, inside = _inline(many, folder / "inline")
+        rows.append(_row("inline (no engine)", "inline", 1, wall, inside, (0.0, 0.0)))
         cases = [("local", 1), ("local", 2)]
         try:
             import distributed  # noqa: F401
@@ -83,19 +99,9 @@ def run(jobs: int = N_JOBS) -> list[dict]:
             rows.append({"bench": "batch", "case": "dask x2", "engine": "dask", "workers": 2,
                          "jobs": jobs, "note": "skipped: pip install exgrasp[dask]"})
         for engine, workers in cases:
-            out = folder / f"{engine}-{workers}"
-            stamps: list[tuple[float, int]] = []
-            start = time.perf_counter()
-            report = run_batch(manifest, out, workers=workers, engine=engine,
-                               progress=_stamper(stamps))
-            if report.failed:
-                raise RuntimeError(f"{report.failed} benchmark jobs failed; see {out}/summary.csv")
-            inside = sum(r["seconds"] for r in report.rows)
-            first = min(report.rows, key=lambda r: r["seconds"])["seconds"]  # a lower bound
-            t_first = next(t for t, done in stamps if done >= 1)
-            startup = max(0.0, t_first - start - first)
-            rows.append(_row(f"{engine} x{workers}", workers, jobs, report.seconds, inside, engine,
-                             startup))
+            single = _batch(one, folder / f"{engine}-{workers}-one", engine, workers)
+            wall, inside = _batch(many, folder / f"{engine}-{workers}", engine, workers)
+            rows.append(_row(f"{engine} x{workers}", engine, workers, wall, inside, single))
     base = next(r for r in rows if r["case"] == "local x1")["seconds"]
     for r in rows:
         if "seconds" in r:
@@ -103,21 +109,16 @@ def run(jobs: int = N_JOBS) -> list[dict]:
     return rows
 
 
-def _stamper(stamps: list[tuple[float, int]]):  # noqa: ANN202
-    def progress(done: int, total: int, failed: int) -> None:
-        stamps.append((time.perf_counter(), done))
-
-    return progress
-
-
-def _row(case: str, workers: int, jobs: int, wall: float, inside: float, engine: str = "inline",
-         startup: float = 0.0) -> dict:
+def _row(case: str, engine: str, workers: int, wall: float, inside: float,
+         single: tuple[float, float]) -> dict:
+    wall1, inside1 = single
+    steady = ((wall - wall1) * workers - (inside - inside1)) / (N_JOBS - 1) if wall1 else 0.0
     return {
-        "bench": "batch", "case": case, "engine": engine, "workers": workers, "jobs": jobs,
-        "cpus": os.cpu_count(), "seconds": round(wall, 3), "jobs_per_s": round(jobs / wall, 2),
-        "job_seconds": round(inside, 3), "startup_s": round(startup, 3),
-        "overhead_ms_per_job": round(1000.0 * ((wall - startup) * workers - inside) / jobs, 1),
-        "amortised_ms_per_job": round(1000.0 * (wall * workers - inside) / jobs, 1),
+        "bench": "batch", "case": case, "engine": engine, "workers": workers, "jobs": N_JOBS,
+        "cpus": os.cpu_count(), "seconds": round(wall, 3), "jobs_per_s": round(N_JOBS / wall, 2),
+        "job_seconds": round(inside, 3), "startup_s": round(wall1 - inside1, 3),
+        "overhead_ms_per_job": round(1000.0 * steady, 1),
+        "amortised_ms_per_job": round(1000.0 * (wall * workers - inside) / N_JOBS, 1),
     }
 
 

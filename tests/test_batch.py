@@ -548,3 +548,15 @@ def test_summary_rows_reach_disk_without_waiting_for_the_next_job(tmp_path: Path
         time.sleep(0.02)
     assert [r["job"] for r in B.read_summary(tmp_path / "summary.csv")] == [j.id for j in jobs]
     summary.flush()
+
+
+def test_a_script_without_a_main_guard_gets_told(tmp_path: Path) -> None:
+    """Worker processes import the main module; an unguarded run_batch call must say so, not hang."""
+    script = tmp_path / "unguarded.py"
+    script.write_text("from exgrasp.batch import run_batch\n"
+                      f"run_batch({str(MANIFEST)!r}, {str(tmp_path / 'out')!r}, workers=1, force=True)\n")
+    res = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 1
+    assert ('ExgraspError: the local engine\'s worker processes die while starting, before any job: '
+            'when run_batch is called from a script, call it under `if __name__ == "__main__":`'
+            in res.stderr)

@@ -583,15 +583,18 @@ def _accepts_render(fn: Callable[..., Any]) -> bool:
         return False
 
 
-def _worker_init() -> None:
-    """Local pool worker set-up: exit as soon as the driver process is gone.
+def _worker_init(started: Any) -> None:
+    """Local pool worker set-up: count this worker as started; exit when the driver is gone.
 
-    A driver killed with SIGKILL cannot shut its pool down; without this its
+    A driver killed with SIGKILL cannot shut its pool down; without the watch its
     workers would wait for work forever.
     """
     import multiprocessing
     import threading
     from multiprocessing.connection import wait
+
+    with started.get_lock():
+        started.value += 1
 
     parent = multiprocessing.parent_process()
     if parent is None or parent.sentinel is None:  # pragma: no cover
@@ -874,7 +877,9 @@ def _run_local(jobs: list[Job], payloads: dict[str, dict], workers: int,
     idle_breaks = 0
     while pending:
         n = max(1, min(workers, len(pending)))
-        executor = ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=_worker_init)
+        started = ctx.Value("i", 0)  # workers that got as far as _worker_init
+        executor = ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=_worker_init,
+                                       initargs=(started,))
         inflight: dict[Any, Job] = {}
         crashed: list[Job] = []
         broken = False
@@ -914,6 +919,12 @@ def _run_local(jobs: list[Job], payloads: dict[str, dict], workers: int,
             executor.shutdown(wait=True, cancel_futures=True)
             raise
         executor.shutdown(wait=True, cancel_futures=True)
+        if (crashed or broken) and started.value == 0:
+            raise ExgraspError(
+                "the local engine's worker processes die while starting, before any job: when "
+                "run_batch is called from a script, call it under `if __name__ == \"__main__\":` "
+                "(worker processes import the main module)"
+            )
         idle_breaks = idle_breaks + 1 if broken and not crashed else 0
         if idle_breaks >= max_attempts:
             raise ExgraspError("the local process pool keeps breaking before it runs a job; "
