@@ -560,3 +560,19 @@ def test_a_script_without_a_main_guard_gets_told(tmp_path: Path) -> None:
     assert ('ExgraspError: the local engine\'s worker processes die while starting, before any job: '
             'when run_batch is called from a script, call it under `if __name__ == "__main__":`'
             in res.stderr)
+
+
+def test_progress_bar_on_a_terminal_only(monkeypatch: pytest.MonkeyPatch,
+                                         capsys: pytest.CaptureFixture[str]) -> None:
+    from exgrasp import cli
+
+    update, close = cli._batch_bar()
+    assert update is None  # captured stderr is not a terminal
+    close()
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
+    update, close = cli._batch_bar()
+    update(3, 20, 0)  # three resumed jobs
+    update(4, 20, 1)
+    close()
+    err = capsys.readouterr().err
+    assert "batch" in err and "4/20" in err and "failed 1" in err
