@@ -140,9 +140,11 @@ def case_sampling(repeats: int) -> list[dict]:
             return {"stats": vars(r.stats).copy()}
         m = _measure(run, repeats)
         rate = 800_000 / m["median"]
-        rows.append(_row(f"sampling {obj_name} 1e5 x 8", "decisions / s", m, None, None,
-                         unit="1/s", value=rate,
-                         note=f"median {m['median']:.3f} s; target >= 1e6 / s") | {
+        seconds = dict(m)
+        m = {**m, "min": 800_000 / seconds["max"], "max": 800_000 / seconds["min"]}
+        rows.append(_row(f"sampling {obj_name} 1e5 x 8", "decisions / s (higher wins)", m,
+                         None, None, unit="1/s", value=rate,
+                         note=f"median {seconds['median']:.3f} s; target >= 1e6 / s") | {
             "target": 1e6, "met": bool(rate >= 1e6), "ratio": None})
     # peak memory for 10^6 samples, in a child process (peak RSS of the whole process)
     code = ("import resource,time;from exgrasp.membership import single_threaded_blas;"

@@ -64,6 +64,7 @@ _GAME_REFRESH = 12
 _GAME_DIRECT = 24
 _GAME_ROUNDS = 12
 _GAME_ADD = 6
+_GAME_MERGE = 1500
 
 _local = threading.local()
 
@@ -658,7 +659,7 @@ def decide_prepared(
         if screen.first is not None and len(screen.first):
             survivors = _cascade(yt, cs.normals, cs.bounds, threshold, screen.first)
         rng = np.random.default_rng(1)
-        if screen.second is None and len(survivors) >= 2 * _TRAIN2 and len(cs.bounds) > _SCREEN_MAX:
+        if screen.second is None and len(survivors) >= 4 * _TRAIN2 and len(cs.bounds) > _SCREEN_MAX:
             pick = survivors[rng.choice(len(survivors), size=_TRAIN2, replace=False)]
             best = _products(cs.normals, yt[:, :, pick]).max(axis=1) - cs.bounds[:, None]
             screen.second = _greedy_cover((best < threshold).T)
@@ -666,10 +667,11 @@ def decide_prepared(
             survivors = survivors[_cascade(yt[:, :, survivors], cs.normals, cs.bounds, threshold,
                                            screen.second)]
         lp_parts = []
-        if screen.guess is None and big_l > 1 and len(survivors) >= 2 * _TRAIN2:
+        if screen.guess is None and big_l > 1 and len(survivors) >= 4 * _GUESS_VOTES:
             # learn each group's usual extreme on a few survivors, then use it on the rest
             first = np.zeros(len(survivors), dtype=bool)
-            first[rng.choice(len(survivors), size=_TRAIN2, replace=False)] = True
+            size = min(_TRAIN2, len(survivors) // 4)
+            first[rng.choice(len(survivors), size=size, replace=False)] = True
             lp_parts.append(_decide_candidates(yt, survivors[first], cs, threshold, result, st,
                                                screen))
             survivors = survivors[~first]
@@ -754,6 +756,25 @@ def _decide_candidates(
     # largest groups go first, and a candidate one game rejects skips the others
     result[lp_cand] = True
     sizes = [sum(len(i) for i, _ in parts) for parts in pending]
+    if sum(sizes) <= _GAME_MERGE:
+        # few games: one batch for all groups (padding columns never bind: all +big)
+        idx = np.concatenate([i for parts in pending for i, _ in parts])
+        blocks = [b for parts in pending for _, b in parts]
+        width = max(b.shape[2] for b in blocks)
+        big = max(float(np.abs(b).max()) for b in blocks) + 1.0
+        merged = np.full((len(idx), big_l, width), big)
+        row = 0
+        for b in blocks:
+            merged[row : row + len(b), :, : b.shape[2]] = b
+            row += len(b)
+        lo, up = game_bounds(merged)
+        result[idx[up < 0]] = False
+        open_ = np.flatnonzero((lo < 0) & (up >= 0))
+        if len(open_):
+            st.highs += len(open_)
+            ok = _lp_margins(merged[open_]) >= 0
+            result[idx[open_[~ok]]] = False
+        return lp_cand
     for g in np.argsort(sizes)[::-1]:
         parts = pending[g]
         if not parts:
