@@ -10,6 +10,10 @@ Benchmarks are not tests: nothing here asserts a timing.
 Every ``benchmarks/bench_*.py`` module with ``run() -> list[dict]`` is run too
 and its rows are printed and stored under ``modules``.
 
+Wall times on a shared machine include waiting for the CPU; the ``cpu med``
+column (process CPU time, median) is what the code itself costs. The load
+average at the start is stored with the results.
+
 Options: ``--quick`` (fewer repeats, smaller growth sweep), ``--only NAME``
 (cases whose name contains NAME), ``--out PATH``.
 """
@@ -52,11 +56,13 @@ HARD = ContactModel("hard", 0.5, 6)
 def _measure(fn, repeats: int, memory: bool = True) -> dict:
     """Median / min / max seconds of ``fn()`` over ``repeats`` runs (after one warm-up)."""
     info = fn()
-    times = []
+    times, cpu = [], []
     for _ in range(repeats):
         t0 = time.perf_counter()
+        c0 = time.process_time()
         info = fn()
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
     peak = None
     if memory:
         tracemalloc.start()
@@ -65,6 +71,7 @@ def _measure(fn, repeats: int, memory: bool = True) -> dict:
         tracemalloc.stop()
     return {"median": float(np.median(times)), "min": float(min(times)),
             "max": float(max(times)), "runs": repeats, "peak_mb": peak,
+            "cpu_median": float(np.median(cpu)),
             "info": info if isinstance(info, dict) else {}}
 
 
@@ -95,6 +102,7 @@ def _row(name, metric, m, paper=None, target=None, unit="s", note="", value=None
     met = None if target is None else bool(value <= target)
     return {"case": name, "metric": metric, "unit": unit, "median": value, "min": m.get("min"),
             "max": m.get("max"), "runs": m.get("runs"), "peak_mb": m.get("peak_mb"),
+            "cpu_median": m.get("cpu_median"),
             "paper": paper, "ratio": ratio, "target": target, "met": met, "note": note,
             "info": m.get("info", {})}
 
@@ -141,7 +149,8 @@ def case_sampling(repeats: int) -> list[dict]:
         m = _measure(run, repeats)
         rate = 800_000 / m["median"]
         seconds = dict(m)
-        m = {**m, "min": 800_000 / seconds["max"], "max": 800_000 / seconds["min"]}
+        m = {**m, "min": 800_000 / seconds["max"], "max": 800_000 / seconds["min"],
+             "cpu_median": 800_000 / seconds["cpu_median"]}
         rows.append(_row(f"sampling {obj_name} 1e5 x 8", "decisions / s (higher wins)", m,
                          None, None, unit="1/s", value=rate,
                          note=f"median {seconds['median']:.3f} s; target >= 1e6 / s") | {
@@ -302,13 +311,14 @@ def _fmt(x, unit=""):
 
 
 def print_table(rows: list[dict], modules: dict[str, list[dict]]) -> None:
-    head = (f"{'case':<40} {'metric':<28} {'median':>9} {'min':>9} {'max':>9} {'peak MB':>8} "
-            f"{'paper':>8} {'ratio':>8} {'target':>8} {'met':>4}")
+    head = (f"{'case':<40} {'metric':<28} {'median':>9} {'min':>9} {'max':>9} {'cpu med':>9} "
+            f"{'peak MB':>8} {'paper':>8} {'ratio':>8} {'target':>8} {'met':>4}")
     print(head)
     print("-" * len(head))
     for r in rows:
         print(f"{r['case']:<40} {r['metric']:<28} {_fmt(r['median'], r['unit']):>9} "
-              f"{_fmt(r['min']):>9} {_fmt(r['max']):>9} {_fmt(r['peak_mb']):>8} "
+              f"{_fmt(r['min']):>9} {_fmt(r['max']):>9} {_fmt(r.get('cpu_median')):>9} "
+              f"{_fmt(r['peak_mb']):>8} "
               f"{_fmt(r['paper']):>8} {_fmt(r['ratio']):>8} {_fmt(r['target']):>8} "
               f"{_fmt(r['met']):>4}")
         if r.get("note"):
@@ -328,6 +338,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-modules", action="store_true", help="skip benchmarks/bench_*.py")
     args = ap.parse_args(argv)
     repeats = 3 if args.quick else 5
+    load = list(os.getloadavg())
     cases = {
         "projection": lambda: case_projection(repeats),
         "sampling": lambda: case_sampling(3),
@@ -343,7 +354,8 @@ def main(argv: list[str] | None = None) -> int:
     modules = {} if (args.no_modules or args.only) else run_modules()
     print_table(rows, modules)
     doc = {"machine": {"platform": platform.platform(), "python": platform.python_version(),
-                       "cpus": os.cpu_count(), "load_average": list(os.getloadavg())},
+                       "cpus": os.cpu_count(), "load_average_at_start": load,
+                       "load_average_at_end": list(os.getloadavg())},
            "command": "make bench  (python benchmarks/run.py" + (" --quick" if args.quick else "")
                       + ")",
            "when": time.strftime("%Y-%m-%d %H:%M:%S %Z"), "cases": rows, "modules": modules}
