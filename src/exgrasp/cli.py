@@ -673,13 +673,24 @@ def main(argv: list[str] | None = None) -> None:
 
 
 def _main(argv: list[str] | None, ExgraspError: type) -> None:  # noqa: N803
+    args = sys.argv[1:] if argv is None else list(argv)
     try:
-        cli.main(args=argv, prog_name="exgrasp", standalone_mode=False)
+        # click's own main() would print a blank line on ^C even into a pipe: not one line
+        with cli.make_context("exgrasp", args) as ctx:
+            cli.invoke(ctx)
     except click.exceptions.Exit as exc:
         sys.exit(exc.exit_code)
-    except click.exceptions.Abort:
+    except (click.exceptions.Abort, KeyboardInterrupt, EOFError):
+        if sys.stderr.isatty():
+            sys.stderr.write("\n")  # closes the terminal's ^C echo
         sys.stderr.write("exgrasp: error: interrupted\n")
         sys.exit(130)
+    except BrokenPipeError:  # stdout closed early (``exgrasp sample ... | head``)
+        try:
+            sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - nothing more is written
+        except OSError:  # pragma: no cover
+            pass
+        sys.exit(141)
     except click.ClickException as exc:
         msg = " ".join(exc.format_message().split())
         sys.stderr.write(f"exgrasp: error: {msg}\n")
@@ -688,9 +699,6 @@ def _main(argv: list[str] | None, ExgraspError: type) -> None:  # noqa: N803
         msg = " ".join(str(exc).split())
         sys.stderr.write(f"exgrasp: error: {msg}\n")
         sys.exit(EXIT_BAD_INPUT)
-    except KeyboardInterrupt:
-        sys.stderr.write("exgrasp: error: interrupted\n")
-        sys.exit(130)
     except _Terminated:
         sys.stderr.write("exgrasp: error: terminated\n")
         sys.exit(143)
