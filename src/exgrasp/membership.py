@@ -392,6 +392,31 @@ def game_bounds(
     nb, big_l, r = a.shape
     if nb == 0:
         return np.full(0, -np.inf), np.full(0, np.inf)
+    if big_l > 2:
+        # cheap accepts first: midpoints of neighbouring extremes and the centre
+        fixed = np.zeros((big_l + 1, big_l))
+        for j in range(big_l):
+            fixed[j, j] = fixed[j, (j + 1) % big_l] = 0.5
+        fixed[big_l] = 1.0 / big_l
+        best = np.matmul(fixed, a).min(axis=2).max(axis=1)  # (B,)
+        easy = best >= 0
+        if easy.any():
+            lower = np.full(nb, -np.inf)
+            upper = np.full(nb, np.inf)
+            lower[easy] = best[easy]
+            rest = np.flatnonzero(~easy)
+            if len(rest):
+                lo, up = game_bounds_core(a[rest], max_iter)
+                lower[rest], upper[rest] = lo, up
+            return lower, upper
+    return game_bounds_core(a, max_iter)
+
+
+def game_bounds_core(
+    a: NDArray[np.float64], max_iter: int = _GAME_ITER
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """:func:`game_bounds` without the fixed simplex points tried first."""
+    nb, big_l, r = a.shape
     if big_l == 1 or r <= _GAME_DIRECT:
         lower, upper, _ = _simplex_game(a, max_iter, True)
         return lower, upper
