@@ -921,8 +921,8 @@ def decide_cells(
             sub = y4[:, :, :, rows].reshape(dim, big_l, -1)
             p = _products(cs.ordered_normals, sub)  # (R, L, K * s)
             p -= cs.ordered_bounds[:, None, None]
+            rej = (p.reshape(r_tot, big_l * k, len(rows)).max(axis=1) < low).any(axis=0)
             p = p.reshape(r_tot, big_l, k, len(rows))
-            rej = (p.max(axis=1).max(axis=1) < low).any(axis=0)
             status[rows[rej]] = -1
             if rej.any():
                 rows, p = rows[~rej], p[:, :, :, ~rej]

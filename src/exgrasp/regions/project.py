@@ -267,11 +267,12 @@ def _halfplane_polygons(
     while True:
         if not (cnt >= 3).any() or coef.shape[1] == 0:
             break
-        # (B, R, V); padded vertices repeat a real one
-        val = np.matmul(coef[:, :, :2], np.transpose(pts, (0, 2, 1)))
-        val += coef[:, :, 2:3]
-        vmin = val.min(axis=2)
-        vmax = val.max(axis=2)
+        # (B, V, R), reduced over the vertices; padded vertices repeat a real one
+        val = pts[:, :, 0:1] * coef[:, None, :, 0]
+        val += pts[:, :, 1:2] * coef[:, None, :, 1]
+        val += coef[:, None, :, 2]
+        vmin = val.min(axis=1)
+        vmax = val.max(axis=1)
         empty = (vmax < 0).any(axis=1)
         cnt[empty] = 0
         cutting = (vmin < 0) & (cnt >= 3)[:, None]
@@ -614,7 +615,7 @@ def _candidate_faces(family: Family, faces: list[PlanarFace], margin: float) -> 
         nor[i] = faces[fi].normal
     owner = np.array([fi for fi, _ in cells])
     for n in range(family.n_contacts):
-        union, groups = family.constraints(n)
+        union, _ = family.constraints(n)
         y = family.candidate_wrenches(n, pos.reshape(-1, 3), nor.reshape(-1, 3))
         y = y.reshape(len(cells), k, *y.shape[1:])
         status = _reject_only(y, family.hull.normals[union], family.acceptance[union], margin)
