@@ -33,9 +33,11 @@ class Regions:
     family : Family
     object : ObjectMesh
         In the example's frame.
-    method : str
+    method : {"sample", "project"}
     positions, normals : ndarray, shape (S, 3)
-        Candidate contacts (sample method) with outward normals.
+        Candidate contacts with outward normals: the surface samples (``sample``),
+        or points drawn area-uniformly from each region's certified patches
+        (``project``; ``members`` then says whose patch each came from).
     weights : ndarray, shape (S,)
         Surface area each candidate stands for (m^2 for metres).
     members : ndarray of bool, shape (N, S)
@@ -46,7 +48,9 @@ class Regions:
         Seconds: ``hull``, ``epsilon``, ``regions``, ``total``.
     stats : MembershipStats
     extra : dict
-        Method-specific results (projection patches, for example).
+        Method-specific results. ``project``: ``patches[n]`` (list of
+        ``{"face", "normal", "polygon"}``), ``areas[n]`` (the patches' area, used
+        by :attr:`areas`) and ``hull_areas[n]`` (eqs. 38-39 as printed).
     """
 
     family: Family
