@@ -13,16 +13,19 @@ becomes a half-plane (eq. 37). Per face, contact ``n`` and extreme ``l``:
 Soundness. The paper calls ``P(W_n)`` conservative with friction; it is not.
 Between two samples the exact wrench at a point of the hull differs from the
 convex combination of the samples' wrenches by ``t (1-t) (x_2 - x_1) x (F_1 -
-F_2)`` in torque, so the hull can leak (measured: about 1 point in 4,000 of
-fig. 9's patches fails the exact test). Hence two constructions:
+F_2)`` in torque, so the hull can leak (measured on fig. 9's patches: 3 of
+16,000 uniform points fail the exact test, margins down to -4.5e-5). Hence two
+constructions:
 
 * ``"certified"`` (default): ``P(W_n)`` is fan-triangulated and every
   triangle is certified exactly as a whole by
-  :func:`~exgrasp.membership.decide_cells` (one ``alpha`` per extreme that
-  holds at its three corners holds on the triangle, since ``Y`` is affine on a
-  plane). Undecided triangles are split in four, up to ``depth`` times;
-  rejected and undecided leaves are dropped. Every point of every patch is
-  then a member; the patch is the hull minus what could not be certified;
+  :func:`~exgrasp.membership.decide_cells` (``Y`` is affine on a plane: one
+  ``alpha`` per extreme that holds at the three corners holds on the triangle,
+  and so does the interpolation of the corners' own best ``alpha`` s when a
+  quadratic form in the barycentric coordinates has nonnegative coefficients).
+  Undecided triangles are split in four, up to ``depth`` times; rejected and
+  undecided leaves are dropped. Every point of every patch is then a member;
+  the patch is the hull minus what could not be certified;
 * ``"hull"``: eqs. 38-39 as printed, for comparison only (not guaranteed).
 
 Half-planes use the family's acceptance bounds plus ``2 TOL.membership`` times
@@ -43,7 +46,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..contact import contact_forces
+from ..contact import ContactModel, contact_forces
 from ..errors import InputError
 from ..family import Family, MembershipStats
 from ..grasp import Grasp
@@ -184,32 +187,6 @@ def _clip(poly: list, a: float, b: float, c: float) -> list:
     return out
 
 
-def _clip_all(poly: list, coef: NDArray[np.float64], batch: int = 3) -> list:
-    """``poly`` clipped by every half-plane ``coef[:, 0] u + coef[:, 1] v + coef[:, 2] >= 0``.
-
-    The half-planes are re-tested at the shrinking polygon's corners in numpy and
-    only those that still cut it are applied, most violated first.
-    """
-    active = coef
-    while len(active):
-        corners = np.asarray(poly)
-        val = active[:, :2] @ corners.T + active[:, 2:3]  # (R, V)
-        low = val.min(axis=1)
-        if (val.max(axis=1) < 0).any():
-            return []
-        cut = low < 0
-        if not cut.any():
-            return poly
-        active, low = active[cut], low[cut]
-        order = np.argsort(low)
-        for a, b, c in active[order[:batch]].tolist():
-            poly = _clip(poly, a, b, c)
-            if len(poly) < 3:
-                return []
-        active = active[order[batch:]]
-    return poly
-
-
 def _clip_batch(
     pts: NDArray[np.float64], cnt: NDArray[np.int64], coef: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
@@ -327,7 +304,7 @@ def _fan(poly: NDArray[np.float64]) -> NDArray[np.float64]:
 # --------------------------------------------------------------------------- wrench samples
 
 
-def wrench_samples(model, count: int | None = None) -> NDArray[np.float64]:
+def wrench_samples(model: ContactModel, count: int | None = None) -> NDArray[np.float64]:
     """Convex combinations ``alpha_j`` (J, L) of a contact model's extremes (eq. 36's samples).
 
     ``count`` samples (default: the number of friction edges, i.e. the extremes
