@@ -214,3 +214,19 @@ def test_demo_runs_and_every_case_meets_its_guarantee(tmp_path):
     for case in summary["cases"]:
         assert not case["empty_regions"] and case["all_pass"]
         assert case["min_drawn_quality"] >= case["guaranteed_quality"] * (1 - 1e-9)
+
+
+def test_planar_regions_sample_and_verify(capsys, tmp_path):
+    """The planar path (fig. 5) through regions, sample and verify."""
+    out = tmp_path / "disk"
+    code, stdout, _ = run(["regions", "builtin:disk-3-frictionless", "--object", "builtin:disk",
+                           "--goal", "closure", "--out", str(out)], capsys)
+    assert code == 0 and json.loads(stdout)["dim"] == 2
+    code, stdout, _ = run(["sample", str(out), "--count", "2"], capsys)
+    lines = stdout.strip().splitlines()
+    assert code == 0 and len(lines) == 2
+    assert json.loads(lines[0])["format"] == "exgrasp.grasp2d/1"
+    code, stdout, _ = run(["verify", str(out), "--count", "30"], capsys)
+    assert code == 0 and json.loads(stdout)["all_pass"] is True
+    code, stdout, _ = run(["examples"], capsys)
+    assert "builtin:disk-3-frictionless" in stdout

@@ -213,19 +213,33 @@ def regions(example: str, object_spec: str, task_spec: str, goal: str, beta: flo
 @click.option("--force", is_flag=True, help="Overwrite an existing --out file.")
 def sample(regions_file: str, count: int, seed: int, out: str | None, force: bool) -> None:
     """Draw grasps from regions.json: one grasp JSON per line."""
-    from .draw import draw_grasps
-    from .io import grasp_to_dict, write_atomic
-    from .results import load_regions
+    from .io import write_atomic
 
     if out:
         _guard_file(out, force)
-    rf = load_regions(regions_file)
-    grasps = draw_grasps(rf.example, rf.regions, count, seed)
-    lines = "".join(json.dumps(grasp_to_dict(g)) + "\n" for g in grasps)
+    rf, draw, to_dict = _drawable(regions_file)
+    grasps = draw(rf.example, rf.regions, count, seed)
+    lines = "".join(json.dumps(to_dict(g)) + "\n" for g in grasps)
     if out:
         write_atomic(out, lines)
     else:
         click.echo(lines, nl=False)
+
+
+def _drawable(regions_file: str):  # noqa: ANN202 - (file, draw function, to-JSON function)
+    """Read a spatial or planar regions file, with the matching grasp drawer and writer."""
+    from .planar_regions import is_planar_regions_file
+
+    if is_planar_regions_file(regions_file):
+        from .planar import planar_grasp_to_dict
+        from .planar_regions import draw_planar_grasps, load_planar_regions
+
+        return load_planar_regions(regions_file), draw_planar_grasps, planar_grasp_to_dict
+    from .draw import draw_grasps
+    from .io import grasp_to_dict
+    from .results import load_regions
+
+    return load_regions(regions_file), draw_grasps, grasp_to_dict
 
 
 @cli.command()
@@ -237,11 +251,10 @@ def verify(regions_file: str, count: int, seed: int) -> None:
 
     Prints min / median / all_pass as JSON; exits 1 if any grasp falls short.
     """
-    from .draw import draw_grasps, verify_grasps
-    from .results import load_regions
+    from .draw import verify_grasps
 
-    rf = load_regions(regions_file)
-    grasps = draw_grasps(rf.example, rf.regions, count, seed)
+    rf, draw, _ = _drawable(regions_file)
+    grasps = draw(rf.example, rf.regions, count, seed)
     update, close = _progress(len(grasps), "verify")
     try:
         report = verify_grasps(grasps, rf.task, rf.guaranteed_quality, update)
@@ -263,18 +276,24 @@ def verify(regions_file: str, count: int, seed: int) -> None:
 def objects() -> None:
     """List the built-in objects."""
     from .objects import BUILTIN_OBJECTS
+    from .outline import BUILTIN_OUTLINES
 
     for name, text in BUILTIN_OBJECTS.items():
         click.echo(f"builtin:{name}\t{text}")
+    for name, text in BUILTIN_OUTLINES.items():
+        click.echo(f"builtin:{name}\t(planar outline) {text}")
 
 
 @cli.command()
 def examples() -> None:
     """List the built-in example grasps."""
     from .examples import BUILTIN_EXAMPLES
+    from .planar import PLANAR_EXAMPLES
 
     for name, (obj, text, _) in BUILTIN_EXAMPLES.items():
         click.echo(f"builtin:{name}\t(on builtin:{obj})\t{text}")
+    for name, (obj, text, _) in PLANAR_EXAMPLES.items():
+        click.echo(f"builtin:{name}\t(planar, on builtin:{obj})\t{text}")
 
 
 @cli.command()
