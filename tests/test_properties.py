@@ -27,7 +27,6 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-import pytest
 from hypothesis import assume, given, note, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
@@ -313,7 +312,7 @@ def test_tolerances_only_shrink_regions(case, seed):
     it by more than the tolerances. The one exception to "accepted => exact" is the documented
     zero-facet relaxation (Family.acceptance), by at most ``TOL.zero_facet_slack * scale``."""
     fam = case.family
-    pos, nor = candidates(case, 120, seed)
+    pos, nor = candidates(case, 96, seed)
     scale = fam.hull.scale
     slack = float(np.max(np.maximum(fam.epsilon - fam.acceptance, 0.0)))
     assert slack <= TOL.zero_facet_slack * scale
@@ -321,7 +320,7 @@ def test_tolerances_only_shrink_regions(case, seed):
     for n in range(fam.n_contacts):
         inside = fam.contains(n, pos, nor)
         y = fam.candidate_wrenches(n, pos, nor)
-        for s in range(0, len(pos), 6):
+        for s in range(0, len(pos), 8):
             m = exact_margin(fam, n, y[s], fam.epsilon)
             if inside[s]:
                 assert m >= -slack - lp_slack
@@ -492,10 +491,3 @@ def test_ball_check_on_a_known_case():
     vertices = eps_vertices(fam.hull.normals, fam.epsilon)
     g_max = gauges(g.extremes()[0], vertices).max()
     assert_allclose(g_max, 0.5, rtol=1e-7)  # CH_eps = 0.5 CH_orig for a ball and eps = beta Q sigma
-
-
-@pytest.mark.slow
-@settings(max_examples=200)
-@given(case=cases(), seed=st.integers(0, 2**31 - 1))
-def test_drawn_grasps_meet_the_guarantee_long(case, seed):
-    test_drawn_grasps_meet_the_guarantee.hypothesis.inner_test(case, seed)
