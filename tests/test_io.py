@@ -300,6 +300,18 @@ def test_bad_arguments_exit_2(args, message, tmp_path, capsys):
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.parametrize("task", [{"type": "polytope", "wrenches": [[0, 0, 1], [0, 1, 0]]},
+                                  {"type": "ball", "dim": 3}])
+def test_a_task_of_the_wrong_dimension_is_bad_input(task, tmp_path, capsys):
+    path = tmp_path / "t.json"
+    path.write_text(json.dumps(task))
+    for args in (["quality", "builtin:octahedron-8-hard", "--task", str(path)],
+                 ["regions", "builtin:octahedron-8-hard", "--object", "builtin:octahedron",
+                  "--task", str(path), "--out", str(tmp_path / "o")]):
+        code, _, err = run(args, capsys)
+        assert code == 2 and "wrench dimension 3 does not match the grasp's 6" in err
+
+
 def test_internal_errors_are_one_line(capsys, monkeypatch):
     import exgrasp.quality as quality
 

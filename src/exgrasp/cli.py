@@ -126,6 +126,11 @@ def quality(grasp: str, task_spec: str, object_spec: str | None) -> None:
         obj = load_object(object_spec)
         g = Grasp(g.positions, g.normals, g.models, obj.center_of_mass, g.torque_scale)
     w, _, _ = g.extremes()
+    if task.dim != w.shape[1]:  # issue 5: a mismatched task is bad input, not a crash
+        from .errors import InputError
+
+        raise InputError(f"--task {task_spec}: wrench dimension {task.dim} does not match the "
+                         f"grasp's {w.shape[1]}")
     hull = Hull.of(w)
     q = quality_from_hull(hull.normals, hull.offsets, task)
     _emit({"quality": q if q != float("inf") else None, "force_closure": hull.force_closure,
