@@ -209,3 +209,18 @@ def test_project_on_a_grasp_with_a_centre_of_mass_offset():
             # the same polygon up to near-collinear corners: every corner on the other's outline
             d = np.abs(pa[:, None, :] - pb[None]).max(axis=2).min(axis=1)
             assert np.mean(d < 1e-9) > 0.8  # metres
+
+
+@pytest.mark.parametrize("model", [ContactModel("soft", 0.5, 6, torsion=0.01),
+                                   ContactModel("hard", 1.0, 4)])
+def test_certified_patches_with_soft_and_coarse_contacts(model):
+    base = builtin_example("octahedron-8-hard")
+    g = Grasp(base.positions, base.normals, (model,))
+    fam = Family.build(g, gravity_task(), "quality", 0.6)
+    r = compute_regions(fam, builtin_object("octahedron"), method="project", samples=200)
+    rng = np.random.default_rng(9)
+    for n in (0, 5):
+        patches = r.extra["patches"][n]
+        assert patches
+        pos, nor = _patch_points(patches, rng, per_patch=max(20, 3000 // len(patches)))
+        assert fam.contains(n, pos, nor).all()
