@@ -821,12 +821,25 @@ def _decide_candidates(
     return lp_cand
 
 
-def _interpolated(p: NDArray[np.float64], high: float) -> NDArray[np.bool_]:
-    """Cells certified for one group by interpolating per-corner ``alpha`` s.
+def _padded(blocks: list[NDArray[np.float64]]) -> NDArray[np.float64]:
+    """Games (b, L, R_i) stacked into one (sum b, L, max R), padded with columns that never bind."""
+    width = max(b.shape[2] for b in blocks)
+    big = max(float(np.abs(b).max()) for b in blocks) + 1.0
+    out = np.full((sum(len(b) for b in blocks), blocks[0].shape[1], width), big)
+    row = 0
+    for b in blocks:
+        out[row : row + len(b), :, : b.shape[2]] = b
+        row += len(b)
+    return out
 
-    ``p[h, j, k, c] = n_h . Y_j(x_k) - b_h`` at corner ``k`` of cell ``c``. Each
-    corner gets its best ``alpha_k`` (the simplex point of its own game). At
-    the point ``x = sum_k t_k x_k`` take ``alpha = sum_k t_k alpha_k``; then
+
+def _interpolated(ps: list[NDArray[np.float64]], high: float) -> list[NDArray[np.bool_]]:
+    """Cells certified for a group by interpolating per-corner ``alpha`` s, for several groups.
+
+    ``p[h, j, k, c] = n_h . Y_j(x_k) - b_h`` at corner ``k`` of cell ``c`` (one
+    array per group). Each corner gets its best ``alpha_k`` (the simplex point
+    of its own game; the games of all groups are solved in one batch). At the
+    point ``x = sum_k t_k x_k`` take ``alpha = sum_k t_k alpha_k``; then
     ``n_h . Y(x) alpha - b_h = sum_{k,m} t_k t_m Q_km`` with the symmetric
     ``Q_km = (alpha_m . p[h, :, k] + alpha_k . p[h, :, m]) / 2`` (``Y`` is affine
     on the cell and ``sum t = 1``). All ``Q_km >= high`` makes that form ``>= high``
@@ -834,16 +847,21 @@ def _interpolated(p: NDArray[np.float64], high: float) -> NDArray[np.bool_]:
 
     Returns
     -------
-    ndarray of bool, shape (C,)
+    list of ndarray of bool, shape (C_i,)
     """
-    r, big_l, k, c = p.shape
-    corners = np.transpose(p, (3, 2, 1, 0)).reshape(c * k, big_l, r)  # (C K, L, R)
-    _, _, alpha = _simplex_game(corners - high, _GAME_ITER, False)
-    alpha = alpha.reshape(c, k, big_l)
-    # m[h, a, b, c] = alpha_b . p[h, :, a, c]
-    m = np.einsum("hjac,cbj->habc", p, alpha)
-    q = 0.5 * (m + np.transpose(m, (0, 2, 1, 3)))
-    return (q >= high).all(axis=(0, 1, 2))
+    corners = [np.transpose(p, (3, 2, 1, 0)).reshape(-1, p.shape[1], p.shape[0]) for p in ps]
+    _, _, alpha = _simplex_game(_padded(corners) - high, _GAME_ITER, False)
+    out = []
+    at = 0
+    for p in ps:
+        r, big_l, k, c = p.shape
+        a = alpha[at : at + c * k].reshape(c, k, big_l)
+        at += c * k
+        # m[h, a, b, c] = alpha_b . p[h, :, a, c]
+        m = np.einsum("hjac,cbj->habc", p, a)
+        q = 0.5 * (m + np.transpose(m, (0, 2, 1, 3)))
+        out.append((q >= high).all(axis=(0, 1, 2)))
+    return out
 
 
 def decide_cells(
@@ -931,21 +949,26 @@ def decide_cells(
             # a vertex j per group that holds at every corner
             vert = np.minimum.reduceat(p, cs.starts, axis=0).min(axis=2).max(axis=1)  # (G, s)
             ok = vert >= high
-            failed = np.zeros(len(rows), dtype=bool)  # no certificate found for some group
-            for g in range(len(cs.groups)):
-                und = np.flatnonzero(~ok[g] & ~failed)
-                if not len(und):
-                    continue
-                pg = p[cs.block(g)][:, :, :, und]  # (R_g, L, K, u)
-                good = _interpolated(pg, high)
-                if not good.all():
-                    # one alpha for all corners: the corners' constraints side by side
+            todo = [(g, np.flatnonzero(~ok[g])) for g in range(len(cs.groups))]
+            todo = [(g, und) for g, und in todo if len(und)]
+            if todo:
+                pgs = [p[cs.block(g)][:, :, :, und] for g, und in todo]  # (R_g, L, K, u)
+                goods = _interpolated(pgs, high)
+                # the rest: one alpha for all corners, their constraints side by side
+                blocks, where = [], []
+                for i, (pg, good) in enumerate(zip(pgs, goods, strict=True)):
                     rest = np.flatnonzero(~good)
-                    blk = np.transpose(pg[:, :, :, rest], (3, 1, 2, 0)).reshape(
-                        len(rest), big_l, -1)
-                    lo, _ = game_bounds(blk - high)
-                    good[rest] = lo >= 0
-                ok[g, und] = good
-                failed[und[~good]] = True
+                    if len(rest):
+                        blocks.append(np.transpose(pg[:, :, :, rest], (3, 1, 2, 0)).reshape(
+                            len(rest), big_l, -1))
+                        where.append((i, rest))
+                if blocks:
+                    lo, _ = game_bounds(_padded(blocks) - high)
+                    at = 0
+                    for i, rest in where:
+                        goods[i][rest] = lo[at : at + len(rest)] >= 0
+                        at += len(rest)
+                for (g, und), good in zip(todo, goods, strict=True):
+                    ok[g, und] = good
             status[rows[ok.all(axis=0)]] = 1
     return status
