@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 from .errors import DegenerateExampleError, InputError
 from .grasp import Grasp
 from .hull import Hull
-from .membership import MembershipStats, _lp_margins, decide_membership
+from .membership import MembershipStats, _lp_margins, decide_membership, single_threaded_blas
 from .quality import quality_from_hull
 from .task import Task
 from .tol import TOL
@@ -123,6 +123,19 @@ class Family:
             pushes along a facet through the origin, so the example cannot
             perform it.
         """
+        with single_threaded_blas():  # the products here are tiny: threads only cost
+            return cls._build(example, task, goal, beta, closure_margin)
+
+    @classmethod
+    def _build(
+        cls,
+        example: Grasp,
+        task: Task,
+        goal: str = "quality",
+        beta: float = 0.8,
+        closure_margin: float | None = None,
+    ) -> Family:
+        """The body of :meth:`build`."""
         if goal not in GOALS:
             raise InputError(f"goal: expected one of {', '.join(GOALS)}, got {goal!r}")
         if not isinstance(beta, (int, float)) or not np.isfinite(beta) or beta <= 0:
@@ -258,6 +271,8 @@ class Family:
         union, groups = self.constraints(n)
         if not groups:
             return np.full(len(wrenches), np.inf)
+        if len(wrenches) == 0:
+            return np.zeros(0)
         p = np.matmul(wrenches, self.hull.normals[union].T) - self._acceptance[union]
         step = 32  # small block-diagonal LPs: HiGHS slows down on very large ones
         return np.min([

@@ -157,6 +157,8 @@ def regions_to_dict(
             "accepted_fast": regions.stats.accepted_fast,
             "lp": regions.stats.lp,
             "lp_accepted": regions.stats.lp_accepted,
+            "highs": regions.stats.highs,
+            "by_cells": regions.stats.by_cells,
         },
         "provenance": provenance(regions, example_source, task_source, src),
         "contacts": contacts,

@@ -4,7 +4,12 @@
 mass on the example's ``center_of_mass``) and runs one of the methods:
 
 * ``sample`` (section 8.1): candidate contacts at area-uniform surface samples
-  (or at mesh vertices with vertex normals), each tested against every region.
+  (or at mesh vertices with vertex normals), each tested against every region;
+* ``project`` (section 8.2, eqs. 36-39): region polygons on every planar face
+  (coplanar triangles merged), by the certified construction by default.
+
+:mod:`exgrasp.regions.space` maps regions into 3-D space for an expected normal
+(section 8.3, eqs. 40-41).
 """
 
 from __future__ import annotations
