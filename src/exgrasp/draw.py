@@ -122,9 +122,12 @@ def verify_grasps(
     progress: Callable[[int], None] | None = None,
 ) -> VerifyReport:
     """Quality of every grasp, compared with ``guarantee``."""
+    from .membership import single_threaded_blas
+
     q = np.empty(len(grasps))
-    for i, g in enumerate(grasps):
-        q[i] = grasp_quality(g, task)
-        if progress is not None:
-            progress(i + 1)
+    with single_threaded_blas():  # one small 6-D hull per grasp: BLAS threads only cost
+        for i, g in enumerate(grasps):
+            q[i] = grasp_quality(g, task)
+            if progress is not None:
+                progress(i + 1)
     return VerifyReport(q, float(guarantee))
