@@ -65,6 +65,27 @@ random hard contacts give about 200,000 facets (9 s), 1600 give 850,000 (90 s,
 several GB); beyond the limit the example is refused with the limit stated."""
 
 
+_BLOCK = 2**22
+"""Entries of the largest temporary array (32 MiB of float64) in the support computations."""
+
+
+def support(points: ArrayLike, normals: ArrayLike) -> NDArray[np.float64]:
+    """``max_i n_h . p_i`` for each row ``n_h`` of ``normals``, shape (H,), in bounded memory.
+
+    Parameters
+    ----------
+    points : array_like, shape (M, D)
+    normals : array_like, shape (H, D)
+    """
+    p = np.asarray(points, dtype=np.float64)
+    n = np.asarray(normals, dtype=np.float64)
+    out = np.empty(len(n))
+    step = max(1, _BLOCK // max(1, len(p)))
+    for a in range(0, len(n), step):
+        out[a : a + step] = (p @ n[a : a + step].T).max(axis=0)
+    return out
+
+
 def _qhull_options(dim: int, joggle: bool) -> str:
     # Qt is implied; "Qbb" must not be used: it rescales a coordinate and the
     # returned equations no longer describe the input points.
@@ -102,9 +123,14 @@ def _certified_facets(
     summed = np.zeros((n_groups, dim))
     np.add.at(summed, labels, eq[:, :dim])
     normals = summed / np.linalg.norm(summed, axis=1, keepdims=True)
-    offsets = (p @ normals.T).max(axis=0)
+    offsets = support(p, normals)
     simplices = np.asarray(hull.simplices, dtype=np.int64)
-    gap = np.einsum("fkd,fd->fk", p[simplices], normals[labels]) - offsets[labels][:, None]
+    gap = np.empty(simplices.shape)
+    step = max(1, _BLOCK // (dim * dim))
+    for a in range(0, len(simplices), step):
+        f = slice(a, a + step)
+        gap[f] = (np.einsum("fkd,fd->fk", p[simplices[f]], normals[labels[f]])
+                  - offsets[labels[f]][:, None])
     worst = float(-gap.min()) if gap.size else 0.0
     # half the incidence tolerance: rounding in incidence() must not undo the check
     if worst > 0.5 * TOL.incidence:
@@ -186,8 +212,7 @@ def hull_halfspaces(
             reasons.append(f"Qhull failed: {_first_line(exc)}")
             continue
         if not joggle:
-            support = ps @ hull.equations[:, :dim].T
-            drift = float(np.abs(support.max(axis=0) + hull.equations[:, dim]).max())
+            drift = float(np.abs(support(ps, hull.equations[:, :dim]) + hull.equations[:, dim]).max())
             if drift > TOL.incidence:
                 reasons.append(f"Qhull's facets miss the points by {drift:.2g} (relative)")
                 continue
