@@ -173,6 +173,7 @@ def test_the_example_message_of_the_issue(tmp_path, capsys, monkeypatch):
 # --------------------------------------------------------------------------- hypothesis fuzzing
 
 json_scalars = (st.none() | st.booleans() | st.integers(-10**15, 10**15)
+                | st.sampled_from([10**30, 10**400, -(10**400)])
                 | st.floats(allow_nan=False, allow_infinity=False) | st.text(max_size=8)
                 | st.sampled_from([0, 1, 3, 6, 64, 65, 1000, 1e-13, 1e12, 1e13, -1, 0.5, 90, 180,
                                    "hard", "soft", "frictionless", "ball", "gravity", "polytope",

@@ -56,6 +56,8 @@ MAX_INPUT_BYTES = 64 * 2**20
 MAX_MAGNITUDE = 1e12
 """Largest absolute value of a coordinate, wrench component or parameter (beyond it,
 products of coordinates overflow the double-precision range the method needs)."""
+MAX_REAL = 1e300
+"""Largest value of an informative result field (areas, qualities) of a regions file."""
 MAX_CONTACTS = 1000
 """Most contacts in one grasp."""
 MAX_EDGES = 64
@@ -231,14 +233,15 @@ def _number(ctx: _Ctx, value: Any, *, minimum: float | None = None, exclusive: b
     return int(value) if integer else float(value)
 
 
+def _bounded(v: Any) -> bool:
+    """A JSON number (not a bool) of magnitude at most :data:`MAX_MAGNITUDE` (ints of any size
+    are compared exactly, never converted to float first)."""
+    return _is_number(v) and abs(v) <= MAX_MAGNITUDE
+
+
 def _vector(ctx: _Ctx, value: Any, n: int = 3) -> NDArray[np.float64]:
     """A list of ``n`` finite numbers of magnitude at most :data:`MAX_MAGNITUDE`."""
-    if (
-        not isinstance(value, list)
-        or len(value) != n
-        or not all(_is_number(v) for v in value)
-        or not all(math.isfinite(v) and abs(v) <= MAX_MAGNITUDE for v in value)
-    ):
+    if not isinstance(value, list) or len(value) != n or not all(_bounded(v) for v in value):
         raise ctx.fail(f"{n} finite numbers", value)
     return np.array(value, dtype=np.float64)
 
@@ -494,13 +497,9 @@ def _samples(ctx: _Ctx, value: Any) -> NDArray[np.float64]:
     if not isinstance(value, list):
         raise ctx.fail(expected, value)
     for i, row in enumerate(value):
-        if (not isinstance(row, list) or len(row) != 6
-                or not all(type(v) in (int, float) for v in row)):
+        if not isinstance(row, list) or len(row) != 6 or not all(_bounded(v) for v in row):
             raise ctx.at(i).fail("[x, y, z, nx, ny, nz]: 6 finite numbers", row)
     arr = np.array(value, dtype=np.float64).reshape(-1, 6)
-    bad = np.flatnonzero(~np.all(np.isfinite(arr) & (np.abs(arr) <= MAX_MAGNITUDE), axis=1))
-    if len(bad):
-        raise ctx.at(int(bad[0])).fail("[x, y, z, nx, ny, nz]: 6 finite numbers", value[bad[0]])
     norms = _norms(arr[:, 3:])
     zero = np.flatnonzero(~(norms > 0))
     if len(zero):
@@ -525,7 +524,7 @@ _PROVENANCE_FIELDS = {
 _KINDS = {
     "bool": "true or false", "count": "an integer >= 0", "name": "a string of at most 100 characters",
     "object": "a JSON object", "string": "a string", "string|null": "a string or null",
-    "real>=0": "a number >= 0", "real3": "3 numbers",
+    "real>=0": "a number >= 0 and <= 1e+300", "real3": "3 numbers of magnitude <= 1e+300",
 }
 
 
@@ -545,9 +544,10 @@ def _typed(ctx: _Ctx, value: Any, kind: str) -> Any:
     elif kind == "string|null":
         ok = value is None or isinstance(value, str)
     elif kind == "real>=0":
-        ok = _is_number(value) and value >= 0
+        ok = _is_number(value) and 0 <= value <= MAX_REAL
     else:  # real3
-        ok = isinstance(value, list) and len(value) == 3 and all(_is_number(v) for v in value)
+        ok = (isinstance(value, list) and len(value) == 3
+              and all(_is_number(v) and abs(v) <= MAX_REAL for v in value))
     if not ok:
         raise ctx.fail(_KINDS[kind], value)
     return float(value) if kind == "real>=0" else value
@@ -626,12 +626,12 @@ def parse_regions(data: Any, source: str = "<regions>") -> dict[str, Any]:
             weights = c["weights"]
             wctx = ci.at("weights")
             if (not isinstance(weights, list) or len(weights) != len(arr)
-                    or not all(type(v) in (int, float) for v in weights)):
+                    or not all(_is_number(v) for v in weights)):
                 raise wctx.fail(f"{len(arr)} numbers >= 0 (one weight per sample)", weights)
+            bad = [i for i, v in enumerate(weights) if not (_bounded(v) and v >= 0)]
+            if bad:
+                raise wctx.at(bad[0]).fail("a finite weight >= 0", weights[bad[0]])
             w = np.array(weights, dtype=np.float64)
-            bad = np.flatnonzero(~(np.isfinite(w) & (w >= 0) & (w <= MAX_MAGNITUDE)))
-            if len(bad):
-                raise wctx.at(int(bad[0])).fail("a finite weight >= 0", weights[bad[0]])
             if len(w) and not w.sum() > 0:
                 raise wctx.fail("weights that are not all zero", "all zero")
         regions.append((arr[:, :3], arr[:, 3:], w))

@@ -101,6 +101,7 @@ BAD_VECTORS = {
     "short": [0.0, 0.0], "long": [0.0, 0.0, 1.0, 0.0], "string": [0, 0, "a"],
     "null-item": [0, None, 1], "bool-item": [True, 0, 0], "nested": [[0], 0, 1], "empty": [],
     "scalar": 1.0, "string-whole": "0 0 1", "huge": [1e13, 0, 1], "object": {"x": 1},
+    "huge-int": [10**400, 0, 1],
 }
 
 
@@ -318,6 +319,12 @@ def regions_cases(c: Corpus) -> None:
     c.mutate(k, "contact-sample-bool", r, ("contacts", 2, "samples", 1, 0), True, "contacts[2].samples[1]")
     c.mutate(k, "contact-sample-null", r, ("contacts", 2, "samples", 1, 0), None, "contacts[2].samples[1]")
     c.mutate(k, "contact-sample-huge", r, ("contacts", 2, "samples", 1, 0), 1e13, "contacts[2].samples[1]")
+    c.mutate(k, "contact-sample-huge-int", r, ("contacts", 2, "samples", 1, 0), 10**400,
+             "contacts[2].samples[1]")
+    c.mutate(k, "contact-weights-huge-int", r, ("contacts", 0, "weights"), [1.0, 10**400],
+             "contacts[0].weights[1]")
+    c.mutate(k, "object-area-huge-int", r, ("object", "area"), 10**400)
+    c.mutate(k, "example-quality-huge-int", r, ("example_quality",), 10**400)
     c.mutate(k, "contact-sample-zero-normal", r, ("contacts", 2, "samples", 0),
              [0.05, 0, 0, 0, 0, 0], "contacts[2].samples[0]")
     c.mutate(k, "contact-sample-not-list", r, ("contacts", 2, "samples", 0), 0.05)
