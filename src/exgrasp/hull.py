@@ -235,7 +235,8 @@ def hull_halfspaces(
         f"no certified {dim}-D hull of the example wrenches: exact Qhull: {reasons[0]}; "
         f"with joggle (QJ): {reasons[-1]}. A joggled hull is used only when its facets pass "
         "through the exact wrenches (else the guarantee would not hold): the example is too "
-        "degenerate (nearly coincident or coplanar contacts?)"
+        "degenerate (nearly coincident wrench extremes: contacts almost on top of each other, or "
+        "a friction so small that the pyramid's edges almost coincide; use a frictionless model)"
     )
 
 
