@@ -155,8 +155,7 @@ def test_grasps_round_trip_and_match_the_schema(name):
 
 @pytest.mark.parametrize("spec", [
     {"type": "ball"}, {"type": "ball", "radius": 2},
-    pytest.param({"type": "ball", "radius": 2, "dim": 3}, marks=pytest.mark.xfail(
-        strict=True, reason="task.ball_task's spec leaves out dim: a 3-D ball reads back as 6-D")),
+    {"type": "ball", "radius": 2, "dim": 3},
     {"type": "gravity", "up": [0, 1, 1]},
     {"type": "rotation", "toward": [0, 1, 0], "steps": 2},
     {"type": "polytope", "wrenches": [[0, 0, 1, 0, 0, 0], [0, 0, 2, 0, 0.1, 0]]},

@@ -82,7 +82,10 @@ def ball_task(radius: float = 1.0, dim: int = 6) -> Task:
     """The ball of ``radius`` about the origin of wrench space."""
     if not np.isfinite(radius) or radius <= 0:
         raise InputError(f"task.radius: expected a number > 0, got {radius!r}")
-    return Task("ball", dim, radius=float(radius), spec={"type": "ball", "radius": float(radius)})
+    spec: dict = {"type": "ball", "radius": float(radius)}
+    if dim != 6:
+        spec["dim"] = int(dim)
+    return Task("ball", dim, radius=float(radius), spec=spec)
 
 
 def _cone_forces(axis: NDArray[np.float64], cone_deg: float, magnitude: float, samples: int):
