@@ -3,6 +3,9 @@
 Every error exgrasp raises on purpose derives from :class:`ExgraspError`, and its
 message names the file, the field and the offending value, so that the command
 line can print it as one line (``exgrasp: error: <message>``) and exit with 2.
+Anything else reaching the command line is a bug: it prints one line
+``exgrasp: internal error: ...`` and exits with 70 (``EXGRASP_DEBUG=1`` shows
+the traceback). See ``docs/errors.md``.
 """
 
 from __future__ import annotations
@@ -13,15 +16,22 @@ class ExgraspError(Exception):
 
 
 class InputError(ExgraspError, ValueError):
-    """A file, field or argument is malformed or out of range."""
+    """A file, field or argument is malformed, out of range or over a size limit.
+
+    The message has the form ``FILE: json.path: expected ..., got VALUE`` for
+    files, ``--option: ...`` for arguments.
+    """
 
 
 class DegenerateExampleError(ExgraspError):
     """The example cannot define a family.
 
-    Raised when its wrenches do not span the wrench space, or when the task has
-    a component along a hull facet through the origin (eq. 28): the example
-    cannot perform the task.
+    Raised when its wrenches do not span the wrench space (the message names
+    the missing directions), are not finite or too many for a hull, when no
+    hull can be built and certified (Qhull fails even with joggle, or its
+    joggled facets do not pass through the exact wrenches), or when the task
+    has a component along a hull facet through the origin (eq. 28): the
+    example cannot perform the task.
     """
 
 
