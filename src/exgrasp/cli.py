@@ -137,20 +137,29 @@ def quality(grasp: str, task_spec: str, object_spec: str | None) -> None:
            "facets": hull.n_facets})
 
 
+def _family_options(command: Callable) -> Callable:
+    """The options that define a family: --task, --goal, --beta, --epsilon."""
+    for option in reversed([
+        click.option("--task", "task_spec", default="ball", show_default=True,
+                     help="ball, gravity, rotation or a task JSON file."),
+        click.option("--goal", type=click.Choice(["quality", "any-task", "closure"]),
+                     default="quality", show_default=True),
+        click.option("--beta", type=float, default=0.8, show_default=True,
+                     help="Guaranteed fraction of the example's quality (> 0)."),
+        click.option("--epsilon", type=float, default=None,
+                     help="closure goal: the facet margin eps (default 1e-3 of the smallest d_h)."),
+    ]):
+        command = option(command)
+    return command
+
+
 # ------------------------------------------------------------------ regions
 
 
 @cli.command()
 @click.argument("example")
 @click.option("--object", "object_spec", required=True, help="Mesh path or builtin:NAME.")
-@click.option("--task", "task_spec", default="ball", show_default=True,
-              help="ball, gravity, rotation or a task JSON file.")
-@click.option("--goal", type=click.Choice(["quality", "any-task", "closure"]), default="quality",
-              show_default=True)
-@click.option("--beta", type=float, default=0.8, show_default=True,
-              help="Guaranteed fraction of the example's quality (> 0).")
-@click.option("--epsilon", type=float, default=None,
-              help="closure goal: the facet margin eps (default 1e-3 of the smallest d_h).")
+@_family_options
 @click.option("--method", type=click.Choice(["sample", "project"]), default="sample",
               show_default=True,
               help="sample: test surface samples (sec. 8.1); project: exact polygons on the "
@@ -334,14 +343,7 @@ def _floats(text: str, count: int, option: str) -> list[float]:
 
 @cli.command()
 @click.argument("example")
-@click.option("--task", "task_spec", default="ball", show_default=True,
-              help="ball, gravity, rotation or a task JSON file.")
-@click.option("--goal", type=click.Choice(["quality", "any-task", "closure"]), default="quality",
-              show_default=True)
-@click.option("--beta", type=float, default=0.8, show_default=True,
-              help="Guaranteed fraction of the example's quality (> 0).")
-@click.option("--epsilon", type=float, default=None,
-              help="closure goal: the facet margin eps (default 1e-3 of the smallest d_h).")
+@_family_options
 @click.option("--normal", "normals", multiple=True, required=True, metavar="NX,NY,NZ",
               help="Expected outward surface normal; repeat to intersect over several.")
 @click.option("--bounds", default=None, metavar="XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX",

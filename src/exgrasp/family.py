@@ -124,66 +124,54 @@ class Family:
             perform it.
         """
         with single_threaded_blas():  # the products here are tiny: threads only cost
-            return cls._build(example, task, goal, beta, closure_margin)
-
-    @classmethod
-    def _build(
-        cls,
-        example: Grasp,
-        task: Task,
-        goal: str = "quality",
-        beta: float = 0.8,
-        closure_margin: float | None = None,
-    ) -> Family:
-        """The body of :meth:`build`."""
-        if goal not in GOALS:
-            raise InputError(f"goal: expected one of {', '.join(GOALS)}, got {goal!r}")
-        if not isinstance(beta, (int, float)) or not np.isfinite(beta) or beta <= 0:
-            raise InputError(f"beta: expected a number > 0, got {beta!r}")
-        t0 = time.perf_counter()
-        wrenches, owner, extreme = example.extremes()
-        if task.dim != wrenches.shape[1]:
-            raise InputError(
-                f"task: wrench dimension {task.dim} does not match the grasp's {wrenches.shape[1]}"
-            )
-        hull = Hull.of(wrenches)
-        inc = hull.incidence()
-        rho = tuple(
-            tuple(inc[i] for i in np.flatnonzero(owner == n)) for n in range(example.n_contacts)
-        )
-        del extreme
-        t1 = time.perf_counter()
-        q = quality_from_hull(hull.normals, hull.offsets, task)
-        sigma = task.support(hull.normals)
-        blocked = hull.zero_facets[sigma[hull.zero_facets] > TOL.zero_offset * task.scale]
-        if goal == "quality":
-            if len(blocked):
-                raise DegenerateExampleError(
-                    "the example cannot perform the task (eq. 28): "
-                    f"{len(blocked)} hull facet(s) through the origin face the task "
-                    f"(largest task component {float(sigma[blocked].max()):.3g} along one); "
-                    "the example is not force-closure and the task asks for wrenches it "
-                    "cannot apply"
-                )
-            if not np.isfinite(q):
-                raise InputError("task: every task wrench is zero; there is nothing to guarantee")
-            eps = epsilon_quality(hull.normals, task, float(beta), q)
-        elif goal == "any-task":
-            eps = epsilon_any_task(hull.offsets, float(beta))
-        else:
-            eps = epsilon_closure(hull.offsets, closure_margin)
-            if np.any(eps > hull.offsets + TOL.zero_offset * hull.scale):
+            if goal not in GOALS:
+                raise InputError(f"goal: expected one of {', '.join(GOALS)}, got {goal!r}")
+            if not isinstance(beta, (int, float)) or not np.isfinite(beta) or beta <= 0:
+                raise InputError(f"beta: expected a number > 0, got {beta!r}")
+            t0 = time.perf_counter()
+            wrenches, owner, extreme = example.extremes()
+            if task.dim != wrenches.shape[1]:
                 raise InputError(
-                    f"epsilon: the closure margin {closure_margin!r} exceeds the smallest "
-                    f"facet distance {float(hull.offsets[hull.offsets > 0].min()):.6g}"
+                    f"task: wrench dimension {task.dim} does not match the grasp's {wrenches.shape[1]}"
                 )
-        eps.flags.writeable = False
-        guaranteed = quality_from_hull(hull.normals, eps, task)
-        if goal == "closure" and len(blocked):
-            guaranteed = 0.0
-        t2 = time.perf_counter()
-        return cls(example, task, goal, float(beta), hull, eps, rho, q, guaranteed,
-                   {"hull": t1 - t0, "epsilon": t2 - t1})
+            hull = Hull.of(wrenches)
+            inc = hull.incidence()
+            rho = tuple(
+                tuple(inc[i] for i in np.flatnonzero(owner == n)) for n in range(example.n_contacts)
+            )
+            del extreme
+            t1 = time.perf_counter()
+            q = quality_from_hull(hull.normals, hull.offsets, task)
+            sigma = task.support(hull.normals)
+            blocked = hull.zero_facets[sigma[hull.zero_facets] > TOL.zero_offset * task.scale]
+            if goal == "quality":
+                if len(blocked):
+                    raise DegenerateExampleError(
+                        "the example cannot perform the task (eq. 28): "
+                        f"{len(blocked)} hull facet(s) through the origin face the task "
+                        f"(largest task component {float(sigma[blocked].max()):.3g} along one); "
+                        "the example is not force-closure and the task asks for wrenches it "
+                        "cannot apply"
+                    )
+                if not np.isfinite(q):
+                    raise InputError("task: every task wrench is zero; there is nothing to guarantee")
+                eps = epsilon_quality(hull.normals, task, float(beta), q)
+            elif goal == "any-task":
+                eps = epsilon_any_task(hull.offsets, float(beta))
+            else:
+                eps = epsilon_closure(hull.offsets, closure_margin)
+                if np.any(eps > hull.offsets + TOL.zero_offset * hull.scale):
+                    raise InputError(
+                        f"epsilon: the closure margin {closure_margin!r} exceeds the smallest "
+                        f"facet distance {float(hull.offsets[hull.offsets > 0].min()):.6g}"
+                    )
+            eps.flags.writeable = False
+            guaranteed = quality_from_hull(hull.normals, eps, task)
+            if goal == "closure" and len(blocked):
+                guaranteed = 0.0
+            t2 = time.perf_counter()
+            return cls(example, task, goal, float(beta), hull, eps, rho, q, guaranteed,
+                       {"hull": t1 - t0, "epsilon": t2 - t1})
 
     @property
     def n_contacts(self) -> int:
