@@ -38,6 +38,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import InputError
+from .grasp import _frozen
 from .task import Task, ball_task, polytope_task
 
 PLANAR_GRASP_FORMAT = "exgrasp.grasp2d/1"
@@ -154,12 +155,6 @@ def planar_contact_wrenches(
 
 
 # --------------------------------------------------------------------------- grasps
-
-
-def _frozen(a: ArrayLike, shape: tuple[int, ...]) -> NDArray[np.float64]:
-    arr = np.array(a, dtype=np.float64).reshape(shape)
-    arr.flags.writeable = False
-    return arr
 
 
 @dataclass(frozen=True, eq=False)
