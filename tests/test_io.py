@@ -287,7 +287,7 @@ def test_force_is_needed_to_overwrite(tmp_path, capsys, small_run):
     (["--seed", "-1"], "--seed"),
     (["--samples", "0"], "--samples"),
     (["--samples", "100000000"], "--samples"),
-    (["--epsilon", "-0.1", "--goal", "closure"], "--epsilon: expected a finite number > 0"),
+    (["--epsilon", "-0.1", "--goal", "closure"], "expected a finite number > 0, got -0.1"),
     (["--epsilon", "nan", "--goal", "closure"], "--epsilon"),
     (["--beta", "nan"], "--beta"),
     (["--beta", "inf"], "beta"),

@@ -137,6 +137,15 @@ def quality(grasp: str, task_spec: str, object_spec: str | None) -> None:
            "facets": hull.n_facets})
 
 
+def _positive(ctx: click.Context, param: click.Parameter, value: float | None) -> float | None:
+    """A finite number > 0 (issue 5: a negative --epsilon would void the closure guarantee)."""
+    import math
+
+    if value is not None and not (math.isfinite(value) and value > 0):
+        raise click.BadParameter(f"expected a finite number > 0, got {value}", ctx, param)
+    return value
+
+
 def _family_options(command: Callable) -> Callable:
     """The options that define a family: --task, --goal, --beta, --epsilon."""
     for option in reversed([
@@ -144,9 +153,9 @@ def _family_options(command: Callable) -> Callable:
                      help="ball, gravity, rotation or a task JSON file."),
         click.option("--goal", type=click.Choice(["quality", "any-task", "closure"]),
                      default="quality", show_default=True),
-        click.option("--beta", type=float, default=0.8, show_default=True,
+        click.option("--beta", type=float, default=0.8, show_default=True, callback=_positive,
                      help="Guaranteed fraction of the example's quality (> 0)."),
-        click.option("--epsilon", type=float, default=None,
+        click.option("--epsilon", type=float, default=None, callback=_positive,
                      help="closure goal: the facet margin eps (default 1e-3 of the smallest d_h)."),
     ]):
         command = option(command)
