@@ -311,6 +311,14 @@ def test_a_task_of_the_wrong_dimension_is_bad_input(task, tmp_path, capsys):
         assert code == 2 and "wrench dimension 3 does not match the grasp's 6" in err
 
 
+@pytest.mark.parametrize("value", ["-1", "0", "nan", "inf"])
+def test_space_refuses_a_closure_margin_that_is_not_positive(value, tmp_path, capsys):
+    code, _, err = run(["space", "builtin:octahedron-8-hard", "--goal", "closure", "--epsilon", value,
+                        "--normal", "0,0,1", "--out", str(tmp_path / "o")], capsys)
+    assert code == 2 and "'--epsilon': expected a finite number > 0" in err
+    assert not (tmp_path / "o").exists()
+
+
 def test_internal_errors_are_one_line(capsys, monkeypatch):
     import exgrasp.quality as quality
 
