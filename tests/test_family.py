@@ -264,8 +264,11 @@ def test_rotation_invariance_with_friction_basis_rotated_along():
     assert_allclose(quality(w_rot, ball_task()), quality(w, ball_task()), rtol=1e-9)
 
 
-def test_bad_goal_and_beta():
+def test_bad_goal_beta_and_closure_margin():
     example = builtin_example("octahedron-8-hard")
+    for margin in (0.0, -1.0, float("nan"), float("inf")):
+        with pytest.raises(InputError, match="epsilon"):
+            Family.build(example, ball_task(), "closure", closure_margin=margin)
     with pytest.raises(InputError, match="goal"):
         Family.build(example, ball_task(), "best", 0.5)
     for beta in (0.0, -1.0, float("nan")):

@@ -159,6 +159,13 @@ class Family:
             elif goal == "any-task":
                 eps = epsilon_any_task(hull.offsets, float(beta))
             else:
+                if closure_margin is not None and not (
+                    isinstance(closure_margin, (int, float)) and np.isfinite(closure_margin)
+                    and closure_margin > 0
+                ):
+                    raise InputError(
+                        f"epsilon: expected a finite number > 0, got {closure_margin!r}"
+                    )
                 eps = epsilon_closure(hull.offsets, closure_margin)
                 if np.any(eps > hull.offsets + TOL.zero_offset * hull.scale):
                     raise InputError(

@@ -43,6 +43,11 @@ def run_regions(
                               progress=update, **(extra_options or {}))
     doc = regions_to_dict(regions, example_source=example, task_source=task_spec,
                           object_source=object_spec)
+    for stale in ("regions.png", "regions.glb"):  # never leave pictures of an older result
+        try:
+            os.unlink(os.path.join(out, stale))
+        except FileNotFoundError:
+            pass
     write_atomic(os.path.join(out, "regions.json"), dumps(doc))
     pictures = _write_pictures(doc, regions.object, out) if render else []
     if regions.empty:
