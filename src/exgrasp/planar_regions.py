@@ -29,6 +29,7 @@ from .family import Family
 from .membership import MembershipStats
 from .outline import Outline, sample_outline
 from .planar import PlanarGrasp
+from .regions.base import MemberSets
 
 PLANAR_REGIONS_FORMAT = "exgrasp.regions2d/1"
 _BATCH = 50_000
@@ -62,7 +63,7 @@ def runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
 
 
 @dataclass(frozen=True, eq=False)
-class PlanarRegions:
+class PlanarRegions(MemberSets):
     """Contact regions of a planar family on one outline.
 
     Attributes
@@ -114,15 +115,6 @@ class PlanarRegions:
     def fractions(self) -> NDArray[np.float64]:
         """Region length over the perimeter, shape (N,)."""
         return self.lengths / self.outline.perimeter
-
-    @property
-    def empty(self) -> list[int]:
-        return [int(n) for n in np.flatnonzero(~self.members.any(axis=1))]
-
-    def points(self, n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Member candidates of region ``n``: positions (k, 2), normals (k, 2)."""
-        m = self.members[n]
-        return self.positions[m], self.normals[m]
 
     def arc_points(
         self, n: int, step: float | None = None

@@ -24,8 +24,29 @@ def place_object(obj: ObjectMesh, family: Family) -> ObjectMesh:
     return obj.translated(family.example.center_of_mass - obj.center_of_mass)
 
 
+class MemberSets:
+    """What every region result built from decided candidates offers.
+
+    Needs ``positions`` (S, d), ``normals`` (S, d) and ``members`` (N, S) bool.
+    """
+
+    positions: NDArray[np.float64]
+    normals: NDArray[np.float64]
+    members: NDArray[np.bool_]
+
+    @property
+    def empty(self) -> list[int]:
+        """Contacts whose region is empty."""
+        return [int(n) for n in np.flatnonzero(~self.members.any(axis=1))]
+
+    def points(self, n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Candidate contacts in region ``n``: positions (k, d), normals (k, d)."""
+        m = self.members[n]
+        return self.positions[m], self.normals[m]
+
+
 @dataclass(frozen=True, eq=False)
-class Regions:
+class Regions(MemberSets):
     """Contact regions of a family on one object.
 
     Attributes
@@ -81,15 +102,6 @@ class Regions:
         """Region area over the object's surface area, shape (N,)."""
         return self.areas / self.object.area
 
-    @property
-    def empty(self) -> list[int]:
-        """Contacts whose region is empty."""
-        return [int(n) for n in np.flatnonzero(~self.members.any(axis=1))]
-
-    def points(self, n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Candidate contacts in region ``n``: positions (k, 3), normals (k, 3)."""
-        m = self.members[n]
-        return self.positions[m], self.normals[m]
 
 
 def compute_regions(
