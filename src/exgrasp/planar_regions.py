@@ -286,10 +286,6 @@ def draw_planar_grasps(
 # --------------------------------------------------------------------------- JSON
 
 
-def _finite(x: float) -> float | None:
-    return float(x) if np.isfinite(x) else None
-
-
 def planar_regions_to_dict(
     regions: PlanarRegions, *, example_source: str = "", task_source: str = "",
     object_source: str | None = None,
@@ -297,7 +293,7 @@ def planar_regions_to_dict(
     """The ``exgrasp.regions2d/1`` JSON form (see ``docs/figures.md``)."""
     from . import __version__
     from .planar import planar_grasp_to_dict
-    from .results import file_sha256
+    from .results import _finite, file_sha256
 
     fam = regions.family
     out_line = regions.outline
