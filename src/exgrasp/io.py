@@ -168,6 +168,22 @@ def parse_json(text: str, source: str = "<json>") -> Any:
         raise InputError(f"{source}: invalid JSON: {' '.join(str(exc).split())[:120]}") from None
 
 
+def json_format(path: str | os.PathLike) -> str | None:
+    """The ``format`` field of a JSON file, or None when it is absent or unreadable.
+
+    For dispatch (which loader to use), never for validation: the chosen loader
+    reports what is wrong with a file.
+    """
+    if not os.path.isfile(path):
+        return None
+    try:
+        data = read_json(path)
+    except InputError:
+        return None
+    fmt = data.get("format") if isinstance(data, dict) else None
+    return fmt if isinstance(fmt, str) else None
+
+
 def read_json(path: str | os.PathLike) -> Any:
     """Parse a JSON file, with one-line errors for missing, huge or broken files.
 

@@ -26,7 +26,6 @@ unless the JSON gives one.
 from __future__ import annotations
 
 import math
-import os
 import re
 import warnings
 from dataclasses import InitVar, dataclass
@@ -526,14 +525,10 @@ def is_outline_spec(spec: str) -> bool:
     low = spec.lower()
     if low.endswith(".svg"):
         return True
-    if low.endswith(".json") and os.path.isfile(spec):
-        try:
-            from .io import read_json
+    if low.endswith(".json"):
+        from .io import json_format
 
-            data = read_json(spec)
-        except InputError:
-            return False
-        return isinstance(data, dict) and data.get("format") == POLYGON_FORMAT
+        return json_format(spec) == POLYGON_FORMAT
     return False
 
 

@@ -568,15 +568,9 @@ def is_planar_example(spec: str) -> bool:
     """
     if spec.startswith("builtin:"):
         return spec[len("builtin:"):] in PLANAR_EXAMPLES
-    if not os.path.isfile(spec):
-        return False
-    try:
-        from .io import read_json
+    from .io import json_format
 
-        data = read_json(spec)
-    except InputError:
-        return False
-    return isinstance(data, dict) and data.get("format") == PLANAR_GRASP_FORMAT
+    return json_format(spec) == PLANAR_GRASP_FORMAT
 
 
 def load_planar_grasp(spec: str) -> PlanarGrasp:

@@ -430,17 +430,11 @@ def load_planar_regions(path: str) -> PlanarRegionsFile:
 
 def is_planar_regions_file(path: str) -> bool:
     """Whether ``path`` (or ``path/regions.json``) is an ``exgrasp.regions2d/1`` file."""
-    from .io import read_json
+    from .io import json_format
 
     if os.path.isdir(path):
         path = os.path.join(path, "regions.json")
-    if not os.path.isfile(path):
-        return False
-    try:
-        data = read_json(path)
-    except InputError:
-        return False
-    return isinstance(data, dict) and data.get("format") == PLANAR_REGIONS_FORMAT
+    return json_format(path) == PLANAR_REGIONS_FORMAT
 
 
 # --------------------------------------------------------------------------- pipeline
