@@ -23,6 +23,7 @@ EXIT_BAD_INPUT = 2
 class _State:
     quiet = False
     verbose = False
+    interrupted = False
 
 
 def _warn_line(message, category, filename, lineno, file=None, line=None) -> None:  # noqa: ANN001
@@ -697,14 +698,26 @@ def main(argv: list[str] | None = None) -> None:
 
     warnings.showwarning = _warn_line
     warnings.simplefilter("default")
-    old_term = None
+    old_term = old_int = None
+    _State.interrupted = False
     if threading.current_thread() is threading.main_thread():
         old_term = signal.signal(signal.SIGTERM, _on_sigterm)
+        old_int = signal.signal(signal.SIGINT, _on_sigint)
     try:
         _main(argv, ExgraspError)
     finally:
         if old_term is not None:
             signal.signal(signal.SIGTERM, old_term)
+        if old_int is not None:
+            signal.signal(signal.SIGINT, old_int)
+
+
+def _on_sigint(signum: int, frame: Any) -> None:
+    """Python's own ^C behaviour, remembered: a library that swallows the
+    KeyboardInterrupt (trimesh wraps exceptions raised while importing its
+    optional modules) must not turn an interruption into an "internal error"."""
+    _State.interrupted = True
+    raise KeyboardInterrupt
 
 
 def _main(argv: list[str] | None, ExgraspError: type) -> None:  # noqa: N803
@@ -741,6 +754,9 @@ def _main(argv: list[str] | None, ExgraspError: type) -> None:  # noqa: N803
         sys.stderr.write("exgrasp: error: out of memory (an input too large for this machine?)\n")
         sys.exit(EXIT_BAD_INPUT)
     except Exception as exc:  # noqa: BLE001 - the one place that turns bugs into one line
+        if _State.interrupted:  # the ^C was swallowed below us and resurfaced as this
+            sys.stderr.write("exgrasp: error: interrupted\n")
+            sys.exit(130)
         if os.environ.get("EXGRASP_DEBUG"):
             raise
         msg = " ".join(str(exc).split())[:300]
