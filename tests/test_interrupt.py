@@ -204,3 +204,32 @@ def test_stale_temporaries_of_live_processes_are_kept(tmp_path):
     other.write_text("{")
     assert remove_stale_temporaries(target) == [str(dead)]
     assert live.exists() and other.exists() and not dead.exists()
+
+
+SWALLOWING_DRIVER = """
+import os, signal, sys
+import click
+from exgrasp import cli
+
+@cli.cli.command("swallow-test")
+def swallow_test():
+    # what trimesh does to a signal raised while it imports its optional modules
+    try:
+        os.kill(os.getpid(), signal.{sig})
+    except BaseException as exc:
+        raise ImportError("initialization failed") from exc
+
+sys.argv[0] = "exgrasp"
+cli.main(["swallow-test"])
+"""
+
+
+@pytest.mark.parametrize(("sig", "code", "word"), [("SIGTERM", 143, "terminated"),
+                                                    ("SIGINT", 130, "interrupted")])
+def test_signal_swallowed_by_a_library_is_still_reported(sig, code, word):
+    """issue 11.1: a SIGTERM (or ^C) swallowed below the CLI and resurfacing as another
+    exception is reported as the signal, never as an internal error (exit 70)."""
+    proc = subprocess.run([sys.executable, "-c", SWALLOWING_DRIVER.format(sig=sig)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == code, proc.stderr
+    assert proc.stderr.strip().splitlines()[-1] == f"exgrasp: error: {word}"

@@ -24,6 +24,7 @@ class _State:
     quiet = False
     verbose = False
     interrupted = False
+    terminated = False
 
 
 def _warn_line(message, category, filename, lineno, file=None, line=None) -> None:  # noqa: ANN001
@@ -681,6 +682,10 @@ class _Terminated(BaseException):
 
 
 def _on_sigterm(signum: int, frame: Any) -> None:  # noqa: ARG001
+    """Raise :class:`_Terminated`, remembered: like a ^C, a SIGTERM that lands
+    while trimesh imports its optional modules is swallowed there and resurfaces
+    as another exception (``ImportError: initialization failed``)."""
+    _State.terminated = True
     raise _Terminated()
 
 
@@ -700,6 +705,7 @@ def main(argv: list[str] | None = None) -> None:
     warnings.simplefilter("default")
     old_term = old_int = None
     _State.interrupted = False
+    _State.terminated = False
     if threading.current_thread() is threading.main_thread():
         old_term = signal.signal(signal.SIGTERM, _on_sigterm)
         old_int = signal.signal(signal.SIGINT, _on_sigint)
@@ -754,6 +760,9 @@ def _main(argv: list[str] | None, ExgraspError: type) -> None:  # noqa: N803
         sys.stderr.write("exgrasp: error: out of memory (an input too large for this machine?)\n")
         sys.exit(EXIT_BAD_INPUT)
     except Exception as exc:  # noqa: BLE001 - the one place that turns bugs into one line
+        if _State.terminated:  # the SIGTERM was swallowed below us and resurfaced as this
+            sys.stderr.write("exgrasp: error: terminated\n")
+            sys.exit(143)
         if _State.interrupted:  # the ^C was swallowed below us and resurfaced as this
             sys.stderr.write("exgrasp: error: interrupted\n")
             sys.exit(130)
