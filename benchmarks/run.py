@@ -37,15 +37,15 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(ROOT / "src"))
 
-from exgrasp.contact import ContactModel  # noqa: E402
-from exgrasp.draw import draw_grasps, grasp_quality  # noqa: E402
-from exgrasp.examples import builtin_example  # noqa: E402
-from exgrasp.family import Family  # noqa: E402
-from exgrasp.grasp import Grasp  # noqa: E402
-from exgrasp.membership import single_threaded_blas  # noqa: E402
-from exgrasp.objects import ObjectMesh, builtin_object, sample_surface  # noqa: E402
+from exgrasp.core.contact import ContactModel  # noqa: E402
+from exgrasp.core.family import Family  # noqa: E402
+from exgrasp.core.grasp import Grasp  # noqa: E402
+from exgrasp.core.membership.decide import single_threaded_blas  # noqa: E402
+from exgrasp.core.task import ball_task, gravity_task  # noqa: E402
+from exgrasp.mesh.examples import builtin_example  # noqa: E402
+from exgrasp.mesh.objects import ObjectMesh, builtin_object, sample_surface  # noqa: E402
 from exgrasp.regions import compute_regions  # noqa: E402
-from exgrasp.task import ball_task, gravity_task  # noqa: E402
+from exgrasp.regions.draw import draw_grasps, grasp_quality  # noqa: E402
 
 HARD = ContactModel("hard", 0.5, 6)
 
@@ -156,9 +156,9 @@ def case_sampling(repeats: int) -> list[dict]:
                          note=f"median {seconds['median']:.3f} s; target >= 1e6 / s") | {
             "target": 1e6, "met": bool(rate >= 1e6), "ratio": None})
     # peak memory for 10^6 samples, in a child process (peak RSS of the whole process)
-    code = ("import resource,time;from exgrasp.membership import single_threaded_blas;"
-            "from exgrasp.examples import builtin_example;from exgrasp.family import Family;"
-            "from exgrasp.task import gravity_task;from exgrasp.objects import builtin_object;"
+    code = ("import resource,time;from exgrasp.core.membership.decide import single_threaded_blas;"
+            "from exgrasp.mesh.examples import builtin_example;from exgrasp.core.family import Family;"
+            "from exgrasp.core.task import gravity_task;from exgrasp.mesh.objects import builtin_object;"
             "from exgrasp.regions import compute_regions;"
             "fam=Family.build(builtin_example('octahedron-8-hard'),gravity_task(),'quality',0.8);"
             "t=time.perf_counter()\nwith single_threaded_blas():\n"
@@ -207,7 +207,7 @@ def case_rejection(repeats: int, budget_s: float) -> list[dict]:
         with single_threaded_blas():
             fam = Family.build(g, gravity_task(), "quality", beta)
             r = compute_regions(fam, mug, samples=20000)
-            from exgrasp.draw import RegionPoints
+            from exgrasp.regions.draw import RegionPoints
 
             pts = [RegionPoints(*r.points(n)) for n in range(r.n_contacts)]
             grasps = draw_grasps(g, pts, 1000, seed=1)

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from exgrasp.contact import ContactModel
+from exgrasp.core.contact import ContactModel
+from exgrasp.core.grasp import Grasp
+from exgrasp.core.hull import Hull
+from exgrasp.core.quality import quality_lp
+from exgrasp.core.task import Task, ball_task, gravity_task, polytope_task, rotation_task
 from exgrasp.errors import DegenerateExampleError
-from exgrasp.grasp import Grasp
-from exgrasp.hull import Hull
-from exgrasp.objects import builtin_object, sample_surface
-from exgrasp.quality import quality_lp
-from exgrasp.task import Task, ball_task, gravity_task, polytope_task, rotation_task
+from exgrasp.mesh.objects import builtin_object, sample_surface
 
 
 def random_model(rng: np.random.Generator) -> ContactModel:

@@ -16,10 +16,10 @@ from pathlib import Path
 
 import pytest
 
-from exgrasp import batch as B
+from exgrasp.apps.batch import driver as B
+from exgrasp.apps.pipeline import run_regions
 from exgrasp.cli import main
 from exgrasp.errors import InputError
-from exgrasp.pipeline import run_regions
 
 DATA = Path(__file__).parent / "data" / "batch"
 MANIFEST = DATA / "manifest.json"
@@ -281,7 +281,7 @@ def test_bad_manifests_give_one_line_errors(tmp_path: Path, capsys: pytest.Captu
     err = capsys.readouterr().err
     assert err == f"exgrasp: error: {text}\n"
     assert not (tmp_path / "out").exists()
-    schema = json.loads((Path(B.__file__).parent / "schemas" / "batch.json").read_text())
+    schema = json.loads((Path(B.__file__).parents[2] / "schemas" / "batch.json").read_text())
     valid = jsonschema.Draft202012Validator(schema).is_valid(data)
     if in_schema:
         assert not valid
@@ -292,7 +292,7 @@ def test_bad_manifests_give_one_line_errors(tmp_path: Path, capsys: pytest.Captu
 def test_schema_accepts_the_test_manifest() -> None:
     import jsonschema
 
-    schema = json.loads((Path(B.__file__).parent / "schemas" / "batch.json").read_text())
+    schema = json.loads((Path(B.__file__).parents[2] / "schemas" / "batch.json").read_text())
     jsonschema.Draft202012Validator.check_schema(schema)
     jsonschema.validate(json.loads(MANIFEST.read_text()), schema,
                         cls=jsonschema.Draft202012Validator)
@@ -553,7 +553,7 @@ def test_summary_rows_reach_disk_without_waiting_for_the_next_job(tmp_path: Path
 def test_a_script_without_a_main_guard_gets_told(tmp_path: Path) -> None:
     """Worker processes import the main module; an unguarded run_batch call must say so, not hang."""
     script = tmp_path / "unguarded.py"
-    script.write_text("from exgrasp.batch import run_batch\n"
+    script.write_text("from exgrasp.apps.batch.driver import run_batch\n"
                       f"run_batch({str(MANIFEST)!r}, {str(tmp_path / 'out')!r}, workers=1, force=True)\n")
     res = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120)
     assert res.returncode == 1

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from exgrasp.contact import ContactModel, contact_forces, contact_wrenches, tangent_basis
+from exgrasp.core.contact import ContactModel, contact_forces, contact_wrenches, tangent_basis
 from exgrasp.errors import InputError
 
 

@@ -4,7 +4,7 @@ For each region the candidates with the smallest certified margins (nearest the
 boundary, where rounding matters most) are taken, then every grasp with one of
 them per contact is checked with the LP of Definition 5 (:func:`quality_lp`),
 independent of the hull: ``Q(C) >= Q_guaranteed (1 - 1e-9)``. The hull-based
-quality of :mod:`exgrasp.draw` must agree with the LP on every grasp.
+quality of :mod:`exgrasp.regions.draw` must agree with the LP on every grasp.
 """
 
 from __future__ import annotations
@@ -16,14 +16,14 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from exgrasp.contact import ContactModel
-from exgrasp.draw import grasp_quality
-from exgrasp.examples import builtin_example
-from exgrasp.family import Family
-from exgrasp.grasp import Grasp
-from exgrasp.objects import builtin_object, sample_surface
-from exgrasp.quality import quality_lp
-from exgrasp.task import Task, gravity_task, rotation_task
+from exgrasp.core.contact import ContactModel
+from exgrasp.core.family import Family
+from exgrasp.core.grasp import Grasp
+from exgrasp.core.quality import quality_lp
+from exgrasp.core.task import Task, gravity_task, rotation_task
+from exgrasp.mesh.examples import builtin_example
+from exgrasp.mesh.objects import builtin_object, sample_surface
+from exgrasp.regions.draw import grasp_quality
 
 RTOL = 1e-9
 

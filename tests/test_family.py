@@ -4,17 +4,17 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from exgrasp.contact import ContactModel
-from exgrasp.draw import RegionPoints, draw_grasps
+from exgrasp.core.contact import ContactModel
+from exgrasp.core.family import Family
+from exgrasp.core.grasp import Grasp
+from exgrasp.core.hull import Hull
+from exgrasp.core.quality import quality_lp
+from exgrasp.core.task import ball_task, gravity_task, polytope_task, rotation_task
 from exgrasp.errors import DegenerateExampleError, InputError
-from exgrasp.examples import builtin_example
-from exgrasp.family import Family
-from exgrasp.grasp import Grasp
-from exgrasp.hull import Hull
-from exgrasp.objects import builtin_object, sample_surface
-from exgrasp.quality import quality_lp
+from exgrasp.mesh.examples import builtin_example
+from exgrasp.mesh.objects import builtin_object, sample_surface
 from exgrasp.regions import compute_regions
-from exgrasp.task import ball_task, gravity_task, polytope_task, rotation_task
+from exgrasp.regions.draw import RegionPoints, draw_grasps
 
 from .helpers import independent_quality, random_example, random_model, task_named
 
@@ -258,7 +258,7 @@ def test_rotation_invariance_with_friction_basis_rotated_along():
     w_rot = np.hstack([w[:, :3] @ r.T, w[:, 3:] @ r.T])
     task = gravity_task()
     t_rot = polytope_task(np.hstack([task.points[:, :3] @ r.T, task.points[:, 3:] @ r.T]))
-    from exgrasp.quality import quality
+    from exgrasp.core.quality import quality
 
     assert_allclose(quality(w_rot, t_rot), quality(w, task), rtol=1e-9)
     assert_allclose(quality(w_rot, ball_task()), quality(w, ball_task()), rtol=1e-9)

@@ -10,9 +10,9 @@ import sys
 import numpy as np
 import pytest
 
+from exgrasp.apps.figures import FIGURE_IDS, grid, parse_only
 from exgrasp.cli import main
 from exgrasp.errors import InputError
-from exgrasp.figures import FIGURE_IDS, grid, parse_only
 
 PNG = b"\x89PNG\r\n\x1a\n"
 

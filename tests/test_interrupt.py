@@ -22,8 +22,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from exgrasp.io import remove_stale_temporaries, write_atomic
-from exgrasp.results import load_regions
+from exgrasp.formats.fields import remove_stale_temporaries, write_atomic
+from exgrasp.regions.file import load_regions
 
 ARGS = ["regions", "builtin:octahedron-8-hard", "--object", "builtin:octahedron", "--task",
         "gravity", "--samples", "3000"]

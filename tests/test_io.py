@@ -19,19 +19,19 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-import exgrasp.hull as hull_module
-import exgrasp.io as io
-import exgrasp.objects as objects
+import exgrasp.core.hull as hull_module
+import exgrasp.formats.fields as io
+import exgrasp.mesh.objects as objects
 from exgrasp.cli import main
-from exgrasp.contact import ContactModel
+from exgrasp.core.contact import ContactModel
+from exgrasp.core.family import Family
+from exgrasp.core.grasp import Grasp
+from exgrasp.core.hull import Hull
+from exgrasp.core.quality import quality_lp
+from exgrasp.core.task import ball_task, gravity_task
 from exgrasp.errors import DegenerateExampleError, ExgraspWarning, InputError
-from exgrasp.examples import BUILTIN_EXAMPLES, builtin_example
-from exgrasp.family import Family
-from exgrasp.grasp import Grasp
-from exgrasp.hull import Hull
-from exgrasp.objects import builtin_object, load_object
-from exgrasp.quality import quality_lp
-from exgrasp.task import ball_task, gravity_task
+from exgrasp.mesh.examples import BUILTIN_EXAMPLES, builtin_example
+from exgrasp.mesh.objects import builtin_object, load_object
 
 
 def run(args, capsys):  # noqa: ANN001
@@ -226,7 +226,7 @@ def test_provenance_is_complete(small_run):
 
 def test_samples_are_written_unrounded(small_run):
     """The file holds exactly the certified contacts (rounding would move them)."""
-    from exgrasp.results import load_regions
+    from exgrasp.regions.file import load_regions
 
     rf = load_regions(str(small_run / "out"))
     doc = json.loads((small_run / "out" / "regions.json").read_text())
@@ -320,7 +320,7 @@ def test_space_refuses_a_closure_margin_that_is_not_positive(value, tmp_path, ca
 
 
 def test_internal_errors_are_one_line(capsys, monkeypatch):
-    import exgrasp.quality as quality
+    import exgrasp.core.quality as quality
 
     def broken(*a, **k):  # noqa: ANN002, ANN003, ARG001
         raise ZeroDivisionError("a bug")

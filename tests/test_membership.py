@@ -3,10 +3,9 @@
 import numpy as np
 import pytest
 
-from exgrasp.contact import ContactModel
-from exgrasp.examples import builtin_example
-from exgrasp.family import Family
-from exgrasp.membership import (
+from exgrasp.core.contact import ContactModel
+from exgrasp.core.family import Family
+from exgrasp.core.membership.decide import (
     MembershipStats,
     Screen,
     _lp_margins,
@@ -16,10 +15,11 @@ from exgrasp.membership import (
     screening_facets,
     single_threaded_blas,
 )
-from exgrasp.objects import builtin_object, sample_surface
+from exgrasp.core.task import ball_task, gravity_task
+from exgrasp.mesh.examples import builtin_example
+from exgrasp.mesh.objects import builtin_object, sample_surface
 from exgrasp.regions import place_object
 from exgrasp.regions.sample import sample_regions
-from exgrasp.task import ball_task, gravity_task
 
 from .helpers import random_example
 

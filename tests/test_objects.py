@@ -1,4 +1,4 @@
-"""Tests of exgrasp.objects: built-in meshes, loading and repair, surface sampling."""
+"""Tests of exgrasp.mesh.objects: built-in meshes, loading and repair, surface sampling."""
 
 from __future__ import annotations
 
@@ -13,9 +13,9 @@ import pytest
 import trimesh
 from scipy import stats
 
-from exgrasp import objects
 from exgrasp.errors import ExgraspWarning, InputError
-from exgrasp.objects import (
+from exgrasp.mesh import objects
+from exgrasp.mesh.objects import (
     BUILTIN_OBJECTS,
     ObjectMesh,
     builtin_object,

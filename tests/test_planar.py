@@ -10,17 +10,10 @@ import pytest
 from numpy.testing import assert_allclose
 
 from exgrasp.cli import main
+from exgrasp.core.family import Family
+from exgrasp.core.quality import quality_lp
 from exgrasp.errors import DegenerateExampleError, InputError
-from exgrasp.family import Family
-from exgrasp.outline import (
-    Outline,
-    builtin_outline,
-    load_outline,
-    outline_from_svg,
-    parse_svg_path,
-    sample_outline,
-)
-from exgrasp.planar import (
+from exgrasp.planar.model import (
     PlanarContactModel,
     PlanarGrasp,
     disk_example,
@@ -35,14 +28,21 @@ from exgrasp.planar import (
     planar_rotation_task,
     planar_task,
 )
-from exgrasp.planar_regions import (
+from exgrasp.planar.outline import (
+    Outline,
+    builtin_outline,
+    load_outline,
+    outline_from_svg,
+    parse_svg_path,
+    sample_outline,
+)
+from exgrasp.regions.planar import (
     compute_planar_regions,
     draw_planar_grasps,
     load_planar_regions,
     region_points,
     runs,
 )
-from exgrasp.quality import quality_lp
 
 DISK = builtin_outline("disk")  # 3600 sides: edges of 0.1 degree
 EDGE_DEG = 360.0 / 3600
@@ -187,7 +187,7 @@ def test_flat_examples_are_refused():
 ])
 def test_drawn_planar_grasps_meet_the_guarantee(name, task, outline):
     """Proposition 2 in the plane: every grasp with one contact per region is beta Q(G) as good."""
-    from exgrasp.draw import verify_grasps
+    from exgrasp.regions.draw import verify_grasps
 
     g = planar_example(name)
     fam = Family.build(g, planar_task(task, 3), "quality", 0.8)
@@ -322,7 +322,7 @@ def test_grasp2d_round_trip_and_errors(tmp_path):
     assert is_planar_example(str(path)) and is_planar_example("builtin:disk-3-frictionless")
     assert not is_planar_example("builtin:mug-5-hard")
     assert load_planar_grasp(str(path)).n_contacts == 3
-    from exgrasp.io import load_grasp
+    from exgrasp.formats.fields import load_grasp
 
     assert isinstance(load_grasp(str(path)), PlanarGrasp)
     assert isinstance(load_grasp("builtin:square-3-hard"), PlanarGrasp)

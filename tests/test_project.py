@@ -6,16 +6,16 @@ import numpy as np
 import pytest
 
 from exgrasp.cli import main
-from exgrasp.contact import ContactModel
+from exgrasp.core.contact import ContactModel
+from exgrasp.core.family import Family
+from exgrasp.core.grasp import Grasp
+from exgrasp.core.task import ball_task, gravity_task
 from exgrasp.errors import InputError
-from exgrasp.examples import builtin_example
-from exgrasp.family import Family
-from exgrasp.grasp import Grasp
-from exgrasp.objects import builtin_object, sample_surface
+from exgrasp.mesh.examples import builtin_example
+from exgrasp.mesh.objects import builtin_object, sample_surface
 from exgrasp.regions import compute_regions
+from exgrasp.regions.file import load_regions
 from exgrasp.regions.project import planar_faces, wrench_samples
-from exgrasp.results import load_regions
-from exgrasp.task import ball_task, gravity_task
 
 AREA_RTOL = 1e-9  # areas of the same polygons computed two ways
 

@@ -33,14 +33,14 @@ from numpy.testing import assert_allclose
 from scipy.optimize import linprog
 from scipy.spatial import HalfspaceIntersection
 
-from exgrasp.contact import ContactModel
+from exgrasp.core.contact import ContactModel
+from exgrasp.core.family import Family
+from exgrasp.core.grasp import Grasp
+from exgrasp.core.quality import gauge_lp, quality_lp
+from exgrasp.core.task import Task, ball_task, gravity_task, polytope_task, rotation_task
 from exgrasp.errors import DegenerateExampleError, InputError
-from exgrasp.examples import builtin_example, example_object
-from exgrasp.family import Family
-from exgrasp.grasp import Grasp
-from exgrasp.objects import builtin_object, sample_surface
-from exgrasp.quality import gauge_lp, quality_lp
-from exgrasp.task import Task, ball_task, gravity_task, polytope_task, rotation_task
+from exgrasp.mesh.examples import builtin_example, example_object
+from exgrasp.mesh.objects import builtin_object, sample_surface
 from exgrasp.tol import TOL
 
 RTOL = 1e-9
@@ -62,7 +62,7 @@ def lp_margin(y: np.ndarray, normals: np.ndarray, bounds: np.ndarray) -> float:
     """``max_alpha min_h ((y^T alpha) . n_h - b_h)`` over the simplex, by HiGHS (eq. 8's margin).
 
     ``y`` (L, D) extremes of one candidate; ``normals`` (R, D); ``bounds`` (R,).
-    Independent of :mod:`exgrasp.membership`.
+    Independent of :mod:`exgrasp.core.membership.decide`.
     """
     a = y @ normals.T - bounds  # (L, R)
     big_l = len(y)

@@ -2,12 +2,12 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from exgrasp.contact import ContactModel
+from exgrasp.core.contact import ContactModel
+from exgrasp.core.grasp import Grasp
+from exgrasp.core.hull import Hull, hull_halfspaces
+from exgrasp.core.quality import is_force_closure, quality, quality_lp
+from exgrasp.core.task import ball_task, gravity_task, polytope_task, rotation_task
 from exgrasp.errors import DegenerateExampleError
-from exgrasp.grasp import Grasp
-from exgrasp.hull import Hull, hull_halfspaces
-from exgrasp.quality import is_force_closure, quality, quality_lp
-from exgrasp.task import ball_task, gravity_task, polytope_task, rotation_task
 
 from .helpers import random_example, random_polytope_task
 

@@ -10,12 +10,12 @@ import warnings
 import numpy as np
 import pytest
 
+from exgrasp.apps.pipeline import run_regions
 from exgrasp.cli import main
 from exgrasp.errors import ExgraspWarning, InputError
-from exgrasp.export import export_glb, read_glb_json, srgb_to_linear
-from exgrasp.objects import builtin_object, sample_surface
-from exgrasp.pipeline import run_regions
-from exgrasp.render import (
+from exgrasp.mesh.objects import builtin_object, sample_surface
+from exgrasp.pictures.glb import export_glb, read_glb_json, srgb_to_linear
+from exgrasp.pictures.render import (
     OKABE_ITO,
     View,
     crease_normals,
@@ -173,7 +173,7 @@ def test_mug_handle_hides_the_region_behind_it(mug_doc):
     # the handle's tube: vertices far out on +x, projected (camera right is +y, up is +z)
     v = scene.mesh.vertices
     tube = v[v[:, 0] > v[:, 0].max() - 0.003]
-    from exgrasp.render import Frame
+    from exgrasp.pictures.render import Frame
 
     fr = Frame.around(v)
     scale = 0.5 * 200 / fr.radius
@@ -224,7 +224,7 @@ def test_projection_patches_drawn_over_their_face_without_z_fighting(octa_doc):
     mask = _near_colour(r.image, scene.colors[0])
     # the patch's screen-space triangle, shrunk a little to stay off its edges
     rgt, up, _ = parse_views("front")[0].basis()
-    from exgrasp.render import Frame
+    from exgrasp.pictures.render import Frame
 
     fr = Frame.around(scene.mesh.vertices)
     k = 0.5 * 160 / fr.radius
@@ -327,12 +327,12 @@ def test_regions_writes_png_and_glb_and_survives_a_render_failure(tmp_path, monk
 
     assert Image.open(out / "regions.png").size[0] == 2 * 512
 
-    import exgrasp.render
+    import exgrasp.pictures.render
 
     def boom(*a, **k):
         raise RuntimeError("no pixels today")
 
-    monkeypatch.setattr(exgrasp.render, "render_regions", boom)
+    monkeypatch.setattr(exgrasp.pictures.render, "render_regions", boom)
     out2 = tmp_path / "b"
     with warnings.catch_warnings(record=True) as w:
         warnings.simplefilter("always")

@@ -6,14 +6,14 @@ import numpy as np
 import pytest
 
 from exgrasp.cli import main
+from exgrasp.core.family import Family
+from exgrasp.core.task import gravity_task
 from exgrasp.errors import InputError
-from exgrasp.examples import builtin_example
-from exgrasp.family import Family
-from exgrasp.objects import builtin_object
+from exgrasp.mesh.examples import builtin_example
+from exgrasp.mesh.objects import builtin_object
 from exgrasp.regions import compute_regions
 from exgrasp.regions.project import planar_faces
 from exgrasp.regions.space import space_regions
-from exgrasp.task import gravity_task
 
 VOL_RTOL = 1e-6  # volumes and areas of the same polytopes computed two ways
 

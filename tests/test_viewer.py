@@ -15,10 +15,10 @@ import subprocess
 import numpy as np
 import pytest
 
+from exgrasp.apps.pipeline import run_regions
 from exgrasp.cli import main
-from exgrasp.pipeline import run_regions
-from exgrasp.render import NAMED_VIEWS, View, region_scene
-from exgrasp.viewer import viewer_data, viewer_html, write_viewer
+from exgrasp.pictures.render import NAMED_VIEWS, View, region_scene
+from exgrasp.pictures.viewer import viewer_data, viewer_html, write_viewer
 
 
 @pytest.fixture(scope="module")

@@ -111,10 +111,10 @@ def quality(grasp: str, task_spec: str, object_spec: str | None) -> None:
     GRASP is a grasp JSON file or builtin:NAME. With --object, torques are taken
     about the object's centre of mass (the grasp is in the object's frame).
     """
-    from .grasp import Grasp
-    from .hull import Hull
-    from .io import load_grasp, load_task
-    from .quality import quality_from_hull
+    from .core.grasp import Grasp
+    from .core.hull import Hull
+    from .core.quality import quality_from_hull
+    from .formats.fields import load_grasp, load_task
 
     g = load_grasp(grasp)
     planar = _planar_quality_inputs(g, task_spec, object_spec)  # issue 4
@@ -123,7 +123,7 @@ def quality(grasp: str, task_spec: str, object_spec: str | None) -> None:
     else:
         task = load_task(task_spec)
     if object_spec is not None:
-        from .objects import load_object
+        from .mesh.objects import load_object
 
         obj = load_object(object_spec)
         g = Grasp(g.positions, g.normals, g.models, obj.center_of_mass, g.torque_scale)
@@ -211,7 +211,7 @@ def regions(example: str, object_spec: str, task_spec: str, goal: str, beta: flo
         _planar_regions(example, object_spec, task_spec, goal, beta, epsilon, method, samples, at,
                         out, force)
         return
-    from .pipeline import run_regions
+    from .apps.pipeline import run_regions
 
     _guard_out(out, force, "regions.json")
     update, close = _progress(1, "regions")
@@ -238,7 +238,7 @@ def regions(example: str, object_spec: str, task_spec: str, goal: str, beta: flo
 @click.option("--force", is_flag=True, help="Overwrite an existing --out file.")
 def sample(regions_file: str, count: int, seed: int, out: str | None, force: bool) -> None:
     """Draw grasps from regions.json: one grasp JSON per line."""
-    from .io import write_atomic
+    from .formats.fields import write_atomic
 
     if out:
         _guard_file(out, force)
@@ -253,16 +253,16 @@ def sample(regions_file: str, count: int, seed: int, out: str | None, force: boo
 
 def _drawable(regions_file: str):  # noqa: ANN202 - (file, draw function, to-JSON function)
     """Read a spatial or planar regions file, with the matching grasp drawer and writer."""
-    from .planar_regions import is_planar_regions_file
+    from .regions.planar import is_planar_regions_file
 
     if is_planar_regions_file(regions_file):
-        from .planar import planar_grasp_to_dict
-        from .planar_regions import draw_planar_grasps, load_planar_regions
+        from .planar.model import planar_grasp_to_dict
+        from .regions.planar import draw_planar_grasps, load_planar_regions
 
         return load_planar_regions(regions_file), draw_planar_grasps, planar_grasp_to_dict
-    from .draw import draw_grasps
-    from .io import grasp_to_dict
-    from .results import load_regions
+    from .formats.fields import grasp_to_dict
+    from .regions.draw import draw_grasps
+    from .regions.file import load_regions
 
     return load_regions(regions_file), draw_grasps, grasp_to_dict
 
@@ -276,7 +276,7 @@ def verify(regions_file: str, count: int, seed: int) -> None:
 
     Prints min / median / all_pass as JSON; exits 1 if any grasp falls short.
     """
-    from .draw import verify_grasps
+    from .regions.draw import verify_grasps
 
     rf, draw, _ = _drawable(regions_file)
     grasps = draw(rf.example, rf.regions, count, seed)
@@ -300,8 +300,8 @@ def verify(regions_file: str, count: int, seed: int) -> None:
 @cli.command()
 def objects() -> None:
     """List the built-in objects."""
-    from .objects import BUILTIN_OBJECTS
-    from .outline import BUILTIN_OUTLINES
+    from .mesh.objects import BUILTIN_OBJECTS
+    from .planar.outline import BUILTIN_OUTLINES
 
     for name, text in BUILTIN_OBJECTS.items():
         click.echo(f"builtin:{name}\t{text}")
@@ -312,8 +312,8 @@ def objects() -> None:
 @cli.command()
 def examples() -> None:
     """List the built-in example grasps."""
-    from .examples import BUILTIN_EXAMPLES
-    from .planar import PLANAR_EXAMPLES
+    from .mesh.examples import BUILTIN_EXAMPLES
+    from .planar.model import PLANAR_EXAMPLES
 
     for name, (obj, text, _) in BUILTIN_EXAMPLES.items():
         click.echo(f"builtin:{name}\t(on builtin:{obj})\t{text}")
@@ -328,7 +328,7 @@ def examples() -> None:
 @click.option("--force", is_flag=True, help="Overwrite the results of an earlier demo in OUT.")
 def demo(out: str, count: int, force: bool) -> None:
     """Run the paper's main setups on built-ins and print a table."""
-    from .demo import run_demo
+    from .apps.demo import run_demo
 
     _guard_out(out, force, "summary.json")
     ok = run_demo(out, count, echo=click.echo, progress=_progress)
@@ -379,9 +379,9 @@ def space(example: str, task_spec: str, goal: str, beta: float, epsilon: float |
     infinite extrusions along the normal, clipped. Writes OUT/space.json and
     prints a one-line JSON summary.
     """
+    from .core.family import Family
     from .errors import InputError
-    from .family import Family
-    from .io import dumps, load_grasp, load_task, write_atomic
+    from .formats.fields import dumps, load_grasp, load_task, write_atomic
     from .regions.space import space_regions, space_to_dict
 
     if not beta > 0:
@@ -429,7 +429,7 @@ def render(regions_file: str, out: str | None, views: str, size: str, supersampl
     REGIONS is a regions.json file or the directory holding one. Headless: a
     software z-buffer, no display or GPU needed. Prints the path written.
     """
-    from .render import parse_size, parse_views, region_scene, render_regions, save_png
+    from .pictures.render import parse_size, parse_views, region_scene, render_regions, save_png
 
     vs = parse_views(views)
     sz = parse_size(size)
@@ -441,7 +441,7 @@ def render(regions_file: str, out: str | None, views: str, size: str, supersampl
     save_png(render_regions(scene, views=vs, size=sz, supersample=supersample), out)
     click.echo(out)
     if glb_out:
-        from .export import export_glb
+        from .pictures.glb import export_glb
 
         click.echo(export_glb(scene, glb_out))
 
@@ -458,7 +458,7 @@ def view(regions_file: str, out: str | None, object_spec: str | None, open_it: b
     Orbit by dragging, zoom with the wheel, toggle each contact's region, hover
     for the contact index and region area. Prints the path written.
     """
-    from .viewer import write_viewer
+    from .pictures.viewer import write_viewer
 
     src = os.path.join(regions_file, "regions.json") if os.path.isdir(regions_file) else regions_file
     if out is None:
@@ -477,8 +477,8 @@ def view(regions_file: str, out: str | None, object_spec: str | None, open_it: b
 
 def _is_planar(example: str, object_spec: str) -> bool:
     """Whether ``exgrasp regions`` takes the planar path (planar example or polygon object)."""
-    from .outline import is_outline_spec
-    from .planar import is_planar_example
+    from .planar.model import is_planar_example
+    from .planar.outline import is_outline_spec
 
     return is_planar_example(example) or is_outline_spec(object_spec)
 
@@ -486,12 +486,12 @@ def _is_planar(example: str, object_spec: str) -> bool:
 def _planar_quality_inputs(g: Any, task_spec: str, object_spec: str | None) -> tuple | None:
     """For a planar grasp: ``(grasp, planar task, None)``, the grasp moved onto the outline's
     centre of mass when ``--object`` names one; None for a 3-D grasp."""
-    from .planar import PlanarGrasp, planar_task
+    from .planar.model import PlanarGrasp, planar_task
 
     if not isinstance(g, PlanarGrasp):
         return None
     if object_spec is not None:
-        from .outline import load_outline
+        from .planar.outline import load_outline
 
         com = load_outline(object_spec).center_of_mass
         g = type(g)(g.positions, g.normals, g.models, com, g.torque_scale, g.dim)
@@ -503,7 +503,7 @@ def _planar_regions(example: str, object_spec: str, task_spec: str, goal: str, b
                     force: bool) -> None:
     """The planar branch of ``exgrasp regions``: regions.json (exgrasp.regions2d/1) and two plots."""
     from .errors import InputError
-    from .planar_regions import run_planar_regions
+    from .regions.planar import run_planar_regions
 
     if method != "sample":
         raise InputError(f"--method {method}: planar regions are computed by sampling the outline only")
@@ -540,7 +540,7 @@ def figures(out: str, only: str | None, fast: bool, samples: int | None, count: 
     Figures 2, 3, 5-14, with the parameters the captions state; each caption
     gives the measured numbers next to the paper's. Prints a JSON summary.
     """
-    from .figures import FIGURE_IDS, make_gallery, parse_only
+    from .apps.figures import FIGURE_IDS, make_gallery, parse_only
 
     ids = parse_only(only)
     _guard_out(out, force, "index.html")
@@ -567,7 +567,7 @@ def schema(name: str | None, check_file: str | None) -> None:
     loaders do (every check of the schema and the few it cannot express) and
     print "FILE: valid".
     """
-    from .io import load_schema, read_json, schema_names, schema_text
+    from .formats.fields import load_schema, read_json, schema_names, schema_text
 
     if name is None:
         for n in schema_names():
@@ -579,20 +579,20 @@ def schema(name: str | None, check_file: str | None) -> None:
         return
     data = read_json(check_file)
     if name == "grasp":
-        from .io import grasp_from_dict
+        from .formats.fields import grasp_from_dict
 
         grasp_from_dict(data, check_file)
     elif name == "task":
-        from .io import task_from_dict
+        from .formats.fields import task_from_dict
 
         task_from_dict(data, check_file)
     elif name == "regions":
-        from .results import regions_from_dict
+        from .regions.file import regions_from_dict
 
         regions_from_dict(data, check_file)
     else:
         from .errors import InputError
-        from .io import schema_errors
+        from .formats.fields import schema_errors
 
         try:
             errors = schema_errors(data, name, check_file)
@@ -656,7 +656,7 @@ def batch(manifest: str, out: str, workers: int | None, engine: str, scheduler: 
     and never stops the others. Prints a one-line JSON summary; exits 1 if any
     job failed.
     """
-    from .batch import run_batch
+    from .apps.batch.driver import run_batch
 
     update, close = _batch_bar()
     try:

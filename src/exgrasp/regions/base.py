@@ -9,9 +9,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..core.family import Family, MembershipStats
 from ..errors import InputError
-from ..family import Family, MembershipStats
-from ..objects import ObjectMesh
+from ..mesh.objects import ObjectMesh
 
 METHODS: tuple[str, ...] = ("sample", "project")
 CANDIDATES: tuple[str, ...] = ("area", "vertices")

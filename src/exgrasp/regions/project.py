@@ -46,12 +46,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..contact import ContactModel, contact_forces
+from ..core.contact import ContactModel, contact_forces
+from ..core.family import Family, MembershipStats
+from ..core.grasp import Grasp
+from ..core.membership.decide import decide_cells, single_threaded_blas
 from ..errors import InputError
-from ..family import Family, MembershipStats
-from ..grasp import Grasp
-from ..membership import decide_cells, single_threaded_blas
-from ..objects import ObjectMesh
+from ..mesh.objects import ObjectMesh
 from ..tol import TOL
 
 CONSTRUCTIONS: tuple[str, ...] = ("certified", "hull")

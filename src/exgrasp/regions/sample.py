@@ -24,9 +24,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..family import Family, MembershipStats
-from ..grasp import Grasp
-from ..membership import (
+from ..core.family import Family, MembershipStats
+from ..core.grasp import Grasp
+from ..core.membership.decide import (
     ConstraintSet,
     Screen,
     _component_major,
@@ -35,7 +35,7 @@ from ..membership import (
     decide_prepared,
     single_threaded_blas,
 )
-from ..objects import ObjectMesh, sample_surface, vertex_candidates
+from ..mesh.objects import ObjectMesh, sample_surface, vertex_candidates
 from ..tol import TOL
 
 _BATCH = 100_000

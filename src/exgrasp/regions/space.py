@@ -31,11 +31,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..contact import contact_forces
+from ..core.contact import contact_forces
+from ..core.family import Family
+from ..core.grasp import Grasp
+from ..core.membership.decide import decide_cells, single_threaded_blas
 from ..errors import InputError
-from ..family import Family
-from ..grasp import Grasp
-from ..membership import decide_cells, single_threaded_blas
 from ..tol import TOL
 from .project import wrench_samples
 
@@ -315,7 +315,7 @@ def space_regions(
 
 def space_to_dict(result: SpaceResult, example_source: str = "", task_source: str = "") -> dict:
     """The ``exgrasp.space/1`` JSON form."""
-    from ..io import grasp_to_dict
+    from ..formats.fields import grasp_to_dict
 
     fam = result.family
     frictionless = any(m.type == "frictionless" for m in fam.example.models)

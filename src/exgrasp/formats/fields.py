@@ -39,11 +39,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .contact import CONTACT_TYPES, ContactModel
-from .errors import ExgraspWarning, InputError
-from .grasp import Grasp
-from .task import Task, ball_task, gravity_task, polytope_task, rotation_task
-from .tol import TOL
+from ..core.contact import CONTACT_TYPES, ContactModel
+from ..core.grasp import Grasp
+from ..core.task import Task, ball_task, gravity_task, polytope_task, rotation_task
+from ..errors import ExgraspWarning, InputError
+from ..tol import TOL
 
 GRASP_FORMAT = "exgrasp.grasp/1"
 TASK_FORMAT = "exgrasp.task/1"
@@ -404,10 +404,10 @@ def load_grasp(spec: str) -> Grasp:
     Planar grasps (``exgrasp.grasp2d/1`` files and the planar built-ins of
     :mod:`exgrasp.planar`) come back as :class:`~exgrasp.planar.PlanarGrasp`.
     """
-    from .planar import PLANAR_EXAMPLES, PLANAR_GRASP_FORMAT, planar_example, planar_grasp_from_dict
+    from ..planar.model import PLANAR_EXAMPLES, PLANAR_GRASP_FORMAT, planar_example, planar_grasp_from_dict
 
     if spec.startswith("builtin:"):
-        from .examples import builtin_example
+        from ..mesh.examples import builtin_example
 
         name = spec[len("builtin:"):]
         if name in PLANAR_EXAMPLES:
@@ -658,7 +658,7 @@ def parse_regions(data: Any, source: str = "<regions>") -> dict[str, Any]:
 # --------------------------------------------------------------------------- schemas
 
 
-SCHEMA_DIR = Path(__file__).resolve().parent / "schemas"
+SCHEMA_DIR = Path(__file__).resolve().parents[1] / "schemas"
 """Where the shipped JSON Schema files live (``NAME.json``)."""
 
 

@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .errors import InputError
+from ..errors import InputError
 
 FIGURE_IDS: tuple[str, ...] = ("5", "6", "7", "8", "9", "10", "11", "12", "13", "14", "2", "3")
 """Figure numbers of the paper made by the gallery, in gallery order."""
@@ -189,8 +189,8 @@ class _Gallery:
     # ---- 3-D cases
 
     def family(self, example: str, task: str, goal: str, beta: float) -> Any:
-        from .family import Family
-        from .io import load_grasp, load_task
+        from ..core.family import Family
+        from ..formats.fields import load_grasp, load_task
 
         key = (example, task, goal, beta)
         if key not in self._families:
@@ -199,8 +199,8 @@ class _Gallery:
 
     def regions(self, example: str, obj: str, task: str, goal: str, beta: float,
                 method: str = "sample") -> Any:
-        from .objects import load_object
-        from .regions import compute_regions
+        from ..mesh.objects import load_object
+        from ..regions import compute_regions
 
         key = (example, obj, task, goal, beta, method)
         if key not in self._regions:
@@ -211,15 +211,15 @@ class _Gallery:
 
     @staticmethod
     def has_projection() -> bool:
-        from .regions import base
+        from ..regions import base
 
         return "project" in getattr(base, "METHODS", ())
 
     # ---- pictures
 
     def scene(self, regions: Any) -> Any:
-        from .render import region_scene
-        from .results import regions_to_dict
+        from ..pictures.render import region_scene
+        from ..regions.file import regions_to_dict
 
         doc = regions_to_dict(regions)
         return region_scene(doc, mesh=regions.object)
@@ -233,7 +233,7 @@ class _Gallery:
         another object); ``regions_shown=False`` draws the example alone;
         ``sphere_scale`` shrinks the contact spheres (small regions).
         """
-        from .render import NAMED_VIEWS, LegendEntry, Spheres, compose, parse_views, render_scene
+        from ..pictures.render import NAMED_VIEWS, LegendEntry, Spheres, compose, parse_views, render_scene
 
         s = self.scene(regions)
         balls = None
@@ -260,13 +260,13 @@ class _Gallery:
         return compose(panels, title=label, captions=captions, legend=entries, font_size=13)
 
     def save(self, image: NDArray[np.uint8], name: str) -> str:
-        from .render import save_png
+        from ..pictures.render import save_png
 
         save_png(image, os.path.join(self.out, name))
         return name
 
     def save_mpl(self, fig: Any, name: str) -> str:
-        from .planar_plot import save_figure
+        from ..pictures.planar_plot import save_figure
 
         save_figure(fig, os.path.join(self.out, name))
         return name
@@ -297,7 +297,7 @@ OCTA_BACK = (50.0, -33.0)
 
 
 def octa_views(back: bool = True) -> list[Any]:
-    from .render import View
+    from ..pictures.render import View
 
     views = [View("front", *OCTA_FRONT)]
     if back:
@@ -318,29 +318,29 @@ def _case_label(tag: str, regions: Any) -> str:
 
 
 def _disk_family(example: str, goal: str = "closure", beta: float = 1.0) -> Any:
-    from .family import Family
-    from .planar import planar_ball_task, planar_example
+    from ..core.family import Family
+    from ..planar.model import planar_ball_task, planar_example
 
     g = planar_example(example)
     return Family.build(g, planar_ball_task(1.0, g.dim), goal, beta)
 
 
 def _disk_regions(gal: _Gallery, fam: Any) -> Any:
-    from .outline import builtin_outline
-    from .planar_regions import compute_planar_regions
+    from ..planar.outline import builtin_outline
+    from ..regions.planar import compute_planar_regions
 
     return compute_planar_regions(fam, builtin_outline("disk"), gal.settings.planar_samples)
 
 
 def _widths(regions: Any) -> list[float]:
-    from .planar_plot import arc_degrees
+    from ..pictures.planar_plot import arc_degrees
 
     return [float(arc_degrees(a, regions.outline).sum()) for a in regions.arcs]
 
 
 def fig5(gal: _Gallery) -> FigureResult:
-    from .planar_plot import draw_force_space, draw_outline, equilibrium_forces, new_figure
-    from .planar_regions import draw_planar_grasps, region_points
+    from ..pictures.planar_plot import draw_force_space, draw_outline, equilibrium_forces, new_figure
+    from ..regions.planar import draw_planar_grasps, region_points
 
     fam = _disk_family("disk-3-frictionless")
     reg = _disk_regions(gal, fam)
@@ -381,7 +381,7 @@ def fig5(gal: _Gallery) -> FigureResult:
 
 
 def fig6(gal: _Gallery) -> FigureResult:
-    from .planar_plot import draw_construction, draw_outline, new_figure
+    from ..pictures.planar_plot import draw_construction, draw_outline, new_figure
 
     fig = new_figure(11.0, 7.4, gal.settings.dpi)
     rows = []
@@ -416,8 +416,8 @@ def fig6(gal: _Gallery) -> FigureResult:
 
 
 def fig7(gal: _Gallery) -> FigureResult:
-    from .planar import FIG7_ANGLES_DEG
-    from .planar_plot import draw_construction, draw_outline, new_figure
+    from ..pictures.planar_plot import draw_construction, draw_outline, new_figure
+    from ..planar.model import FIG7_ANGLES_DEG
 
     fam = _disk_family("disk-5-uneven", "quality", 0.8)
     reg = _disk_regions(gal, fam)
@@ -505,7 +505,7 @@ def _sample_vs_projection(gal: _Gallery, fid: str, title: str, example: str, tas
                 f"sampling region areas {_areas_text(reg.areas)}"]
     proj = None
     if gal.has_projection():
-        from .errors import ExgraspError
+        from ..errors import ExgraspError
 
         try:
             proj = gal.regions(example, "builtin:octahedron", task, goal, beta, method="project")
@@ -662,7 +662,7 @@ def fig12(gal: _Gallery) -> FigureResult:
 
 
 def _random_grasps(example: Any, obj: Any, count: int, seed: int) -> list[Any]:
-    from .objects import sample_surface
+    from ..mesh.objects import sample_surface
 
     pos, nor, _ = sample_surface(obj, count * example.n_contacts, seed)
     pos = pos.reshape(count, example.n_contacts, 3)
@@ -671,8 +671,8 @@ def _random_grasps(example: Any, obj: Any, count: int, seed: int) -> list[Any]:
 
 
 def fig13(gal: _Gallery) -> FigureResult:
-    from .draw import RegionPoints, draw_grasps, verify_grasps
-    from .planar_plot import new_figure
+    from ..pictures.planar_plot import new_figure
+    from ..regions.draw import RegionPoints, draw_grasps, verify_grasps
 
     reg, beta_rot = _mug_rotation(gal)
     fam = reg.family
@@ -742,7 +742,7 @@ def fig13(gal: _Gallery) -> FigureResult:
 
 
 def fig14(gal: _Gallery) -> FigureResult:
-    from .render import Frame, View
+    from ..pictures.render import Frame, View
 
     reg = gal.regions("builtin:octahedron-12-frictionless", "builtin:octahedron", "gravity", "quality",
                       0.8)
@@ -836,7 +836,7 @@ FIGURES: dict[str, Callable[[_Gallery], FigureResult]] = {
 
 def write_index(out: str, results: Sequence[FigureResult], settings: Settings) -> str:
     """``out/index.html``: every figure with its caption; returns the path."""
-    from .io import write_atomic
+    from ..formats.fields import write_atomic
 
     esc = html.escape
     parts = [
@@ -896,8 +896,8 @@ def make_gallery(
     """
     from dataclasses import replace
 
-    from .io import dumps, write_atomic
-    from .planar_plot import require_matplotlib
+    from ..formats.fields import dumps, write_atomic
+    from ..pictures.planar_plot import require_matplotlib
 
     require_matplotlib()
     if os.path.exists(out) and not os.path.isdir(out):

@@ -50,9 +50,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from . import __version__
-from .errors import ExgraspError, ExgraspWarning, InputError
-from .io import _Ctx, _number, _object, dumps, read_json, write_atomic
+from ... import __version__
+from ...errors import ExgraspError, ExgraspWarning, InputError
+from ...formats.fields import _Ctx, _number, _object, dumps, read_json, write_atomic
 
 BATCH_FORMAT = "exgrasp.batch/1"
 JOB_FORMAT = "exgrasp.batch-job/1"
@@ -217,8 +217,8 @@ class _Resolver:
     """Turns names in a manifest into canonical strings and loadable paths."""
 
     def __init__(self, base_dir: str) -> None:
-        from .examples import BUILTIN_EXAMPLES
-        from .objects import BUILTIN_OBJECTS
+        from ...mesh.examples import BUILTIN_EXAMPLES
+        from ...mesh.objects import BUILTIN_OBJECTS
 
         self.base_dir = base_dir
         self.builtins = {"object": set(BUILTIN_OBJECTS), "example": set(BUILTIN_EXAMPLES)}
@@ -322,8 +322,8 @@ def load_manifest(path: str | os.PathLike[str]) -> Manifest:
     InputError
         One line naming the manifest, the JSON path and the offending value.
     """
-    from .family import GOALS
-    from .regions.base import METHODS
+    from ...core.family import GOALS
+    from ...regions.base import METHODS
 
     source = os.fspath(path)
     data = read_json(source)
@@ -532,7 +532,7 @@ def run_job(payload: dict[str, Any]) -> dict[str, Any]:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            from .pipeline import run_regions
+            from ..pipeline import run_regions
 
             kwargs: dict[str, Any] = {"at": payload["at"], "epsilon": payload["epsilon"]}
             if payload.get("options"):
@@ -627,7 +627,7 @@ def check_result(job: Job, job_dir: str, hashes: dict[str, str | None] | None = 
     hashes : dict, optional
         A cache path -> SHA-256 shared between calls (inputs are hashed once).
     """
-    from .results import file_sha256, load_regions
+    from ...regions.file import file_sha256, load_regions
 
     cache = hashes if hashes is not None else {}
 
@@ -870,8 +870,8 @@ def _run_local(jobs: list[Job], payloads: dict[str, dict], workers: int,
     methods = multiprocessing.get_all_start_methods()
     ctx = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
     if ctx.get_start_method() == "forkserver":
-        ctx.set_forkserver_preload(["exgrasp.batch", "exgrasp.pipeline", "exgrasp.regions",
-                                    "exgrasp.results"])
+        ctx.set_forkserver_preload(["exgrasp.apps.batch.driver", "exgrasp.apps.pipeline", "exgrasp.regions",
+                                    "exgrasp.regions.file"])
     pending = deque(jobs)
     crashes = dict.fromkeys(payloads, 0)  # times a job was running when its pool broke
     idle_breaks = 0

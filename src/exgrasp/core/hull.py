@@ -15,8 +15,8 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import ConvexHull, QhullError, cKDTree
 
-from .errors import DegenerateExampleError, ExgraspWarning
-from .tol import TOL
+from ..errors import DegenerateExampleError, ExgraspWarning
+from ..tol import TOL
 
 
 def wrench_scale(points: ArrayLike) -> float:

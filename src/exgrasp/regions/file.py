@@ -10,13 +10,13 @@ from typing import Any
 
 import numpy as np
 
-from . import __version__
+from .. import __version__
+from ..core.grasp import Grasp
+from ..core.task import Task
+from ..errors import InputError
+from ..formats.fields import REGIONS_FORMAT, grasp_to_dict, parse_regions, read_json
+from . import Regions
 from .draw import RegionPoints
-from .errors import InputError
-from .grasp import Grasp
-from .io import REGIONS_FORMAT, grasp_to_dict, parse_regions, read_json
-from .regions import Regions
-from .task import Task
 
 
 def file_sha256(path: str) -> str | None:
@@ -65,7 +65,7 @@ def provenance(regions: Regions, example_source: str, task_source: str,
     """
     from dataclasses import asdict
 
-    from .tol import TOL
+    from ..tol import TOL
 
     fam = regions.family
     obj = regions.object

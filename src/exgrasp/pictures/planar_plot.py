@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import InputError
+from ..errors import InputError
 
 OKABE_ITO = ("#E69F00", "#56B4E9", "#009E73", "#F0E442", "#0072B2", "#D55E00", "#CC79A7")
 GREY = "#BBBBBB"
@@ -54,7 +54,7 @@ def new_figure(width_in: float, height_in: float, dpi: int = 110) -> Any:
 
 def save_figure(fig: Any, path: str | os.PathLike[str]) -> str:
     """Write ``fig`` as PNG at ``path`` atomically; returns the path."""
-    from .io import write_atomic
+    from ..formats.fields import write_atomic
 
     buf = _io.BytesIO()
     fig.savefig(buf, format="png", bbox_inches="tight")
@@ -398,7 +398,7 @@ def save_planar_plots(regions: Any, out: str, dpi: int = 110) -> dict[str, str]:
     """
     import warnings
 
-    from .errors import ExgraspWarning
+    from ..errors import ExgraspWarning
 
     try:
         require_matplotlib()

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .io import dumps, write_atomic
+from ..formats.fields import dumps, write_atomic
 
 
 @dataclass(frozen=True)
@@ -53,9 +53,9 @@ def run_demo(out: str, count: int, echo: Callable[[str], None], progress=None) -
 
     Returns True when every drawn grasp of every case meets its guarantee.
     """
-    from .draw import draw_grasps, verify_grasps
+    from ..regions.draw import draw_grasps, verify_grasps
+    from ..regions.file import load_regions
     from .pipeline import run_regions
-    from .results import load_regions
 
     rows = []
     header = (f"{'case':<20} {'example':<28} {'object':<11} {'task':<8} {'goal':<8} "

@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from exgrasp.errors import ExgraspWarning, InputError
+from ..errors import ExgraspWarning, InputError
 
 if TYPE_CHECKING:
     import trimesh

@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import ExgraspWarning, InputError
+from ..errors import ExgraspWarning, InputError
 
 POLYGON_FORMAT = "exgrasp.polygon/1"
 MAX_OUTLINE_BYTES = 16 * 2**20
@@ -346,7 +346,7 @@ def builtin_outline(name: str) -> Outline:
 
 def outline_from_dict(data: Any, source: str = "<polygon>") -> Outline:
     """An outline from its ``exgrasp.polygon/1`` JSON form."""
-    from .io import _check_keys, _Ctx, _object, _vector
+    from ..formats.fields import _check_keys, _Ctx, _object, _vector
 
     ctx = _Ctx(source)
     obj = _object(ctx, data)
@@ -526,7 +526,7 @@ def is_outline_spec(spec: str) -> bool:
     if low.endswith(".svg"):
         return True
     if low.endswith(".json"):
-        from .io import json_format
+        from ..formats.fields import json_format
 
         return json_format(spec) == POLYGON_FORMAT
     return False
@@ -549,7 +549,7 @@ def load_outline(spec: str, scale: float = 1.0) -> Outline:
         except UnicodeDecodeError as exc:
             raise InputError(f"{spec}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
         return outline_from_svg(text, spec, scale)
-    from .io import read_json
+    from ..formats.fields import read_json
 
     out = outline_from_dict(read_json(spec), spec)
     if scale != 1.0:

@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import InputError
+from ..errors import InputError
 
 # --------------------------------------------------------------------------- palette
 
@@ -911,7 +911,7 @@ def save_png(image: NDArray[np.uint8], path: str | os.PathLike[str]) -> None:
 
     from PIL import Image
 
-    from .io import write_atomic
+    from ..formats.fields import write_atomic
 
     buf = io.BytesIO()
     Image.fromarray(np.asarray(image, dtype=np.uint8)).save(buf, format="PNG", optimize=True)
@@ -1045,7 +1045,7 @@ def region_title(data: dict) -> str:
 
 
 def _load_mesh(data: dict, source: str, object_spec: str | None) -> Any:
-    from .objects import load_object
+    from ..mesh.objects import load_object
 
     spec = object_spec
     if spec is None:
@@ -1087,12 +1087,12 @@ def region_scene(regions: str | os.PathLike[str] | dict, *, object_spec: str | N
     mesh : ObjectMesh, optional
         An already loaded mesh in the result's frame (used as is).
     """
-    from .results import regions_from_dict
+    from ..regions.file import regions_from_dict
 
     if isinstance(regions, dict):
         data, source = regions, "<regions>"
     else:
-        from .io import read_json
+        from ..formats.fields import read_json
 
         source = os.fspath(regions)
         if os.path.isdir(source):

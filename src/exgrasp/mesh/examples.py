@@ -14,9 +14,9 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
-from .contact import ContactModel
-from .errors import InputError
-from .grasp import Grasp
+from ..core.contact import ContactModel
+from ..core.grasp import Grasp
+from ..errors import InputError
 
 _OCTA_R = 0.1  # circumradius of the built-in octahedron (m)
 

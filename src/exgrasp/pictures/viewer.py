@@ -140,7 +140,7 @@ def viewer_script() -> str:
 
 def viewer_html(scene: RegionScene) -> str:
     """The complete page for a region scene (one string, no external references)."""
-    from . import __version__
+    from .. import __version__
 
     data = json.dumps(viewer_data(scene), separators=(",", ":"), allow_nan=False)
     data = data.replace("</", "<\\/")              # never close the script element early
@@ -153,7 +153,7 @@ def viewer_html(scene: RegionScene) -> str:
 def write_viewer(regions: str | os.PathLike[str] | dict | RegionScene,
                  out: str | os.PathLike[str] | None = None, *, object_spec: str | None = None) -> str:
     """Write the viewer page (default: ``regions.html`` beside ``regions.json``); returns the path."""
-    from .io import write_atomic
+    from ..formats.fields import write_atomic
 
     if isinstance(regions, RegionScene):
         scene = regions

@@ -37,9 +37,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import InputError
-from .grasp import _frozen
-from .task import Task, ball_task, polytope_task
+from ..core.grasp import _frozen
+from ..core.task import Task, ball_task, polytope_task
+from ..errors import InputError
 
 PLANAR_GRASP_FORMAT = "exgrasp.grasp2d/1"
 PLANAR_CONTACT_TYPES: tuple[str, ...] = ("frictionless", "hard")
@@ -346,7 +346,7 @@ def planar_task_from_dict(data: Any, dim: int, source: str = "<task>") -> Task:
     "sweep_deg", "steps"}`` or ``{"type": "polytope", "wrenches": [[...dim], ...]}``.
     A ``"dim"`` field, when present, must equal the grasp's.
     """
-    from .io import _check_keys, _Ctx, _number, _object, _vector
+    from ..formats.fields import _check_keys, _Ctx, _number, _object, _vector
 
     ctx = _Ctx(source)
     obj = _object(ctx, data)
@@ -399,7 +399,7 @@ def planar_task(spec: str | dict, dim: int) -> Task:
         raise InputError(
             f"--task: unknown task {spec!r}; expected ball, gravity, rotation or a task JSON file"
         )
-    from .io import read_json
+    from ..formats.fields import read_json
 
     return planar_task_from_dict(read_json(spec), dim, spec)
 
@@ -408,8 +408,8 @@ def planar_task(spec: str | dict, dim: int) -> Task:
 
 
 def _unit_normal2(ctx: Any, value: Any) -> NDArray[np.float64]:
-    from .io import _vector
-    from .tol import TOL
+    from ..formats.fields import _vector
+    from ..tol import TOL
 
     v = _vector(ctx, value, 2)
     norm = float(np.linalg.norm(v))
@@ -421,7 +421,7 @@ def _unit_normal2(ctx: Any, value: Any) -> NDArray[np.float64]:
 
 
 def planar_contact_model_from_dict(data: Any, ctx: Any) -> PlanarContactModel:
-    from .io import _check_keys, _number, _object
+    from ..formats.fields import _check_keys, _number, _object
 
     obj = _object(ctx, data)
     _check_keys(ctx, obj, {"type", "friction"})
@@ -435,7 +435,7 @@ def planar_contact_model_from_dict(data: Any, ctx: Any) -> PlanarContactModel:
 
 def planar_grasp_from_dict(data: Any, source: str = "<grasp2d>") -> PlanarGrasp:
     """Build a :class:`PlanarGrasp` from its ``exgrasp.grasp2d/1`` JSON form, validating every field."""
-    from .io import _check_keys, _Ctx, _number, _object, _vector
+    from ..formats.fields import _check_keys, _Ctx, _number, _object, _vector
 
     ctx = _Ctx(source)
     obj = _object(ctx, data)
@@ -568,7 +568,7 @@ def is_planar_example(spec: str) -> bool:
     """
     if spec.startswith("builtin:"):
         return spec[len("builtin:"):] in PLANAR_EXAMPLES
-    from .io import json_format
+    from ..formats.fields import json_format
 
     return json_format(spec) == PLANAR_GRASP_FORMAT
 
@@ -577,6 +577,6 @@ def load_planar_grasp(spec: str) -> PlanarGrasp:
     """A planar grasp from ``builtin:NAME`` or an ``exgrasp.grasp2d/1`` file."""
     if spec.startswith("builtin:"):
         return planar_example(spec[len("builtin:"):])
-    from .io import read_json
+    from ..formats.fields import read_json
 
     return planar_grasp_from_dict(read_json(spec), spec)

@@ -8,10 +8,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .errors import InputError
-from .grasp import Grasp
-from .quality import quality
-from .task import Task
+from ..core.grasp import Grasp
+from ..core.quality import quality
+from ..core.task import Task
+from ..errors import InputError
 
 VERIFY_RTOL = 1e-9
 """A drawn grasp passes when ``Q(C) >= guarantee * (1 - VERIFY_RTOL)``."""
@@ -100,7 +100,7 @@ class VerifyReport:
 
 def grasp_quality(grasp: Grasp, task: Task) -> float:
     """``Q(C)`` of one grasp (eq. 15 on its own hull with the zero wrench); 0 if it is flat."""
-    from .errors import DegenerateExampleError
+    from ..errors import DegenerateExampleError
 
     w, _, _ = grasp.extremes()
     try:
@@ -109,7 +109,7 @@ def grasp_quality(grasp: Grasp, task: Task) -> float:
         # wrenches that do not span R^6 still may do a task lying in their span;
         # fall back to the LP form, which needs no hull
         if task.kind == "polytope":
-            from .quality import quality_lp
+            from ..core.quality import quality_lp
 
             return quality_lp(w, task.points)
         return 0.0
@@ -122,7 +122,7 @@ def verify_grasps(
     progress: Callable[[int], None] | None = None,
 ) -> VerifyReport:
     """Quality of every grasp, compared with ``guarantee``."""
-    from .membership import single_threaded_blas
+    from ..core.membership.decide import single_threaded_blas
 
     q = np.empty(len(grasps))
     with single_threaded_blas():  # one small 6-D hull per grasp: BLAS threads only cost

@@ -15,13 +15,13 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import DegenerateExampleError, InputError
+from ..errors import DegenerateExampleError, InputError
+from ..tol import TOL
 from .grasp import Grasp
 from .hull import Hull
-from .membership import MembershipStats, _lp_margins, decide_membership, single_threaded_blas
+from .membership.decide import MembershipStats, _lp_margins, decide_membership, single_threaded_blas
 from .quality import quality_from_hull
 from .task import Task
-from .tol import TOL
 
 GOALS: tuple[str, ...] = ("quality", "any-task", "closure")
 

@@ -18,10 +18,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import linprog
 
-from .errors import DegenerateExampleError
+from ..errors import DegenerateExampleError
+from ..tol import TOL
 from .hull import Hull
 from .task import Task
-from .tol import TOL
 
 
 def quality_from_hull(normals: ArrayLike, offsets: ArrayLike, task: Task) -> float:

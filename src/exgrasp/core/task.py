@@ -12,8 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..errors import InputError
 from .contact import tangent_basis
-from .errors import InputError
 
 
 @dataclass(frozen=True, eq=False)

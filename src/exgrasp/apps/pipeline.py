@@ -24,11 +24,11 @@ def run_regions(
     failure there only warns, ``regions.json`` is kept. Returns a summary dict
     (the key ``_regions`` holds the :class:`~exgrasp.regions.Regions` object).
     """
-    from .family import Family
-    from .io import dumps, load_grasp, load_task, write_atomic
-    from .objects import load_object
-    from .regions import compute_regions
-    from .results import regions_to_dict
+    from ..core.family import Family
+    from ..formats.fields import dumps, load_grasp, load_task, write_atomic
+    from ..mesh.objects import load_object
+    from ..regions import compute_regions
+    from ..regions.file import regions_to_dict
 
     g = load_grasp(example)
     task = load_task(task_spec)
@@ -71,12 +71,12 @@ def run_regions(
 
 def _write_pictures(doc: dict, mesh: object, out: str) -> list[str]:
     """``regions.png`` and ``regions.glb`` beside ``regions.json``; warn and go on if that fails."""
-    from .errors import ExgraspWarning
+    from ..errors import ExgraspWarning
 
     written: list[str] = []
     try:
-        from .export import export_glb
-        from .render import region_scene, render_regions, save_png
+        from ..pictures.glb import export_glb
+        from ..pictures.render import region_scene, render_regions, save_png
 
         scene = region_scene(doc, mesh=mesh)
         png = os.path.join(out, "regions.png")

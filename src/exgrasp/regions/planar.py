@@ -24,12 +24,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .errors import InputError
-from .family import Family
-from .membership import MembershipStats
-from .outline import Outline, sample_outline
-from .planar import PlanarGrasp
-from .regions.base import MemberSets
+from ..core.family import Family
+from ..core.membership.decide import MembershipStats
+from ..errors import InputError
+from ..planar.model import PlanarGrasp
+from ..planar.outline import Outline, sample_outline
+from .base import MemberSets
 
 PLANAR_REGIONS_FORMAT = "exgrasp.regions2d/1"
 _BATCH = 50_000
@@ -291,9 +291,9 @@ def planar_regions_to_dict(
     object_source: str | None = None,
 ) -> dict[str, Any]:
     """The ``exgrasp.regions2d/1`` JSON form (see ``docs/figures.md``)."""
-    from . import __version__
-    from .planar import planar_grasp_to_dict
-    from .results import _finite, file_sha256
+    from .. import __version__
+    from ..planar.model import planar_grasp_to_dict
+    from .file import _finite, file_sha256
 
     fam = regions.family
     out_line = regions.outline
@@ -366,8 +366,8 @@ class PlanarRegionsFile:
 
 def planar_regions_from_dict(data: Any, source: str = "<regions2d>") -> PlanarRegionsFile:
     """Validate and read back an ``exgrasp.regions2d/1`` document."""
-    from .io import _Ctx, _number, _object
-    from .planar import planar_grasp_from_dict, planar_task_from_dict
+    from ..formats.fields import _Ctx, _number, _object
+    from ..planar.model import planar_grasp_from_dict, planar_task_from_dict
 
     ctx = _Ctx(source)
     obj = _object(ctx, data)
@@ -421,7 +421,7 @@ def planar_regions_from_dict(data: Any, source: str = "<regions2d>") -> PlanarRe
 
 def load_planar_regions(path: str) -> PlanarRegionsFile:
     """Read a ``regions2d`` file (``path`` or ``path/regions.json``)."""
-    from .io import read_json
+    from ..formats.fields import read_json
 
     if os.path.isdir(path):
         path = os.path.join(path, "regions.json")
@@ -430,7 +430,7 @@ def load_planar_regions(path: str) -> PlanarRegionsFile:
 
 def is_planar_regions_file(path: str) -> bool:
     """Whether ``path`` (or ``path/regions.json``) is an ``exgrasp.regions2d/1`` file."""
-    from .io import json_format
+    from ..formats.fields import json_format
 
     if os.path.isdir(path):
         path = os.path.join(path, "regions.json")
@@ -452,9 +452,9 @@ def run_planar_regions(
     """
     import warnings
 
-    from .io import dumps, write_atomic
-    from .outline import is_outline_spec, load_outline
-    from .planar import is_planar_example, load_planar_grasp, planar_task
+    from ..formats.fields import dumps, write_atomic
+    from ..planar.model import is_planar_example, load_planar_grasp, planar_task
+    from ..planar.outline import is_outline_spec, load_outline
 
     if not is_planar_example(example):
         raise InputError(
@@ -482,7 +482,7 @@ def run_planar_regions(
     write_atomic(target, dumps(doc))
     files = {"regions": target}
     if plots:
-        from .planar_plot import save_planar_plots
+        from ..pictures.planar_plot import save_planar_plots
 
         files.update(save_planar_plots(regions, out))
     if regions.empty:

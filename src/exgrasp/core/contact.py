@@ -19,7 +19,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import InputError
+from ..errors import InputError
 
 ContactType = Literal["frictionless", "hard", "soft"]
 CONTACT_TYPES: tuple[str, ...] = ("frictionless", "hard", "soft")

@@ -1,0 +1,1 @@
+"""The batch runner: a manifest of jobs, run by workers on a local pool or dask, summarised."""

@@ -1,0 +1,1 @@
+"""Region membership: which contact candidates keep every combination inside the family (eqs. 30-35)."""

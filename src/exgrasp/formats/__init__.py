@@ -1,0 +1,1 @@
+"""File formats: field validators, JSON reading, grasp/task/polygon formats, schemas, atomic files."""
