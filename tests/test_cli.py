@@ -152,7 +152,7 @@ def test_bad_grasp_files_exit_2_with_one_line(case, tmp_path, capsys):
 
 def test_non_unit_normal_is_normalised_with_a_warning(tmp_path, capsys):
     path = _bad(tmp_path, "g.json", _grasp(**{"contacts.0.normal": [2, 0, 0]}))
-    from exgrasp.formats.fields import load_grasp
+    from exgrasp.formats.grasp import load_grasp
 
     with pytest.warns(UserWarning, match="normalised"):
         g = load_grasp(path)

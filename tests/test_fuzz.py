@@ -25,7 +25,9 @@ from hypothesis import strategies as st
 
 from exgrasp.cli import main
 from exgrasp.errors import InputError
-from exgrasp.formats.fields import grasp_from_dict, read_json, task_from_dict
+from exgrasp.formats.grasp import grasp_from_dict
+from exgrasp.formats.jsonfile import read_json
+from exgrasp.formats.task import task_from_dict
 from exgrasp.regions.file import regions_from_dict
 
 CORPUS = Path(__file__).resolve().parent / "fuzz_corpus"
@@ -113,7 +115,7 @@ def test_corpus_case_exits_2_with_one_line(rel, capsys, tmp_path, monkeypatch):
 @pytest.mark.parametrize("rel", sorted(r for r, c in CASES.items() if c["json"]))
 def test_jsonschema_agrees_with_the_loader(rel):
     pytest.importorskip("jsonschema", reason="jsonschema (test extra) gives the second opinion")
-    from exgrasp.formats.fields import schema_errors
+    from exgrasp.formats.schemas import schema_errors
 
     case = CASES[rel]
     data = read_json(CORPUS / rel)
@@ -238,7 +240,7 @@ def _load(kind: str, doc) -> InputError | None:  # noqa: ANN001
 
 def _schema_ok(kind: str, doc) -> bool | None:  # noqa: ANN001
     try:
-        from exgrasp.formats.fields import schema_errors
+        from exgrasp.formats.schemas import schema_errors
     except ImportError:  # pragma: no cover
         return None
     try:

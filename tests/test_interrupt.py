@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from exgrasp.formats.fields import remove_stale_temporaries, write_atomic
+from exgrasp.formats.atomic import remove_stale_temporaries, write_atomic
 from exgrasp.regions.file import load_regions
 
 ARGS = ["regions", "builtin:octahedron-8-hard", "--object", "builtin:octahedron", "--task",

@@ -20,7 +20,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 import exgrasp.core.hull as hull_module
-import exgrasp.formats.fields as io
+import exgrasp.io as io
 import exgrasp.mesh.objects as objects
 from exgrasp.cli import main
 from exgrasp.core.contact import ContactModel

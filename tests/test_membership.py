@@ -8,10 +8,10 @@ from exgrasp.core.family import Family
 from exgrasp.core.membership.decide import (
     MembershipStats,
     Screen,
-    _lp_margins,
     decide_cells,
     decide_membership,
     game_bounds,
+    lp_margins,
     screening_facets,
     single_threaded_blas,
 )
@@ -29,7 +29,7 @@ BAND = 1e-9  # decisions are compared with HiGHS outside this band around the th
 def _random_games(rng, b, big_l, r, near_zero=False):
     a = rng.normal(size=(b, big_l, r)) + 0.3
     if near_zero:  # shift each game so its value sits just off zero
-        a -= _lp_margins(a)[:, None, None]
+        a -= lp_margins(a)[:, None, None]
         a += rng.choice([-1.0, 1.0], size=b)[:, None, None] * 10 ** rng.uniform(-8, -3, size=b)[
             :, None, None]
     return a
@@ -40,7 +40,7 @@ def _random_games(rng, b, big_l, r, near_zero=False):
 def test_game_bounds_bracket_the_lp_value(shape, near_zero):
     rng = np.random.default_rng(hash((shape, near_zero)) % 2**32)
     a = _random_games(rng, *shape, near_zero=near_zero)
-    value = _lp_margins(a)  # HiGHS, re-certified: a lower bound within its tolerance
+    value = lp_margins(a)  # HiGHS, re-certified: a lower bound within its tolerance
     lo, up = game_bounds(a)
     assert np.all(lo <= value + 1e-9)  # tolerance: HiGHS feasibility
     assert np.all(up >= value - 1e-9)

@@ -13,29 +13,25 @@ from exgrasp.cli import main
 from exgrasp.core.family import Family
 from exgrasp.core.quality import quality_lp
 from exgrasp.errors import DegenerateExampleError, InputError
+from exgrasp.formats.planar import (
+    is_planar_example,
+    load_planar_grasp,
+    planar_grasp_from_dict,
+    planar_grasp_to_dict,
+    planar_task,
+)
+from exgrasp.formats.polygon import load_outline, outline_from_svg, parse_svg_path
 from exgrasp.planar.model import (
     PlanarContactModel,
     PlanarGrasp,
     disk_example,
-    is_planar_example,
-    load_planar_grasp,
     planar_ball_task,
     planar_contact_wrenches,
     planar_example,
-    planar_grasp_from_dict,
-    planar_grasp_to_dict,
     planar_gravity_task,
     planar_rotation_task,
-    planar_task,
 )
-from exgrasp.planar.outline import (
-    Outline,
-    builtin_outline,
-    load_outline,
-    outline_from_svg,
-    parse_svg_path,
-    sample_outline,
-)
+from exgrasp.planar.outline import Outline, builtin_outline, sample_outline
 from exgrasp.regions.planar import (
     compute_planar_regions,
     draw_planar_grasps,
@@ -322,7 +318,7 @@ def test_grasp2d_round_trip_and_errors(tmp_path):
     assert is_planar_example(str(path)) and is_planar_example("builtin:disk-3-frictionless")
     assert not is_planar_example("builtin:mug-5-hard")
     assert load_planar_grasp(str(path)).n_contacts == 3
-    from exgrasp.formats.fields import load_grasp
+    from exgrasp.formats.grasp import load_grasp
 
     assert isinstance(load_grasp(str(path)), PlanarGrasp)
     assert isinstance(load_grasp("builtin:square-3-hard"), PlanarGrasp)

@@ -114,7 +114,8 @@ def quality(grasp: str, task_spec: str, object_spec: str | None) -> None:
     from .core.grasp import Grasp
     from .core.hull import Hull
     from .core.quality import quality_from_hull
-    from .formats.fields import load_grasp, load_task
+    from .formats.grasp import load_grasp
+    from .formats.task import load_task
 
     g = load_grasp(grasp)
     planar = _planar_quality_inputs(g, task_spec, object_spec)  # issue 4
@@ -238,7 +239,7 @@ def regions(example: str, object_spec: str, task_spec: str, goal: str, beta: flo
 @click.option("--force", is_flag=True, help="Overwrite an existing --out file.")
 def sample(regions_file: str, count: int, seed: int, out: str | None, force: bool) -> None:
     """Draw grasps from regions.json: one grasp JSON per line."""
-    from .formats.fields import write_atomic
+    from .formats.atomic import write_atomic
 
     if out:
         _guard_file(out, force)
@@ -256,11 +257,11 @@ def _drawable(regions_file: str):  # noqa: ANN202 - (file, draw function, to-JSO
     from .regions.planar import is_planar_regions_file
 
     if is_planar_regions_file(regions_file):
-        from .planar.model import planar_grasp_to_dict
+        from .formats.planar import planar_grasp_to_dict
         from .regions.planar import draw_planar_grasps, load_planar_regions
 
         return load_planar_regions(regions_file), draw_planar_grasps, planar_grasp_to_dict
-    from .formats.fields import grasp_to_dict
+    from .formats.grasp import grasp_to_dict
     from .regions.draw import draw_grasps
     from .regions.file import load_regions
 
@@ -381,7 +382,10 @@ def space(example: str, task_spec: str, goal: str, beta: float, epsilon: float |
     """
     from .core.family import Family
     from .errors import InputError
-    from .formats.fields import dumps, load_grasp, load_task, write_atomic
+    from .formats.atomic import write_atomic
+    from .formats.grasp import load_grasp
+    from .formats.jsonfile import dumps
+    from .formats.task import load_task
     from .regions.space import space_regions, space_to_dict
 
     if not beta > 0:
@@ -477,8 +481,8 @@ def view(regions_file: str, out: str | None, object_spec: str | None, open_it: b
 
 def _is_planar(example: str, object_spec: str) -> bool:
     """Whether ``exgrasp regions`` takes the planar path (planar example or polygon object)."""
-    from .planar.model import is_planar_example
-    from .planar.outline import is_outline_spec
+    from .formats.planar import is_planar_example
+    from .formats.polygon import is_outline_spec
 
     return is_planar_example(example) or is_outline_spec(object_spec)
 
@@ -486,12 +490,13 @@ def _is_planar(example: str, object_spec: str) -> bool:
 def _planar_quality_inputs(g: Any, task_spec: str, object_spec: str | None) -> tuple | None:
     """For a planar grasp: ``(grasp, planar task, None)``, the grasp moved onto the outline's
     centre of mass when ``--object`` names one; None for a 3-D grasp."""
-    from .planar.model import PlanarGrasp, planar_task
+    from .formats.planar import planar_task
+    from .planar.model import PlanarGrasp
 
     if not isinstance(g, PlanarGrasp):
         return None
     if object_spec is not None:
-        from .planar.outline import load_outline
+        from .formats.polygon import load_outline
 
         com = load_outline(object_spec).center_of_mass
         g = type(g)(g.positions, g.normals, g.models, com, g.torque_scale, g.dim)
@@ -502,8 +507,8 @@ def _planar_regions(example: str, object_spec: str, task_spec: str, goal: str, b
                     epsilon: float | None, method: str, samples: int, at: str, out: str,
                     force: bool) -> None:
     """The planar branch of ``exgrasp regions``: regions.json (exgrasp.regions2d/1) and two plots."""
+    from .apps.pipeline import run_planar_regions
     from .errors import InputError
-    from .regions.planar import run_planar_regions
 
     if method != "sample":
         raise InputError(f"--method {method}: planar regions are computed by sampling the outline only")
@@ -567,7 +572,8 @@ def schema(name: str | None, check_file: str | None) -> None:
     loaders do (every check of the schema and the few it cannot express) and
     print "FILE: valid".
     """
-    from .formats.fields import load_schema, read_json, schema_names, schema_text
+    from .formats.jsonfile import read_json
+    from .formats.schemas import load_schema, schema_names, schema_text
 
     if name is None:
         for n in schema_names():
@@ -579,11 +585,11 @@ def schema(name: str | None, check_file: str | None) -> None:
         return
     data = read_json(check_file)
     if name == "grasp":
-        from .formats.fields import grasp_from_dict
+        from .formats.grasp import grasp_from_dict
 
         grasp_from_dict(data, check_file)
     elif name == "task":
-        from .formats.fields import task_from_dict
+        from .formats.task import task_from_dict
 
         task_from_dict(data, check_file)
     elif name == "regions":
@@ -592,7 +598,7 @@ def schema(name: str | None, check_file: str | None) -> None:
         regions_from_dict(data, check_file)
     else:
         from .errors import InputError
-        from .formats.fields import schema_errors
+        from .formats.schemas import schema_errors
 
         try:
             errors = schema_errors(data, name, check_file)

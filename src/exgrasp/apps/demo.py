@@ -9,7 +9,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..formats.fields import dumps, write_atomic
+from ..formats.atomic import write_atomic
+from ..formats.jsonfile import dumps
 
 
 @dataclass(frozen=True)

@@ -190,7 +190,8 @@ class _Gallery:
 
     def family(self, example: str, task: str, goal: str, beta: float) -> Any:
         from ..core.family import Family
-        from ..formats.fields import load_grasp, load_task
+        from ..formats.grasp import load_grasp
+        from ..formats.task import load_task
 
         key = (example, task, goal, beta)
         if key not in self._families:
@@ -272,10 +273,12 @@ class _Gallery:
         return name
 
     def case_numbers(self, regions: Any) -> dict:
+        from ..regions.file import finite_or_none
+
         fam = regions.family
         return {
-            "example_quality": _finite(fam.example_quality),
-            "guaranteed_quality": _finite(fam.guaranteed_quality),
+            "example_quality": finite_or_none(fam.example_quality),
+            "guaranteed_quality": finite_or_none(fam.guaranteed_quality),
             "force_closure": bool(fam.hull.force_closure),
             "facets": int(fam.hull.n_facets),
             "areas_m2": [float(a) for a in regions.areas],
@@ -284,10 +287,6 @@ class _Gallery:
             "samples": int(regions.params.get("samples", len(regions.positions))),
             "seconds": float(regions.timings.get("total", 0.0)),
         }
-
-
-def _finite(x: float) -> float | None:
-    return float(x) if np.isfinite(x) else None
 
 
 OCTA_FRONT = (-130.0, 33.0)
@@ -836,7 +835,7 @@ FIGURES: dict[str, Callable[[_Gallery], FigureResult]] = {
 
 def write_index(out: str, results: Sequence[FigureResult], settings: Settings) -> str:
     """``out/index.html``: every figure with its caption; returns the path."""
-    from ..formats.fields import write_atomic
+    from ..formats.atomic import write_atomic
 
     esc = html.escape
     parts = [
@@ -896,7 +895,8 @@ def make_gallery(
     """
     from dataclasses import replace
 
-    from ..formats.fields import dumps, write_atomic
+    from ..formats.atomic import write_atomic
+    from ..formats.jsonfile import dumps
     from ..pictures.planar_plot import require_matplotlib
 
     require_matplotlib()

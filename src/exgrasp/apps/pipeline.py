@@ -1,6 +1,6 @@
 """One run of the method from inputs named as on the command line to ``regions.json``.
 
-Shared by ``exgrasp regions``, ``exgrasp demo`` and batch runs.
+Shared by ``exgrasp regions`` (3-D and planar), ``exgrasp demo`` and batch runs.
 """
 
 from __future__ import annotations
@@ -8,6 +8,18 @@ from __future__ import annotations
 import os
 import warnings
 from collections.abc import Callable
+
+PICTURES = ("regions.png", "regions.glb", "force_space.png", "outline.png")
+"""The pictures a run may leave beside ``regions.json`` (3-D: the first two; planar: the last two)."""
+
+
+def remove_stale_pictures(out: str) -> None:
+    """Delete the :data:`PICTURES` in ``out``: pictures of an older result must never outlive it."""
+    for stale in PICTURES:
+        try:
+            os.unlink(os.path.join(out, stale))
+        except FileNotFoundError:
+            pass
 
 
 def run_regions(
@@ -25,7 +37,10 @@ def run_regions(
     (the key ``_regions`` holds the :class:`~exgrasp.regions.Regions` object).
     """
     from ..core.family import Family
-    from ..formats.fields import dumps, load_grasp, load_task, write_atomic
+    from ..formats.atomic import write_atomic
+    from ..formats.grasp import load_grasp
+    from ..formats.jsonfile import dumps
+    from ..formats.task import load_task
     from ..mesh.objects import load_object
     from ..regions import compute_regions
     from ..regions.file import regions_to_dict
@@ -43,11 +58,7 @@ def run_regions(
                               progress=update, **(extra_options or {}))
     doc = regions_to_dict(regions, example_source=example, task_source=task_spec,
                           object_source=object_spec)
-    for stale in ("regions.png", "regions.glb"):  # never leave pictures of an older result
-        try:
-            os.unlink(os.path.join(out, stale))
-        except FileNotFoundError:
-            pass
+    remove_stale_pictures(out)
     write_atomic(os.path.join(out, "regions.json"), dumps(doc))
     pictures = _write_pictures(doc, regions.object, out) if render else []
     if regions.empty:
@@ -87,3 +98,71 @@ def _write_pictures(doc: dict, mesh: object, out: str) -> list[str]:
         warnings.warn(f"regions.json written, but drawing its pictures failed: "
                       f"{type(exc).__name__}: {exc}", ExgraspWarning, stacklevel=2)
     return written
+
+
+
+
+def run_planar_regions(
+    example: str, object_spec: str, task_spec: str, goal: str, beta: float, samples: int, out: str,
+    epsilon: float | None = None, progress: Callable[[float], None] | None = None, plots: bool = True,
+) -> dict:
+    """``exgrasp regions`` for a planar example: regions.json plus the fig. 5 B/C plots.
+
+    Writes ``out/regions.json`` (``exgrasp.regions2d/1``) and, with ``plots``,
+    ``out/force_space.png`` and ``out/outline.png``. Returns a summary dict
+    (key ``_regions`` holds the :class:`PlanarRegions`).
+    """
+    from ..core.family import Family
+    from ..errors import InputError
+    from ..formats.atomic import write_atomic
+    from ..formats.jsonfile import dumps
+    from ..formats.planar import is_planar_example, load_planar_grasp, planar_task
+    from ..formats.polygon import is_outline_spec, load_outline
+    from ..regions.planar import compute_planar_regions, planar_regions_to_dict
+
+    if not is_planar_example(example):
+        raise InputError(
+            f"--object {object_spec}: a planar object needs a planar example (an exgrasp.grasp2d/1 "
+            f"file or a planar builtin), got {example!r}"
+        )
+    if not is_outline_spec(object_spec):
+        raise InputError(
+            f"--object {object_spec}: a planar example needs a planar object (builtin:disk, "
+            "builtin:square, ..., a .svg file or an exgrasp.polygon/1 JSON file)"
+        )
+    g = load_planar_grasp(example)
+    task = planar_task(task_spec, g.dim)
+    outline = load_outline(object_spec)
+    fam = Family.build(g, task, goal, beta, closure_margin=epsilon)
+    total = samples * g.n_contacts
+    update = None
+    if progress is not None:
+        def update(done: int) -> None:
+            progress(done / total)
+    regions = compute_planar_regions(fam, outline, samples, progress=update)
+    doc = planar_regions_to_dict(regions, example_source=example, task_source=task_spec,
+                                 object_source=object_spec)
+    target = os.path.join(out, "regions.json")
+    remove_stale_pictures(out)
+    write_atomic(target, dumps(doc))
+    files = {"regions": target}
+    if plots:
+        from ..pictures.planar_plot import save_planar_plots
+
+        files.update(save_planar_plots(regions, out))
+    if regions.empty:
+        warnings.warn(f"the region of contact(s) {regions.empty} is empty on {object_spec}: no grasp "
+                      "of this family fits the object", stacklevel=1)
+    return {
+        "out": target,
+        "files": files,
+        "dim": g.dim,
+        "example_quality": doc["example_quality"],
+        "guaranteed_quality": doc["guaranteed_quality"],
+        "force_closure": doc["force_closure"],
+        "lengths": [c["length"] for c in doc["contacts"]],
+        "fractions": [c["fraction"] for c in doc["contacts"]],
+        "empty_regions": regions.empty,
+        "timings": doc["timings"],
+        "_regions": regions,
+    }

@@ -19,7 +19,7 @@ from ..errors import DegenerateExampleError, InputError
 from ..tol import TOL
 from .grasp import Grasp
 from .hull import Hull
-from .membership.decide import MembershipStats, _lp_margins, decide_membership, single_threaded_blas
+from .membership.decide import MembershipStats, decide_membership, lp_margins, single_threaded_blas
 from .quality import quality_from_hull
 from .task import Task
 
@@ -271,7 +271,7 @@ class Family:
         p = np.matmul(wrenches, self.hull.normals[union].T) - self._acceptance[union]
         step = 32  # small block-diagonal LPs: HiGHS slows down on very large ones
         return np.min([
-            np.concatenate([_lp_margins(p[i : i + step][:, :, cols])
+            np.concatenate([lp_margins(p[i : i + step][:, :, cols])
                             for i in range(0, len(p), step)])
             for cols in groups
         ], axis=0)

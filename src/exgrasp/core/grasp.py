@@ -10,7 +10,8 @@ from numpy.typing import ArrayLike, NDArray
 from .contact import ContactModel, contact_wrenches
 
 
-def _frozen(a: ArrayLike, shape: tuple[int, ...] | None = None) -> NDArray[np.float64]:
+def frozen(a: ArrayLike, shape: tuple[int, ...] | None = None) -> NDArray[np.float64]:
+    """A read-only float64 copy of ``a`` (reshaped to ``shape`` when given)."""
     arr = np.array(a, dtype=np.float64)
     if shape is not None:
         arr = arr.reshape(shape)
@@ -37,13 +38,13 @@ class Grasp:
     positions: NDArray[np.float64]
     normals: NDArray[np.float64]
     models: tuple[ContactModel, ...]
-    center_of_mass: NDArray[np.float64] = field(default_factory=lambda: _frozen([0.0, 0.0, 0.0]))
+    center_of_mass: NDArray[np.float64] = field(default_factory=lambda: frozen([0.0, 0.0, 0.0]))
     torque_scale: float = 1.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "positions", _frozen(self.positions).reshape(-1, 3))
-        object.__setattr__(self, "normals", _frozen(self.normals).reshape(-1, 3))
-        object.__setattr__(self, "center_of_mass", _frozen(self.center_of_mass, (3,)))
+        object.__setattr__(self, "positions", frozen(self.positions).reshape(-1, 3))
+        object.__setattr__(self, "normals", frozen(self.normals).reshape(-1, 3))
+        object.__setattr__(self, "center_of_mass", frozen(self.center_of_mass, (3,)))
         models = tuple(self.models)
         if len(models) == 1 and len(self.positions) > 1:
             models = models * len(self.positions)

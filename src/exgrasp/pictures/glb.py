@@ -116,7 +116,7 @@ def export_glb(regions: str | os.PathLike[str] | dict | RegionScene,
     object_spec : str, optional
         Mesh to use instead of ``object.source``.
     """
-    from ..formats.fields import write_atomic
+    from ..formats.atomic import write_atomic
 
     if isinstance(regions, RegionScene):
         scene = regions

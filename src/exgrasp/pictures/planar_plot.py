@@ -54,7 +54,7 @@ def new_figure(width_in: float, height_in: float, dpi: int = 110) -> Any:
 
 def save_figure(fig: Any, path: str | os.PathLike[str]) -> str:
     """Write ``fig`` as PNG at ``path`` atomically; returns the path."""
-    from ..formats.fields import write_atomic
+    from ..formats.atomic import write_atomic
 
     buf = _io.BytesIO()
     fig.savefig(buf, format="png", bbox_inches="tight")

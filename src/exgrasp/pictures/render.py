@@ -911,7 +911,7 @@ def save_png(image: NDArray[np.uint8], path: str | os.PathLike[str]) -> None:
 
     from PIL import Image
 
-    from ..formats.fields import write_atomic
+    from ..formats.atomic import write_atomic
 
     buf = io.BytesIO()
     Image.fromarray(np.asarray(image, dtype=np.uint8)).save(buf, format="PNG", optimize=True)
@@ -984,13 +984,13 @@ class RegionScene:
         out = []
         for n in range(self.n_contacts):
             a, f = float(self.areas[n]), float(self.fractions[n])
-            text = (f"contact {n}: area {_fmt_area(a)} ({_fmt_pct(f)} of surface)" if a > 0
+            text = (f"contact {n}: area {fmt_area(a)} ({fmt_pct(f)} of surface)" if a > 0
                     else f"contact {n}: empty region")
             out.append(LegendEntry(tuple(float(v) for v in self.colors[n]), text))  # type: ignore[arg-type]
         return out
 
 
-def _fmt_area(a: float) -> str:
+def fmt_area(a: float) -> str:
     """Areas in m^2 shown as cm^2 or mm^2 when that reads better (input units are metres)."""
     if a >= 1e-2:
         return f"{a:.3g} m²"
@@ -999,7 +999,8 @@ def _fmt_area(a: float) -> str:
     return f"{a * 1e6:.3g} mm²"
 
 
-def _fmt_pct(f: float) -> str:
+def fmt_pct(f: float) -> str:
+    """A fraction shown as a percentage with the digits that matter."""
     p = 100.0 * f
     return f"{p:.0f}%" if p >= 10 else f"{p:.1f}%" if p >= 0.1 else f"{p:.2g}%"
 
@@ -1092,7 +1093,7 @@ def region_scene(regions: str | os.PathLike[str] | dict, *, object_spec: str | N
     if isinstance(regions, dict):
         data, source = regions, "<regions>"
     else:
-        from ..formats.fields import read_json
+        from ..formats.jsonfile import read_json
 
         source = os.fspath(regions)
         if os.path.isdir(source):

@@ -24,9 +24,9 @@ from .render import (
     OBJECT_COLOR,
     Frame,
     RegionScene,
-    _fmt_area,
-    _fmt_pct,
     crease_normals,
+    fmt_area,
+    fmt_pct,
     region_scene,
     to_hex,
 )
@@ -57,7 +57,7 @@ def viewer_data(scene: RegionScene) -> dict[str, Any]:
             "color": to_hex(scene.colors[n]),
             "area": float(scene.areas[n]),
             "fraction": float(scene.fractions[n]),
-            "area_text": (f"{_fmt_area(float(scene.areas[n]))} ({_fmt_pct(float(scene.fractions[n]))})"
+            "area_text": (f"{fmt_area(float(scene.areas[n]))} ({fmt_pct(float(scene.fractions[n]))})"
                           if scene.areas[n] > 0 else "empty region"),
             "offset": (1e-3 + 2e-4 * n) * diag,
         }
@@ -153,7 +153,7 @@ def viewer_html(scene: RegionScene) -> str:
 def write_viewer(regions: str | os.PathLike[str] | dict | RegionScene,
                  out: str | os.PathLike[str] | None = None, *, object_spec: str | None = None) -> str:
     """Write the viewer page (default: ``regions.html`` beside ``regions.json``); returns the path."""
-    from ..formats.fields import write_atomic
+    from ..formats.atomic import write_atomic
 
     if isinstance(regions, RegionScene):
         scene = regions

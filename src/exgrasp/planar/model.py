@@ -29,16 +29,14 @@ The JSON form of a planar grasp is ``exgrasp.grasp2d/1`` (see
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..core.grasp import _frozen
-from ..core.task import Task, ball_task, polytope_task
+from ..core.grasp import frozen
+from ..core.task import Task, ball_task
 from ..errors import InputError
 
 PLANAR_GRASP_FORMAT = "exgrasp.grasp2d/1"
@@ -178,20 +176,20 @@ class PlanarGrasp:
     positions: NDArray[np.float64]
     normals: NDArray[np.float64]
     models: tuple[PlanarContactModel, ...]
-    center_of_mass: NDArray[np.float64] = field(default_factory=lambda: _frozen([0.0, 0.0], (2,)))
+    center_of_mass: NDArray[np.float64] = field(default_factory=lambda: frozen([0.0, 0.0], (2,)))
     torque_scale: float = 1.0
     dim: int = 3
 
     def __post_init__(self) -> None:
-        pos = _frozen(self.positions, (-1, 2))
+        pos = frozen(self.positions, (-1, 2))
         nor = np.array(self.normals, dtype=np.float64).reshape(-1, 2)
         length = np.linalg.norm(nor, axis=1)
         if np.any(length == 0) or not np.all(np.isfinite(nor)) or not np.all(np.isfinite(pos)):
             raise InputError("planar grasp: positions and normals must be finite, normals nonzero")
-        nor = _frozen(nor / length[:, None], (-1, 2))
+        nor = frozen(nor / length[:, None], (-1, 2))
         object.__setattr__(self, "positions", pos)
         object.__setattr__(self, "normals", nor)
-        object.__setattr__(self, "center_of_mass", _frozen(self.center_of_mass, (2,)))
+        object.__setattr__(self, "center_of_mass", frozen(self.center_of_mass, (2,)))
         models = tuple(self.models)
         if len(models) == 1 and len(pos) > 1:
             models = models * len(pos)
@@ -335,163 +333,6 @@ def planar_rotation_task(
     return _force_task(np.concatenate(forces), dim, spec)
 
 
-PLANAR_TASK_TYPES = ("ball", "gravity", "rotation", "polytope")
-
-
-def planar_task_from_dict(data: Any, dim: int, source: str = "<task>") -> Task:
-    """A planar task from its JSON form, in wrench dimension ``dim`` (that of the grasp).
-
-    ``{"type": "ball", "radius": r}``, ``{"type": "gravity", "up": [x, y],
-    "cone_deg", "magnitude", "samples"}``, ``{"type": "rotation", ... "toward",
-    "sweep_deg", "steps"}`` or ``{"type": "polytope", "wrenches": [[...dim], ...]}``.
-    A ``"dim"`` field, when present, must equal the grasp's.
-    """
-    from ..formats.fields import _check_keys, _Ctx, _number, _object, _vector
-
-    ctx = _Ctx(source)
-    obj = _object(ctx, data)
-    kind = obj.get("type")
-    if kind not in PLANAR_TASK_TYPES:
-        raise ctx.at("type").fail(f"one of {', '.join(PLANAR_TASK_TYPES)}", kind)
-    if "dim" in obj and obj["dim"] != dim:
-        raise ctx.at("dim").fail(f"{dim} (the planar grasp's wrench dimension)", obj["dim"])
-    common = {"type", "format", "name", "description", "dim"}
-    if kind == "ball":
-        _check_keys(ctx, obj, common | {"radius"})
-        r = _number(ctx.at("radius"), obj.get("radius", 1.0), minimum=0.0, exclusive=True)
-        return planar_ball_task(r, dim)
-    if kind == "polytope":
-        _check_keys(ctx, obj, common | {"wrenches"})
-        w = obj.get("wrenches")
-        wctx = ctx.at("wrenches")
-        if not isinstance(w, list) or not w:
-            raise wctx.fail("a non-empty list of wrenches", w)
-        rows = np.array([_vector(wctx.at(i), row, dim) for i, row in enumerate(w)])
-        task = polytope_task(rows)
-        return Task("polytope", dim, points=task.points, spec={**(task.spec or {}), "dim": dim})
-    grav = {"up", "cone_deg", "magnitude", "samples"}
-    up = _vector(ctx.at("up"), obj.get("up", [0.0, 1.0]), 2)
-    cone = _number(ctx.at("cone_deg"), obj.get("cone_deg", 20.0), minimum=0.0)
-    mag = _number(ctx.at("magnitude"), obj.get("magnitude", 1.0), minimum=0.0, exclusive=True)
-    samples = _number(ctx.at("samples"), obj.get("samples", 2), minimum=1, integer=True)
-    try:
-        if kind == "gravity":
-            _check_keys(ctx, obj, common | grav)
-            return planar_gravity_task(up, cone, mag, int(samples), dim)
-        _check_keys(ctx, obj, common | grav | {"toward", "sweep_deg", "steps"})
-        toward = _vector(ctx.at("toward"), obj.get("toward", [1.0, 0.0]), 2)
-        sweep = _number(ctx.at("sweep_deg"), obj.get("sweep_deg", 90.0), minimum=0.0)
-        steps = _number(ctx.at("steps"), obj.get("steps", 4), minimum=1, integer=True)
-        return planar_rotation_task(up, toward, sweep, int(steps), cone, mag, int(samples), dim)
-    except InputError as exc:
-        raise InputError(f"{source}: {exc}") from None
-
-
-def planar_task(spec: str | dict, dim: int) -> Task:
-    """A planar task from ``ball``, ``gravity``, ``rotation`` (defaults), a dict or a JSON file."""
-    if isinstance(spec, dict):
-        return planar_task_from_dict(spec, dim)
-    if spec.startswith("builtin:"):
-        spec = spec[len("builtin:"):]
-    if spec in ("ball", "gravity", "rotation"):
-        return planar_task_from_dict({"type": spec}, dim, spec)
-    if not os.path.exists(spec) and not spec.endswith(".json"):
-        raise InputError(
-            f"--task: unknown task {spec!r}; expected ball, gravity, rotation or a task JSON file"
-        )
-    from ..formats.fields import read_json
-
-    return planar_task_from_dict(read_json(spec), dim, spec)
-
-
-# --------------------------------------------------------------------------- JSON
-
-
-def _unit_normal2(ctx: Any, value: Any) -> NDArray[np.float64]:
-    from ..formats.fields import _vector
-    from ..tol import TOL
-
-    v = _vector(ctx, value, 2)
-    norm = float(np.linalg.norm(v))
-    if norm == 0.0:
-        raise ctx.fail("a nonzero normal vector", value)
-    if abs(norm - 1.0) > TOL.unit_normal:
-        ctx.warn(f"normal has length {norm:.6g}; normalised to unit length")
-    return v / norm
-
-
-def planar_contact_model_from_dict(data: Any, ctx: Any) -> PlanarContactModel:
-    from ..formats.fields import _check_keys, _number, _object
-
-    obj = _object(ctx, data)
-    _check_keys(ctx, obj, {"type", "friction"})
-    kind = obj.get("type")
-    if kind not in PLANAR_CONTACT_TYPES:
-        raise ctx.at("type").fail(f"one of {', '.join(PLANAR_CONTACT_TYPES)} (planar contacts)", kind)
-    if kind == "frictionless":
-        return PLANAR_FRICTIONLESS
-    return PlanarContactModel("hard", _number(ctx.at("friction"), obj.get("friction", 0.5), minimum=0.0))
-
-
-def planar_grasp_from_dict(data: Any, source: str = "<grasp2d>") -> PlanarGrasp:
-    """Build a :class:`PlanarGrasp` from its ``exgrasp.grasp2d/1`` JSON form, validating every field."""
-    from ..formats.fields import _check_keys, _Ctx, _number, _object, _vector
-
-    ctx = _Ctx(source)
-    obj = _object(ctx, data)
-    if obj.get("format") != PLANAR_GRASP_FORMAT:
-        raise ctx.at("format").fail(f'"{PLANAR_GRASP_FORMAT}"', obj.get("format"))
-    _check_keys(ctx, obj, {"format", "dim", "center_of_mass", "torque_scale", "contact_model",
-                           "contacts", "name", "description", "object"})
-    dim = obj.get("dim", 3)
-    if dim not in PLANAR_DIMS or isinstance(dim, bool):
-        raise ctx.at("dim").fail("3 (fx, fy, tau) or 2 (fx, fy: forces only)", dim)
-    com = _vector(ctx.at("center_of_mass"), obj.get("center_of_mass", [0.0, 0.0]), 2)
-    ts = _number(ctx.at("torque_scale"), obj.get("torque_scale", 1.0), minimum=0.0, exclusive=True)
-    default = None
-    if "contact_model" in obj:
-        default = planar_contact_model_from_dict(obj["contact_model"], ctx.at("contact_model"))
-    contacts = obj.get("contacts")
-    cctx = ctx.at("contacts")
-    if not isinstance(contacts, list) or not contacts:
-        raise cctx.fail("a non-empty list of contacts", contacts)
-    positions, normals, models = [], [], []
-    for i, c in enumerate(contacts):
-        ci = cctx.at(i)
-        c = _object(ci, c)
-        _check_keys(ci, c, {"position", "normal", "contact_model", "name"})
-        for key in ("position", "normal"):
-            if key not in c:
-                raise ci.at(key).fail("2 finite numbers", None)
-        positions.append(_vector(ci.at("position"), c["position"], 2))
-        normals.append(_unit_normal2(ci.at("normal"), c["normal"]))
-        if "contact_model" in c:
-            models.append(planar_contact_model_from_dict(c["contact_model"], ci.at("contact_model")))
-        elif default is not None:
-            models.append(default)
-        else:
-            raise ci.at("contact_model").fail("a contact model (here or at the top level)", None)
-    return PlanarGrasp(np.array(positions), np.array(normals), tuple(models), com, ts, int(dim))
-
-
-def planar_grasp_to_dict(grasp: PlanarGrasp) -> dict:
-    """The ``exgrasp.grasp2d/1`` JSON form of a planar grasp."""
-    out: dict[str, Any] = {"format": PLANAR_GRASP_FORMAT, "dim": grasp.dim,
-                           "center_of_mass": grasp.center_of_mass.tolist(),
-                           "torque_scale": grasp.torque_scale}
-    shared = len(set(grasp.models)) == 1
-    if shared:
-        out["contact_model"] = grasp.models[0].to_dict()
-    contacts = []
-    for n in range(grasp.n_contacts):
-        c: dict[str, Any] = {"position": grasp.positions[n].tolist(), "normal": grasp.normals[n].tolist()}
-        if not shared:
-            c["contact_model"] = grasp.models[n].to_dict()
-        contacts.append(c)
-    out["contacts"] = contacts
-    return out
-
-
 # --------------------------------------------------------------------------- built-in examples
 
 
@@ -559,24 +400,3 @@ def planar_example(name: str) -> PlanarGrasp:
         )
     return entry[2]()
 
-
-def is_planar_example(spec: str) -> bool:
-    """Whether ``spec`` (``builtin:NAME`` or a JSON path) names a planar grasp.
-
-    A file counts when it is JSON whose ``format`` is ``exgrasp.grasp2d/1``;
-    files that cannot be read are not planar (the 3-D loader then reports them).
-    """
-    if spec.startswith("builtin:"):
-        return spec[len("builtin:"):] in PLANAR_EXAMPLES
-    from ..formats.fields import json_format
-
-    return json_format(spec) == PLANAR_GRASP_FORMAT
-
-
-def load_planar_grasp(spec: str) -> PlanarGrasp:
-    """A planar grasp from ``builtin:NAME`` or an ``exgrasp.grasp2d/1`` file."""
-    if spec.startswith("builtin:"):
-        return planar_example(spec[len("builtin:"):])
-    from ..formats.fields import read_json
-
-    return planar_grasp_from_dict(read_json(spec), spec)

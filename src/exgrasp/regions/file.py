@@ -14,7 +14,9 @@ from .. import __version__
 from ..core.grasp import Grasp
 from ..core.task import Task
 from ..errors import InputError
-from ..formats.fields import REGIONS_FORMAT, grasp_to_dict, parse_regions, read_json
+from ..formats.grasp import grasp_to_dict
+from ..formats.jsonfile import read_json
+from ..formats.regions import REGIONS_FORMAT, parse_regions
 from . import Regions
 from .draw import RegionPoints
 
@@ -94,7 +96,8 @@ def provenance(regions: Regions, example_source: str, task_source: str,
     }
 
 
-def _finite(x: float) -> float | None:
+def finite_or_none(x: float) -> float | None:
+    """``x`` as a float, or None (JSON null) when it is not finite."""
     return float(x) if np.isfinite(x) else None
 
 
@@ -141,8 +144,8 @@ def regions_to_dict(
         "task": fam.task.to_dict(),
         "goal": fam.goal,
         "beta": fam.beta,
-        "example_quality": _finite(fam.example_quality),
-        "guaranteed_quality": _finite(fam.guaranteed_quality),
+        "example_quality": finite_or_none(fam.example_quality),
+        "guaranteed_quality": finite_or_none(fam.guaranteed_quality),
         "force_closure": bool(fam.hull.force_closure),
         "facets": int(fam.hull.n_facets),
         "method": regions.method,

@@ -292,8 +292,8 @@ def planar_regions_to_dict(
 ) -> dict[str, Any]:
     """The ``exgrasp.regions2d/1`` JSON form (see ``docs/figures.md``)."""
     from .. import __version__
-    from ..planar.model import planar_grasp_to_dict
-    from .file import _finite, file_sha256
+    from ..formats.planar import planar_grasp_to_dict
+    from .file import file_sha256, finite_or_none
 
     fam = regions.family
     out_line = regions.outline
@@ -326,8 +326,8 @@ def planar_regions_to_dict(
         "goal": fam.goal,
         "beta": fam.beta,
         "epsilon": fam.epsilon.tolist(),
-        "example_quality": _finite(fam.example_quality),
-        "guaranteed_quality": _finite(fam.guaranteed_quality),
+        "example_quality": finite_or_none(fam.example_quality),
+        "guaranteed_quality": finite_or_none(fam.guaranteed_quality),
         "force_closure": bool(fam.hull.force_closure),
         "facets": int(fam.hull.n_facets),
         "method": "sample",
@@ -366,11 +366,11 @@ class PlanarRegionsFile:
 
 def planar_regions_from_dict(data: Any, source: str = "<regions2d>") -> PlanarRegionsFile:
     """Validate and read back an ``exgrasp.regions2d/1`` document."""
-    from ..formats.fields import _Ctx, _number, _object
-    from ..planar.model import planar_grasp_from_dict, planar_task_from_dict
+    from ..formats.fields import Ctx, as_number, as_object
+    from ..formats.planar import planar_grasp_from_dict, planar_task_from_dict
 
-    ctx = _Ctx(source)
-    obj = _object(ctx, data)
+    ctx = Ctx(source)
+    obj = as_object(ctx, data)
     if obj.get("format") != PLANAR_REGIONS_FORMAT:
         raise ctx.at("format").fail(f'"{PLANAR_REGIONS_FORMAT}"', obj.get("format"))
     for key in ("example", "task", "goal", "beta", "contacts"):
@@ -378,11 +378,11 @@ def planar_regions_from_dict(data: Any, source: str = "<regions2d>") -> PlanarRe
             raise ctx.at(key).fail("a value (required field is missing)", None)
     example = planar_grasp_from_dict(obj["example"], f"{source}: example")
     task = planar_task_from_dict(obj["task"], example.dim, f"{source}: task")
-    beta = _number(ctx.at("beta"), obj["beta"], minimum=0.0, exclusive=True)
+    beta = as_number(ctx.at("beta"), obj["beta"], minimum=0.0, exclusive=True)
     gq = obj.get("guaranteed_quality")
-    gq = 0.0 if gq is None else _number(ctx.at("guaranteed_quality"), gq, minimum=0.0)
+    gq = 0.0 if gq is None else as_number(ctx.at("guaranteed_quality"), gq, minimum=0.0)
     eq = obj.get("example_quality")
-    eq = float("inf") if eq is None else _number(ctx.at("example_quality"), eq, minimum=0.0)
+    eq = float("inf") if eq is None else as_number(ctx.at("example_quality"), eq, minimum=0.0)
     contacts = obj["contacts"]
     cctx = ctx.at("contacts")
     if not isinstance(contacts, list) or len(contacts) != example.n_contacts:
@@ -391,7 +391,7 @@ def planar_regions_from_dict(data: Any, source: str = "<regions2d>") -> PlanarRe
     regions, arcs = [], []
     for i, c in enumerate(contacts):
         ci = cctx.at(i)
-        c = _object(ci, c)
+        c = as_object(ci, c)
         sctx = ci.at("samples")
         try:
             arr = np.array(c.get("samples"), dtype=np.float64).reshape(-1, 5)
@@ -409,9 +409,9 @@ def planar_regions_from_dict(data: Any, source: str = "<regions2d>") -> PlanarRe
             raise actx.fail("a list of arcs", raw)
         rows = []
         for k, a in enumerate(raw):
-            a = _object(actx.at(k), a)
-            rows.append([_number(actx.at(k).at("start"), a.get("start"), minimum=0.0),
-                         _number(actx.at(k).at("length"), a.get("length"), minimum=0.0)])
+            a = as_object(actx.at(k), a)
+            rows.append([as_number(actx.at(k).at("start"), a.get("start"), minimum=0.0),
+                         as_number(actx.at(k).at("length"), a.get("length"), minimum=0.0)])
         arcs.append(np.array(rows, dtype=np.float64).reshape(-1, 2))
     goal = obj["goal"]
     if not isinstance(goal, str):
@@ -421,7 +421,7 @@ def planar_regions_from_dict(data: Any, source: str = "<regions2d>") -> PlanarRe
 
 def load_planar_regions(path: str) -> PlanarRegionsFile:
     """Read a ``regions2d`` file (``path`` or ``path/regions.json``)."""
-    from ..formats.fields import read_json
+    from ..formats.jsonfile import read_json
 
     if os.path.isdir(path):
         path = os.path.join(path, "regions.json")
@@ -430,74 +430,8 @@ def load_planar_regions(path: str) -> PlanarRegionsFile:
 
 def is_planar_regions_file(path: str) -> bool:
     """Whether ``path`` (or ``path/regions.json``) is an ``exgrasp.regions2d/1`` file."""
-    from ..formats.fields import json_format
+    from ..formats.jsonfile import json_format
 
     if os.path.isdir(path):
         path = os.path.join(path, "regions.json")
     return json_format(path) == PLANAR_REGIONS_FORMAT
-
-
-# --------------------------------------------------------------------------- pipeline
-
-
-def run_planar_regions(
-    example: str, object_spec: str, task_spec: str, goal: str, beta: float, samples: int, out: str,
-    epsilon: float | None = None, progress: Callable[[float], None] | None = None, plots: bool = True,
-) -> dict:
-    """``exgrasp regions`` for a planar example: regions.json plus the fig. 5 B/C plots.
-
-    Writes ``out/regions.json`` (``exgrasp.regions2d/1``) and, with ``plots``,
-    ``out/force_space.png`` and ``out/outline.png``. Returns a summary dict
-    (key ``_regions`` holds the :class:`PlanarRegions`).
-    """
-    import warnings
-
-    from ..formats.fields import dumps, write_atomic
-    from ..planar.model import is_planar_example, load_planar_grasp, planar_task
-    from ..planar.outline import is_outline_spec, load_outline
-
-    if not is_planar_example(example):
-        raise InputError(
-            f"--object {object_spec}: a planar object needs a planar example (an exgrasp.grasp2d/1 "
-            f"file or a planar builtin), got {example!r}"
-        )
-    if not is_outline_spec(object_spec):
-        raise InputError(
-            f"--object {object_spec}: a planar example needs a planar object (builtin:disk, "
-            "builtin:square, ..., a .svg file or an exgrasp.polygon/1 JSON file)"
-        )
-    g = load_planar_grasp(example)
-    task = planar_task(task_spec, g.dim)
-    outline = load_outline(object_spec)
-    fam = Family.build(g, task, goal, beta, closure_margin=epsilon)
-    total = samples * g.n_contacts
-    update = None
-    if progress is not None:
-        def update(done: int) -> None:
-            progress(done / total)
-    regions = compute_planar_regions(fam, outline, samples, progress=update)
-    doc = planar_regions_to_dict(regions, example_source=example, task_source=task_spec,
-                                 object_source=object_spec)
-    target = os.path.join(out, "regions.json")
-    write_atomic(target, dumps(doc))
-    files = {"regions": target}
-    if plots:
-        from ..pictures.planar_plot import save_planar_plots
-
-        files.update(save_planar_plots(regions, out))
-    if regions.empty:
-        warnings.warn(f"the region of contact(s) {regions.empty} is empty on {object_spec}: no grasp "
-                      "of this family fits the object", stacklevel=1)
-    return {
-        "out": target,
-        "files": files,
-        "dim": g.dim,
-        "example_quality": doc["example_quality"],
-        "guaranteed_quality": doc["guaranteed_quality"],
-        "force_closure": doc["force_closure"],
-        "lengths": [c["length"] for c in doc["contacts"]],
-        "fractions": [c["fraction"] for c in doc["contacts"]],
-        "empty_regions": regions.empty,
-        "timings": doc["timings"],
-        "_regions": regions,
-    }

@@ -29,10 +29,10 @@ from ..core.grasp import Grasp
 from ..core.membership.decide import (
     ConstraintSet,
     Screen,
-    _component_major,
-    _greedy_cover,
+    component_major,
     decide_cells,
     decide_prepared,
+    greedy_cover,
     single_threaded_blas,
 )
 from ..mesh.objects import ObjectMesh, sample_surface, vertex_candidates
@@ -105,7 +105,7 @@ class _Constraints:
         best[:, used] = (np.matmul(y, self.family.hull.normals[used].T).max(axis=1)
                          - self.acceptance[used])
         for n in todo:
-            self.screen[n] = Screen(first=_greedy_cover(best[:, self.union[n]] < 0.0))
+            self.screen[n] = Screen(first=greedy_cover(best[:, self.union[n]] < 0.0))
 
 
 def _barycentric(obj: ObjectMesh, positions: NDArray[np.float64], face: NDArray[np.int64]):
@@ -211,7 +211,7 @@ def _decide_by_cells(
     if direct:
         idx = np.concatenate(direct)
         y = family.candidate_wrenches(n, positions[idx], normals[idx])
-        out[idx] = decide_prepared(_component_major(y), con.sets[n], 0.0, stats,
+        out[idx] = decide_prepared(component_major(y), con.sets[n], 0.0, stats,
                                    con.screen.setdefault(n, Screen()))
     return out
 
@@ -226,7 +226,7 @@ def _decide_all(family, con, obj, positions, normals, face, uv, members, stats, 
         for start in range(0, n_cand, _BATCH):
             stop = min(n_cand, start + _BATCH)
             sl = slice(start, stop)
-            yt = None if use_cells else _component_major(
+            yt = None if use_cells else component_major(
                 family.candidate_wrenches(contacts[0], positions[sl], normals[sl]))
             for n in contacts:
                 if use_cells:

@@ -315,7 +315,7 @@ def space_regions(
 
 def space_to_dict(result: SpaceResult, example_source: str = "", task_source: str = "") -> dict:
     """The ``exgrasp.space/1`` JSON form."""
-    from ..formats.fields import grasp_to_dict
+    from ..formats.grasp import grasp_to_dict
 
     fam = result.family
     frictionless = any(m.type == "frictionless" for m in fam.example.models)

@@ -52,7 +52,9 @@ from typing import Any
 
 from ... import __version__
 from ...errors import ExgraspError, ExgraspWarning, InputError
-from ...formats.fields import _Ctx, _number, _object, dumps, read_json, write_atomic
+from ...formats.atomic import write_atomic
+from ...formats.fields import Ctx, as_number, as_object
+from ...formats.jsonfile import dumps, read_json
 
 BATCH_FORMAT = "exgrasp.batch/1"
 JOB_FORMAT = "exgrasp.batch-job/1"
@@ -223,7 +225,7 @@ class _Resolver:
         self.base_dir = base_dir
         self.builtins = {"object": set(BUILTIN_OBJECTS), "example": set(BUILTIN_EXAMPLES)}
 
-    def one(self, ctx: _Ctx, kind: str, value: Any, allow_glob: bool) -> list[tuple[str, str]]:
+    def one(self, ctx: Ctx, kind: str, value: Any, allow_glob: bool) -> list[tuple[str, str]]:
         """``[(canonical, path)]`` for one manifest entry (several for a glob)."""
         if not isinstance(value, str) or not value.strip():
             what = {"object": "a mesh path or builtin:NAME", "example": "a grasp JSON path or builtin:NAME",
@@ -258,14 +260,14 @@ class _Resolver:
         return Path(os.path.relpath(full, self.base_dir)).as_posix()
 
 
-def _check_keys(ctx: _Ctx, obj: dict, allowed: set[str]) -> None:
+def _check_keys(ctx: Ctx, obj: dict, allowed: set[str]) -> None:
     for key in obj:
         if key not in allowed:
             raise InputError(f"{ctx.source}: {ctx.at(key).path}: unknown field {json.dumps(key)}; "
                              f"expected one of {', '.join(sorted(allowed))}")
 
 
-def _param(c: _Ctx, key: str, value: Any, goals: Sequence[str], methods: Sequence[str]) -> Any:
+def _param(c: Ctx, key: str, value: Any, goals: Sequence[str], methods: Sequence[str]) -> Any:
     """Validate the job parameter ``key`` found at ``c``; returns its canonical value."""
     if key == "goal":
         if value not in goals:
@@ -276,11 +278,11 @@ def _param(c: _Ctx, key: str, value: Any, goals: Sequence[str], methods: Sequenc
             raise c.fail(f"one of {', '.join(methods)}", value)
         return value
     if key == "beta":
-        return float(_number(c, value, minimum=0.0, exclusive=True))
+        return float(as_number(c, value, minimum=0.0, exclusive=True))
     if key == "samples":
-        return int(_number(c, value, minimum=1, integer=True))
+        return int(as_number(c, value, minimum=1, integer=True))
     if key == "seed":
-        v = _number(c, value, minimum=0, integer=True)
+        v = as_number(c, value, minimum=0, integer=True)
         if v > 2**32 - 1:
             raise c.fail("an integer in [0, 2**32 - 1]", value)
         return int(v)
@@ -289,9 +291,9 @@ def _param(c: _Ctx, key: str, value: Any, goals: Sequence[str], methods: Sequenc
             raise c.fail("one of area, vertices", value)
         return value
     if key == "epsilon":
-        return None if value is None else float(_number(c, value, minimum=0.0, exclusive=True))
+        return None if value is None else float(as_number(c, value, minimum=0.0, exclusive=True))
     if key == "options":
-        obj = _object(c, value)
+        obj = as_object(c, value)
         try:
             _canonical_json(obj)
         except ValueError:
@@ -327,8 +329,8 @@ def load_manifest(path: str | os.PathLike[str]) -> Manifest:
 
     source = os.fspath(path)
     data = read_json(source)
-    ctx = _Ctx(source)
-    top = _object(ctx, data)
+    ctx = Ctx(source)
+    top = as_object(ctx, data)
     if top.get("format") != BATCH_FORMAT:
         raise ctx.at("format").fail(f'"{BATCH_FORMAT}"', top.get("format"))
     _check_keys(ctx, top, _TOP_KEYS)
@@ -344,7 +346,7 @@ def load_manifest(path: str | os.PathLike[str]) -> Manifest:
     defaults = dict(DEFAULTS)
     if "defaults" in top:
         dctx = ctx.at("defaults")
-        given = _object(dctx, top["defaults"])
+        given = as_object(dctx, top["defaults"])
         _check_keys(dctx, given, _DEFAULT_KEYS)
         for key, value in given.items():
             if key == "task":
@@ -391,7 +393,7 @@ def load_manifest(path: str | os.PathLike[str]) -> Manifest:
             raise jctx.fail(f"at most {MAX_JOBS} jobs", f"{len(items)} jobs")
         for i, item in enumerate(items):
             ictx = jctx.at(i)
-            item = _object(ictx, item)
+            item = as_object(ictx, item)
             _check_keys(ictx, item, _JOB_KEYS)
             for key in ("example", "object"):
                 if key not in item:
@@ -410,7 +412,7 @@ def load_manifest(path: str | os.PathLike[str]) -> Manifest:
 
     if "product" in top:
         pctx = ctx.at("product")
-        prod = _object(pctx, top["product"])
+        prod = as_object(pctx, top["product"])
         _check_keys(pctx, prod, set(_PRODUCT_KEYS))
         for key in ("objects", "examples"):
             if key not in prod:

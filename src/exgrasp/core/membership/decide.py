@@ -147,7 +147,7 @@ class Screen:
 # --------------------------------------------------------------------------- LPs
 
 
-def _lp_margins(blocks: NDArray[np.float64]) -> NDArray[np.float64]:
+def lp_margins(blocks: NDArray[np.float64]) -> NDArray[np.float64]:
     """Certified ``max_alpha min_h (A alpha)_h`` lower bounds for each block, by HiGHS.
 
     Parameters
@@ -501,7 +501,7 @@ class ConstraintSet:
         return slice(start, start + len(self.groups[g]))
 
 
-def _component_major(wrenches: NDArray[np.float64]) -> NDArray[np.float64]:
+def component_major(wrenches: NDArray[np.float64]) -> NDArray[np.float64]:
     """``(S, L, D)`` -> contiguous ``(D, L, S)``."""
     return np.ascontiguousarray(np.transpose(wrenches, (2, 1, 0)))
 
@@ -547,11 +547,11 @@ def screening_facets(
     rng = np.random.default_rng(seed)
     train = wrenches[rng.choice(s, size=min(s, _TRAIN), replace=False)]
     with single_threaded_blas():
-        best = _products(normals, _component_major(train)).max(axis=1) - bounds[:, None]
-    return _greedy_cover((best < threshold).T)
+        best = _products(normals, component_major(train)).max(axis=1) - bounds[:, None]
+    return greedy_cover((best < threshold).T)
 
 
-def _greedy_cover(rejects: NDArray[np.bool_]) -> NDArray[np.int64]:
+def greedy_cover(rejects: NDArray[np.bool_]) -> NDArray[np.int64]:
     """Columns of ``rejects`` (T, U) that cover most rows, greedily, most useful first."""
     chosen: list[int] = []
     open_ = rejects.any(axis=1)
@@ -646,7 +646,7 @@ def decide_membership(
     if screen is not None and not isinstance(screen, Screen):
         screen = Screen(first=np.asarray(screen, dtype=np.int64))
     with single_threaded_blas():
-        return decide_prepared(_component_major(wrenches), cs, threshold, st, screen)
+        return decide_prepared(component_major(wrenches), cs, threshold, st, screen)
 
 
 def decide_prepared(
@@ -679,7 +679,7 @@ def decide_prepared(
             rng = np.random.default_rng(0)
             pick = rng.choice(s, size=min(s, _TRAIN), replace=False)
             best = _products(cs.normals, yt[:, :, pick]).max(axis=1) - cs.bounds[:, None]
-            screen.first = _greedy_cover((best < threshold).T)
+            screen.first = greedy_cover((best < threshold).T)
         survivors = np.arange(s)
         if screen.first is not None and len(screen.first):
             survivors = _cascade(yt, cs.normals, cs.bounds, threshold, screen.first)
@@ -687,7 +687,7 @@ def decide_prepared(
         if screen.second is None and len(survivors) >= 4 * _TRAIN2 and len(cs.bounds) > _SCREEN_MAX:
             pick = survivors[rng.choice(len(survivors), size=_TRAIN2, replace=False)]
             best = _products(cs.normals, yt[:, :, pick]).max(axis=1) - cs.bounds[:, None]
-            screen.second = _greedy_cover((best < threshold).T)
+            screen.second = greedy_cover((best < threshold).T)
         if screen.second is not None and len(screen.second) and len(survivors):
             survivors = survivors[_cascade(yt[:, :, survivors], cs.normals, cs.bounds, threshold,
                                            screen.second)]
@@ -797,7 +797,7 @@ def _decide_candidates(
         open_ = np.flatnonzero((lo < 0) & (up >= 0))
         if len(open_):
             st.highs += len(open_)
-            ok = _lp_margins(merged[open_]) >= 0
+            ok = lp_margins(merged[open_]) >= 0
             result[idx[open_[~ok]]] = False
         return lp_cand
     for g in np.argsort(sizes)[::-1]:
@@ -816,7 +816,7 @@ def _decide_candidates(
         open_ = np.flatnonzero((lo < 0) & (up >= 0))
         if len(open_):
             st.highs += len(open_)
-            ok = _lp_margins(blocks[open_]) >= 0
+            ok = lp_margins(blocks[open_]) >= 0
             result[idx[open_[~ok]]] = False
     return lp_cand
 

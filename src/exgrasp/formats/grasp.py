@@ -1,0 +1,151 @@
+"""The grasp format ``exgrasp.grasp/1`` (and dispatch to ``exgrasp.grasp2d/1`` and built-ins)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..core.contact import CONTACT_TYPES, ContactModel
+from ..core.grasp import Grasp
+from .fields import (
+    MAX_CONTACTS,
+    MAX_EDGES,
+    MAX_FRICTION,
+    MAX_MAGNITUDE,
+    MISSING,
+    Ctx,
+    as_number,
+    as_object,
+    as_string,
+    as_unit_normal,
+    as_vector,
+    check_keys,
+)
+from .jsonfile import read_json
+
+GRASP_FORMAT = "exgrasp.grasp/1"
+
+
+# --------------------------------------------------------------------------- grasps
+
+
+def contact_model_from_dict(data: Any, ctx: Ctx) -> ContactModel:
+    """A :class:`ContactModel` from ``{"type": ..., "friction": ..., "edges": ..., "torsion": ...}``.
+
+    ``frictionless`` takes no other field, ``hard`` takes ``friction`` (default
+    0.5, at most :data:`MAX_FRICTION`) and ``edges`` (default 6, 3 to
+    :data:`MAX_EDGES`), ``soft`` also ``torsion`` (a length >= 0, default 0).
+    """
+    obj = as_object(ctx, data)
+    kind = obj.get("type", MISSING)
+    if kind not in CONTACT_TYPES:
+        raise ctx.at("type").fail(f"one of {', '.join(CONTACT_TYPES)}", kind)
+    if kind == "frictionless":
+        check_keys(ctx, obj, {"type"})
+        return ContactModel("frictionless", 0.0, 1)
+    check_keys(ctx, obj, {"type", "friction", "edges"} | ({"torsion"} if kind == "soft" else set()))
+    friction = as_number(ctx.at("friction"), obj.get("friction", 0.5), minimum=0.0,
+                       maximum=MAX_FRICTION)
+    edges = as_number(ctx.at("edges"), obj.get("edges", 6), minimum=3, maximum=MAX_EDGES,
+                    integer=True)
+    torsion = 0.0
+    if kind == "soft":
+        torsion = as_number(ctx.at("torsion"), obj.get("torsion", 0.0), minimum=0.0)
+    return ContactModel(kind, friction, int(edges), torsion)
+
+
+_GRASP_KEYS = {"format", "center_of_mass", "torque_scale", "contact_model", "contacts", "name",
+               "description", "object"}
+
+
+def parse_grasp(obj_in: Any, ctx: Ctx) -> Grasp:
+    """The grasp at ``ctx`` (a whole file or a field of one, e.g. a regions file's ``example``)."""
+    obj = as_object(ctx, obj_in)
+    fmt = obj.get("format", MISSING)
+    if fmt != GRASP_FORMAT:
+        raise ctx.at("format").fail(f'"{GRASP_FORMAT}"', fmt)
+    check_keys(ctx, obj, _GRASP_KEYS)
+    for key in ("name", "description", "object"):
+        if key in obj:
+            as_string(ctx.at(key), obj[key])
+    com = as_vector(ctx.at("center_of_mass"), obj.get("center_of_mass", [0.0, 0.0, 0.0]))
+    ts = as_number(ctx.at("torque_scale"), obj.get("torque_scale", 1.0), minimum=1.0 / MAX_MAGNITUDE)
+    default_model = None
+    if "contact_model" in obj:
+        default_model = contact_model_from_dict(obj["contact_model"], ctx.at("contact_model"))
+    contacts = obj.get("contacts", MISSING)
+    cctx = ctx.at("contacts")
+    if not isinstance(contacts, list) or not contacts:
+        raise cctx.fail("a non-empty list of contacts", contacts)
+    if len(contacts) > MAX_CONTACTS:
+        raise cctx.fail(f"at most {MAX_CONTACTS} contacts", f"{len(contacts)} contacts")
+    positions, normals, models = [], [], []
+    for i, c in enumerate(contacts):
+        ci = cctx.at(i)
+        c = as_object(ci, c)
+        check_keys(ci, c, {"position", "normal", "contact_model", "name"})
+        if "name" in c:
+            as_string(ci.at("name"), c["name"])
+        positions.append(as_vector(ci.at("position"), c.get("position", MISSING)))
+        normals.append(as_unit_normal(ci.at("normal"), c.get("normal", MISSING)))
+        if "contact_model" in c:
+            models.append(contact_model_from_dict(c["contact_model"], ci.at("contact_model")))
+        elif default_model is not None:
+            models.append(default_model)
+        else:
+            raise ci.at("contact_model").fail(
+                "a contact model (here or in the top-level contact_model)", MISSING
+            )
+    return Grasp(np.array(positions), np.array(normals), tuple(models), com, ts)
+
+
+def grasp_from_dict(data: Any, source: str = "<grasp>") -> Grasp:
+    """Build a :class:`Grasp` from its JSON form (schema ``grasp``), validating every field."""
+    return parse_grasp(data, Ctx(source))
+
+
+def grasp_to_dict(grasp: Grasp) -> dict:
+    """The ``exgrasp.grasp/1`` JSON form of a grasp."""
+    models = set(grasp.models)
+    out: dict[str, Any] = {
+        "format": GRASP_FORMAT,
+        "center_of_mass": grasp.center_of_mass.tolist(),
+        "torque_scale": grasp.torque_scale,
+    }
+    shared = len(models) == 1
+    if shared:
+        out["contact_model"] = grasp.models[0].to_dict()
+    contacts = []
+    for n in range(grasp.n_contacts):
+        c: dict[str, Any] = {"position": grasp.positions[n].tolist(),
+                             "normal": grasp.normals[n].tolist()}
+        if not shared:
+            c["contact_model"] = grasp.models[n].to_dict()
+        contacts.append(c)
+    out["contacts"] = contacts
+    return out
+
+
+def load_grasp(spec: str) -> Grasp:
+    """A grasp from a JSON file path or ``builtin:NAME``.
+
+    Planar grasps (``exgrasp.grasp2d/1`` files and the planar built-ins of
+    :mod:`exgrasp.planar`) come back as :class:`~exgrasp.planar.PlanarGrasp`.
+    """
+    from ..planar.model import PLANAR_EXAMPLES, PLANAR_GRASP_FORMAT, planar_example
+    from .planar import planar_grasp_from_dict
+
+    if spec.startswith("builtin:"):
+        from ..mesh.examples import builtin_example
+
+        name = spec[len("builtin:"):]
+        if name in PLANAR_EXAMPLES:
+            return planar_example(name)  # type: ignore[return-value]
+        return builtin_example(name)
+    data = read_json(spec)
+    if isinstance(data, dict) and data.get("format") == PLANAR_GRASP_FORMAT:
+        return planar_grasp_from_dict(data, spec)  # type: ignore[return-value]
+    return grasp_from_dict(data, spec)
+
+
