@@ -22,7 +22,7 @@ $(TEST_STAMP): $(BIN)/python pyproject.toml
 demo: $(STAMP)
 	$(BIN)/exgrasp demo --out demo-output --force
 
-# Debian's chromium for the viewer test (tests/test_viewer.py skips, saying why, without it).
+# Debian's chromium for the viewer test (tests/pictures/test_viewer.py skips, saying why, without it).
 deps-browser:
 	@command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || \
 	if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \

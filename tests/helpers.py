@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from exgrasp.core.contact import ContactModel
@@ -75,3 +77,9 @@ def independent_quality(grasp: Grasp, task: Task) -> float:
     except DegenerateExampleError:
         return 0.0
     return float(hull.offsets.min() / task.radius)
+
+
+TESTS_DIR = Path(__file__).resolve().parent
+"""tests/: the data files and the fuzz corpus live here, whatever the test file's depth."""
+SHARED = TESTS_DIR.parent.parent / "shared"
+"""The shared test inputs (meshes, hands) beside the repository: ``repo_root/../shared``."""

@@ -21,7 +21,7 @@ from exgrasp.mesh.objects import builtin_object, sample_surface
 from exgrasp.regions import place_object
 from exgrasp.regions.sample import sample_regions
 
-from .helpers import random_example
+from ..helpers import random_example
 
 BAND = 1e-9  # decisions are compared with HiGHS outside this band around the threshold
 

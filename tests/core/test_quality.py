@@ -9,7 +9,7 @@ from exgrasp.core.quality import is_force_closure, quality, quality_lp
 from exgrasp.core.task import ball_task, gravity_task, polytope_task, rotation_task
 from exgrasp.errors import DegenerateExampleError
 
-from .helpers import random_example, random_polytope_task
+from ..helpers import random_example, random_polytope_task
 
 POLES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], float)
 

@@ -24,7 +24,9 @@ from exgrasp.mesh.objects import (
     vertex_candidates,
 )
 
-MESH_DIR = Path(__file__).resolve().parents[2] / "shared" / "meshes"
+from ..helpers import SHARED
+
+MESH_DIR = SHARED / "meshes"
 needs_meshes = pytest.mark.skipif(
     not MESH_DIR.is_dir(), reason=f"shared test meshes not found at {MESH_DIR}"
 )

@@ -30,7 +30,9 @@ from exgrasp.formats.jsonfile import read_json
 from exgrasp.formats.task import task_from_dict
 from exgrasp.regions.file import regions_from_dict
 
-CORPUS = Path(__file__).resolve().parent / "fuzz_corpus"
+from ..helpers import TESTS_DIR
+
+CORPUS = TESTS_DIR / "fuzz_corpus"
 CASES: dict[str, dict] = json.loads((CORPUS / "cases.json").read_text())
 CASE_TIME_LIMIT_S = 30  # a hang guard, not a timing assertion: normal cases take milliseconds
 

@@ -16,7 +16,7 @@ from exgrasp.mesh.objects import builtin_object, sample_surface
 from exgrasp.regions import compute_regions
 from exgrasp.regions.draw import RegionPoints, draw_grasps
 
-from .helpers import independent_quality, random_example, random_model, task_named
+from ..helpers import independent_quality, random_example, random_model, task_named
 
 RTOL = 1e-6  # the guarantee's relative tolerance in these tests (issue: 1e-6)
 

@@ -21,7 +21,9 @@ from exgrasp.apps.pipeline import run_regions
 from exgrasp.cli import main
 from exgrasp.errors import InputError
 
-DATA = Path(__file__).parent / "data" / "batch"
+from ..helpers import TESTS_DIR
+
+DATA = TESTS_DIR / "data" / "batch"
 MANIFEST = DATA / "manifest.json"
 CORRUPT = "corrupt__mug-5-hard__gravity__*"
 DEGENERATE = "cylinder__degenerate__ball__*"
