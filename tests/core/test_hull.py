@@ -79,7 +79,7 @@ def test_incidence_of_a_cube_vertex_is_its_three_faces() -> None:
     normals, offsets = hull_halfspaces(CUBE)
     rho = incidence(CUBE, normals, offsets, wrench_scale(CUBE))
     assert [len(r) for r in rho] == [3] * 8
-    for vertex, facets in zip(CUBE, rho):
+    for vertex, facets in zip(CUBE, rho, strict=True):
         assert_allclose(normals[facets] @ vertex, 1.0, rtol=1e-12)
 
 

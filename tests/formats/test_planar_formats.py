@@ -25,7 +25,8 @@ def _square_hard() -> dict:
 def test_planar_grasp_file_refuses_friction_5000() -> None:
     doc = _square_hard()
     doc["contact_model"]["friction"] = 5000
-    with pytest.raises(InputError, match=rf"g\.json: contact_model\.friction: expected .*<= {MAX_FRICTION:g}"):
+    expected = rf"g\.json: contact_model\.friction: expected .*<= {MAX_FRICTION:g}"
+    with pytest.raises(InputError, match=expected):
         planar_grasp_from_dict(doc, "g.json")
     doc["contact_model"]["friction"] = MAX_FRICTION  # the limit itself is accepted, as in 3-D
     assert planar_grasp_from_dict(doc, "g.json").models[0].friction == MAX_FRICTION
@@ -40,7 +41,8 @@ def test_planar_grasp_file_refuses_1500_contacts() -> None:
 
 
 def test_planar_gravity_task_refuses_samples_10_7(tmp_path) -> None:
-    with pytest.raises(InputError, match=rf"t\.json: samples: expected an integer >= 1 and <= {MAX_TASK_SAMPLES}"):
+    expected = rf"t\.json: samples: expected an integer >= 1 and <= {MAX_TASK_SAMPLES}"
+    with pytest.raises(InputError, match=expected):
         planar_task_from_dict({"type": "gravity", "samples": 10**7}, 3, "t.json")
     path = tmp_path / "task.json"
     path.write_text(json.dumps({"type": "gravity", "samples": 10**7}))

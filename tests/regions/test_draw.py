@@ -31,7 +31,7 @@ def test_each_drawn_contact_is_a_point_of_its_region() -> None:
     pos, nor = draw_contacts(regions, 40, seed=4)
     assert pos.shape == nor.shape == (40, 3, 3)
     for n, r in enumerate(regions):
-        for p, q in zip(pos[:, n], nor[:, n]):
+        for p, q in zip(pos[:, n], nor[:, n], strict=True):
             i = int(np.argmin(np.linalg.norm(r.positions - p, axis=1)))
             assert_allclose(r.positions[i], p, atol=0)
             assert_allclose(r.normals[i], q, atol=0)  # position and normal stay paired
