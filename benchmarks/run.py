@@ -42,8 +42,9 @@ from exgrasp.core.family import Family  # noqa: E402
 from exgrasp.core.grasp import Grasp  # noqa: E402
 from exgrasp.core.membership.decide import single_threaded_blas  # noqa: E402
 from exgrasp.core.task import ball_task, gravity_task  # noqa: E402
+from exgrasp.mesh.builtin import builtin_object  # noqa: E402
 from exgrasp.mesh.examples import builtin_example  # noqa: E402
-from exgrasp.mesh.objects import ObjectMesh, builtin_object, sample_surface  # noqa: E402
+from exgrasp.mesh.objects import ObjectMesh, sample_surface  # noqa: E402
 from exgrasp.regions import compute_regions  # noqa: E402
 from exgrasp.regions.draw import draw_grasps, grasp_quality  # noqa: E402
 

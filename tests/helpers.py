@@ -12,7 +12,8 @@ from exgrasp.core.hull import Hull
 from exgrasp.core.quality import quality_lp
 from exgrasp.core.task import Task, ball_task, gravity_task, polytope_task, rotation_task
 from exgrasp.errors import DegenerateExampleError
-from exgrasp.mesh.objects import builtin_object, sample_surface
+from exgrasp.mesh.builtin import builtin_object
+from exgrasp.mesh.objects import sample_surface
 
 
 def random_model(rng: np.random.Generator) -> ContactModel:

@@ -124,7 +124,7 @@ def quality(grasp: str, task_spec: str, object_spec: str | None) -> None:
     else:
         task = load_task(task_spec)
     if object_spec is not None:
-        from .mesh.objects import load_object
+        from .mesh.load import load_object
 
         obj = load_object(object_spec)
         g = Grasp(g.positions, g.normals, g.models, obj.center_of_mass, g.torque_scale)
@@ -301,7 +301,7 @@ def verify(regions_file: str, count: int, seed: int) -> None:
 @cli.command()
 def objects() -> None:
     """List the built-in objects."""
-    from .mesh.objects import BUILTIN_OBJECTS
+    from .mesh.builtin import BUILTIN_OBJECTS
     from .planar.outline import BUILTIN_OUTLINES
 
     for name, text in BUILTIN_OBJECTS.items():

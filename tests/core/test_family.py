@@ -11,8 +11,9 @@ from exgrasp.core.hull import Hull
 from exgrasp.core.quality import quality_lp
 from exgrasp.core.task import ball_task, gravity_task, polytope_task, rotation_task
 from exgrasp.errors import DegenerateExampleError, InputError
+from exgrasp.mesh.builtin import builtin_object
 from exgrasp.mesh.examples import builtin_example
-from exgrasp.mesh.objects import builtin_object, sample_surface
+from exgrasp.mesh.objects import sample_surface
 from exgrasp.regions import compute_regions
 from exgrasp.regions.draw import RegionPoints, draw_grasps
 

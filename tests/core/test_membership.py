@@ -16,8 +16,9 @@ from exgrasp.core.membership.decide import (
     single_threaded_blas,
 )
 from exgrasp.core.task import ball_task, gravity_task
+from exgrasp.mesh.builtin import builtin_object
 from exgrasp.mesh.examples import builtin_example
-from exgrasp.mesh.objects import builtin_object, sample_surface
+from exgrasp.mesh.objects import sample_surface
 from exgrasp.regions import place_object
 from exgrasp.regions.sample import sample_regions
 

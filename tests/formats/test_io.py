@@ -21,7 +21,7 @@ from numpy.testing import assert_allclose
 
 import exgrasp.core.hull as hull_module
 import exgrasp.io as io
-import exgrasp.mesh.objects as objects
+import exgrasp.mesh.load as mesh_load
 from exgrasp.cli import main
 from exgrasp.core.contact import ContactModel
 from exgrasp.core.family import Family
@@ -30,8 +30,9 @@ from exgrasp.core.hull import Hull
 from exgrasp.core.quality import quality_lp
 from exgrasp.core.task import ball_task, gravity_task
 from exgrasp.errors import DegenerateExampleError, ExgraspWarning, InputError
+from exgrasp.mesh.builtin import builtin_object
 from exgrasp.mesh.examples import BUILTIN_EXAMPLES, builtin_example
-from exgrasp.mesh.objects import builtin_object, load_object
+from exgrasp.mesh.load import load_object
 
 
 def run(args, capsys):  # noqa: ANN001
@@ -516,7 +517,7 @@ def test_huge_meshes_are_refused_from_the_header(tmp_path):
     with pytest.raises(InputError) as info:
         load_object(str(stl))
     assert str(info.value).startswith(f"{stl}: mesh has 3000000 triangles, over the limit of "
-                                      f"{objects.MAX_FACES}")
+                                      f"{mesh_load.MAX_FACES}")
     ply = tmp_path / "big.ply"
     ply.write_text("ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
                    "property float y\nproperty float z\nelement face 2500000\n"
@@ -532,7 +533,7 @@ def test_huge_meshes_are_refused_from_the_header(tmp_path):
 def test_face_limit_after_parsing(tmp_path, monkeypatch):
     path = tmp_path / "sphere.obj"
     builtin_object("sphere").to_trimesh().export(path)
-    monkeypatch.setattr(objects, "MAX_FACES", 1000)
+    monkeypatch.setattr(mesh_load, "MAX_FACES", 1000)
     with pytest.raises(InputError, match="1280 triangles, over the limit of 1000"):
         load_object(str(path))
 
@@ -621,4 +622,4 @@ def test_million_face_mesh_loads_within_the_bound(tmp_path):
     assert len(mesh.faces) == 1_310_720 and mesh.watertight
     assert_allclose(mesh.center_of_mass, 0.0, atol=1e-9)
     peak_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    assert peak_kib * 1024 < 1100 * objects.MAX_FACES + 2**30  # the documented 1.1 kB a triangle
+    assert peak_kib * 1024 < 1100 * mesh_load.MAX_FACES + 2**30  # the documented 1.1 kB a triangle

@@ -14,15 +14,10 @@ import trimesh
 from scipy import stats
 
 from exgrasp.errors import ExgraspWarning, InputError
-from exgrasp.mesh import objects
-from exgrasp.mesh.objects import (
-    BUILTIN_OBJECTS,
-    ObjectMesh,
-    builtin_object,
-    load_object,
-    sample_surface,
-    vertex_candidates,
-)
+from exgrasp.mesh import load as mesh_load
+from exgrasp.mesh.builtin import BUILTIN_OBJECTS, builtin_object
+from exgrasp.mesh.load import load_object
+from exgrasp.mesh.objects import ObjectMesh, sample_surface, vertex_candidates
 
 from ..helpers import SHARED
 
@@ -617,10 +612,10 @@ def test_unparseable_files_raise_input_error(tmp_path, ext, content):
 
 
 def test_file_size_limit(tmp_path, monkeypatch):
-    assert objects.MAX_FILE_BYTES == 512 * 2**20
+    assert mesh_load.MAX_FILE_BYTES == 512 * 2**20
     path = tmp_path / "big.stl"
     builtin_object("box").to_trimesh().export(path)
-    monkeypatch.setattr(objects, "MAX_FILE_BYTES", 100)
+    monkeypatch.setattr(mesh_load, "MAX_FILE_BYTES", 100)
     with pytest.raises(InputError, match="limit") as info:
         load_object(str(path))
     assert str(path) in str(info.value)

@@ -13,7 +13,8 @@ import pytest
 from exgrasp.apps.pipeline import run_regions
 from exgrasp.cli import main
 from exgrasp.errors import ExgraspWarning, InputError
-from exgrasp.mesh.objects import builtin_object, sample_surface
+from exgrasp.mesh.builtin import builtin_object
+from exgrasp.mesh.objects import sample_surface
 from exgrasp.pictures.glb import export_glb, read_glb_json, srgb_to_linear
 from exgrasp.pictures.render import (
     OKABE_ITO,

@@ -21,8 +21,9 @@ from exgrasp.core.family import Family
 from exgrasp.core.grasp import Grasp
 from exgrasp.core.quality import quality_lp
 from exgrasp.core.task import Task, gravity_task, rotation_task
+from exgrasp.mesh.builtin import builtin_object
 from exgrasp.mesh.examples import builtin_example
-from exgrasp.mesh.objects import builtin_object, sample_surface
+from exgrasp.mesh.objects import sample_surface
 from exgrasp.regions.draw import grasp_quality
 
 RTOL = 1e-9

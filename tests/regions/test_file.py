@@ -13,8 +13,8 @@ from exgrasp.core.task import gravity_task
 from exgrasp.errors import InputError
 from exgrasp.formats.atomic import write_atomic
 from exgrasp.formats.jsonfile import dumps
+from exgrasp.mesh.builtin import builtin_object
 from exgrasp.mesh.examples import builtin_example
-from exgrasp.mesh.objects import builtin_object
 from exgrasp.regions import compute_regions
 from exgrasp.regions.file import (
     file_sha256,

@@ -11,8 +11,9 @@ from exgrasp.core.family import Family
 from exgrasp.core.grasp import Grasp
 from exgrasp.core.task import ball_task, gravity_task
 from exgrasp.errors import InputError
+from exgrasp.mesh.builtin import builtin_object
 from exgrasp.mesh.examples import builtin_example
-from exgrasp.mesh.objects import builtin_object, sample_surface
+from exgrasp.mesh.objects import sample_surface
 from exgrasp.regions import compute_regions
 from exgrasp.regions.file import load_regions
 from exgrasp.regions.project import planar_faces, wrench_samples

@@ -39,8 +39,9 @@ from exgrasp.core.grasp import Grasp
 from exgrasp.core.quality import gauge_lp, quality_lp
 from exgrasp.core.task import Task, ball_task, gravity_task, polytope_task, rotation_task
 from exgrasp.errors import DegenerateExampleError, InputError
+from exgrasp.mesh.builtin import builtin_object
 from exgrasp.mesh.examples import builtin_example, example_object
-from exgrasp.mesh.objects import builtin_object, sample_surface
+from exgrasp.mesh.objects import sample_surface
 from exgrasp.tol import TOL
 
 RTOL = 1e-9

@@ -9,8 +9,8 @@ from exgrasp.cli import main
 from exgrasp.core.family import Family
 from exgrasp.core.task import gravity_task
 from exgrasp.errors import InputError
+from exgrasp.mesh.builtin import builtin_object
 from exgrasp.mesh.examples import builtin_example
-from exgrasp.mesh.objects import builtin_object
 from exgrasp.regions import compute_regions
 from exgrasp.regions.project import planar_faces
 from exgrasp.regions.space import space_regions

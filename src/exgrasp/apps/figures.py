@@ -200,7 +200,7 @@ class _Gallery:
 
     def regions(self, example: str, obj: str, task: str, goal: str, beta: float,
                 method: str = "sample") -> Any:
-        from ..mesh.objects import load_object
+        from ..mesh.load import load_object
         from ..regions import compute_regions
 
         key = (example, obj, task, goal, beta, method)

@@ -41,7 +41,7 @@ def run_regions(
     from ..formats.grasp import load_grasp
     from ..formats.jsonfile import dumps
     from ..formats.task import load_task
-    from ..mesh.objects import load_object
+    from ..mesh.load import load_object
     from ..regions import compute_regions
     from ..regions.file import regions_to_dict
 

@@ -62,7 +62,7 @@ def _project(object_name: str, targets: NDArray[np.float64]) -> tuple[np.ndarray
     """Closest points on a built-in object's surface and their face normals."""
     import trimesh
 
-    from .objects import builtin_object
+    from .builtin import builtin_object
 
     obj = builtin_object(object_name)
     mesh = trimesh.Trimesh(obj.vertices, obj.faces, process=False)

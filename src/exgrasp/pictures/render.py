@@ -1046,7 +1046,7 @@ def region_title(data: dict) -> str:
 
 
 def _load_mesh(data: dict, source: str, object_spec: str | None) -> Any:
-    from ..mesh.objects import load_object
+    from ..mesh.load import load_object
 
     spec = object_spec
     if spec is None:

@@ -219,8 +219,8 @@ class _Resolver:
     """Turns names in a manifest into canonical strings and loadable paths."""
 
     def __init__(self, base_dir: str) -> None:
+        from ...mesh.builtin import BUILTIN_OBJECTS
         from ...mesh.examples import BUILTIN_EXAMPLES
-        from ...mesh.objects import BUILTIN_OBJECTS
 
         self.base_dir = base_dir
         self.builtins = {"object": set(BUILTIN_OBJECTS), "example": set(BUILTIN_EXAMPLES)}
