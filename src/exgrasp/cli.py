@@ -433,7 +433,9 @@ def render(regions_file: str, out: str | None, views: str, size: str, supersampl
     REGIONS is a regions.json file or the directory holding one. Headless: a
     software z-buffer, no display or GPU needed. Prints the path written.
     """
-    from .pictures.render import parse_size, parse_views, region_scene, render_regions, save_png
+    from .pictures.compose import save_png
+    from .pictures.render import parse_size, parse_views
+    from .pictures.scene import region_scene, render_regions
 
     vs = parse_views(views)
     sz = parse_size(size)

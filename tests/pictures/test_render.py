@@ -16,18 +16,9 @@ from exgrasp.errors import ExgraspWarning, InputError
 from exgrasp.mesh.builtin import builtin_object
 from exgrasp.mesh.objects import sample_surface
 from exgrasp.pictures.glb import export_glb, read_glb_json, srgb_to_linear
-from exgrasp.pictures.render import (
-    OKABE_ITO,
-    View,
-    crease_normals,
-    palette,
-    parse_size,
-    parse_views,
-    rasterize,
-    region_scene,
-    render_regions,
-    render_scene,
-)
+from exgrasp.pictures.palette import OKABE_ITO, palette
+from exgrasp.pictures.render import View, crease_normals, parse_size, parse_views, rasterize, render_scene
+from exgrasp.pictures.scene import region_scene, render_regions
 
 SMALL = (120, 120)
 
@@ -328,12 +319,12 @@ def test_regions_writes_png_and_glb_and_survives_a_render_failure(tmp_path, monk
 
     assert Image.open(out / "regions.png").size[0] == 2 * 512
 
-    import exgrasp.pictures.render
+    import exgrasp.pictures.scene
 
     def boom(*a, **k):
         raise RuntimeError("no pixels today")
 
-    monkeypatch.setattr(exgrasp.pictures.render, "render_regions", boom)
+    monkeypatch.setattr(exgrasp.pictures.scene, "render_regions", boom)
     out2 = tmp_path / "b"
     with warnings.catch_warnings(record=True) as w:
         warnings.simplefilter("always")

@@ -17,7 +17,8 @@ import pytest
 
 from exgrasp.apps.pipeline import run_regions
 from exgrasp.cli import main
-from exgrasp.pictures.render import NAMED_VIEWS, View, region_scene
+from exgrasp.pictures.render import NAMED_VIEWS, View
+from exgrasp.pictures.scene import region_scene
 from exgrasp.pictures.viewer import viewer_data, viewer_html, write_viewer
 
 

@@ -219,7 +219,7 @@ class _Gallery:
     # ---- pictures
 
     def scene(self, regions: Any) -> Any:
-        from ..pictures.render import region_scene
+        from ..pictures.scene import region_scene
         from ..regions.file import regions_to_dict
 
         doc = regions_to_dict(regions)
@@ -234,7 +234,8 @@ class _Gallery:
         another object); ``regions_shown=False`` draws the example alone;
         ``sphere_scale`` shrinks the contact spheres (small regions).
         """
-        from ..pictures.render import NAMED_VIEWS, LegendEntry, Spheres, compose, parse_views, render_scene
+        from ..pictures.compose import LegendEntry, compose
+        from ..pictures.render import NAMED_VIEWS, Spheres, parse_views, render_scene
 
         s = self.scene(regions)
         balls = None
@@ -261,7 +262,7 @@ class _Gallery:
         return compose(panels, title=label, captions=captions, legend=entries, font_size=13)
 
     def save(self, image: NDArray[np.uint8], name: str) -> str:
-        from ..pictures.render import save_png
+        from ..pictures.compose import save_png
 
         save_png(image, os.path.join(self.out, name))
         return name

@@ -86,8 +86,9 @@ def _write_pictures(doc: dict, mesh: object, out: str) -> list[str]:
 
     written: list[str] = []
     try:
+        from ..pictures.compose import save_png
         from ..pictures.glb import export_glb
-        from ..pictures.render import region_scene, render_regions, save_png
+        from ..pictures.scene import region_scene, render_regions
 
         scene = region_scene(doc, mesh=mesh)
         png = os.path.join(out, "regions.png")

@@ -16,14 +16,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .render import (
-    OBJECT_COLOR,
-    SPLAT_SCALE,
-    RegionScene,
-    disc_triangles,
-    region_scene,
-    unit_sphere,
-)
+from .palette import OBJECT_COLOR
+from .render import disc_triangles, unit_sphere
+from .scene import SPLAT_SCALE, RegionScene, region_scene
 
 #: Disc radius over ``sqrt(area per sample)`` in the glTF file (smaller than the
 #: picture's splats: discs overlap instead of being clipped to the nearest sample).

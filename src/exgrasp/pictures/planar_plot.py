@@ -25,7 +25,7 @@ GREY = "#BBBBBB"
 def colors_for(n: int) -> NDArray[np.float64]:
     """``n`` colour-blind-safe colours (RGB in [0, 1], (n, 3)): the renderer's palette when present."""
     try:
-        from .render import palette
+        from .palette import palette
 
         return palette(n)
     except ImportError:  # pragma: no cover - render ships with exgrasp

@@ -19,17 +19,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .render import (
-    NAMED_VIEWS,
-    OBJECT_COLOR,
-    Frame,
-    RegionScene,
-    crease_normals,
-    fmt_area,
-    fmt_pct,
-    region_scene,
-    to_hex,
-)
+from .palette import OBJECT_COLOR, to_hex
+from .render import NAMED_VIEWS, Frame, crease_normals
+from .scene import RegionScene, fmt_area, fmt_pct, region_scene
 
 #: Most samples per region sent to the page (beyond, an evenly spaced subset with
 #: proportionally larger discs keeps the page small and quick).
