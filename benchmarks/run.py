@@ -40,7 +40,7 @@ sys.path.insert(0, str(ROOT / "src"))
 from exgrasp.core.contact import ContactModel  # noqa: E402
 from exgrasp.core.family import Family  # noqa: E402
 from exgrasp.core.grasp import Grasp  # noqa: E402
-from exgrasp.core.membership.decide import single_threaded_blas  # noqa: E402
+from exgrasp.core.membership.blas import single_threaded_blas  # noqa: E402
 from exgrasp.core.task import ball_task, gravity_task  # noqa: E402
 from exgrasp.mesh.builtin import builtin_object  # noqa: E402
 from exgrasp.mesh.examples import builtin_example  # noqa: E402

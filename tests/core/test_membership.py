@@ -5,16 +5,10 @@ import pytest
 
 from exgrasp.core.contact import ContactModel
 from exgrasp.core.family import Family
-from exgrasp.core.membership.decide import (
-    MembershipStats,
-    Screen,
-    decide_cells,
-    decide_membership,
-    game_bounds,
-    lp_margins,
-    screening_facets,
-    single_threaded_blas,
-)
+from exgrasp.core.membership.blas import single_threaded_blas
+from exgrasp.core.membership.decide import MembershipStats, decide_cells, decide_membership
+from exgrasp.core.membership.game import game_bounds, lp_margins
+from exgrasp.core.membership.screen import Screen, screening_facets
 from exgrasp.core.task import ball_task, gravity_task
 from exgrasp.mesh.builtin import builtin_object
 from exgrasp.mesh.examples import builtin_example

@@ -19,7 +19,9 @@ from ..errors import DegenerateExampleError, InputError
 from ..tol import TOL
 from .grasp import Grasp
 from .hull import Hull
-from .membership.decide import MembershipStats, decide_membership, lp_margins, single_threaded_blas
+from .membership.blas import single_threaded_blas
+from .membership.decide import MembershipStats, decide_membership
+from .membership.game import lp_margins
 from .quality import quality_from_hull
 from .task import Task
 

@@ -122,7 +122,7 @@ def verify_grasps(
     progress: Callable[[int], None] | None = None,
 ) -> VerifyReport:
     """Quality of every grasp, compared with ``guarantee``."""
-    from ..core.membership.decide import single_threaded_blas
+    from ..core.membership.blas import single_threaded_blas
 
     q = np.empty(len(grasps))
     with single_threaded_blas():  # one small 6-D hull per grasp: BLAS threads only cost

@@ -49,7 +49,8 @@ from numpy.typing import NDArray
 from ..core.contact import ContactModel, contact_forces
 from ..core.family import Family, MembershipStats
 from ..core.grasp import Grasp
-from ..core.membership.decide import decide_cells, single_threaded_blas
+from ..core.membership.blas import single_threaded_blas
+from ..core.membership.decide import decide_cells
 from ..errors import InputError
 from ..mesh.objects import ObjectMesh
 from ..tol import TOL

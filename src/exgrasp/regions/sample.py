@@ -26,15 +26,9 @@ from numpy.typing import NDArray
 
 from ..core.family import Family, MembershipStats
 from ..core.grasp import Grasp
-from ..core.membership.decide import (
-    ConstraintSet,
-    Screen,
-    component_major,
-    decide_cells,
-    decide_prepared,
-    greedy_cover,
-    single_threaded_blas,
-)
+from ..core.membership.blas import single_threaded_blas
+from ..core.membership.decide import decide_cells, decide_prepared
+from ..core.membership.screen import ConstraintSet, Screen, component_major, greedy_cover
 from ..mesh.objects import ObjectMesh, sample_surface, vertex_candidates
 from ..tol import TOL
 

@@ -34,7 +34,8 @@ from numpy.typing import ArrayLike, NDArray
 from ..core.contact import contact_forces
 from ..core.family import Family
 from ..core.grasp import Grasp
-from ..core.membership.decide import decide_cells, single_threaded_blas
+from ..core.membership.blas import single_threaded_blas
+from ..core.membership.decide import decide_cells
 from ..errors import InputError
 from ..tol import TOL
 from .project import wrench_samples
