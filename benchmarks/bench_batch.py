@@ -51,7 +51,7 @@ def _manifest(path: Path, betas: list[float], samples: int = 300) -> Path:
 
 def _inline(manifest: Path, out: Path) -> tuple[float, float]:
     """The same jobs in a plain loop in this process: (wall seconds, sum of job seconds)."""
-    from exgrasp.apps.batch.driver import load_manifest
+    from exgrasp.apps.batch.manifest import load_manifest
     from exgrasp.apps.pipeline import run_regions
 
     jobs = load_manifest(manifest).jobs
@@ -69,7 +69,7 @@ def _inline(manifest: Path, out: Path) -> tuple[float, float]:
 
 
 def _batch(manifest: Path, out: Path, engine: str, workers: int) -> tuple[float, float]:
-    from exgrasp.apps.batch.driver import run_batch
+    from exgrasp.apps.batch import run_batch
 
     start = time.perf_counter()
     report = run_batch(manifest, out, workers=workers, engine=engine)

@@ -16,7 +16,8 @@ from pathlib import Path
 
 import pytest
 
-from exgrasp.apps.batch import driver as B
+import exgrasp.apps.batch as B
+from exgrasp.apps.batch import summary as S
 from exgrasp.apps.pipeline import run_regions
 from exgrasp.cli import main
 from exgrasp.errors import InputError
@@ -539,12 +540,12 @@ def test_two_drivers_cannot_share_an_output_directory(tmp_path: Path) -> None:
 def test_summary_rows_reach_disk_without_waiting_for_the_next_job(tmp_path: Path, manifest) -> None:
     """Rewrites are throttled, but a row that came in a burst is written by a timer."""
     jobs = manifest.jobs[:3]
-    summary = B._Summary(str(tmp_path), {j.id: i for i, j in enumerate(jobs)}, interval=0.3)
+    summary = S.SummaryFile(str(tmp_path), {j.id: i for i, j in enumerate(jobs)}, interval=0.3)
     record = {"status": "failed", "seconds": 0.0, "error": "x", "warnings": ""}
-    summary.add(B._row(jobs[0], record))  # first: written at once
+    summary.add(S.summary_row(jobs[0], record))  # first: written at once
     assert [r["job"] for r in B.read_summary(tmp_path / "summary.csv")] == [jobs[0].id]
-    summary.add(B._row(jobs[2], record))  # a burst: deferred
-    summary.add(B._row(jobs[1], record))
+    summary.add(S.summary_row(jobs[2], record))  # a burst: deferred
+    summary.add(S.summary_row(jobs[1], record))
     deadline = time.monotonic() + 10
     while len(B.read_summary(tmp_path / "summary.csv")) < 3 and time.monotonic() < deadline:
         time.sleep(0.02)
