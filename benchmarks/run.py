@@ -157,9 +157,9 @@ def case_sampling(repeats: int) -> list[dict]:
                          note=f"median {seconds['median']:.3f} s; target >= 1e6 / s") | {
             "target": 1e6, "met": bool(rate >= 1e6), "ratio": None})
     # peak memory for 10^6 samples, in a child process (peak RSS of the whole process)
-    code = ("import resource,time;from exgrasp.core.membership.decide import single_threaded_blas;"
+    code = ("import resource,time;from exgrasp.core.membership.blas import single_threaded_blas;"
             "from exgrasp.mesh.examples import builtin_example;from exgrasp.core.family import Family;"
-            "from exgrasp.core.task import gravity_task;from exgrasp.mesh.objects import builtin_object;"
+            "from exgrasp.core.task import gravity_task;from exgrasp.mesh.builtin import builtin_object;"
             "from exgrasp.regions import compute_regions;"
             "fam=Family.build(builtin_example('octahedron-8-hard'),gravity_task(),'quality',0.8);"
             "t=time.perf_counter()\nwith single_threaded_blas():\n"
