@@ -108,35 +108,124 @@ def cli(quiet: bool, verbose: bool) -> None:
 def quality(grasp: str, task_spec: str, object_spec: str | None) -> None:
     """Quality Q(G) of a grasp (Definition 5, eq. 15) and whether it is force-closure.
 
-    GRASP is a grasp JSON file or builtin:NAME. With --object, torques are taken
-    about the object's centre of mass (the grasp is in the object's frame).
+    GRASP is a grasp JSON file or builtin:NAME, or a file of one grasp JSON per
+    line (the output of `exgrasp sample`; *.jsonl, or any file whose first line
+    is a whole grasp): then one JSON line per grasp. With --object, torques are
+    taken about the object's centre of mass (the grasp is in the object's
+    frame). A grasp whose wrenches do not span the wrench space is evaluated in
+    its span (rank < 6): Q = 0 for a task that leaves it.
     """
-    from .grasp import Grasp
-    from .hull import Hull
-    from .io import load_grasp, load_task
-    from .quality import quality_from_hull
+    from .grasp_lines import is_grasp_lines
+    from .io import load_grasp
+    from .quality import assess
 
+    if is_grasp_lines(grasp):
+        _quality_lines(grasp, task_spec, object_spec)
+        return
     g = load_grasp(grasp)
-    planar = _planar_quality_inputs(g, task_spec, object_spec)  # issue 4
-    if planar is not None:
-        g, task, object_spec = planar
-    else:
-        task = load_task(task_spec)
-    if object_spec is not None:
-        from .objects import load_object
-
-        obj = load_object(object_spec)
-        g = Grasp(g.positions, g.normals, g.models, obj.center_of_mass, g.torque_scale)
+    g, task = _quality_inputs(g, task_spec, object_spec, _object_com(g, object_spec))
     w, _, _ = g.extremes()
-    if task.dim != w.shape[1]:  # issue 5: a mismatched task is bad input, not a crash
+    _check_task_dim(task, w.shape[1], task_spec)
+    _emit(assess(w, task).to_dict())
+
+
+def _object_com(g: Any, object_spec: str | None) -> Any:
+    """The centre of mass of --object (planar outline or mesh), None without it."""
+    if object_spec is None:
+        return None
+    from .planar import PlanarGrasp
+
+    if isinstance(g, PlanarGrasp):
+        from .outline import load_outline
+
+        return load_outline(object_spec).center_of_mass
+    from .objects import load_object
+
+    return load_object(object_spec).center_of_mass
+
+
+def _quality_inputs(g: Any, task_spec: str, object_spec: str | None, com: Any) -> tuple:
+    """``(grasp about com, task)``: a planar task for a planar grasp."""
+    planar = _planar_quality_inputs(g, task_spec, None)  # issue 4
+    if planar is not None:
+        g, task, _ = planar
+    else:
+        from .io import load_task
+
+        task = load_task(task_spec)
+    return _about(g, com), task
+
+
+def _about(g: Any, com: Any) -> Any:
+    """The grasp with torques about ``com`` (unchanged when None)."""
+    if com is None:
+        return g
+    if hasattr(g, "dim"):  # planar
+        return type(g)(g.positions, g.normals, g.models, com, g.torque_scale, g.dim)
+    from .grasp import Grasp
+
+    return Grasp(g.positions, g.normals, g.models, com, g.torque_scale)
+
+
+def _check_task_dim(task: Any, dim: int, task_spec: str) -> None:
+    if task.dim != dim:  # issue 5: a mismatched task is bad input, not a crash
         from .errors import InputError
 
         raise InputError(f"--task {task_spec}: wrench dimension {task.dim} does not match the "
-                         f"grasp's {w.shape[1]}")
-    hull = Hull.of(w)
-    q = quality_from_hull(hull.normals, hull.offsets, task)
-    _emit({"quality": q if q != float("inf") else None, "force_closure": hull.force_closure,
-           "facets": hull.n_facets})
+                         f"grasp's {dim}")
+
+
+_LINES_CHUNK = 2048
+"""Grasps read, evaluated and printed together in the many-grasps mode of ``quality``."""
+
+
+def _quality_lines(path: str, task_spec: str, object_spec: str | None) -> None:
+    """``exgrasp quality grasps.jsonl``: one JSON line per grasp, in order, as they are done."""
+    from .errors import InputError
+    from .grasp_lines import count_lines, iter_grasp_lines
+    from .quality_many import assess_many
+
+    total = count_lines(path) if (sys.stderr.isatty() and not _State.quiet) else 0
+    update, close = _progress(total, "quality")
+    task = first = com = None
+    done = 0
+    chunk: list[Any] = []
+
+    def flush() -> None:
+        nonlocal done
+        reports = assess_many([g for _, g in chunk], task,
+                              names=[f"{path}: line {n}" for n, _ in chunk])
+        click.echo("".join(json.dumps(r.to_dict(), allow_nan=False) + "\n" for r in reports),
+                   nl=False)
+        done += len(chunk)
+        chunk.clear()
+        if update is not None:
+            update(done)
+
+    try:
+        for number, g in iter_grasp_lines(path):
+            if first is None:
+                first = g
+                com = _object_com(g, object_spec)
+            elif type(g) is not type(first) or getattr(g, "dim", 6) != getattr(first, "dim", 6):
+                raise InputError(f"{path}: line {number}: a {_kind(g)} grasp after "
+                                 f"{_kind(first)} ones; the file must hold one kind")
+            if task is None:
+                g, task = _quality_inputs(g, task_spec, object_spec, com)
+                _check_task_dim(task, g.extremes()[0].shape[1], task_spec)
+            else:
+                g = _about(g, com)
+            chunk.append((number, g))
+            if len(chunk) == _LINES_CHUNK:
+                flush()
+        if chunk:
+            flush()
+    finally:
+        close()
+
+
+def _kind(g: Any) -> str:
+    return f"planar ({g.dim}-D wrench)" if hasattr(g, "dim") else "3-D"
 
 
 def _positive(ctx: click.Context, param: click.Parameter, value: float | None) -> float | None:

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .errors import InputError
+from .errors import DegenerateExampleError, InputError
 from .grasp import Grasp
 from .quality import quality
 from .task import Task
@@ -41,7 +41,7 @@ def draw_contacts(
         When a region is empty (no grasp can be drawn).
     """
     if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
-        raise InputError(f"--count: expected an integer >= 1, got {count!r}")
+        raise InputError(f"count: expected an integer >= 1, got {count!r}")
     empty = [n for n, r in enumerate(regions) if len(r.positions) == 0]
     if empty:
         raise InputError(
@@ -99,20 +99,14 @@ class VerifyReport:
 
 
 def grasp_quality(grasp: Grasp, task: Task) -> float:
-    """``Q(C)`` of one grasp (eq. 15 on its own hull with the zero wrench); 0 if it is flat."""
-    from .errors import DegenerateExampleError
+    """``Q(C)`` of one grasp (eq. 15 on its own hull with the zero wrench).
 
+    A grasp whose wrenches do not span R^6 is evaluated in its span (see
+    :func:`exgrasp.quality.assess`); a hull that cannot be built raises
+    :class:`~exgrasp.errors.DegenerateExampleError` rather than read as 0.
+    """
     w, _, _ = grasp.extremes()
-    try:
-        return quality(w, task)
-    except DegenerateExampleError:
-        # wrenches that do not span R^6 still may do a task lying in their span;
-        # fall back to the LP form, which needs no hull
-        if task.kind == "polytope":
-            from .quality import quality_lp
-
-            return quality_lp(w, task.points)
-        return 0.0
+    return quality(w, task)
 
 
 def verify_grasps(
@@ -127,7 +121,10 @@ def verify_grasps(
     q = np.empty(len(grasps))
     with single_threaded_blas():  # one small 6-D hull per grasp: BLAS threads only cost
         for i, g in enumerate(grasps):
-            q[i] = grasp_quality(g, task)
+            try:
+                q[i] = grasp_quality(g, task)
+            except DegenerateExampleError as exc:  # say which grasp; never count it as Q = 0
+                raise DegenerateExampleError(f"drawn grasp {i}: {exc}") from None
             if progress is not None:
                 progress(i + 1)
     return VerifyReport(q, float(guarantee))

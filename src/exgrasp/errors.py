@@ -35,5 +35,12 @@ class DegenerateExampleError(ExgraspError):
     """
 
 
+class SolverError(ExgraspError):
+    """A numerical solver (HiGHS) stopped without an answer: no result, not a zero.
+
+    The message names the function, the problem and the solver's status.
+    """
+
+
 class ExgraspWarning(UserWarning):
     """Something was repaired or assumed; the result is still valid."""

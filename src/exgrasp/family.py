@@ -30,6 +30,13 @@ GOALS: tuple[str, ...] = ("quality", "any-task", "closure")
 # --------------------------------------------------------------------------- epsilon
 
 
+def _read_only(a: ArrayLike) -> NDArray[np.int64]:
+    """A read-only copy of an index array."""
+    out = np.array(a, dtype=np.int64)
+    out.flags.writeable = False
+    return out
+
+
 def epsilon_quality(
     normals: ArrayLike, task: Task, beta: float, example_quality: float
 ) -> NDArray[np.float64]:
@@ -99,6 +106,9 @@ class Family:
     timings: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "rho", tuple(
+            tuple(_read_only(r) for r in per_contact) for per_contact in self.rho
+        ))
         acc = self.acceptance
         acc.flags.writeable = False
         object.__setattr__(self, "_acceptance", acc)

@@ -8,6 +8,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .contact import ContactModel, contact_wrenches
+from .errors import InputError
 
 
 def _frozen(a: ArrayLike, shape: tuple[int, ...] | None = None) -> NDArray[np.float64]:
@@ -50,7 +51,11 @@ class Grasp:
         object.__setattr__(self, "models", models)
         object.__setattr__(self, "torque_scale", float(self.torque_scale))
         if not (len(self.positions) == len(self.normals) == len(self.models)):
-            raise ValueError("positions, normals and models must have one entry per contact")
+            raise InputError(
+                f"grasp: positions, normals and models must have one entry per contact, got "
+                f"{len(self.positions)} positions, {len(self.normals)} normals and "
+                f"{len(self.models)} models"
+            )
 
     @property
     def n_contacts(self) -> int:

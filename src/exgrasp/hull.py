@@ -43,6 +43,30 @@ def missing_directions(points: ArrayLike, rel_tol: float = TOL.rank) -> NDArray[
     return vt[rank:]
 
 
+def span_basis(
+    points: ArrayLike, rel_tol: float = TOL.rank
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Orthonormal bases of the span of the rows of ``points`` and of its complement.
+
+    The split is the one of :func:`missing_directions` (singular values below
+    ``rel_tol`` times the largest count as zero).
+
+    Returns
+    -------
+    span : ndarray, shape (r, D)
+        Rows spanning the set (r = 0 when every point is zero).
+    missing : ndarray, shape (D - r, D)
+        The directions it does not span.
+    """
+    p = np.asarray(points, dtype=np.float64)
+    dim = p.shape[1]
+    if len(p) == 0:
+        return np.zeros((0, dim)), np.eye(dim)
+    _, sv, vt = np.linalg.svd(p, full_matrices=True)
+    rank = int(np.sum(sv > rel_tol * sv[0])) if sv[0] > 0 else 0
+    return vt[:rank], vt[rank:]
+
+
 def _merge_facets(equations: NDArray[np.float64], tol: float) -> NDArray[np.int64]:
     """Labels grouping facets whose (normal, offset) agree within ``tol``."""
     tree = cKDTree(equations)

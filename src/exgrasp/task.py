@@ -39,6 +39,12 @@ class Task:
     points: NDArray[np.float64] | None = None
     spec: dict | None = None
 
+    def __post_init__(self) -> None:
+        if self.points is not None:  # copy, then freeze: neither the caller's array nor ours moves
+            p = np.array(self.points, dtype=np.float64)
+            p.flags.writeable = False
+            object.__setattr__(self, "points", p)
+
     def support(self, normals: ArrayLike) -> NDArray[np.float64]:
         """``sigma_T(n_h)`` for each row of ``normals``, shape (H,)."""
         n = np.asarray(normals, dtype=np.float64)
@@ -164,7 +170,7 @@ def rotation_task(
 
 def polytope_task(wrenches: ArrayLike) -> Task:
     """The convex hull of explicit task wrenches, shape (K, dim)."""
-    w = np.asarray(wrenches, dtype=np.float64)
+    w = np.array(wrenches, dtype=np.float64)  # a copy: the caller's array stays writable
     if w.ndim != 2 or w.shape[0] < 1 or not np.all(np.isfinite(w)):
         raise InputError("task.wrenches: expected a non-empty list of finite wrench rows")
     w.flags.writeable = False

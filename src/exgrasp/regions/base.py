@@ -144,11 +144,11 @@ def compute_regions(
         ``project``: splits of an uncertified triangle before it is dropped.
     """
     if method not in METHODS:
-        raise InputError(f"--method: expected one of {', '.join(METHODS)}, got {method!r}")
+        raise InputError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
     if at not in CANDIDATES:
-        raise InputError(f"--at: expected one of {', '.join(CANDIDATES)}, got {at!r}")
+        raise InputError(f"at: expected one of {', '.join(CANDIDATES)}, got {at!r}")
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1:
-        raise InputError(f"--samples: expected an integer >= 1, got {samples!r}")
+        raise InputError(f"samples: expected an integer >= 1, got {samples!r}")
     t0 = time.perf_counter()
     placed = place_object(obj, family)
     if method == "project":
