@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -97,6 +98,11 @@ def test_quality_lines_recognised_by_content_without_the_jsonl_suffix(tmp_path, 
     single = tmp_path / "single.json"
     single.write_text(json.dumps(grasp_to_dict(PAIR), indent=2))
     assert not is_grasp_lines(str(single)) and not is_grasp_lines("builtin:mug-5-hard")
+    two = tmp_path / "two.json"  # a .json file is one document: two are an error, not lines
+    two.write_text(Path(path).read_text())
+    assert not is_grasp_lines(str(two))
+    code, out, err = run(["quality", str(two)], capsys)
+    assert code == 2 and out == "" and "two.json: invalid JSON: Extra data at line 2" in err
 
 
 def test_quality_lines_with_object_take_its_centre_of_mass(tmp_path, capsys):

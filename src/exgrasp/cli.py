@@ -109,8 +109,9 @@ def quality(grasp: str, task_spec: str, object_spec: str | None) -> None:
     """Quality Q(G) of a grasp (Definition 5, eq. 15) and whether it is force-closure.
 
     GRASP is a grasp JSON file or builtin:NAME, or a file of one grasp JSON per
-    line (the output of `exgrasp sample`; *.jsonl, or any file whose first line
-    is a whole grasp): then one JSON line per grasp. With --object, torques are
+    line (the output of `exgrasp sample`: *.jsonl, or a file not named *.json
+    whose first line is a whole grasp): then one JSON line per grasp, printed as
+    they are done (a bad line stops there, exit 2). With --object, torques are
     taken about the object's centre of mass (the grasp is in the object's
     frame). A grasp whose wrenches do not span the wrench space is evaluated in
     its span (rank < 6): Q = 0 for a task that leaves it.
@@ -193,14 +194,13 @@ def _quality_lines(path: str, task_spec: str, object_spec: str | None) -> None:
 
     def flush() -> None:
         nonlocal done
-        reports = assess_many([g for _, g in chunk], task,
+        step = None if update is None else (lambda k: update(done + k))
+        reports = assess_many([g for _, g in chunk], task, progress=step,
                               names=[f"{path}: line {n}" for n, _ in chunk])
         click.echo("".join(json.dumps(r.to_dict(), allow_nan=False) + "\n" for r in reports),
                    nl=False)
         done += len(chunk)
         chunk.clear()
-        if update is not None:
-            update(done)
 
     try:
         for number, g in iter_grasp_lines(path):

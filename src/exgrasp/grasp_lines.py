@@ -35,14 +35,18 @@ def _open(path: str | os.PathLike) -> Any:
 def is_grasp_lines(spec: str) -> bool:
     """Whether ``spec`` names a file of one grasp per line rather than one grasp file.
 
-    True for names ending in :data:`LINE_SUFFIXES`, and for files whose first
-    line is a whole JSON object followed by more text (a pretty-printed grasp
-    file's first line, ``{``, is not).
+    True for names ending in :data:`LINE_SUFFIXES`; False for ``*.json`` (one
+    document, so two of them are an error there) and ``builtin:`` names; else
+    True for files whose first line is a whole JSON object followed by more
+    text (a pretty-printed grasp file's first line, ``{``, is not).
     """
     if spec.startswith("builtin:") or not os.path.isfile(spec):
         return False
-    if spec.lower().endswith(LINE_SUFFIXES):
+    name = spec.lower()
+    if name.endswith(LINE_SUFFIXES):
         return True
+    if name.endswith(".json"):
+        return False
     with _open(spec) as fh:
         first = fh.readline(MAX_INPUT_BYTES + 1)
         rest = fh.read(4096)
