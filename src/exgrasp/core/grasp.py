@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..errors import InputError
 from .contact import ContactModel, contact_wrenches
 
 
@@ -51,7 +52,11 @@ class Grasp:
         object.__setattr__(self, "models", models)
         object.__setattr__(self, "torque_scale", float(self.torque_scale))
         if not (len(self.positions) == len(self.normals) == len(self.models)):
-            raise ValueError("positions, normals and models must have one entry per contact")
+            raise InputError(
+                f"grasp: positions, normals and models must have one entry per contact, got "
+                f"{len(self.positions)} positions, {len(self.normals)} normals and "
+                f"{len(self.models)} models"
+            )
 
     @property
     def n_contacts(self) -> int:
