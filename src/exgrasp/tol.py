@@ -46,6 +46,14 @@ class Tolerances:
     does not face (quality goal only; see ``Family.acceptance``)."""
     closure_margin: float = 1e-3
     """Default ``eps`` of the ``closure`` goal, relative to the smallest ``d_h > 0``."""
+    plane_distance: float = 1e-6
+    """Planar faces (``--method project``): largest distance of a triangle vertex from
+    its face's plane, relative to the diagonal of the mesh's bounding box. It only
+    chooses where eqs. 36-39 are evaluated; patches are certified on the mesh's own
+    triangles (see ``exgrasp.regions.faces`` and docs/projection.md)."""
+    plane_angle: float = 1e-5
+    """Planar faces: largest angle (radians) between a triangle normal and its face's
+    normal; same role as ``plane_distance``."""
 
 
 TOL = Tolerances()

@@ -53,6 +53,7 @@ from ..grasp import Grasp
 from ..membership import decide_cells, single_threaded_blas
 from ..objects import ObjectMesh
 from ..tol import TOL
+from .faces import planar_groups
 
 CONSTRUCTIONS: tuple[str, ...] = ("certified", "hull")
 DEFAULT_DEPTH = 3
@@ -81,6 +82,8 @@ class PlanarFace:
         Convex pieces of the face in ``(u, v)``, counter-clockwise: the face
         itself when convex, else its triangles.
     area : float
+    tri_uv : ndarray, shape (T, 3, 2)
+        Each triangle's corners projected on the plane, in the mesh's order.
     """
 
     index: int
@@ -91,6 +94,7 @@ class PlanarFace:
     e2: NDArray[np.float64]
     outlines: list[NDArray[np.float64]]
     area: float
+    tri_uv: NDArray[np.float64]
 
     def to_3d(self, uv: NDArray[np.float64]) -> NDArray[np.float64]:
         """Points ``(k, 2)`` of the face's plane in 3-D, shape (k, 3)."""
@@ -99,20 +103,22 @@ class PlanarFace:
 
 
 def planar_faces(obj: ObjectMesh) -> list[PlanarFace]:
-    """The planar faces of ``obj``: trimesh facets, and every other triangle alone."""
+    """The planar faces of ``obj``: trimesh facets that pass the planarity rule of
+    :mod:`exgrasp.regions.faces` (those that fail are split into planar pieces), and
+    every other triangle alone."""
+    return planar_faces_split(obj)[0]
+
+
+def planar_faces_split(obj: ObjectMesh) -> tuple[list[PlanarFace], int]:
+    """:func:`planar_faces` and how many trimesh facets failed the planarity rule and were split."""
     mesh = obj.to_trimesh()
-    groups = [np.asarray(f, dtype=np.int64) for f in mesh.facets]
-    used = np.zeros(len(obj.faces), dtype=bool)
-    for g in groups:
-        used[g] = True
-    groups += [np.array([i], dtype=np.int64) for i in np.flatnonzero(~used)]
-    groups.sort(key=lambda g: int(g.min()))
     areas = obj.face_areas
+    groups, split = planar_groups(
+        obj.vertices, obj.faces, obj.face_normals, areas,
+        [np.asarray(f, dtype=np.int64) for f in mesh.facets],
+        np.asarray(mesh.face_adjacency, dtype=np.int64).reshape(-1, 2))
     out = []
     for tris in groups:
-        tris = tris[areas[tris] > 0]
-        if not len(tris):
-            continue
         w = areas[tris]
         normal = (obj.face_normals[tris] * w[:, None]).sum(axis=0)
         normal /= np.linalg.norm(normal)
@@ -129,8 +135,43 @@ def planar_faces(obj: ObjectMesh) -> list[PlanarFace]:
             hull = _convex_hull(uv.reshape(-1, 2))
             if abs(_area(hull) - total) <= 1e-9 * total:
                 pieces = [hull]
-        out.append(PlanarFace(len(out), tris, normal, origin, e1, e2, pieces, total))
-    return out
+        out.append(PlanarFace(len(out), tris, normal, origin, e1, e2, pieces, total,
+                              uv))
+    return out, split
+
+
+def lift(face: PlanarFace, obj: ObjectMesh, k: int, uv: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Points ``uv`` (m, 2) of the face's plane moved onto its ``k``-th mesh triangle, shape (m, 3).
+
+    The map is the affine one that takes the triangle's projection on the plane
+    (``face.tri_uv[k]``) to the triangle itself (barycentric coordinates kept), so
+    a point inside the projection lands on the real surface, and a convex polygon
+    inside it on a convex polygon of the triangle.
+    """
+    corners = obj.vertices[obj.faces[face.triangles[k]]]
+    return lift_batch(face.tri_uv[k][None], corners[None],
+                      np.asarray(uv, dtype=np.float64).reshape(1, -1, 2))[0]
+
+
+def lift_batch(
+    tri_uv: NDArray[np.float64], corners: NDArray[np.float64], uv: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """:func:`lift` for C triangles at once.
+
+    ``tri_uv`` (C, 3, 2), ``corners`` (C, 3, 3) m, ``uv`` (C, m, 2) -> (C, m, 3) m.
+    """
+    a = tri_uv[:, 0]
+    m = np.stack([tri_uv[:, 1] - a, tri_uv[:, 2] - a], axis=-1)  # (C, 2, 2), columns
+    rhs = np.swapaxes(uv - a[:, None], 1, 2)  # (C, 2, m)
+    lam = np.swapaxes(np.linalg.solve(m, rhs), 1, 2)  # (C, m, 2)
+    c0 = corners[:, None, 0]
+    return (c0 + lam[..., :1] * (corners[:, None, 1] - c0)
+            + lam[..., 1:] * (corners[:, None, 2] - c0))
+
+
+def _area3d(poly: NDArray[np.float64]) -> float:
+    """Area of a planar polygon (k, 3) in 3-D."""
+    return 0.5 * float(np.linalg.norm(np.cross(poly, np.roll(poly, -1, axis=0)).sum(axis=0)))
 
 
 # --------------------------------------------------------------------------- 2-D polygons
@@ -445,27 +486,29 @@ def _hull_patches(
 
 
 def _certify(
-    family: Family, n: int, cells: list[tuple[int, int, NDArray[np.float64]]],
+    family: Family, obj: ObjectMesh, n: int,
+    cells: list[tuple[int, int, int, NDArray[np.float64]]],
     faces: list[PlanarFace], depth: int, margin: float, stats: MembershipStats,
-) -> list[tuple[int, int, NDArray[np.float64], int]]:
-    """Certified pieces of triangles ``(face, polygon id, (3, 2) uv)``.
+) -> list[tuple[int, int, int, NDArray[np.float64], int]]:
+    """Certified pieces of triangles ``(face, triangle k of the face, piece id, (3, 2) uv)``.
 
-    Returns ``(face, polygon id, uv triangle, level)`` for every triangle
-    certified whole, ``level`` the number of splits it took.
+    Each uv triangle is lifted onto the mesh triangle ``k`` it lies over
+    (:func:`lift`) and certified there with that triangle's own normal: the
+    decision is about points of the real surface. Returns ``(face, k, piece id,
+    uv triangle, level)`` for every triangle certified whole, ``level`` the
+    number of splits it took.
     """
     union, groups = family.constraints(n)
     nrm = family.hull.normals[union]
     bnd = family.acceptance[union]
-    kept: list[tuple[int, int, NDArray[np.float64], int]] = []
+    kept: list[tuple[int, int, int, NDArray[np.float64], int]] = []
     level = 0
     while cells and level <= depth:
-        face_ids = np.array([f for f, _, _ in cells])
-        tri_uv = np.stack([t for _, _, t in cells])  # (C, 3, 2)
-        origin = np.stack([faces[f].origin for f in face_ids])
-        e1 = np.stack([faces[f].e1 for f in face_ids])
-        e2 = np.stack([faces[f].e2 for f in face_ids])
-        pos = origin[:, None] + tri_uv[:, :, :1] * e1[:, None] + tri_uv[:, :, 1:] * e2[:, None]
-        nor = np.repeat(np.stack([faces[f].normal for f in face_ids]), 3, axis=0)
+        tri_uv = np.stack([t for _, _, _, t in cells])  # (C, 3, 2)
+        mesh_tri = np.array([faces[f].triangles[k] for f, k, _, _ in cells])
+        base = np.stack([faces[f].tri_uv[k] for f, k, _, _ in cells])
+        pos = lift_batch(base, obj.vertices[obj.faces[mesh_tri]], tri_uv)
+        nor = np.repeat(obj.face_normals[mesh_tri], 3, axis=0)
         y = family.candidate_wrenches(n, pos.reshape(-1, 3), nor)
         status = decide_cells(y.reshape(len(cells), 3, *y.shape[1:]), nrm, bnd, groups, 0.0,
                               margin)
@@ -474,16 +517,47 @@ def _certify(
         stats.accepted_fast += int((status == 1).sum())
         stats.rejected_fast += int((status != 1).sum())
         nxt = []
-        for (f, pid, t), s in zip(cells, status.tolist(), strict=True):
+        for (f, k, pid, t), s in zip(cells, status.tolist(), strict=True):
             if s == 1:
-                kept.append((f, pid, t, level))
+                kept.append((f, k, pid, t, level))
             elif s == 0 and level < depth:
                 m01, m12, m20 = (t[0] + t[1]) / 2, (t[1] + t[2]) / 2, (t[2] + t[0]) / 2
-                nxt += [(f, pid, np.stack(k)) for k in ((t[0], m01, m20), (m01, t[1], m12),
-                                                         (m20, m12, t[2]), (m01, m12, m20))]
+                nxt += [(f, k, pid, np.stack(q)) for q in ((t[0], m01, m20), (m01, t[1], m12),
+                                                            (m20, m12, t[2]), (m01, m12, m20))]
         cells = nxt
         level += 1
     return kept
+
+
+def _on_triangles(
+    polys: list[tuple[int, NDArray[np.float64]]], faces: list[PlanarFace],
+) -> list[tuple[int, int, NDArray[np.float64]]]:
+    """Split face polygons (uv) by the face's triangles: ``(face, triangle k, uv polygon)``."""
+    out = []
+    for fi, poly in polys:
+        face = faces[fi]
+        if len(face.triangles) == 1:
+            out.append((fi, 0, poly))
+            continue
+        lo, hi = poly.min(axis=0), poly.max(axis=0)
+        tlo, thi = face.tri_uv.min(axis=1), face.tri_uv.max(axis=1)
+        near = np.flatnonzero(np.all(tlo <= hi, axis=1) & np.all(thi >= lo, axis=1))
+        for k in near.tolist():
+            q = _intersect([poly, _ccw(face.tri_uv[k])])
+            if len(q) < 3:
+                continue
+            q = _convex_hull(np.array(q))
+            if len(q) >= 3 and _area(q) > _AREA_REL * face.area:
+                out.append((fi, k, q))
+    return out
+
+
+def _patch(obj: ObjectMesh, faces: list[PlanarFace], f: int, k: int,
+           uv: NDArray[np.float64]) -> Patch:
+    """A patch on mesh triangle ``k`` of face ``f``: the uv polygon lifted, the triangle's normal."""
+    face = faces[f]
+    poly = lift(face, obj, k, uv)
+    return Patch(f, obj.face_normals[face.triangles[k]], poly, _area3d(poly))
 
 
 def project_regions(
@@ -533,7 +607,7 @@ def project_regions(
     stats = MembershipStats()
     margin = TOL.membership * family.hull.scale
     with single_threaded_blas():
-        faces = planar_faces(obj)
+        faces, split = planar_faces_split(obj)
         bounds_h = family.acceptance + 2.0 * margin
         n_contacts = family.n_contacts
         patches: list[list[Patch]] = [[] for _ in range(n_contacts)]
@@ -545,13 +619,13 @@ def project_regions(
         for n in range(n_contacts):
             polys = [(fi, poly) for fi in candidates[n] for poly in found.get((n, fi), [])]
             hull_areas[n] = sum(_area(p) for _, p in polys)
+            pieces = _on_triangles(polys, faces)
             if construction == "hull":
-                patches[n] = [Patch(f, faces[f].normal, faces[f].to_3d(p), _area(p))
-                              for f, p in polys]
+                patches[n] = [_patch(obj, faces, f, k, p) for f, k, p in pieces]
             else:
-                tris = [(f, i, t) for i, (f, p) in enumerate(polys) for t in _fan(p)]
-                kept = _certify(family, n, tris, faces, int(depth), margin, stats)
-                patches[n] = _merge_kept(polys, kept, faces)
+                tris = [(f, k, i, t) for i, (f, k, p) in enumerate(pieces) for t in _fan(p)]
+                kept = _certify(family, obj, n, tris, faces, int(depth), margin, stats)
+                patches[n] = _merge_kept(pieces, kept, faces, obj)
             if progress is not None:
                 progress(n + 1)
     areas = np.array([sum(p.area for p in ps) for ps in patches])
@@ -569,7 +643,10 @@ def project_regions(
               "wrench_samples": int(len(wrench_samples(family.example.models[0],
                                                       wrench_samples_count))),
               "construction": construction, "depth": int(depth), "faces": len(faces),
-              "points_per_region": int(points)}
+              "faces_split": int(split), "points_per_region": int(points)}
+    if split:
+        params["note"] = (f"{split} group(s) of nearly coplanar triangles were curved (beyond "
+                          f"the planarity tolerances) and were split into planar faces")
     extra = {"patches": [[p.to_dict() for p in ps] for ps in patches],
              "areas": areas.tolist(), "hull_areas": hull_areas.tolist()}
     return {"positions": positions, "normals": normals, "weights": weights,
@@ -612,19 +689,17 @@ def _reject_only(corner_wrenches, normals, bounds, margin) -> NDArray[np.bool_]:
     return keep
 
 
-def _merge_kept(polys, kept, faces: list[PlanarFace]) -> list[Patch]:
-    """Patches from certified triangles: the whole polygon when all its fan triangles passed at once."""
-    whole = np.zeros(len(polys), dtype=np.int64)
-    for _, pid, _, level in kept:
+def _merge_kept(pieces, kept, faces: list[PlanarFace], obj: ObjectMesh) -> list[Patch]:
+    """Patches from certified triangles: the whole piece when all its fan triangles passed at once."""
+    whole = np.zeros(len(pieces), dtype=np.int64)
+    for _, _, pid, _, level in kept:
         if level == 0:
             whole[pid] += 1
-    full = [whole[i] == len(_fan(p)) for i, (_, p) in enumerate(polys)]
-    out = [Patch(f, faces[f].normal, faces[f].to_3d(p), _area(p))
-           for i, (f, p) in enumerate(polys) if full[i]]
-    for f, pid, t, _ in kept:
+    full = [whole[i] == len(_fan(p)) for i, (_, _, p) in enumerate(pieces)]
+    out = [_patch(obj, faces, f, k, p) for i, (f, k, p) in enumerate(pieces) if full[i]]
+    for f, k, pid, t, _ in kept:
         if not full[pid]:
-            t = _ccw(t)
-            out.append(Patch(f, faces[f].normal, faces[f].to_3d(t), _area(t)))
+            out.append(_patch(obj, faces, f, k, _ccw(t)))
     return out
 
 
