@@ -659,34 +659,33 @@ def _candidate_faces(family: Family, faces: list[PlanarFace], margin: float) -> 
     out: list[list[int]] = []
     if not cells:
         return [[] for _ in range(family.n_contacts)]
-    # a facet that fails at every corner of a convex outline fails on all of it
-    k = max(len(o) for _, o in cells)
-    pos = np.empty((len(cells), k, 3))
-    nor = np.empty((len(cells), k, 3))
-    for i, (fi, o) in enumerate(cells):
-        pad = np.vstack([o, np.repeat(o[:1], k - len(o), axis=0)])
-        pos[i] = faces[fi].to_3d(pad)
-        nor[i] = faces[fi].normal
+    # a facet that fails at every corner of a convex outline fails on all of it. The corners
+    # are stacked without padding (a cap of a fine cylinder has an outline of 1000 corners,
+    # its sides 4 each), and the maximum over each outline's corners is a reduceat.
+    pos = np.concatenate([faces[fi].to_3d(o) for fi, o in cells])
+    nor = np.concatenate([np.repeat(faces[fi].normal[None], len(o), axis=0) for fi, o in cells])
+    starts = np.cumsum([0] + [len(o) for _, o in cells[:-1]])
     owner = np.array([fi for fi, _ in cells])
     for n in range(family.n_contacts):
         union, _ = family.constraints(n)
-        y = family.candidate_wrenches(n, pos.reshape(-1, 3), nor.reshape(-1, 3))
-        y = y.reshape(len(cells), k, *y.shape[1:])
-        status = _reject_only(y, family.hull.normals[union], family.acceptance[union], margin)
+        y = family.candidate_wrenches(n, pos, nor)  # (P, L, D)
+        status = _reject_only(y, starts, family.hull.normals[union], family.acceptance[union],
+                              margin)
         out.append(sorted(set(owner[status].tolist())))
     return out
 
 
-def _reject_only(corner_wrenches, normals, bounds, margin) -> NDArray[np.bool_]:
-    """Cells (C, K, L, D) that no single facet rejects at all corners (kept = True)."""
-    c, k, big_l, d = corner_wrenches.shape
-    keep = np.ones(c, dtype=bool)
-    chunk = max(1, int(2**21 // (8 * k * big_l * max(1, len(bounds)))))
-    for start in range(0, c, chunk):
+def _reject_only(corner_wrenches, starts, normals, bounds, margin) -> NDArray[np.bool_]:
+    """Cells (corners ``corner_wrenches[starts[c]:starts[c + 1]]``, shape (P, L, D)) that no
+    single facet rejects at all corners (kept = True)."""
+    p_all, big_l, _ = corner_wrenches.shape
+    best = np.empty((p_all, len(bounds)))
+    chunk = max(1, int(2**21 // (8 * big_l * max(1, len(bounds)))))
+    for start in range(0, p_all, chunk):
         w = corner_wrenches[start : start + chunk]
-        p = np.matmul(w, normals.T).max(axis=2) - bounds  # (c, K, U)
-        keep[start : start + chunk] = ~(p.max(axis=1) < -margin).any(axis=1)
-    return keep
+        best[start : start + chunk] = np.matmul(w, normals.T).max(axis=1) - bounds  # (p, U)
+    per_cell = np.maximum.reduceat(best, starts, axis=0)  # (C, U)
+    return ~(per_cell < -margin).any(axis=1)
 
 
 def _merge_kept(pieces, kept, faces: list[PlanarFace], obj: ObjectMesh) -> list[Patch]:
