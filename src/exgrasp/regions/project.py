@@ -434,23 +434,34 @@ def _hull_patches(
     if not meta:
         return out
     nb = len(meta)
-    vmax = max(len(o) for o in outlines)
     rmax = max(len(c) for c in coefs)
-    polys: list[NDArray[np.float64]] = []
-    step = max(1, _BATCH_BYTES // (8 * 3 * rmax * max(vmax, 8)))
-    for start in range(0, nb, step):
+    polys: list[NDArray[np.float64]] = [np.zeros((0, 2))] * nb
+    # batches of outlines of similar length: one cap of 2000 corners must not pad the
+    # 4-corner sides of a fine cylinder to 2000 each
+    order = np.argsort([len(o) for o in outlines], kind="stable")
+    start = 0
+    while start < nb:
+        vmax = len(outlines[order[min(nb, start + 1) - 1]])
+        step = max(1, _BATCH_BYTES // (8 * 3 * rmax * max(vmax, 8)))
         stop = min(nb, start + step)
-        pts = np.zeros((stop - start, vmax, 2))
-        cnt = np.zeros(stop - start, dtype=np.int64)
-        coef = np.tile(np.array([0.0, 0.0, 1.0]), (stop - start, rmax, 1))
-        for b in range(start, stop):
+        vmax = len(outlines[order[stop - 1]])
+        while stop > start + 1 and vmax > 2 * max(len(outlines[order[start]]), 8):
+            stop = start + max(1, (stop - start) // 2)
+            vmax = len(outlines[order[stop - 1]])
+        ids = order[start:stop]
+        pts = np.zeros((len(ids), vmax, 2))
+        cnt = np.zeros(len(ids), dtype=np.int64)
+        coef = np.tile(np.array([0.0, 0.0, 1.0]), (len(ids), rmax, 1))
+        for i, b in enumerate(ids.tolist()):
             o, c = outlines[b], coefs[b]
-            pts[b - start, : len(o)] = o
-            pts[b - start, len(o) :] = o[0]
-            cnt[b - start] = len(o)
-            coef[b - start, : len(c)] = c
+            pts[i, : len(o)] = o
+            pts[i, len(o) :] = o[0]
+            cnt[i] = len(o)
+            coef[i, : len(c)] = c
         pts, cnt = _halfplane_polygons(pts, cnt, coef)
-        polys += [pts[i, : cnt[i]] for i in range(len(cnt))]
+        for i, b in enumerate(ids.tolist()):
+            polys[b] = pts[i, : cnt[i]]
+        start = stop
     cnt = np.array([len(q) for q in polys])
     # eq. 38: hull of the union over samples j, per (pair, outline, group)
     hulls: dict[tuple[int, int, int], list] = {}
