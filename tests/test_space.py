@@ -6,13 +6,15 @@ import numpy as np
 import pytest
 
 from exgrasp.cli import main
-from exgrasp.errors import InputError
+from exgrasp.errors import ExgraspWarning, InputError
 from exgrasp.examples import builtin_example
 from exgrasp.family import Family
+from exgrasp.io import grasp_from_dict
 from exgrasp.objects import builtin_object
+from exgrasp.quality import quality_lp
 from exgrasp.regions import compute_regions
 from exgrasp.regions.project import planar_faces
-from exgrasp.regions.space import space_regions
+from exgrasp.regions.space import in_tetrahedra, space_regions, space_to_dict
 from exgrasp.task import gravity_task
 
 VOL_RTOL = 1e-6  # volumes and areas of the same polytopes computed two ways
@@ -74,17 +76,20 @@ def test_friction_certified_pieces_are_members():
     fam = _family("octahedron-8-hard")
     g = fam.example
     n = 0
-    res = space_regions(fam, [g.normals[n]], depth=0)
+    with pytest.warns(ExgraspWarning, match="outer_bound"):
+        res = space_regions(fam, [g.normals[n]], depth=0)
     reg = res.regions[n]
-    assert not reg.empty and len(reg.pieces)
-    assert reg.certified_volume <= reg.volume * (1 + VOL_RTOL)
+    assert reg.status == "partial" and len(reg.pieces)
+    assert reg.volume == reg.certified_volume
+    assert reg.certified_volume <= reg.outer_bound.volume * (1 + VOL_RTOL)
     rng = np.random.default_rng(2)
     t = reg.pieces[rng.integers(0, len(reg.pieces), size=3000)]
     w = rng.dirichlet(np.ones(4), size=3000)
     pts = np.einsum("ki,kij->kj", w, t)
     assert fam.contains(n, pts, np.repeat(g.normals[n][None], len(pts), axis=0)).all()
-    # all pieces lie in the polyhedron
-    assert reg.contains(reg.pieces.reshape(-1, 3), tol=1e-9).all()
+    # all pieces lie in the outer bound
+    ob = reg.outer_bound.halfspaces
+    assert np.all(reg.pieces.reshape(-1, 3) @ ob[:, :3].T <= ob[:, 3] + 1e-9)
 
 
 def test_more_normals_only_shrink():
@@ -114,7 +119,7 @@ def test_cli_space(tmp_path, capsys):
     assert exc.value.code == 0
     summary = json.loads(capsys.readouterr().out)
     doc = json.loads((out / "space.json").read_text())
-    assert doc["format"] == "exgrasp.space/1"
+    assert doc["format"] == "exgrasp.space/2"
     assert doc["bounds"] == [[-0.2, -0.2, -0.2], [0.2, 0.2, 0.2]]
     assert "extrusion" in doc["note"]
     c = next(c for c in doc["contacts"] if not c["empty"])
@@ -125,3 +130,118 @@ def test_cli_space(tmp_path, capsys):
               "--out", str(tmp_path / "t")])
     assert exc.value.code == 2
     assert "--normal" in capsys.readouterr().err
+
+
+def test_leaking_space_polyhedron():
+    """Issue 9: the eq. 41 polyhedron with friction leaks (many of its points fail the exact
+    test). It is no region: kept as outer_bound, never sampled; the region is the pieces."""
+    fam = _family("octahedron-8-hard")
+    g = fam.example
+    n = 0
+    with pytest.warns(ExgraspWarning, match="outer_bound"):
+        res = space_regions(fam, [g.normals[n]], depth=1)
+    reg = res.regions[n]
+    assert reg.status == "partial" and not reg.certified and reg.outer_bound is not None
+    assert len(reg.halfspaces) == 0 and len(reg.vertices) == 0  # no polyhedron as the region
+    rng = np.random.default_rng(5)
+    ob = reg.outer_bound
+    pts = _inside_box(rng, res.bounds, 200000)
+    pts = pts[np.all(pts @ ob.halfspaces[:, :3].T <= ob.halfspaces[:, 3], axis=1)][:4000]
+    nor = np.repeat(g.normals[n][None], len(pts), axis=0)
+    member = fam.contains(n, pts, nor)
+    assert len(pts) > 1000 and member.mean() < 0.9  # the leak: measured 45 % members
+    inside = reg.contains(pts)
+    assert inside.any() and member[inside].all()  # the region holds no leaking point
+    # the file: the polyhedron only under outer_bound, with its warning
+    c = space_to_dict(res)["contacts"][n]
+    assert c["status"] == "partial" and "halfspaces" not in c and "vertices" not in c
+    assert "never sampled" in c["outer_bound"]["warning"]
+
+
+def _tray_grasp(path):
+    """Four contacts pushing up from below (normal -z), as a grasp file."""
+    a, h = 0.03, 0.02
+    pos = [[a, a, -h], [-a, a, -h], [-a, -a, -h], [a, -a, -h]]
+    doc = {"format": "exgrasp.grasp/1", "center_of_mass": [0, 0, 0], "torque_scale": 0.05,
+           "contact_model": {"type": "hard", "friction": 0.5, "edges": 6},
+           "contacts": [{"position": p, "normal": [0, 0, -1]} for p in pos]}
+    path.write_text(json.dumps(doc))
+    return str(path)
+
+
+def test_sample_and_verify_on_space_results_draw_only_from_certified_pieces(tmp_path, capsys):
+    out = tmp_path / "s"
+    with pytest.raises(SystemExit) as exc:
+        main(["-q", "space", _tray_grasp(tmp_path / "tray.json"), "--task", "gravity",
+              "--normal", "0,0,-1", "--depth", "1", "--out", str(out)])
+    assert exc.value.code == 0
+    capsys.readouterr()
+    doc = json.loads((out / "space.json").read_text())
+    assert all(c["status"] == "certified" for c in doc["contacts"])
+    # make contact 0 partial by hand: half of its tetrahedra certified, the rest only in the
+    # outer bound; sampling must never land in the other half
+    c0 = doc["contacts"][0]
+    tets = np.asarray(c0["pieces"])
+    keep, drop = tets[: len(tets) // 2], tets[len(tets) // 2 :]
+    c0.update(status="partial", certified=False, pieces=keep.tolist(),
+              outer_bound={"halfspaces": c0.pop("halfspaces"), "vertices": c0.pop("vertices"),
+                           "volume": c0["volume"]})
+    (out / "space.json").write_text(json.dumps(doc))
+    with pytest.raises(SystemExit) as exc:
+        main(["-q", "sample", str(out), "--count", "400", "--seed", "3"])
+    assert exc.value.code == 0
+    grasps = [grasp_from_dict(json.loads(x)) for x in capsys.readouterr().out.splitlines()]
+    assert len(grasps) == 400
+    first = np.array([gr.positions[0] for gr in grasps])
+    assert in_tetrahedra(keep, first, tol=1e-12).all()
+    strictly_dropped = in_tetrahedra(drop, first, tol=-1e-6) & ~in_tetrahedra(keep, first, 1e-6)
+    assert not strictly_dropped.any()
+    for n, c in enumerate(doc["contacts"]):
+        pos = np.array([gr.positions[n] for gr in grasps])
+        assert in_tetrahedra(np.asarray(c["pieces"]), pos, tol=1e-12).all()
+    fam_task = grasp_from_dict(doc["example"])
+    assert fam_task.n_contacts == 4
+    from exgrasp.io import task_from_dict
+
+    task = task_from_dict(doc["task"])
+    worst = min(quality_lp(gr.extremes()[0], task.points) for gr in grasps[:100])
+    assert worst >= doc["guaranteed_quality"] * (1 - 1e-6)  # by the LP, not the hull code
+    with pytest.raises(SystemExit) as exc:
+        main(["-q", "verify", str(out), "--count", "200"])
+    assert exc.value.code == 0
+    assert json.loads(capsys.readouterr().out)["all_pass"] is True
+
+
+def test_space_failure_is_not_empty(monkeypatch):
+    """Issue 10: when Qhull or the LP fails, the region is reported failed, not empty."""
+    import scipy.optimize
+    import scipy.spatial
+
+    fam = _family("octahedron-8-frictionless")
+    f = fam.example.normals[0]
+
+    def broken_hull(*args, **kwargs):
+        raise scipy.spatial.QhullError("QH6154 simulated precision error")
+
+    monkeypatch.setattr(scipy.spatial, "ConvexHull", broken_hull)
+    with pytest.warns(ExgraspWarning, match="failed, not as empty"):
+        res = space_regions(fam, [f])
+    # contact 0's region is not empty (see the extrusion test): failed, with Qhull's reason;
+    # no region is reported certified or partial
+    assert res.regions[0].status == "failed" and not res.regions[0].empty
+    assert "QH6154" in res.regions[0].reason
+    assert all(r.status in ("failed", "empty") for r in res.regions)
+    monkeypatch.undo()
+
+    real = scipy.optimize.linprog
+
+    def failing_lp(*args, **kwargs):
+        out = real(*args, **kwargs)
+        out.status, out.message = 4, "simulated numerical difficulties"
+        return out
+
+    monkeypatch.setattr(scipy.optimize, "linprog", failing_lp)
+    with pytest.warns(ExgraspWarning):
+        res = space_regions(fam, [f])
+    assert all(r.status == "failed" for r in res.regions)  # the first LP of each fails
+    assert "numerical difficulties" in res.regions[0].reason

@@ -252,8 +252,15 @@ def sample(regions_file: str, count: int, seed: int, out: str | None, force: boo
 
 
 def _drawable(regions_file: str):  # noqa: ANN202 - (file, draw function, to-JSON function)
-    """Read a spatial or planar regions file, with the matching grasp drawer and writer."""
+    """Read a spatial, planar or space regions file, with the matching grasp drawer and writer."""
     from .planar_regions import is_planar_regions_file
+    from .regions.space_file import is_space_file, load_space
+
+    if is_space_file(regions_file):  # certified tetrahedra only (issue 9)
+        from .draw import draw_grasps
+        from .io import grasp_to_dict
+
+        return load_space(regions_file), draw_grasps, grasp_to_dict
 
     if is_planar_regions_file(regions_file):
         from .planar import planar_grasp_to_dict
@@ -373,9 +380,11 @@ def space(example: str, task_spec: str, goal: str, beta: float, epsilon: float |
 
     For each contact of EXAMPLE (a grasp JSON file or builtin:NAME): the
     polyhedron of positions where a surface with the given outward normal(s)
-    would be in region n, as half-spaces and vertices, clipped to --bounds,
-    with 'certified' telling whether every point of it passed the exact test
-    (otherwise 'pieces' are the certified tetrahedra). Frictionless regions are
+    would be in region n, clipped to --bounds. Only certified geometry is the
+    region: 'pieces' (certified tetrahedra), and the polyhedron itself when
+    every point of it passed ('status': certified); an uncertified polyhedron is
+    kept as 'outer_bound' and never sampled. 'exgrasp sample' and 'verify'
+    accept space.json and draw from the pieces only. Frictionless regions are
     infinite extrusions along the normal, clipped. Writes OUT/space.json and
     prints a one-line JSON summary.
     """
@@ -400,9 +409,13 @@ def space(example: str, task_spec: str, goal: str, beta: float, epsilon: float |
     write_atomic(path, dumps(doc))
     _emit({"out": path, "guaranteed_quality": doc["guaranteed_quality"],
            "volumes": [c["volume"] for c in doc["contacts"]],
+           "status": [c["status"] for c in doc["contacts"]],
            "certified": [c["certified"] for c in doc["contacts"]],
            "certified_volumes": [c["certified_volume"] for c in doc["contacts"]],
+           "outer_bound_volumes": [c["outer_bound"]["volume"] if "outer_bound" in c else None
+                                   for c in doc["contacts"]],
            "empty_regions": [c["index"] for c in doc["contacts"] if c["empty"]],
+           "failed_regions": [c["index"] for c in doc["contacts"] if c["status"] == "failed"],
            "note": doc["note"], "timings": doc["timings"]})
 
 

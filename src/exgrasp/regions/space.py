@@ -18,21 +18,32 @@ friction. The polyhedron is therefore checked: split into tetrahedra, each
 certified as a whole by :func:`~exgrasp.membership.decide_cells` for every
 normal (``Y`` is affine in ``x`` for a fixed normal, so one ``alpha`` per
 extreme that holds at the four corners holds inside), undecided ones split in
-eight up to ``depth`` times. ``certified: true`` means every point of the
-polyhedron is a member; otherwise the certified tetrahedra (``pieces``) are
-the part a user can rely on.
+eight up to ``depth`` times.
+
+Only certified geometry is a region. ``status``:
+
+* ``"certified"``: every point of the polyhedron passed; it is the region
+  (``halfspaces``, ``vertices``; ``pieces`` are its tetrahedra);
+* ``"partial"``: the region is the certified tetrahedra (``pieces``) only. The
+  polyhedron is kept as ``outer_bound`` (it leaks: points of it fail the exact
+  test), with an :class:`~exgrasp.errors.ExgraspWarning`; it is never sampled;
+* ``"empty"``: eq. 41 leaves no volume (an LP proved it infeasible, or it is
+  flat);
+* ``"failed"``: Qhull or the LP could not compute it (``reason`` says why); this
+  is not a statement that the region is empty.
 """
 
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..contact import contact_forces
-from ..errors import InputError
+from ..errors import ExgraspWarning, InputError
 from ..family import Family
 from ..grasp import Grasp
 from ..membership import decide_cells, single_threaded_blas
@@ -40,57 +51,126 @@ from ..tol import TOL
 from .project import wrench_samples
 
 DEFAULT_DEPTH = 2
+SPACE_FORMAT = "exgrasp.space/2"
+
+
+STATUSES: tuple[str, ...] = ("certified", "partial", "empty", "failed")
+
+
+@dataclass(frozen=True)
+class OuterBound:
+    """The uncertified polyhedron of eq. 41 (it contains the region, and more): never sampled.
+
+    ``halfspaces`` (H, 4) rows ``a x + b y + c z <= d``, ``vertices`` (V, 3) m, ``volume`` m^3.
+    """
+
+    halfspaces: NDArray[np.float64]
+    vertices: NDArray[np.float64]
+    volume: float
+
+    def to_dict(self) -> dict:
+        return {"halfspaces": self.halfspaces.tolist(), "vertices": self.vertices.tolist(),
+                "volume": self.volume,
+                "warning": "not certified: points of this polyhedron may fail the guarantee; "
+                           "it is never sampled (the region is 'pieces')"}
 
 
 @dataclass(frozen=True)
 class SpaceRegion:
-    """The region of one contact in 3-D space.
+    """The region of one contact in 3-D space: certified geometry only.
 
     Attributes
     ----------
     index : int
-    halfspaces : ndarray, shape (H, 4)
-        Rows ``(a, b, c, d)``: ``a x + b y + c z <= d`` (unit ``(a, b, c)``).
-    vertices : ndarray, shape (V, 3)
-    volume : float
-    certified : bool
-        Every point of the polyhedron passed the exact test (as a whole).
+    status : {"certified", "partial", "empty", "failed"}
+        See the module docstring.
     pieces : ndarray, shape (P, 4, 3)
-        Certified tetrahedra (all of the polyhedron when ``certified``).
+        Certified tetrahedra, m: the region.
     certified_volume : float
+        Their volume, m^3 (the region's volume).
+    halfspaces : ndarray, shape (H, 4)
+        ``status == "certified"``: the polyhedron (the region), rows ``(a, b, c, d)``,
+        ``a x + b y + c z <= d`` (unit ``(a, b, c)``); otherwise (0, 4).
+    vertices : ndarray, shape (V, 3)
+        Its vertices (``certified`` only; otherwise (0, 3)).
+    outer_bound : OuterBound or None
+        ``status == "partial"``: the uncertified polyhedron, never part of the region.
     extrusion : ndarray of shape (3,) or None
         Frictionless: the direction of the infinite extrusion (clipped to bounds).
+    reason : str or None
+        ``status == "failed"``: what failed.
     """
 
     index: int
-    halfspaces: NDArray[np.float64]
-    vertices: NDArray[np.float64]
-    volume: float
-    certified: bool
+    status: str
     pieces: NDArray[np.float64]
     certified_volume: float
+    halfspaces: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 4)))
+    vertices: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 3)))
+    outer_bound: OuterBound | None = None
     extrusion: NDArray[np.float64] | None = None
+    reason: str | None = None
+
+    @property
+    def certified(self) -> bool:
+        """The whole polyhedron of eq. 41 passed the exact test."""
+        return self.status == "certified"
 
     @property
     def empty(self) -> bool:
-        return len(self.vertices) == 0
+        """Eq. 41 leaves no volume (not set when the computation failed)."""
+        return self.status == "empty"
+
+    @property
+    def failed(self) -> bool:
+        return self.status == "failed"
+
+    @property
+    def volume(self) -> float:
+        """The region's volume, m^3: the certified volume."""
+        return self.certified_volume
 
     def contains(self, points: ArrayLike, tol: float = 0.0) -> NDArray[np.bool_]:
-        """Whether points (k, 3) lie in the polyhedron (within ``tol``)."""
+        """Whether points (k, 3) lie in the region (certified geometry, within ``tol`` m)."""
         p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-        if self.empty:
-            return np.zeros(len(p), dtype=bool)
-        return np.all(p @ self.halfspaces[:, :3].T <= self.halfspaces[:, 3] + tol, axis=1)
+        if self.certified:
+            return np.all(p @ self.halfspaces[:, :3].T <= self.halfspaces[:, 3] + tol, axis=1)
+        return in_tetrahedra(self.pieces, p, tol)
 
     def to_dict(self) -> dict:
-        out = {"index": self.index, "empty": self.empty,
-               "halfspaces": self.halfspaces.tolist(), "vertices": self.vertices.tolist(),
-               "volume": self.volume, "certified": self.certified,
-               "certified_volume": self.certified_volume,
-               "extrusion": None if self.extrusion is None else self.extrusion.tolist()}
-        if not self.certified:
-            out["pieces"] = self.pieces.tolist()
+        out: dict = {"index": self.index, "status": self.status, "empty": self.empty,
+                     "certified": self.certified, "volume": self.certified_volume,
+                     "certified_volume": self.certified_volume, "pieces": self.pieces.tolist(),
+                     "extrusion": None if self.extrusion is None else self.extrusion.tolist()}
+        if self.certified:
+            out["halfspaces"] = self.halfspaces.tolist()
+            out["vertices"] = self.vertices.tolist()
+        if self.outer_bound is not None:
+            out["outer_bound"] = self.outer_bound.to_dict()
+        if self.reason is not None:
+            out["reason"] = self.reason
         return out
+
+
+def in_tetrahedra(tets: NDArray[np.float64], points: NDArray[np.float64],
+                  tol: float = 0.0) -> NDArray[np.bool_]:
+    """Whether points (k, 3) lie in any of the tetrahedra (P, 4, 3), within about ``tol`` m."""
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    out = np.zeros(len(p), dtype=bool)
+    if len(tets):  # a flat tetrahedron holds no volume (and has no barycentric inverse)
+        tets = tets[np.abs(np.linalg.det(tets[:, 1:] - tets[:, :1])) > 0]
+    if not len(tets) or not len(p):
+        return out
+    m = np.swapaxes(tets[:, 1:] - tets[:, :1], 1, 2)  # (P, 3, 3) columns
+    inv = np.linalg.inv(m)
+    edge = np.linalg.norm(tets[:, 1:] - tets[:, :1], axis=2).max(axis=1)  # (P,)
+    slack = tol / np.maximum(edge, 1e-300) + 1e-12
+    for s in range(0, len(p), 256):
+        q = p[s : s + 256]
+        lam = np.einsum("pij,kpj->kpi", inv, q[:, None] - tets[None, :, 0])  # (k, P, 3)
+        low = np.minimum(lam.min(axis=2), 1 - lam.sum(axis=2))
+        out[s : s + 256] = (low >= -slack[None]).any(axis=1)
+    return out
 
 
 @dataclass(frozen=True)
@@ -119,8 +199,16 @@ def _box(bounds: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.vstack([np.hstack([eye, hi[:, None]]), np.hstack([-eye, -lo[:, None]])])
 
 
+class _Failed(Exception):
+    """Qhull or the LP could not compute a polytope (not: the polytope is empty)."""
+
+
 def _polytope(halfspaces: NDArray[np.float64], scale: float) -> NDArray[np.float64]:
-    """Vertices of ``{x : A x <= d}`` (bounded), or an empty (0, 3) array."""
+    """Vertices of ``{x : A x <= d}`` (bounded), or an empty (0, 3) array when it is empty or
+    flat (the LP proved it infeasible, or its inscribed ball has radius <= 1e-9 * scale).
+
+    Raises ``_Failed`` when the LP or Qhull fails.
+    """
     from scipy.optimize import linprog
     from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
 
@@ -129,25 +217,29 @@ def _polytope(halfspaces: NDArray[np.float64], scale: float) -> NDArray[np.float
     # Chebyshev centre: max r s.t. a x + |a| r <= d
     res = linprog(np.array([0.0, 0.0, 0.0, -1.0]), A_ub=np.hstack([a, norm[:, None]]), b_ub=d,
                   bounds=[(None, None)] * 3 + [(0, None)], method="highs")
-    if res.status != 0 or res.x[3] <= 1e-9 * scale:
+    if res.status == 2:  # infeasible
+        return np.zeros((0, 3))
+    if res.status != 0:
+        raise _Failed(f"Chebyshev-centre LP: {res.message}")
+    if res.x[3] <= 1e-9 * scale:
         return np.zeros((0, 3))
     try:
         hs = HalfspaceIntersection(np.hstack([a, -d[:, None]]), res.x[:3])
         pts = hs.intersections
         hull = ConvexHull(pts)
-    except (QhullError, ValueError):
-        return np.zeros((0, 3))
+    except (QhullError, ValueError) as exc:
+        raise _Failed(f"Qhull (half-space intersection): {str(exc).splitlines()[0]}") from exc
     return pts[hull.vertices]
 
 
 def _hull_halfspaces(points: NDArray[np.float64]) -> tuple[NDArray[np.float64], float]:
-    """Facets ``[a, b, c, d]`` and volume of the convex hull of 3-D points."""
+    """Facets ``[a, b, c, d]`` and volume of the convex hull of 3-D points; ``_Failed`` if Qhull fails."""
     from scipy.spatial import ConvexHull, QhullError
 
     try:
         hull = ConvexHull(points)
-    except (QhullError, ValueError):
-        return np.zeros((0, 4)), 0.0
+    except (QhullError, ValueError) as exc:
+        raise _Failed(f"Qhull (convex hull): {str(exc).splitlines()[0]}") from exc
     eq = hull.equations  # a x + e <= 0
     return np.hstack([eq[:, :3], -eq[:, 3:4]]), float(hull.volume)
 
@@ -179,8 +271,8 @@ def _tets(vertices: NDArray[np.float64]) -> NDArray[np.float64]:
 
     try:
         tri = Delaunay(vertices)
-    except (QhullError, ValueError):
-        return np.zeros((0, 4, 3))
+    except (QhullError, ValueError) as exc:
+        raise _Failed(f"Qhull (Delaunay): {str(exc).splitlines()[0]}") from exc
     return vertices[tri.simplices]
 
 
@@ -229,6 +321,38 @@ def _certify(family: Family, n: int, tets: NDArray[np.float64], normals: NDArray
     return kept, complete
 
 
+def _region(family: Family, n: int, f: NDArray[np.float64], box_hs: NDArray[np.float64],
+            bounds_h: NDArray[np.float64], scale: float, alphas: NDArray[np.float64], depth: int,
+            margin: float, extrusion: NDArray[np.float64] | None) -> SpaceRegion:
+    """Eq. 41 and its certification for contact ``n``; raises ``_Failed``."""
+    pieces_hs = [box_hs]
+    for normal in f:
+        for rho in family.rho[n]:
+            if not len(rho):
+                continue
+            pts = []
+            for hs in _sample_halfspaces(family, n, normal, alphas, rho, bounds_h):
+                v = _polytope(np.vstack([box_hs, hs]), scale)
+                if len(v):
+                    pts.append(v)
+            if not pts:
+                return SpaceRegion(n, "empty", np.zeros((0, 4, 3)), 0.0, extrusion=extrusion)
+            hull_hs, _ = _hull_halfspaces(np.concatenate(pts))
+            pieces_hs.append(hull_hs)
+    verts = _polytope(np.vstack(pieces_hs), scale)
+    if len(verts) < 4:
+        return SpaceRegion(n, "empty", np.zeros((0, 4, 3)), 0.0, extrusion=extrusion)
+    hs, vol = _hull_halfspaces(verts)
+    tets = _tets(verts)
+    kept, complete = _certify(family, n, tets, f, depth, margin)
+    pieces = np.stack(kept) if kept else np.zeros((0, 4, 3))
+    cvol = float(sum(_volume(t) for t in kept))
+    if complete:
+        return SpaceRegion(n, "certified", pieces, cvol, hs, verts, extrusion=extrusion)
+    return SpaceRegion(n, "partial", pieces, cvol, outer_bound=OuterBound(hs, verts, vol),
+                       extrusion=extrusion)
+
+
 def space_regions(
     family: Family,
     normals: ArrayLike,
@@ -275,46 +399,28 @@ def space_regions(
     with single_threaded_blas():
         for n in range(family.n_contacts):
             model = ex.models[n]
-            alphas = wrench_samples(model, wrench_samples_count)
-            pieces_hs = [box_hs]
-            empty = False
-            for normal in f:
-                for rho in family.rho[n]:
-                    if not len(rho):
-                        continue
-                    pts = []
-                    for hs in _sample_halfspaces(family, n, normal, alphas, rho, bounds_h):
-                        v = _polytope(np.vstack([box_hs, hs]), scale)
-                        if len(v):
-                            pts.append(v)
-                    if not pts:
-                        empty = True
-                        break
-                    hull_hs, _ = _hull_halfspaces(np.concatenate(pts))
-                    if not len(hull_hs):
-                        empty = True
-                        break
-                    pieces_hs.append(hull_hs)
-                if empty:
-                    break
-            verts = np.zeros((0, 3)) if empty else _polytope(np.vstack(pieces_hs), scale)
             extrusion = -f[0] if model.type == "frictionless" and len(f) == 1 else None
-            if len(verts) < 4:
-                regions.append(SpaceRegion(n, np.zeros((0, 4)), np.zeros((0, 3)), 0.0, True,
-                                           np.zeros((0, 4, 3)), 0.0, extrusion))
-                continue
-            hs, vol = _hull_halfspaces(verts)
-            kept, complete = _certify(family, n, _tets(verts), f, int(depth), margin)
-            pieces = np.stack(kept) if kept else np.zeros((0, 4, 3))
-            cvol = float(sum(_volume(t) for t in kept))
-            regions.append(SpaceRegion(n, hs, verts, vol, complete, pieces, cvol, extrusion))
+            try:
+                regions.append(_region(family, n, f, box_hs, bounds_h, scale,
+                                       wrench_samples(model, wrench_samples_count), int(depth),
+                                       margin, extrusion))
+            except _Failed as exc:
+                regions.append(SpaceRegion(n, "failed", np.zeros((0, 4, 3)), 0.0,
+                                           extrusion=extrusion, reason=str(exc)))
+                warnings.warn(f"space: contact {n}: the region could not be computed ({exc}); "
+                              "reported as failed, not as empty", ExgraspWarning, stacklevel=2)
+    partial = [r.index for r in regions if r.status == "partial"]
+    if partial:
+        warnings.warn(f"space: contact(s) {partial}: the eq. 41 polyhedron is not certified; "
+                      "the region is the certified pieces, the polyhedron is kept as "
+                      "outer_bound and never sampled", ExgraspWarning, stacklevel=2)
     return SpaceResult(family, f, box, tuple(regions),
                        int(len(wrench_samples(ex.models[0], wrench_samples_count))),
                        {"space": time.perf_counter() - t0})
 
 
 def space_to_dict(result: SpaceResult, example_source: str = "", task_source: str = "") -> dict:
-    """The ``exgrasp.space/1`` JSON form."""
+    """The ``exgrasp.space/2`` JSON form (only certified geometry is a region)."""
     from ..io import grasp_to_dict
 
     fam = result.family
@@ -322,7 +428,7 @@ def space_to_dict(result: SpaceResult, example_source: str = "", task_source: st
     note = ("frictionless contacts: each region is an infinite extrusion along the expected "
             "normal, clipped to bounds" if frictionless and len(result.normals) == 1 else None)
     return {
-        "format": "exgrasp.space/1",
+        "format": SPACE_FORMAT,
         "example": grasp_to_dict(fam.example),
         "example_source": example_source,
         "task": fam.task.to_dict(),
@@ -333,8 +439,10 @@ def space_to_dict(result: SpaceResult, example_source: str = "", task_source: st
         "normals": result.normals.tolist(),
         "bounds": result.bounds.tolist(),
         "wrench_samples": result.wrench_samples,
-        "construction": "eq. 41 clipped to bounds; 'certified' regions passed the exact test "
-                        "as a whole, otherwise 'pieces' are the certified part",
+        "example_quality": float(fam.example_quality),
+        "construction": "eq. 41 clipped to bounds, certified by tetrahedra: the region is "
+                        "'pieces' (all of the polyhedron when status is 'certified'); "
+                        "'outer_bound' is not certified and never sampled",
         "note": note,
         "timings": {**{k: float(v) for k, v in fam.timings.items()},
                     **{k: float(v) for k, v in result.timings.items()}},
