@@ -134,6 +134,50 @@ def case_projection(repeats: int) -> list[dict]:
     return rows
 
 
+def fine_cylinder(sections: int = 1024, radius: float = 0.03, height: float = 0.1) -> ObjectMesh:
+    """A cylinder whose side trimesh merges into one facet (issue 9)."""
+    import trimesh
+
+    from exgrasp.objects import volume_centroid
+
+    m = trimesh.creation.cylinder(radius=radius, height=height, sections=sections)
+    v, f = np.asarray(m.vertices, dtype=np.float64), np.asarray(m.faces, dtype=np.int64)
+    return ObjectMesh(v, f, f"cylinder-{sections}", volume_centroid(v, f)[1], True)
+
+
+def cylinder_example(contacts: int, radius: float = 0.03, height: float = 0.1) -> Grasp:
+    """Side contacts (radial normals) and, from 6 on, one on each cap; hard, mu 0.5."""
+    side = contacts - 2 if contacts >= 6 else contacts
+    t = np.radians(np.arange(side) * 360.0 / side + 7.0)
+    z = 0.25 * height * np.sin(np.arange(side) * 2.1)
+    pos = np.column_stack([radius * np.cos(t), radius * np.sin(t), z])
+    nor = np.column_stack([np.cos(t), np.sin(t), np.zeros(side)])
+    if side < contacts:
+        pos = np.vstack([pos, [[0.01, 0.0, height / 2], [-0.01, 0.005, -height / 2]]])
+        nor = np.vstack([nor, [[0, 0, 1.0], [0, 0, -1.0]]])
+    return Grasp(pos, nor, (ContactModel("hard", 0.5, 6),), np.zeros(3), radius)
+
+
+def case_fine_cylinder(repeats: int) -> list[dict]:
+    """Issue 9: --method project on a 1024-section cylinder (was 17.7 min, all side regions empty)."""
+    obj = fine_cylinder(1024)
+    rows = []
+    for contacts in (4, 8):
+        g = cylinder_example(contacts)
+
+        def run(g=g):
+            with single_threaded_blas():
+                fam = Family.build(g, gravity_task(), "quality", 0.5)
+                r = compute_regions(fam, obj, method="project", samples=200)
+            return {"hull_s": fam.timings["hull"], "regions_s": r.timings["regions"],
+                    "faces": r.params["faces"], "faces_split": r.params["faces_split"],
+                    "area_cm2": [round(a * 1e4, 4) for a in r.extra["areas"]]}
+        m = _measure(run, repeats)
+        rows.append(_row(f"projection cylinder-1024, {contacts} contacts", "total s (hull incl.)",
+                         m, None, 30.0, note="side split into 1024 planar faces (issue 9)"))
+    return rows
+
+
 def case_sampling(repeats: int) -> list[dict]:
     """Decisions per second, N 8, L 6: 100,000 area samples x 8 contacts."""
     g = builtin_example("octahedron-8-hard")
@@ -341,6 +385,7 @@ def main(argv: list[str] | None = None) -> int:
     load = list(os.getloadavg())
     cases = {
         "projection": lambda: case_projection(repeats),
+        "fine-cylinder": lambda: case_fine_cylinder(3),
         "sampling": lambda: case_sampling(3),
         "vertices": lambda: case_vertices(repeats),
         "rejection": lambda: case_rejection(3, 30.0 if args.quick else 120.0),

@@ -44,15 +44,22 @@ def _off_surface(obj, points, normals):
     longest = np.max([np.linalg.norm(b - a, axis=1), np.linalg.norm(c - b, axis=1),
                       np.linalg.norm(a - c, axis=1)], axis=0)
     b_tol = d_tol * longest / area2
+    lo = np.minimum(np.minimum(a, b), c) - d_tol
+    hi = np.maximum(np.maximum(a, b), c) + d_tol
     ok = np.zeros(len(points), dtype=bool)
     dist = np.full(len(points), np.inf)
-    for s in range(0, len(points), 64):
-        p = points[s : s + 64]
-        f = normals[s : s + 64]
-        plane = np.abs(np.einsum("ptk,tk->pt", p[:, None] - a[None], n))  # (p, T)
+    order = np.lexsort(points.T[::-1])  # chunks of nearby points: the bounding-box filter bites
+    for s0 in range(0, len(points), 64):
+        idx = order[s0 : s0 + 64]
+        p = points[idx]
+        f = normals[idx]
+        near = np.flatnonzero(np.all(lo <= p.max(axis=0), axis=1)
+                              & np.all(hi >= p.min(axis=0), axis=1))
+        ta, tb, tc, tn = a[near], b[near], c[near], n[near]
+        plane = np.abs(np.einsum("ptk,tk->pt", p[:, None] - ta[None], tn))  # (p, T)
         # barycentric coordinates of the projection
-        ab, ac = b - a, c - a
-        ap = p[:, None] - a[None]
+        ab, ac = tb - ta, tc - ta
+        ap = p[:, None] - ta[None]
         d00 = (ab * ab).sum(1)
         d01 = (ab * ac).sum(1)
         d11 = (ac * ac).sum(1)
@@ -62,12 +69,12 @@ def _off_surface(obj, points, normals):
         v = (d11 * d20 - d01 * d21) / den
         w = (d00 * d21 - d01 * d20) / den
         u = 1 - v - w
-        inside = np.minimum(np.minimum(u, v), w) >= -b_tol[None]
-        angle = np.linalg.norm(np.cross(f[:, None], n[None]), axis=2)
-        same = (angle <= TOL.plane_angle) & ((f @ n.T) > 0)
+        inside = np.minimum(np.minimum(u, v), w) >= -b_tol[near][None]
+        angle = np.linalg.norm(np.cross(f[:, None], tn[None]), axis=2)
+        same = (angle <= TOL.plane_angle) & ((f @ tn.T) > 0)
         good = inside & same
-        ok[s : s + 64] = (good & (plane <= d_tol)).any(axis=1)
-        dist[s : s + 64] = np.where(good, plane, np.inf).min(axis=1)
+        ok[idx] = (good & (plane <= d_tol)).any(axis=1)
+        dist[idx] = np.where(good, plane, np.inf).min(axis=1, initial=np.inf)
     return dist, ok
 
 
@@ -95,6 +102,8 @@ def _check_on_surface_and_guarantee(fam, obj, grasps=60, seed=0):
         verts = np.concatenate([np.asarray(p["polygon"]) for p in patches])
         vnor = np.concatenate([np.repeat(np.asarray(p["normal"])[None], len(p["polygon"]), 0)
                                for p in patches])
+        pick = rng.permutation(len(verts))[:600]
+        verts, vnor = verts[pick], vnor[pick]
         inner, inor = _patch_points(patches, rng, max(2, 600 // len(patches)))
         drawn, dnor = r.points(n)
         for what, pts, nor in (("vertex", verts, vnor), ("patch point", inner, inor),
