@@ -16,7 +16,7 @@ $(STAMP): $(BIN)/python pyproject.toml
 	touch $@
 
 $(TEST_STAMP): $(BIN)/python pyproject.toml
-	$(BIN)/pip install -q -e '.[test,plot,dask]'
+	$(BIN)/pip install -q -e '.[test,plot,dask,sim]'
 	touch $@ $(STAMP)
 
 demo: $(STAMP)
