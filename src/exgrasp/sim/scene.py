@@ -306,6 +306,28 @@ def convex_pieces(
     return decompose(obj, method=method, cache_dir=cache_dir, threshold=threshold).pieces
 
 
+def _along_normal(lo: NDArray[np.float64], hi: NDArray[np.float64], eps: float) -> float:
+    """Distance along the line from ``t = 0`` to the collision surface, given the
+    intervals ``[lo_i, hi_i]`` of the line inside each piece (empty: ``lo > hi``).
+
+    Inside: the outer end of the run of overlapping intervals that holds 0.
+    Outside: the gap to the nearest interval. ``inf`` when the line misses all.
+    """
+    ok = lo <= hi
+    lo, hi = lo[ok], hi[ok]
+    if not len(lo):
+        return float("inf")
+    holds = (lo <= eps) & (hi >= -eps)
+    if not holds.any():
+        return float(np.minimum(np.abs(lo), np.abs(hi)).min())
+    top = float(hi[holds].max())
+    while True:  # follow overlapping pieces outward
+        more = (lo <= top + eps) & (hi > top + eps)
+        if not more.any():
+            return abs(top)
+        top = float(hi[more].max())
+
+
 def surface_deviation(
     pieces: tuple[NDArray[np.float64], ...] | list, points: ArrayLike, normals: ArrayLike | None = None
 ) -> NDArray[np.float64]:
@@ -319,10 +341,11 @@ def surface_deviation(
         Points on the mesh surface, m, same frame.
     normals : (P, 3) array_like, optional
         Outward unit normals there. With them, the distance is measured along
-        the normal, the way a finger comes in: ``|t*|`` where ``p + t* n`` is
-        the outermost point of the line in the union of the pieces (where the
-        finger first touches). A line that misses every piece falls back to
-        the distance below.
+        the normal, the way a finger comes in: from ``p`` to where the line
+        ``p + t n`` leaves the run of overlapping pieces that holds ``p``
+        (``p`` inside the union), or to the nearest piece the line enters
+        (``p`` outside). A line that misses every piece falls back to the
+        distance below.
 
     Returns
     -------
@@ -337,7 +360,7 @@ def surface_deviation(
     p = np.atleast_2d(np.asarray(points, dtype=np.float64))
     u = None if normals is None else np.atleast_2d(np.asarray(normals, dtype=np.float64))
     depth = np.zeros(len(p))
-    along = np.full(len(p), -np.inf)
+    los, his = [], []
     verts, faces, offset = [], [], 0
     for piece in pieces:
         hn, hd, tris = hull_halfspaces(piece)
@@ -350,8 +373,8 @@ def surface_deviation(
             hi = np.where(rate > 0, bound, np.inf).min(axis=1)
             lo = np.where(rate < 0, bound, -np.inf).max(axis=1)
             blocked = ((rate == 0) & (slack < 0)).any(axis=1)
-            hit = (lo <= hi) & ~blocked
-            along = np.where(hit, np.maximum(along, hi), along)
+            los.append(np.where(blocked, np.inf, lo))
+            his.append(np.where(blocked, -np.inf, hi))
         verts.append(piece)
         faces.append(tris + offset)
         offset += len(piece)
@@ -360,7 +383,10 @@ def surface_deviation(
     euclid = np.where(depth > 0, depth, np.asarray(gap, dtype=np.float64))
     if u is None:
         return euclid
-    return np.where(np.isfinite(along), np.abs(along), euclid)
+    size = float(np.ptp(np.concatenate(verts), axis=0).max())
+    lo_all, hi_all = np.array(los).T, np.array(his).T  # (P, pieces)
+    along = np.array([_along_normal(lo_all[i], hi_all[i], 1e-9 * size) for i in range(len(p))])
+    return np.where(np.isfinite(along), along, euclid)
 
 
 # --------------------------------------------------------------------------- inertia
