@@ -671,6 +671,52 @@ def batch(manifest: str, out: str, workers: int | None, engine: str, scheduler: 
         sys.exit(EXIT_CHECK_FAILED)
 
 
+# ------------------------------------------------------------------ physics check (issue 12)
+
+
+@cli.command()
+@click.argument("regions_file", metavar="REGIONS")
+@click.option("--count", type=click.IntRange(1, 1_000_000), default=100, show_default=True,
+              help="Grasps drawn from the regions (and random ones with --compare).")
+@click.option("--seed", type=click.IntRange(0, 2**63 - 2), default=0, show_default=True)
+@click.option("--compare", type=click.Choice(["random"]), default=None,
+              help="Also simulate grasps with each contact anywhere on the surface.")
+@click.option("--mass", type=float, default=0.1, show_default=True, callback=_positive,
+              help="Object mass, kg (the load is its weight per unit task wrench).")
+@click.option("--decompose", "method", type=click.Choice(["auto", "coacd", "hull"]), default="auto",
+              show_default=True, help="Collision pieces of a concave mesh (CoACD, cached) or its hull.")
+@click.option("--out", default=None, help="Directory for simulate.json and simulate.png "
+                                          "[default: beside REGIONS].")
+@click.option("--force", is_flag=True, help="Overwrite an existing simulate.json.")
+def simulate(regions_file: str, count: int, seed: int, compare: str | None, mass: float, method: str,
+             out: str | None, force: bool) -> None:
+    """Run grasps drawn from regions.json in MuJoCo with the guarantee's force budget.
+
+    Prints the hold rates; writes simulate.json and simulate.png. Needs the
+    [sim] extra. See docs/simulation.md.
+    """
+    from .sim import require_mujoco
+
+    require_mujoco()
+    from .sim.protocol import SimParams
+    from .sim.report import summary_line, write_results
+    from .sim.run import simulate as run_simulation
+
+    src = os.path.join(regions_file, "regions.json") if os.path.isdir(regions_file) else regions_file
+    if out is None:
+        out = os.path.dirname(os.path.abspath(src))
+    _guard_out(out, force, "simulate.json")
+    sets = 2 if compare else 1
+    update, close = _progress(count * sets, "simulate")
+    try:
+        res = run_simulation(src, count=count, seed=seed, compare=compare, params=SimParams(mass=mass),
+                             method=method, progress=update)
+    finally:
+        close()
+    data = write_results(res, out)
+    click.echo(f"{summary_line(data)}; wrote {os.path.join(out, 'simulate.json')}")
+
+
 # ------------------------------------------------------------------ entry point
 
 

@@ -16,13 +16,20 @@ task wrench of physical scale ``lambda``) the budget is
 ``lambda / guaranteed_quality``: that is what ``Q(C) >= beta Q(G)`` means.
 
 Two deliberate changes to the bare LP, both small and both stated in the
-results (``params``):
+results (each direction's ``shrink``):
 
 * ``mu' = mu (1 - shrink)``: the bare optimum puts forces exactly on pyramid
   edges, which lie on the simulator's friction cone, where the outcome is
   rounding. With the shrunk pyramid every force is strictly inside the cone.
 * the budget is allowed the same margin, ``budget / (1 - shrink)``: the
   shrunk pyramid needs slightly more normal force for the same wrench.
+
+The shrunk pyramid can need more than that margin (a grasp whose load is
+carried partly by friction and partly by normal forces), so when the LP at
+``shrink`` is over its budget it is solved again at ``shrink / 2``,
+``shrink / 4`` and finally at ``0``, the guarantee's own pyramid with the
+exact budget. A grasp whose quality reaches the guarantee therefore always
+gets forces (Definition 5); only at ``shrink = 0`` do they sit on the cone.
 
 Frictionless contacts have one edge, ``e_i = d_i``, and are not shrunk.
 """
@@ -63,6 +70,8 @@ class ForceSolution:
         Least total normal force, N (``inf`` when infeasible).
     budget : float
         Total normal force allowed (the margin included), N.
+    shrink : float
+        The relative shrink of ``mu`` that gave this answer.
     """
 
     feasible: bool
@@ -71,6 +80,7 @@ class ForceSolution:
     forces: NDArray[np.float64]
     total: float
     budget: float
+    shrink: float = 0.0
 
 
 def pyramid_edges(normals: ArrayLike, mu: float, edges: int) -> NDArray[np.float64]:
@@ -100,6 +110,9 @@ def budgeted_forces(
 ) -> ForceSolution:
     """Least total normal force that makes the contacts apply ``load``, within ``budget``.
 
+    Tries ``shrink``, ``shrink / 2``, ``shrink / 4`` and ``0`` (module docstring)
+    and returns the first answer within its budget, else the one at ``0``.
+
     Parameters
     ----------
     positions, normals : (N, 3) array_like
@@ -119,6 +132,20 @@ def budgeted_forces(
     """
     if not 0 <= shrink < 1:
         raise InputError(f"shrink: expected a number in [0, 1), got {shrink!r}")
+    frictionless = mu == 0 or edges == 1
+    tries = [0.0] if frictionless or shrink == 0 else [shrink, shrink / 2, shrink / 4, 0.0]
+    sol = None
+    for s in tries:
+        sol = _solve(positions, normals, center_of_mass, load, mu=mu, edges=edges, budget=budget, shrink=s)
+        if sol.feasible:
+            return sol
+    assert sol is not None
+    return sol
+
+
+def _solve(positions: ArrayLike, normals: ArrayLike, center_of_mass: ArrayLike, load: ArrayLike, *,
+           mu: float, edges: int, budget: float, shrink: float) -> ForceSolution:
+    """The LP at one shrink."""
     p = np.atleast_2d(np.asarray(positions, dtype=np.float64))
     w = np.asarray(load, dtype=np.float64).reshape(6)
     frictionless = mu == 0 or edges == 1
@@ -130,18 +157,18 @@ def budgeted_forces(
     size = max(float(np.linalg.norm(r, axis=1).max()), 1e-12)
     a_eq = np.concatenate([e, torque / size], axis=2).reshape(n * big_l, 6).T
     b_eq = np.concatenate([w[:3], w[3:] / size])
-    allowed = float(budget) / (1 - shrink) if not frictionless else float(budget)
+    allowed = float(budget) / (1 - shrink)
     zeros = np.zeros(n)
     if not np.any(b_eq):
-        return ForceSolution(True, "ok", zeros, np.zeros((n, 3)), 0.0, allowed)
+        return ForceSolution(True, "ok", zeros, np.zeros((n, 3)), 0.0, allowed, shrink)
     scale = float(np.abs(b_eq).max())
     res = linprog(np.ones(n * big_l), A_eq=a_eq, b_eq=b_eq / scale, bounds=(0, None), method="highs",
                   options={"primal_feasibility_tolerance": LP_TOL, "dual_feasibility_tolerance": LP_TOL})
     if res.status != 0:
-        return ForceSolution(False, "infeasible", zeros, np.zeros((n, 3)), float("inf"), allowed)
+        return ForceSolution(False, "infeasible", zeros, np.zeros((n, 3)), float("inf"), allowed, shrink)
     alpha = np.maximum(res.x, 0.0).reshape(n, big_l) * scale
     total = float(alpha.sum())
     forces = np.einsum("nl,nlk->nk", alpha, e)
     if total > allowed * (1 + LP_TOL):
-        return ForceSolution(False, "over budget", zeros, forces, total, allowed)
-    return ForceSolution(True, "ok", alpha.sum(axis=1), forces, total, allowed)
+        return ForceSolution(False, "over budget", zeros, forces, total, allowed, shrink)
+    return ForceSolution(True, "ok", alpha.sum(axis=1), forces, total, allowed, shrink)

@@ -166,6 +166,7 @@ class DirectionResult:
     budget: float
     penetration: float
     seconds: float
+    shrink: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
         def num(x: float | None) -> float | None:
@@ -175,7 +176,8 @@ class DirectionResult:
                 "held_loose": self.held_loose, "translation": num(self.translation),
                 "rotation_deg": num(self.rotation_deg), "status": self.status,
                 "total_force": num(self.total_force), "budget": num(self.budget),
-                "penetration": float(self.penetration), "seconds": float(self.seconds)}
+                "penetration": float(self.penetration), "seconds": float(self.seconds),
+                "shrink": float(self.shrink)}
 
 
 @dataclass(frozen=True)
@@ -453,12 +455,13 @@ class PointFingerSim:
                 budget=lam * gauge * budget_per_unit, shrink=self.params.shrink)
             if not sol.feasible and not force_all:
                 results.append(DirectionResult(s, False, False, None, None, sol.status, sol.total,
-                                               sol.budget, 0.0, time.perf_counter() - ts))
+                                               sol.budget, 0.0, time.perf_counter() - ts, sol.shrink))
                 continue
             self.fingers.set_forces(sol.normal)
             ok, ok_loose, tr, rot, pen = run_direction(self.model, self.data, self.fingers, self._body,
                                                        load, self.params, self.fingers.tip_contacts)
             status = "simulated" if sol.feasible else f"simulated ({sol.status}, no finger force)"
             results.append(DirectionResult(s, ok and sol.feasible, ok_loose and sol.feasible, tr, rot,
-                                           status, sol.total, sol.budget, pen, time.perf_counter() - ts))
+                                           status, sol.total, sol.budget, pen, time.perf_counter() - ts,
+                                           sol.shrink))
         return GraspResult(p, n, float(quality), tuple(results), time.perf_counter() - t0)

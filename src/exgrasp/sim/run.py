@@ -49,6 +49,8 @@ class SimulationResult:
         Pyramid edges of the LP.
     seconds : float
         Wall time of the whole run.
+    extra : dict
+        The run's own parameters (count, seed, compare, decomposition).
     """
 
     source: str
@@ -59,6 +61,7 @@ class SimulationResult:
     mu: float
     edges: int
     seconds: float
+    extra: dict[str, Any]
 
     def summary(self) -> dict[str, dict[str, Any]]:
         out = {}
@@ -209,8 +212,11 @@ def simulate(
         "inertia_from": info.inertia_from, "deviation_tol": tol,
         "max_deviation": float(dev.max()), "contacts_beyond_tol": far,
     }
+    extra = {"count": count, "seed": seed, "compare": compare, "decomposition": method,
+             "directions": "every task wrench (and the cone axis for gravity and rotation tasks); "
+                           "for the ball, +-r along each of the six wrench axes"}
     return SimulationResult(rf.source, rf, results, params, object_info, mu, edges,
-                            time.perf_counter() - t0)
+                            time.perf_counter() - t0, extra)
 
 
 def _deviation_tol() -> float:
