@@ -284,12 +284,15 @@ def configure(spec: mujoco.MjSpec, params: SimParams, frictionless: bool) -> Non
     opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     opt.impratio = 1.0 if frictionless else params.impratio
     opt.iterations = params.iterations
-    # every contact gets the check's softness, whatever the geoms say
-    opt.o_solref = list(params.solref)
-    opt.o_solimp = list(params.solimp)
-    opt.enableflags |= mujoco.mjtEnableBit.mjENBL_OVERRIDE
-    # margin 0 everywhere: contacts only where geoms touch
-    opt.o_margin = 0.0
+
+
+def soften(spec: mujoco.MjSpec, geoms: list[str] | tuple[str, ...], params: SimParams) -> None:
+    """Give the named geoms the check's contact softness (solref, solimp) and no margin."""
+    for name in geoms:
+        g = spec.geom(name)
+        g.solref = list(params.solref)
+        g.solimp = list(params.solimp)
+        g.margin = 0.0
 
 
 def run_direction(
@@ -387,6 +390,7 @@ class PointFingerSim:
     fingers: PointFingers = field(init=False)
     model: Any = field(init=False, repr=False)
     data: Any = field(init=False, repr=False)
+    body_id: int = field(init=False)
 
     def __post_init__(self) -> None:
         from exgrasp.sim import require_mujoco
@@ -411,10 +415,11 @@ class PointFingerSim:
                                     stiffness=stiffness, damping=p.finger_damping, friction=friction,
                                     condim=condim)
         self.fingers.add_to(spec)
+        soften(spec, list(self.info.geoms) + [f"finger{i}_tip" for i in range(self.n_fingers)], p)
         self.model = spec.compile()
         self.data = mujoco.MjData(self.model)
         self.fingers.bind(self.model)
-        self._body = self.model.body(self.info.body).id
+        self.body_id = self.model.body(self.info.body).id
 
     def run(
         self, positions: ArrayLike, normals: ArrayLike, wrenches: ArrayLike, gauges: ArrayLike, *,
@@ -458,7 +463,7 @@ class PointFingerSim:
                                                sol.budget, 0.0, time.perf_counter() - ts, sol.shrink))
                 continue
             self.fingers.set_forces(sol.normal)
-            ok, ok_loose, tr, rot, pen = run_direction(self.model, self.data, self.fingers, self._body,
+            ok, ok_loose, tr, rot, pen = run_direction(self.model, self.data, self.fingers, self.body_id,
                                                        load, self.params, self.fingers.tip_contacts)
             status = "simulated" if sol.feasible else f"simulated ({sol.status}, no finger force)"
             results.append(DirectionResult(s, ok and sol.feasible, ok_loose and sol.feasible, tr, rot,
