@@ -43,7 +43,8 @@ def test_pole_grasp_total_force_is_the_quality_gauge():
     task = gravity_task()
     for s in task.points:
         load = 0.981 * s
-        sol = budgeted_forces(pos, nor, np.zeros(3), load, mu=0.5, edges=6, budget=10.0, shrink=0.0)
+        sol = budgeted_forces(pos, nor, np.zeros(3), load, mu=0.5, edges=6, budget=10.0, shrink=0.0,
+                              spread=False)
         assert sol.feasible and sol.shrink == 0.0
         # Definition 5 by exgrasp's LP over the grasp's unit extremes: the same least total force
         assert_allclose(sol.total, 0.981 * gauge_lp(w, s[None, :])[0], rtol=1e-7)
@@ -58,7 +59,7 @@ def test_random_grasps_agree_with_the_quality_lp(seed):
     w, _, _ = g.extremes()
     expected = gauge_lp(w, load[None, :])[0]
     sol = budgeted_forces(g.positions, g.normals, g.center_of_mass, load, mu=0.7, edges=g.models[0].edges,
-                          budget=1e9, shrink=0.0)
+                          budget=1e9, shrink=0.0, spread=False)
     if np.isfinite(expected):
         assert sol.feasible
         assert_allclose(sol.total, expected, rtol=1e-6)
@@ -84,7 +85,7 @@ WEIGHT = np.array([0.0, 0.0, 0.981, 0.0, 0.0, 0.0])
 def test_budget_is_enforced():
     # four side contacts: friction carries all the weight, total normal force m g / mu
     exact = budgeted_forces(SIDES, SIDE_NORMALS, np.zeros(3), WEIGHT, mu=0.5, edges=6, budget=100.0,
-                            shrink=0.0)
+                            shrink=0.0, spread=False)
     assert_allclose(exact.total, 0.981 / 0.5, rtol=1e-9)
     at = budgeted_forces(SIDES, SIDE_NORMALS, np.zeros(3), WEIGHT, mu=0.5, edges=6, budget=exact.total,
                          shrink=0.05)
@@ -102,11 +103,25 @@ def test_a_grasp_the_margin_does_not_cover_gets_the_exact_pyramid():
     pos = np.array([[0.03103193, -0.00386906, 0.03], [-0.02623134, -0.04, 0.00128233],
                     [0.04603723, 0.0026265, -0.03], [0.03098863, -0.03491489, 0.03]])
     nor = np.array([[0.0, 0, 1], [0, -1, 0], [0, 0, -1], [0, 0, 1]])
-    exact = budgeted_forces(pos, nor, np.zeros(3), WEIGHT, mu=0.5, edges=6, budget=1e9, shrink=0.0)
+    exact = budgeted_forces(pos, nor, np.zeros(3), WEIGHT, mu=0.5, edges=6, budget=1e9, shrink=0.0,
+                            spread=False)
     sol = budgeted_forces(pos, nor, np.zeros(3), WEIGHT, mu=0.5, edges=6, budget=exact.total, shrink=0.05)
     assert sol.feasible and sol.shrink == 0.0
     assert_allclose(sol.total, exact.total, rtol=1e-9)
     _check_solution(sol, pos, nor, np.zeros(3), WEIGHT, 0.5, rtol=1e-6)
+
+
+def test_spread_squeezes_with_every_finger_within_the_budget():
+    pos, nor = _poles()
+    load = np.array([0.1, 0.0, 0.981, 0.0, 0.0, 0.0])
+    least = budgeted_forces(pos, nor, np.zeros(3), load, mu=0.5, edges=6, budget=2.0, spread=False)
+    assert least.normal.min() == 0.0  # the vertex answer leaves fingers idle
+    sol = budgeted_forces(pos, nor, np.zeros(3), load, mu=0.5, edges=6, budget=2.0)
+    assert sol.feasible and sol.shrink == least.shrink == 0.05
+    assert sol.total <= sol.budget * (1 + 1e-9)
+    assert_allclose(sol.total, sol.budget, rtol=1e-7)  # all of the budget, no more
+    assert sol.normal.min() > 0.05
+    _check_solution(sol, pos, nor, np.zeros(3), load, 0.5 * 0.95)
 
 
 def test_contacts_on_one_side_cannot_balance_gravity():

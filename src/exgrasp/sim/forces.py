@@ -31,6 +31,18 @@ carried partly by friction and partly by normal forces), so when the LP at
 exact budget. A grasp whose quality reaches the guarantee therefore always
 gets forces (Definition 5); only at ``shrink = 0`` do they sit on the cone.
 
+The least-force answer is a vertex of the LP: it typically pushes with only
+a few fingers and leaves the others at zero force (an object balanced on
+three fingertips below its centre of mass). With ``spread=True`` (the
+default) a second LP spends what is left of the budget, and no more, on
+squeezing: it maximises the smallest normal force ``t`` of any finger,
+
+    maximise t  s.t.  the same equilibrium and pyramid, sum(alpha) <= budget,
+                      sum_l alpha_il >= t  for every finger i,
+
+so every finger touches, with internal forces the budget allows. The total
+normal force stays within the budget the guarantee promises.
+
 Frictionless contacts have one edge, ``e_i = d_i``, and are not shrunk.
 """
 
@@ -107,6 +119,7 @@ def budgeted_forces(
     edges: int,
     budget: float,
     shrink: float = 0.05,
+    spread: bool = True,
 ) -> ForceSolution:
     """Least total normal force that makes the contacts apply ``load``, within ``budget``.
 
@@ -129,6 +142,9 @@ def budgeted_forces(
         Total normal force the guarantee allows for this load, N.
     shrink : float
         Relative shrink of ``mu`` in the LP, and the margin given to the budget.
+    spread : bool
+        Spend the rest of the budget on the smallest finger force (module docstring);
+        ``total`` is then the total normal force of the spread answer.
     """
     if not 0 <= shrink < 1:
         raise InputError(f"shrink: expected a number in [0, 1), got {shrink!r}")
@@ -136,7 +152,8 @@ def budgeted_forces(
     tries = [0.0] if frictionless or shrink == 0 else [shrink, shrink / 2, shrink / 4, 0.0]
     sol = None
     for s in tries:
-        sol = _solve(positions, normals, center_of_mass, load, mu=mu, edges=edges, budget=budget, shrink=s)
+        sol = _solve(positions, normals, center_of_mass, load, mu=mu, edges=edges, budget=budget, shrink=s,
+                     spread=spread)
         if sol.feasible:
             return sol
     assert sol is not None
@@ -144,7 +161,7 @@ def budgeted_forces(
 
 
 def _solve(positions: ArrayLike, normals: ArrayLike, center_of_mass: ArrayLike, load: ArrayLike, *,
-           mu: float, edges: int, budget: float, shrink: float) -> ForceSolution:
+           mu: float, edges: int, budget: float, shrink: float, spread: bool = False) -> ForceSolution:
     """The LP at one shrink."""
     p = np.atleast_2d(np.asarray(positions, dtype=np.float64))
     w = np.asarray(load, dtype=np.float64).reshape(6)
@@ -171,4 +188,31 @@ def _solve(positions: ArrayLike, normals: ArrayLike, center_of_mass: ArrayLike, 
     forces = np.einsum("nl,nlk->nk", alpha, e)
     if total > allowed * (1 + LP_TOL):
         return ForceSolution(False, "over budget", zeros, forces, total, allowed, shrink)
+    if spread and total < allowed and n > 1:
+        better = _spread(a_eq, b_eq / scale, n, big_l, allowed / scale)
+        if better is not None:
+            alpha = better.reshape(n, big_l) * scale
+            total = float(alpha.sum())
+            forces = np.einsum("nl,nlk->nk", alpha, e)
     return ForceSolution(True, "ok", alpha.sum(axis=1), forces, total, allowed, shrink)
+
+
+def _spread(a_eq: NDArray[np.float64], b_eq: NDArray[np.float64], n: int, big_l: int, allowed: float
+            ) -> NDArray[np.float64] | None:
+    """The second LP: maximise the smallest finger normal force within ``allowed`` (scaled units)."""
+    m = n * big_l
+    c = np.zeros(m + 1)
+    c[-1] = -1.0  # maximise t
+    a_eq2 = np.hstack([a_eq, np.zeros((a_eq.shape[0], 1))])
+    rows = [np.r_[np.ones(m), 0.0]]  # sum(alpha) <= allowed
+    for i in range(n):  # t - sum_l alpha_il <= 0
+        row = np.zeros(m + 1)
+        row[i * big_l:(i + 1) * big_l] = -1.0
+        row[-1] = 1.0
+        rows.append(row)
+    b_ub = np.r_[allowed, np.zeros(n)]
+    res = linprog(c, A_ub=np.array(rows), b_ub=b_ub, A_eq=a_eq2, b_eq=b_eq, bounds=(0, None), method="highs",
+                  options={"primal_feasibility_tolerance": LP_TOL, "dual_feasibility_tolerance": LP_TOL})
+    if res.status != 0:
+        return None
+    return np.maximum(res.x[:m], 0.0)

@@ -189,6 +189,9 @@ class GraspResult:
     quality: float
     directions: tuple[DirectionResult, ...]
     seconds: float
+    clearance: float = 0.0
+    """Smallest :func:`exgrasp.sim.scene.finger_clearance` of its fingers, m (negative:
+    a finger overlaps the object away from its contact)."""
 
     @property
     def held(self) -> bool:
@@ -424,7 +427,7 @@ class PointFingerSim:
     def run(
         self, positions: ArrayLike, normals: ArrayLike, wrenches: ArrayLike, gauges: ArrayLike, *,
         budget_per_unit: float, lp_mu: float, edges: int, torque_scale: float = 1.0,
-        quality: float = float("nan"), force_all: bool = False,
+        quality: float = float("nan"), force_all: bool = False, clearance: float = 0.0,
     ) -> GraspResult:
         """Every direction of one grasp.
 
@@ -469,4 +472,4 @@ class PointFingerSim:
             results.append(DirectionResult(s, ok and sol.feasible, ok_loose and sol.feasible, tr, rot,
                                            status, sol.total, sol.budget, pen, time.perf_counter() - ts,
                                            sol.shrink))
-        return GraspResult(p, n, float(quality), tuple(results), time.perf_counter() - t0)
+        return GraspResult(p, n, float(quality), tuple(results), time.perf_counter() - t0, float(clearance))

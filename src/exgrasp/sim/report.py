@@ -6,21 +6,27 @@
      "regions_file": PATH,
      "summary": {"regions": {"count": K, "held": H, "hold_rate": H/K,
                              "held_loose": ..., "hold_rate_loose": ...,
-                             "guaranteed": G, "guaranteed_fell": F},
+                             "guaranteed": G, "guaranteed_fell": F,
+                             "guaranteed_fell_fingers_fit": F1},
                  "random": {...the same, with --compare random}},
      "grasps": [{"set": "regions" | "random",
                  "contacts": [[x, y, z, nx, ny, nz], ...],      # m, outward normals
                  "quality": Q,                                   # Q(C), by the LP
                  "guaranteed": bool,                             # Q(C) >= the guarantee
                  "held": bool, "held_loose": bool,
-                 "cause": null | "over budget" | "infeasible" | "moved",
+                 "cause": null | "over budget" | "infeasible" | "moved"
+                          | "moved; a finger does not fit",
                  "directions": [{"wrench": [6 numbers, task units], "held": bool,
                                  "held_loose": bool, "translation": m | null,
                                  "rotation_deg": deg | null, "status": str,
                                  "total_force": N | null, "budget": N,
-                                 "penetration": m, "seconds": s}],
+                                 "penetration": m, "seconds": s,
+                 "finger_clearance": m}],   # < 0: a finger sphere overlaps the object
+                                            # away from its contact (no point contact)
                  "translation": m | null, "rotation_deg": deg | null,
-                 "penetration": m, "seconds": s}],
+                 "penetration": m, "seconds": s,
+                 "finger_clearance": m}],   # < 0: a finger sphere overlaps the object
+                                            # away from its contact (no point contact)
      "params": {...every SimParams field, "mu", "edges", "guaranteed_quality",
                 "task", "seed", "count"},
      "object": {"source", "pieces", "method", "mass", "center_of_mass",
@@ -31,7 +37,9 @@
 ``translation`` and ``rotation_deg`` are null for a direction that was not
 simulated (its LP failed) and for a grasp with such a direction.
 ``guaranteed_fell`` counts grasps whose quality reaches the guarantee and that
-did not hold: every one is a simulator artefact or a bug (docs/simulation.md).
+did not hold: every one is a simulator artefact or a bug (docs/simulation.md);
+``guaranteed_fell_fingers_fit`` those of them where every finger sphere fits
+(touches the object only at its contact).
 """
 
 from __future__ import annotations
@@ -57,6 +65,10 @@ def _num(x: float | None) -> float | None:
     return None if x is None or not np.isfinite(x) else float(x)
 
 
+FIT_TOL = 1e-4
+"""A finger whose clearance is below ``-FIT_TOL`` (m) overlaps the object away from its contact."""
+
+
 def _cause(g: GraspResult) -> str | None:
     if g.held:
         return None
@@ -64,6 +76,8 @@ def _cause(g: GraspResult) -> str | None:
     for s in ("infeasible", "over budget"):
         if s in statuses:
             return s
+    if g.clearance < -FIT_TOL:
+        return "moved; a finger does not fit"
     return "moved"
 
 
@@ -79,8 +93,9 @@ def result_to_dict(res: SimulationResult) -> dict[str, Any]:
     for name, results in res.results.items():
         guaranteed = [_guaranteed(g, guarantee) for g in results]
         summary[name]["guaranteed"] = int(sum(guaranteed))
-        summary[name]["guaranteed_fell"] = int(sum(q and not g.held for q, g in zip(guaranteed, results,
-                                                                                       strict=True)))
+        fell = [g for q, g in zip(guaranteed, results, strict=True) if q and not g.held]
+        summary[name]["guaranteed_fell"] = len(fell)
+        summary[name]["guaranteed_fell_fingers_fit"] = sum(g.clearance >= -FIT_TOL for g in fell)
         for g, q in zip(results, guaranteed, strict=True):
             grasps.append({
                 "set": name,
@@ -94,6 +109,7 @@ def result_to_dict(res: SimulationResult) -> dict[str, Any]:
                 "translation": _num(g.translation),
                 "rotation_deg": _num(g.rotation_deg),
                 "penetration": float(g.penetration),
+                "finger_clearance": float(g.clearance),
                 "seconds": float(g.seconds),
             })
     params = res.params.to_dict()

@@ -23,6 +23,7 @@ from exgrasp.objects import ObjectMesh, load_object, sample_surface
 from exgrasp.quality import quality_lp
 from exgrasp.results import RegionsFile, load_regions
 from exgrasp.sim.protocol import GraspResult, PointFingerSim, SimParams, task_directions
+from exgrasp.sim.scene import finger_clearance
 
 __all__ = ["SimulationResult", "load_regions_object", "random_contacts", "simulate"]
 
@@ -186,14 +187,17 @@ def simulate(
     results: dict[str, tuple[GraspResult, ...]] = {}
     done = 0
     deviations = []
+    tm = obj.to_trimesh()
     for name, (pos, nor) in sets.items():
         out = []
         for i in range(count):
             g = example.with_contacts(pos[i], nor[i])
             q = _quality(g, rf)
             deviations.append(_deviation(sim, pos[i], nor[i]))
+            fit = float(finger_clearance(obj, pos[i], nor[i], params.finger_radius, tm).min())
             out.append(sim.run(pos[i], nor[i], wrenches, gauges, budget_per_unit=1.0 / q_guar,
-                               lp_mu=mu, edges=edges, torque_scale=example.torque_scale, quality=q))
+                               lp_mu=mu, edges=edges, torque_scale=example.torque_scale, quality=q,
+                               clearance=fit))
             done += 1
             if progress is not None:
                 progress(done)

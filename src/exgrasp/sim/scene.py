@@ -25,6 +25,7 @@ Public API (functions on arrays, one frozen dataclass)::
         -> tuple[(k_i, 3) float64 arrays]       # metres, object frame
     decompose(obj, ...) -> Decomposition         # the pieces and the method used
     surface_deviation(pieces, points, normals=None) -> (P,) float64, metres
+    finger_clearance(obj, positions, normals, radius) -> (N,) float64, metres
     mesh_inertia(obj, mass) -> (com (3,), inertia (3, 3) about com, "solid" | "surface")
     add_object(spec, obj, *, mass=DEFAULT_MASS, friction=(mu, 0.02, 0.0001),
                pieces=None, name="object", free=True, condim=3,
@@ -68,6 +69,7 @@ __all__ = [
     "convex_pieces",
     "decompose",
     "default_cache_dir",
+    "finger_clearance",
     "hull_halfspaces",
     "mesh_inertia",
     "surface_deviation",
@@ -387,6 +389,35 @@ def surface_deviation(
     lo_all, hi_all = np.array(los).T, np.array(his).T  # (P, pieces)
     along = np.array([_along_normal(lo_all[i], hi_all[i], 1e-9 * size) for i in range(len(p))])
     return np.where(np.isfinite(along), along, euclid)
+
+
+def finger_clearance(obj: ObjectMesh, positions: ArrayLike, normals: ArrayLike, radius: float,
+                     mesh: Any = None) -> NDArray[np.float64]:
+    """How well a sphere finger of ``radius`` touching each contact fits there, m.
+
+    The sphere touching the surface at ``p`` has its centre at ``p + radius n``;
+    the return value is the distance from that centre to the mesh, less
+    ``radius``. Zero (to rounding) when the sphere touches the mesh only at
+    ``p``; negative when it overlaps another part of the object (an inner
+    corner, the gap under a handle), where the finger is no point contact.
+
+    Parameters
+    ----------
+    obj : ObjectMesh
+    positions, normals : (N, 3) array_like
+        Contacts (m) and outward unit normals.
+    radius : float
+        m.
+    mesh : trimesh.Trimesh, optional
+        ``obj`` as a trimesh, to reuse its spatial index across calls.
+    """
+    import trimesh
+
+    tm = mesh if mesh is not None else obj.to_trimesh()
+    p = np.atleast_2d(np.asarray(positions, dtype=np.float64))
+    n = np.atleast_2d(np.asarray(normals, dtype=np.float64))
+    _, dist, _ = trimesh.proximity.closest_point(tm, p + radius * n)
+    return np.asarray(dist, dtype=np.float64) - radius
 
 
 # --------------------------------------------------------------------------- inertia
