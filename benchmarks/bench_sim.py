@@ -15,7 +15,9 @@ Columns: ``held`` / ``count`` and ``hold_rate`` (5 mm / 5 deg in 1 s),
 guarantee) and ``guaranteed_fell`` (of those, not held: each is listed in
 ``fell`` with its quality, cause and displacement), ``lp_refused``
 (directions whose LP found no forces within the budget), ``s_per_direction``
-(mean wall seconds per simulated grasp-direction; goal <= 0.05 s),
+(mean wall seconds per simulated grasp-direction, LPs included; goal <= 0.05 s),
+``cpu_s_per_direction`` (the same in process CPU time: on a shared machine
+the wall time includes waiting for a core),
 ``max_penetration_mm``, the collision pieces and the decomposition time (a
 CoACD run the first time, the cache afterwards).
 """
@@ -101,6 +103,8 @@ def run(count: int = COUNT, keep: str | None = None) -> list[dict]:
                     "directions": len(dirs), "simulated": len(simulated),
                     "s_per_direction": (sum(d["seconds"] for d in simulated) / len(simulated)
                                         if simulated else None),
+                    "cpu_s_per_direction": (sum(d["cpu_seconds"] for d in simulated) / len(simulated)
+                                            if simulated else None),
                     "target_s_per_direction": 0.05,
                     "max_penetration_mm": 1e3 * max((d["penetration"] for d in dirs), default=0.0),
                     "pieces": data["object"]["pieces"], "decomposition": data["object"]["method"],

@@ -108,7 +108,7 @@ class SimParams:
     loose_rotation_deg: float = 15.0
     shrink: float = 0.05
     finger_radius: float = 0.004
-    finger_mass: float = 0.01
+    finger_mass: float = 0.05
     finger_damping: float = 0.5
     spring_fraction: float = 0.1
     torsional: float = 0.0
@@ -153,7 +153,8 @@ class DirectionResult:
 
     ``translation`` (m) and ``rotation_deg`` are the largest seen during the
     run (None when not simulated); ``status`` is ``"simulated"`` or the LP's
-    reason (``"infeasible"``, ``"over budget"``).
+    reason (``"infeasible"``, ``"over budget"``). ``seconds`` is wall time,
+    ``cpu_seconds`` process CPU time (LPs and simulation).
     """
 
     wrench: NDArray[np.float64]
@@ -167,6 +168,7 @@ class DirectionResult:
     penetration: float
     seconds: float
     shrink: float = 0.0
+    cpu_seconds: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
         def num(x: float | None) -> float | None:
@@ -177,7 +179,7 @@ class DirectionResult:
                 "rotation_deg": num(self.rotation_deg), "status": self.status,
                 "total_force": num(self.total_force), "budget": num(self.budget),
                 "penetration": float(self.penetration), "seconds": float(self.seconds),
-                "shrink": float(self.shrink)}
+                "shrink": float(self.shrink), "cpu_seconds": float(self.cpu_seconds)}
 
 
 @dataclass(frozen=True)
@@ -457,13 +459,15 @@ class PointFingerSim:
         ws = np.atleast_2d(np.asarray(wrenches, dtype=np.float64))
         for s, gauge in zip(ws, np.asarray(gauges, dtype=np.float64).reshape(len(ws)), strict=True):
             ts = time.perf_counter()
+            cs = time.process_time()
             load = lam * np.r_[s[:3], s[3:] * torque_scale]
             sol: ForceSolution = budgeted_forces(
                 p, n, self.info.center_of_mass, load, mu=lp_mu, edges=edges,
                 budget=lam * gauge * budget_per_unit, shrink=self.params.shrink)
             if not sol.feasible and not force_all:
                 results.append(DirectionResult(s, False, False, None, None, sol.status, sol.total,
-                                               sol.budget, 0.0, time.perf_counter() - ts, sol.shrink))
+                                               sol.budget, 0.0, time.perf_counter() - ts, sol.shrink,
+                                               time.process_time() - cs))
                 continue
             self.fingers.set_forces(sol.normal)
             ok, ok_loose, tr, rot, pen = run_direction(self.model, self.data, self.fingers, self.body_id,
@@ -471,5 +475,5 @@ class PointFingerSim:
             status = "simulated" if sol.feasible else f"simulated ({sol.status}, no finger force)"
             results.append(DirectionResult(s, ok and sol.feasible, ok_loose and sol.feasible, tr, rot,
                                            status, sol.total, sol.budget, pen, time.perf_counter() - ts,
-                                           sol.shrink))
+                                           sol.shrink, time.process_time() - cs))
         return GraspResult(p, n, float(quality), tuple(results), time.perf_counter() - t0, float(clearance))
