@@ -93,12 +93,15 @@ def run(count: int = COUNT, keep: str | None = None) -> list[dict]:
                 fell = [{"quality": round(g["quality"], 4), "cause": g["cause"],
                          "translation_mm": _rounded(g["translation"], 1e3),
                          "rotation_deg": _rounded(g["rotation_deg"], 1.0),
-                         "shrinks": sorted({d["shrink"] for d in g["directions"]})}
+                         "shrinks": sorted({d["shrink"] for d in g["directions"]}),
+                         "penetration_mm": round(1e3 * g["penetration"], 3),
+                         "clearance_mm": round(1e3 * g["finger_clearance"], 2)}
                         for g in grasps if g["guaranteed"] and not g["held"]]
                 rows.append({
                     "case": f"{name} {task} beta 0.8", "set": set_name, "count": s["count"],
                     "held": s["held"], "hold_rate": s["hold_rate"], "hold_rate_loose": s["hold_rate_loose"],
                     "guaranteed": s["guaranteed"], "guaranteed_fell": s["guaranteed_fell"],
+                    "guaranteed_fell_unexplained": s["guaranteed_fell_unexplained"],
                     "lp_refused": sum(d["status"] in ("infeasible", "over budget") for d in dirs),
                     "directions": len(dirs), "simulated": len(simulated),
                     "s_per_direction": (sum(d["seconds"] for d in simulated) / len(simulated)

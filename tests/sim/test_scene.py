@@ -141,3 +141,16 @@ def test_far_collision_surface_is_warned_about(tmp_path):
     assert_allclose(along, 0.02, rtol=1e-9)
     pieces = scene.convex_pieces(bowl_like, method="coacd", cache_dir=tmp_path)
     assert scene.surface_deviation(pieces, inner, [[0.0, 1.0, 0.0]]).max() < 1e-3
+
+
+def test_finger_clearance_finds_spheres_that_do_not_fit():
+    obj = l_prism()
+    corner = obj.vertices[3]  # the inner corner of the L (its two inner faces meet there)
+    # on the inner face y = corner_y (normal +y): 1 mm and 10 mm from the other inner face x = corner_x
+    pos = corner + np.array([[0.001, 0.0, 0.01], [0.010, 0.0, 0.01]])
+    nor = np.array([[0.0, 1.0, 0.0], [0.0, 1.0, 0.0]])
+    clearance = scene.finger_clearance(obj, pos, nor, 0.004)
+    assert_allclose(clearance, [0.001 - 0.004, 0.0], atol=1e-12)
+    box = builtin_object("box")
+    assert_allclose(scene.finger_clearance(box, [[0.05, 0.039, 0.0]], [[1.0, 0.0, 0.0]], 0.004), 0.0,
+                    atol=1e-12)  # convex: a sphere on a face fits even next to its edge

@@ -7,7 +7,8 @@ torque_scale`` N m). The simulator applies the opposite, ``-lambda * s``, to
 the object as an external load at its centre of mass, with gravity off, and
 the fingers push with the normal forces of the budgeted LP
 (:mod:`exgrasp.sim.forces`). Load and finger forces ramp up together,
-linearly over :attr:`SimParams.ramp` seconds, then stay for the rest of
+linearly over :attr:`SimParams.ramp` seconds (updated at every step: a
+staircase jolts the fingers), then stay for the rest of
 :attr:`SimParams.duration`.
 
 A direction is *held* when the object moves less than
@@ -108,7 +109,7 @@ class SimParams:
     loose_rotation_deg: float = 15.0
     shrink: float = 0.05
     finger_radius: float = 0.004
-    finger_mass: float = 0.05
+    finger_mass: float = 0.01
     finger_damping: float = 0.5
     spring_fraction: float = 0.1
     torsional: float = 0.0
@@ -345,12 +346,20 @@ def run_direction(
     chunk = max(1, int(params.check_every))
     done, worst_t, worst_r, worst_p = 0, 0.0, 0.0, 0.0
     while done < steps:
-        fraction = min(1.0, (done + chunk / 2) / ramp_steps)
+        if done < ramp_steps:
+            # step by step: a staircase ramp jolts the fingers at every stair, and a grasp
+            # with a contact near its friction limit slips a little at each jolt
+            n = 1
+            fraction = (done + 1) / ramp_steps
+        else:
+            n = min(chunk, steps - done)
+            fraction = 1.0
         fingers.command(model, data, fraction)
         data.xfrc_applied[body] = fraction * w
-        n = min(chunk, steps - done)
         mujoco.mj_step(model, data, nstep=n)
         done += n
+        if done < ramp_steps and done % chunk:
+            continue
         t, r = pose_change(pos0, quat0, data.xipos[body], data.xquat[body])
         worst_t, worst_r = max(worst_t, t), max(worst_r, r)
         if penetration is not None:

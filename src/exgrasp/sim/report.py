@@ -7,7 +7,8 @@
      "summary": {"regions": {"count": K, "held": H, "hold_rate": H/K,
                              "held_loose": ..., "hold_rate_loose": ...,
                              "guaranteed": G, "guaranteed_fell": F,
-                             "guaranteed_fell_fingers_fit": F1},
+                             "guaranteed_fell_fingers_fit": F1,
+                             "guaranteed_fell_unexplained": F2},
                  "random": {...the same, with --compare random}},
      "grasps": [{"set": "regions" | "random",
                  "contacts": [[x, y, z, nx, ny, nz], ...],      # m, outward normals
@@ -15,7 +16,7 @@
                  "guaranteed": bool,                             # Q(C) >= the guarantee
                  "held": bool, "held_loose": bool,
                  "cause": null | "over budget" | "infeasible" | "moved"
-                          | "moved; a finger does not fit",
+                          | "moved; a finger does not fit" | "moved; penetration over 1 mm",
                  "directions": [{"wrench": [6 numbers, task units], "held": bool,
                                  "held_loose": bool, "translation": m | null,
                                  "rotation_deg": deg | null, "status": str,
@@ -39,7 +40,8 @@ simulated (its LP failed) and for a grasp with such a direction.
 ``guaranteed_fell`` counts grasps whose quality reaches the guarantee and that
 did not hold: every one is a simulator artefact or a bug (docs/simulation.md);
 ``guaranteed_fell_fingers_fit`` those of them where every finger sphere fits
-(touches the object only at its contact).
+(touches the object only at its contact); ``guaranteed_fell_unexplained``
+those with neither a finger that does not fit nor a penetration over 1 mm.
 """
 
 from __future__ import annotations
@@ -68,6 +70,10 @@ def _num(x: float | None) -> float | None:
 FIT_TOL = 1e-4
 """A finger whose clearance is below ``-FIT_TOL`` (m) overlaps the object away from its contact."""
 
+PENETRATION_LIMIT = 1e-3
+"""A grasp whose fingers sank deeper than this (m) into the object falls with the cause
+``moved; penetration over 1 mm`` (a contact too soft for its force)."""
+
 
 def _cause(g: GraspResult) -> str | None:
     if g.held:
@@ -78,6 +84,8 @@ def _cause(g: GraspResult) -> str | None:
             return s
     if g.clearance < -FIT_TOL:
         return "moved; a finger does not fit"
+    if g.penetration > PENETRATION_LIMIT:
+        return "moved; penetration over 1 mm"
     return "moved"
 
 
@@ -96,6 +104,7 @@ def result_to_dict(res: SimulationResult) -> dict[str, Any]:
         fell = [g for q, g in zip(guaranteed, results, strict=True) if q and not g.held]
         summary[name]["guaranteed_fell"] = len(fell)
         summary[name]["guaranteed_fell_fingers_fit"] = sum(g.clearance >= -FIT_TOL for g in fell)
+        summary[name]["guaranteed_fell_unexplained"] = sum(_cause(g) == "moved" for g in fell)
         for g, q in zip(results, guaranteed, strict=True):
             grasps.append({
                 "set": name,
