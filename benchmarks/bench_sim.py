@@ -67,7 +67,7 @@ def run(count: int = COUNT, keep: str | None = None) -> list[dict]:
         import mujoco  # noqa: F401
     except ImportError:
         return [{"case": "sim", "error": "the [sim] extra is not installed: pip install -e '.[sim]'"}]
-    from exgrasp.objects import builtin_object
+    from exgrasp.mesh.builtin import builtin_object
     from exgrasp.sim.report import result_to_dict
     from exgrasp.sim.run import simulate
     from exgrasp.sim.scene import decompose

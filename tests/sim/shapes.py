@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from exgrasp.objects import ObjectMesh, volume_centroid
+from exgrasp.mesh.geometry import volume_centroid
+from exgrasp.mesh.objects import ObjectMesh
 
 
 def l_prism(size: float = 0.06, arm: float = 0.02, height: float = 0.02) -> ObjectMesh:

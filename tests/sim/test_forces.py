@@ -7,9 +7,9 @@ import pytest
 from numpy.testing import assert_allclose
 
 from exgrasp import ContactModel, Grasp, gravity_task
-from exgrasp.contact import tangent_basis
+from exgrasp.core.contact import tangent_basis
+from exgrasp.core.quality import gauge_lp
 from exgrasp.errors import InputError
-from exgrasp.quality import gauge_lp
 from exgrasp.sim.forces import budgeted_forces, pyramid_edges
 
 from ..helpers import random_example

@@ -20,7 +20,7 @@ POLE_NORMALS = POLES / np.linalg.norm(POLES, axis=1, keepdims=True)
 
 
 def _quality(pos, nor, task, mu=0.5):
-    from exgrasp.draw import grasp_quality
+    from exgrasp.regions.draw import grasp_quality
 
     return grasp_quality(Grasp(pos, nor, (ContactModel("hard", mu, 6),)), task)
 

@@ -10,7 +10,8 @@ import pytest
 from numpy.testing import assert_allclose
 
 from exgrasp.errors import ExgraspWarning
-from exgrasp.objects import ObjectMesh, builtin_object
+from exgrasp.mesh.builtin import builtin_object
+from exgrasp.mesh.objects import ObjectMesh
 from exgrasp.sim import scene
 
 from .shapes import l_prism

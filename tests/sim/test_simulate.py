@@ -73,8 +73,8 @@ def test_simulate_writes_the_documented_files(octa_result, octa_regions):
 
 
 def test_region_grasps_reach_the_guarantee_and_hold(octa_result):
-    from exgrasp.draw import grasp_quality
-    from exgrasp.results import load_regions
+    from exgrasp.regions.draw import grasp_quality
+    from exgrasp.regions.file import load_regions
 
     data = json.loads((octa_result / "simulate.json").read_text())
     rf = load_regions(data["regions_file"])

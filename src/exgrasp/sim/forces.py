@@ -4,7 +4,7 @@ For a load the grasp must resist, the grasp applies the wrench ``W = [F, tau]``
 (N, N m about the centre of mass). Contact ``i`` pushes along ``d_i = -n_i``
 (``n_i`` the outward normal) with a force in the linearised friction pyramid
 of ``L`` edges ``e_il = d_i + mu' (cos theta_l t1_i + sin theta_l t2_i)`` (the
-tangent basis of :func:`exgrasp.contact.tangent_basis`), each with unit normal
+tangent basis of :func:`exgrasp.core.contact.tangent_basis`), each with unit normal
 component. The LP
 
     minimise  sum_il alpha_il          (the total normal force, N)
@@ -54,7 +54,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import linprog
 
-from exgrasp.contact import tangent_basis
+from exgrasp.core.contact import tangent_basis
 from exgrasp.errors import InputError
 
 __all__ = ["ForceSolution", "budgeted_forces", "pyramid_edges"]

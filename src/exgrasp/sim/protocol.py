@@ -36,7 +36,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from exgrasp.errors import InputError
-from exgrasp.objects import ObjectMesh
+from exgrasp.mesh.objects import ObjectMesh
 from exgrasp.sim.fingers import FingerModel, PointFingers
 from exgrasp.sim.forces import ForceSolution, budgeted_forces
 from exgrasp.sim.scene import ObjectInfo, add_object, decompose
@@ -44,7 +44,7 @@ from exgrasp.sim.scene import ObjectInfo, add_object, decompose
 if TYPE_CHECKING:
     import mujoco
 
-    from exgrasp.task import Task
+    from exgrasp.core.task import Task
 
 __all__ = [
     "DirectionResult",
@@ -252,7 +252,7 @@ def task_directions(task: Task) -> tuple[NDArray[np.float64], NDArray[np.float64
         axis = np.asarray(spec["up"], dtype=np.float64)
         axis = axis / np.linalg.norm(axis) * float(spec.get("magnitude", 1.0))
         pts = np.vstack([pts, np.r_[axis, 0.0, 0.0, 0.0]])
-    from exgrasp.quality import gauge_lp
+    from exgrasp.core.quality import gauge_lp
 
     gauges = np.minimum(gauge_lp(task.points, pts), 1.0)
     gauges[len(task.points):] = gauge_lp(task.points, pts[len(task.points):])

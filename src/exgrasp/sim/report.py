@@ -145,7 +145,7 @@ def summary_line(data: dict[str, Any]) -> str:
 
 def plot_results(data: dict[str, Any], path: str | os.PathLike[str]) -> str:
     """``simulate.png``: hold rates, and the distribution of displacement of both sets."""
-    from exgrasp.planar_plot import new_figure, save_figure
+    from exgrasp.pictures.planar_plot import new_figure, save_figure
 
     params = data["params"]
     fig = new_figure(10.5, 3.8, 110)
@@ -193,7 +193,7 @@ def plot_results(data: dict[str, Any], path: str | os.PathLike[str]) -> str:
 def write_results(res: SimulationResult, out: str | os.PathLike[str], *, picture: bool = True
                   ) -> dict[str, Any]:
     """Write ``simulate.json`` (and ``simulate.png``) into the directory ``out``; returns the JSON data."""
-    from exgrasp.io import write_atomic
+    from ..formats.atomic import write_atomic
 
     data = result_to_dict(res)
     os.makedirs(out, exist_ok=True)

@@ -16,12 +16,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from exgrasp.draw import draw_contacts, grasp_quality
+from exgrasp.core.grasp import Grasp
+from exgrasp.core.quality import quality_lp
 from exgrasp.errors import ExgraspWarning, InputError
-from exgrasp.grasp import Grasp
-from exgrasp.objects import ObjectMesh, load_object, sample_surface
-from exgrasp.quality import quality_lp
-from exgrasp.results import RegionsFile, load_regions
+from exgrasp.mesh.load import load_object
+from exgrasp.mesh.objects import ObjectMesh, sample_surface
+from exgrasp.regions.draw import draw_contacts, grasp_quality
+from exgrasp.regions.file import RegionsFile, load_regions
 from exgrasp.sim.protocol import GraspResult, PointFingerSim, SimParams, task_directions
 from exgrasp.sim.scene import finger_clearance
 

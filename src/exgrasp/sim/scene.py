@@ -32,7 +32,7 @@ Public API (functions on arrays, one frozen dataclass)::
                check_points=None, check_normals=None, method="auto",
                cache_dir=None) -> ObjectInfo
 
-``obj`` is an :class:`exgrasp.objects.ObjectMesh` (metres, outward normals).
+``obj`` is an :class:`exgrasp.mesh.objects.ObjectMesh` (metres, outward normals).
 The body's frame is the object's frame (body at the world origin, identity
 orientation), so contacts given in the object frame are world points at the
 start of a simulation. ``mujoco`` and ``coacd`` are imported only inside the
@@ -54,7 +54,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from exgrasp.errors import ExgraspWarning, InputError
-from exgrasp.objects import ObjectMesh
+from exgrasp.mesh.objects import ObjectMesh
 
 if TYPE_CHECKING:
     import mujoco
@@ -207,7 +207,7 @@ def _hull_volume(points: NDArray[np.float64]) -> float:
 def _is_convex(obj: ObjectMesh) -> bool:
     if not obj.watertight:
         return False
-    from exgrasp.objects import volume_centroid
+    from exgrasp.mesh.geometry import volume_centroid
 
     volume, _ = volume_centroid(obj.vertices, obj.faces)
     hull = _hull_volume(obj.vertices)
@@ -289,7 +289,7 @@ def decompose(
     buf = io.BytesIO()
     np.savez(buf, **{f"piece_{i}": p for i, p in enumerate(pieces)})
     try:
-        from exgrasp.io import write_atomic
+        from ..formats.atomic import write_atomic
 
         write_atomic(path, buf.getvalue())
     except OSError as exc:
