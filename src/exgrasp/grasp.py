@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -32,6 +35,12 @@ class Grasp:
     center_of_mass : ndarray, shape (3,)
     torque_scale : float
         Length that divides torques (default 1).
+    links : tuple of str or None
+        The hand link each contact belongs to (hand examples, issue 13), or None.
+    hand : mapping or None
+        The hand posture the contacts were read from (``{"model", "wrist",
+        "joints"}``, see :mod:`exgrasp.hands.pose`), or None. Kept, never used
+        by the method itself.
     """
 
     positions: NDArray[np.float64]
@@ -39,6 +48,8 @@ class Grasp:
     models: tuple[ContactModel, ...]
     center_of_mass: NDArray[np.float64] = field(default_factory=lambda: _frozen([0.0, 0.0, 0.0]))
     torque_scale: float = 1.0
+    links: tuple[str, ...] | None = None
+    hand: Mapping[str, Any] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "positions", _frozen(self.positions).reshape(-1, 3))
@@ -51,6 +62,12 @@ class Grasp:
         object.__setattr__(self, "torque_scale", float(self.torque_scale))
         if not (len(self.positions) == len(self.normals) == len(self.models)):
             raise ValueError("positions, normals and models must have one entry per contact")
+        if self.links is not None:
+            object.__setattr__(self, "links", tuple(str(v) for v in self.links))
+            if len(self.links) != len(self.positions):
+                raise ValueError("links must have one entry per contact")
+        if self.hand is not None:
+            object.__setattr__(self, "hand", MappingProxyType(dict(self.hand)))
 
     @property
     def n_contacts(self) -> int:
@@ -104,9 +121,15 @@ class Grasp:
         )
 
     def translated(self, offset: ArrayLike) -> Grasp:
-        """The grasp moved rigidly by ``offset`` (centre of mass included)."""
+        """The grasp moved rigidly by ``offset`` (centre of mass and hand wrist included)."""
         off = np.asarray(offset, dtype=np.float64)
+        hand = None
+        if self.hand is not None:
+            hand = dict(self.hand)
+            wrist = dict(hand["wrist"])
+            wrist["position"] = (np.asarray(wrist["position"], dtype=np.float64) + off).tolist()
+            hand["wrist"] = wrist
         return Grasp(
             self.positions + off, self.normals, self.models, self.center_of_mass + off,
-            self.torque_scale,
+            self.torque_scale, self.links, hand,
         )

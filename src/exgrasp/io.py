@@ -328,7 +328,45 @@ def contact_model_from_dict(data: Any, ctx: _Ctx) -> ContactModel:
 
 
 _GRASP_KEYS = {"format", "center_of_mass", "torque_scale", "contact_model", "contacts", "name",
-               "description", "object"}
+               "description", "object", "hand"}
+
+MAX_JOINTS = 1000
+"""Most joints of a hand posture."""
+
+
+def _posture(ctx: _Ctx, value: Any) -> dict[str, Any]:
+    obj = _object(ctx, value)
+    _check_keys(ctx, obj, {"model", "wrist", "joints"})
+    out: dict[str, Any] = {}
+    if "model" in obj:
+        out["model"] = _string(ctx.at("model"), obj["model"])
+    wctx = ctx.at("wrist")
+    wrist = _object(wctx, obj.get("wrist", MISSING))
+    _check_keys(wctx, wrist, {"position", "quaternion"})
+    position = _vector(wctx.at("position"), wrist.get("position", MISSING))
+    quat = _vector(wctx.at("quaternion"), wrist.get("quaternion", MISSING), 4)
+    norm = float(_norms(quat))
+    if not norm > 0.0:
+        raise wctx.at("quaternion").fail("a nonzero quaternion [w, x, y, z]", wrist["quaternion"])
+    if abs(norm - 1.0) > TOL.unit_normal:
+        wctx.at("quaternion").warn(f"quaternion has length {norm:.6g}; normalised")
+    out["wrist"] = {"position": position.tolist(), "quaternion": (quat / norm).tolist()}
+    jctx = ctx.at("joints")
+    joints = _object(jctx, obj.get("joints", MISSING))
+    if len(joints) > MAX_JOINTS:
+        raise jctx.fail(f"at most {MAX_JOINTS} joints", f"{len(joints)} joints")
+    out["joints"] = {_string(jctx, k, 200): _number(jctx.at(k), v) for k, v in joints.items()}
+    return out
+
+
+def posture_from_dict(data: Any, source: str = "<posture>", path: str = "") -> dict[str, Any]:
+    """Validate a hand posture ``{"model"?, "wrist": {"position", "quaternion"}, "joints"}``.
+
+    ``position`` in the object's length unit, ``quaternion`` ``[w, x, y, z]``
+    (normalised on reading), ``joints`` maps joint names to angles (radians)
+    or slide positions. Returns the normalised dict (plain JSON types).
+    """
+    return _posture(_Ctx(source, path), data)
 
 
 def _grasp(obj_in: Any, ctx: _Ctx) -> Grasp:
@@ -351,13 +389,15 @@ def _grasp(obj_in: Any, ctx: _Ctx) -> Grasp:
         raise cctx.fail("a non-empty list of contacts", contacts)
     if len(contacts) > MAX_CONTACTS:
         raise cctx.fail(f"at most {MAX_CONTACTS} contacts", f"{len(contacts)} contacts")
-    positions, normals, models = [], [], []
+    positions, normals, models, links = [], [], [], []
     for i, c in enumerate(contacts):
         ci = cctx.at(i)
         c = _object(ci, c)
-        _check_keys(ci, c, {"position", "normal", "contact_model", "name"})
+        _check_keys(ci, c, {"position", "normal", "contact_model", "name", "link"})
         if "name" in c:
             _string(ci.at("name"), c["name"])
+        if "link" in c:
+            links.append(_string(ci.at("link"), c["link"]))
         positions.append(_vector(ci.at("position"), c.get("position", MISSING)))
         normals.append(_unit_normal(ci.at("normal"), c.get("normal", MISSING)))
         if "contact_model" in c:
@@ -368,7 +408,13 @@ def _grasp(obj_in: Any, ctx: _Ctx) -> Grasp:
             raise ci.at("contact_model").fail(
                 "a contact model (here or in the top-level contact_model)", MISSING
             )
-    return Grasp(np.array(positions), np.array(normals), tuple(models), com, ts)
+    if links and len(links) != len(contacts):
+        missing = next(i for i, c in enumerate(contacts) if "link" not in c)
+        raise cctx.at(missing).at("link").fail(
+            "a link name (every contact has one when any has)", MISSING)
+    hand = _posture(ctx.at("hand"), obj["hand"]) if "hand" in obj else None
+    return Grasp(np.array(positions), np.array(normals), tuple(models), com, ts,
+                 tuple(links) if links else None, hand)
 
 
 def grasp_from_dict(data: Any, source: str = "<grasp>") -> Grasp:
@@ -393,7 +439,11 @@ def grasp_to_dict(grasp: Grasp) -> dict:
                              "normal": grasp.normals[n].tolist()}
         if not shared:
             c["contact_model"] = grasp.models[n].to_dict()
+        if grasp.links is not None:
+            c["link"] = grasp.links[n]
         contacts.append(c)
+    if grasp.hand is not None:
+        out["hand"] = {k: (dict(v) if isinstance(v, dict) else v) for k, v in grasp.hand.items()}
     out["contacts"] = contacts
     return out
 
