@@ -5,14 +5,15 @@ hinge joints, so that every hand command runs with no download.
 
 Frame of the root body ``palm`` (metres): the palm is the box
 ``|x| <= 0.04, |y| <= 0.045, |z| <= 0.01``; the fingers leave its ``+y`` edge
-and close toward ``+z`` (the palm faces ``+z``); the thumb sits at its ``-x``
-edge and swings up toward ``+z`` to oppose the fingers.
+and close toward ``+z`` (the palm faces ``+z``); the thumb leaves the ``-y``
+edge (the wrist side) and closes toward ``+z`` too, so that it opposes the
+fingers: closed together they wrap an object lying across the palm.
 
 Joints (radians): per finger ``f`` in ``index, middle, ring``: ``f_abd``
 (about ``z``, -0.3..0.3), ``f_mcp``, ``f_pip``, ``f_dip`` (about ``x``,
-0..1.6, positive closes); thumb: ``thumb_rot`` (about ``y``, 0..1.5, lifts it
-out of the palm plane), ``thumb_mcp``, ``thumb_pip``, ``thumb_dip`` (about
-``-z``, 0..1.5, positive curls it toward the fingers).
+0..1.6, positive closes); thumb: ``thumb_abd`` (about ``z``, -0.5..0.5),
+``thumb_mcp``, ``thumb_pip``, ``thumb_dip`` (about ``-x``, 0..1.6, positive
+closes).
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ class HandParameters:
     finger_radius: float = 0.009
     thumb_links: tuple[float, float, float] = (0.042, 0.034, 0.028)
     thumb_radius: float = 0.0095
+    thumb_x: float = -0.013
     density: float = 1000.0
     """kg/m^3 for the inertia from geometry."""
 
@@ -63,17 +65,17 @@ def _finger(name: str, x: float, p: HandParameters) -> str:
 def _thumb(p: HandParameters) -> str:
     hx, hy, hz = p.palm_half
     r = p.thumb_radius
-    parts = [f'<body name="thumb_base" pos="{-hx:.6g} {-0.35 * hy:.6g} {0.5 * hz:.6g}">',
-             '<joint name="thumb_rot" axis="0 1 0" range="0 1.5"/>',
-             f'<geom name="thumb_knuckle" type="sphere" size="{r:.6g}" pos="0 0 0"/>']
+    parts = [f'<body name="thumb_base" pos="{p.thumb_x:.6g} {-hy:.6g} 0">',
+             '<joint name="thumb_abd" axis="0 0 1" range="-0.5 0.5"/>',
+             f'<geom name="thumb_knuckle" type="sphere" size="{r * 0.95:.6g}" pos="0 0 0"/>']
     close = ""
     for i, (link, length) in enumerate(zip(("proximal", "middle", "distal"), p.thumb_links)):
         joint = ("mcp", "pip", "dip")[i]
-        pos = "0 0 0" if i == 0 else f"{-p.thumb_links[i - 1]:.6g} 0 0"
+        pos = "0 0 0" if i == 0 else f"0 {-p.thumb_links[i - 1]:.6g} 0"
         parts.append(f'<body name="thumb_{link}" pos="{pos}">')
-        parts.append(f'<joint name="thumb_{joint}" axis="0 0 -1" range="0 1.5"/>')
+        parts.append(f'<joint name="thumb_{joint}" axis="-1 0 0" range="0 1.6"/>')
         parts.append(f'<geom name="thumb_{link}_geom" type="capsule" size="{r:.6g}" '
-                     f'fromto="0 0 0 {-length:.6g} 0 0"/>')
+                     f'fromto="0 0 0 0 {-length:.6g} 0"/>')
         close += "</body>"
     parts.append(close + "</body>")
     return "\n".join(parts)
