@@ -1,0 +1,92 @@
+"""Certifying a hand grasp from the contacts MuJoCo reports.
+
+For every example contact ``n`` (of link ``L_n``), the actual contacts of
+``L_n`` that touch (signed distance at most :data:`~exgrasp.hands.kinematics.TOUCH`)
+are tested with the family's exact membership test (``Family.contains``); one
+member is enough, and the member with the largest certified margin (LP,
+``Family.margin``) is the one reported for region ``n``. MuJoCo may report up
+to four points per geom pair: they are not merged here, each is tested on its
+own as a contact (a point on the object with MuJoCo's outward normal), so the
+certificate rests on contacts MuJoCo reported, never on an average. Two
+example contacts on one link may be certified by the same actual contact.
+
+Every other touching contact only adds wrenches: the hull only grows, so
+``Q(C) >= beta Q(G)`` holds for the whole contact set; ``Q(C)`` recomputed on
+all touching contacts (each with the contact model of its link's example
+contact, or of contact 0 for links the example does not use) is reported too.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import DegenerateExampleError
+from ..family import Family
+from ..quality import quality
+from .kinematics import TOUCH
+from .scene import Contacts
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """A certified hand grasp's contacts.
+
+    Attributes
+    ----------
+    chosen : ndarray of int, shape (N,)
+        Index into ``contacts`` of the actual contact certified in region ``n``.
+    margins : ndarray, shape (N,)
+        Certified LP margin of each chosen contact (``>= 0``).
+    contacts : Contacts
+        Every touching hand-object contact.
+    quality : float
+        ``Q(C)`` recomputed on all of ``contacts``.
+    guaranteed : float
+        ``beta Q(G)`` (the family's guaranteed quality).
+    """
+
+    chosen: NDArray[np.int64]
+    margins: NDArray[np.float64]
+    contacts: Contacts
+    quality: float
+    guaranteed: float
+
+
+def contact_wrench_set(family: Family, links: tuple[str, ...], contacts: Contacts) -> NDArray[np.float64]:
+    """Wrench extremes (M, 6) of ``contacts``, each with its link's example contact model."""
+    blocks = []
+    for k in range(len(contacts)):
+        n = links.index(contacts.links[k]) if contacts.links[k] in links else 0
+        blocks.append(family.candidate_wrenches(n, contacts.points[k : k + 1],
+                                                contacts.normals[k : k + 1])[0])
+    return np.concatenate(blocks, axis=0) if blocks else np.zeros((0, 6))
+
+
+def certify(family: Family, links: tuple[str, ...], contacts: Contacts) -> Certificate | str:
+    """A :class:`Certificate`, or the reason there is none (a short text)."""
+    touching = contacts.select(contacts.distances <= TOUCH)
+    chosen, margins = [], []
+    for n, link in enumerate(links):
+        idx = np.flatnonzero(np.array([lk == link for lk in touching.links], dtype=bool))
+        if len(idx) == 0:
+            return "a labelled link does not touch"
+        inside = family.contains(n, touching.points[idx], touching.normals[idx])
+        if not inside.any():
+            return "a contact lies outside its region"
+        members = idx[inside]
+        y = family.candidate_wrenches(n, touching.points[members], touching.normals[members])
+        margin = family.margin(n, y)
+        best = int(np.argmax(margin))
+        if not margin[best] >= 0:  # pragma: no cover - membership and LP disagree: a bug
+            return "membership and its LP margin disagree"
+        chosen.append(int(members[best]))
+        margins.append(float(margin[best]))
+    try:
+        q = quality(contact_wrench_set(family, links, touching), family.task)
+    except DegenerateExampleError:  # pragma: no cover - a superset of a certified grasp spans
+        q = 0.0
+    return Certificate(np.array(chosen, dtype=np.int64), np.array(margins), touching, float(q),
+                       float(family.guaranteed_quality))

@@ -1,0 +1,243 @@
+"""Hand grasps from regions: ``exgrasp hand fit``.
+
+For each try (seeded):
+
+1. *Targets from the regions.* The example's wrist is turned about the
+   object's centre of mass by a random rotation (angle up to
+   :data:`MAX_TURN`) and shifted by up to :data:`MAX_SHIFT`; every example
+   contact, moved with it, picks at random one of the :data:`NEAREST` region
+   samples of its own region nearest to it. A rigid fit (Kabsch) of the example
+   contacts onto these targets gives the starting wrist; the joints start at
+   the example's.
+2. *Inverse kinematics* (:mod:`exgrasp.hands.ik`): every example contact's
+   link point goes onto its target with its surface normal against the
+   object's, penetrations are pushed out.
+3. *Checks, on MuJoCo's collision of the final configuration*: joints within
+   limits (clipped by construction, checked again), hand-object penetration at
+   most :data:`~exgrasp.hands.example.MAX_PENETRATION`, no self-collision
+   (hand-hand penetration beyond :data:`SELF_TOLERANCE`; body pairs touching
+   at rest excluded), and the certificate (:mod:`exgrasp.hands.certify`).
+
+A configuration that fails any check is not returned; it is counted under the
+first reason it failed.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
+
+from ..errors import InputError
+from ..family import Family
+from ..grasp import Grasp
+from ..objects import ObjectMesh
+from .certify import Certificate, certify
+from .example import DETECT_MARGIN, MAX_PENETRATION, hand_frame_cached, scale_warning
+from .ik import IKResult, Target, solve_ik
+from .model import Hand, import_mujoco
+from .pose import check_posture, compose
+from .scene import Pose, Scene, build_scene, read_contacts, rest_self_pairs
+
+MAX_TURN = 0.25
+"""Largest random turn (rad) of the example's wrist about the centre of mass."""
+MAX_SHIFT = 0.01
+"""Largest random shift (m) of the example's wrist."""
+NEAREST = 8
+"""Targets are drawn among this many region samples nearest to the moved example contact."""
+SELF_TOLERANCE = 1e-4
+"""Hand-hand penetration (m) counted as a self-collision."""
+REASONS = ("inverse kinematics did not reach the targets", "penetration over 1 mm",
+           "self-collision", "joint out of limits", "a labelled link does not touch",
+           "a contact lies outside its region")
+
+
+@dataclass(frozen=True)
+class HandGrasp:
+    """One certified hand grasp: configuration, certificate, measurements."""
+
+    wrist: Pose
+    joints: dict[str, float]
+    certificate: Certificate
+    penetration: float
+    ik: IKResult
+    simulation: dict[str, Any] | None = None
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """What ``hand fit`` found: grasps and the summary (tried, found, rejected by reason)."""
+
+    grasps: tuple[HandGrasp, ...]
+    requested: int
+    tried: int
+    rejected: dict[str, int]
+    timings: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def dominant_reason(self) -> str | None:
+        if not self.rejected:
+            return None
+        return max(self.rejected.items(), key=lambda kv: kv[1])[0]
+
+
+def kabsch(src: NDArray[np.float64], dst: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Rotation ``r`` (3, 3) and translation ``t`` (3,) minimising ``sum |r src_i + t - dst_i|^2``."""
+    cs, cd = src.mean(axis=0), dst.mean(axis=0)
+    if len(src) < 3:
+        return np.eye(3), cd - cs
+    h = (src - cs).T @ (dst - cd)
+    u, _, vt = np.linalg.svd(h)
+    s = np.diag([1.0, 1.0, np.sign(np.linalg.det(vt.T @ u.T))])
+    r = vt.T @ s @ u.T
+    return r, cd - r @ cs
+
+
+def example_links(example: Grasp, source: str) -> tuple[tuple[str, ...], dict[str, Any]]:
+    """The links and posture of a hand example, or a refusal that says how to make one."""
+    if example.links is None or example.hand is None:
+        what = "link labels" if example.links is None else "a hand posture"
+        raise InputError(
+            f"{source}: example: the example has no {what}; make a hand example with "
+            "`exgrasp hand example HAND --object OBJ --close --out example.json`, then "
+            "`exgrasp regions example.json --object OBJ --out DIR`")
+    return example.links, dict(example.hand)
+
+
+def link_targets(scene: Scene, example: Grasp, links: tuple[str, ...]) -> list[tuple[int, NDArray, NDArray]]:
+    """Per example contact: (body id, contact point and inward normal in the body frame).
+
+    Computed by forward kinematics at the example's posture (``scene.data`` is
+    left there).
+    """
+    mujoco = import_mujoco()
+    m, d = scene.model, scene.data
+    mujoco.mj_kinematics(m, d)
+    out = []
+    for n, link in enumerate(links):
+        b = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, link)
+        if b < 0:
+            raise InputError(f"example: contacts[{n}].link: the hand {scene.hand.source} has no "
+                             f"link {link!r}")
+        rot = d.xmat[b].reshape(3, 3)
+        a = rot.T @ (example.positions[n] - d.xpos[b])
+        u = rot.T @ (-example.normals[n])
+        out.append((b, a, u))
+    return out
+
+
+def fit_hand_grasps(
+    family: Family,
+    regions: tuple[Any, ...],
+    hand: Hand,
+    obj: ObjectMesh,
+    count: int,
+    *,
+    source: str = "<regions>",
+    seed: int = 0,
+    max_tries: int | None = None,
+    iterations: int = 80,
+) -> FitResult:
+    """Up to ``count`` certified hand grasps of ``obj`` (in the regions' frame).
+
+    Parameters
+    ----------
+    family : Family
+        Rebuilt from the regions file's example, task, goal and beta.
+    regions : tuple of RegionPoints
+        Region samples (positions, normals) per example contact.
+    max_tries : int or None
+        Default ``20 * count``.
+    """
+    import warnings
+
+    from ..errors import ExgraspWarning
+
+    mujoco = import_mujoco()
+    example = family.example
+    links, posture = example_links(example, source)
+    wrist0, joints0 = check_posture(posture, hand, f"{source}: example.hand")
+    tries = max_tries if max_tries is not None else 20 * count
+    t0 = time.perf_counter()
+    scene = build_scene(hand, obj, margin=DETECT_MARGIN, excludes=rest_self_pairs(hand))
+    _, _, size = hand_frame_cached(scene)
+    text = scale_warning(obj, size, obj.source)
+    if text:
+        warnings.warn(text, ExgraspWarning, stacklevel=2)
+    q_ref = scene.joint_vector(joints0)
+    scene.set_configuration(wrist0, q_ref)
+    per_contact = link_targets(scene, example, links)
+    empty = [n for n, r in enumerate(regions) if len(r.positions) == 0]
+    timings = {"setup": time.perf_counter() - t0, "ik": 0.0, "collision": 0.0, "certify": 0.0}
+    rng = np.random.default_rng(seed)
+    com = obj.center_of_mass
+    found: list[HandGrasp] = []
+    rejected: Counter[str] = Counter()
+    tried = 0
+    while tried < tries and len(found) < count:
+        tried += 1
+        if empty:
+            rejected["a region is empty"] += 1
+            continue
+        t1 = time.perf_counter()
+        turn = Rotation.from_rotvec(_random_rotvec(rng, MAX_TURN)).as_matrix()
+        shift = rng.uniform(-MAX_SHIFT, MAX_SHIFT, 3)
+        moved = (example.positions - com) @ turn.T + com + shift
+        targets, tpts = [], []
+        for n, (b, a, u) in enumerate(per_contact):
+            pts, nrm = regions[n].positions, regions[n].normals
+            near = np.argsort(np.linalg.norm(pts - moved[n], axis=1))[:NEAREST]
+            k = int(rng.choice(near))
+            targets.append(Target(b, a, u, pts[k], nrm[k]))
+            tpts.append(pts[k])
+        r, t = kabsch(example.positions, np.array(tpts))
+        scene.set_configuration(compose(r, t, wrist0), q_ref)
+        ik = solve_ik(scene, targets, q_ref, iterations=iterations)
+        t2 = time.perf_counter()
+        timings["ik"] += t2 - t1
+        mujoco.mj_forward(scene.model, scene.data)
+        contacts, self_pen = read_contacts(scene)
+        t3 = time.perf_counter()
+        timings["collision"] += t3 - t2
+        q = scene.data.qpos[scene.qadr]
+        penetration = max(0.0, -float(contacts.distances.min())) if len(contacts) else 0.0
+        if not ik.reached:
+            rejected[REASONS[0]] += 1
+            continue
+        if penetration > MAX_PENETRATION:
+            rejected[REASONS[1]] += 1
+            continue
+        if self_pen > SELF_TOLERANCE:
+            rejected[REASONS[2]] += 1
+            continue
+        if np.any(q < hand.lower) or np.any(q > hand.upper):  # pragma: no cover - clipped in IK
+            rejected[REASONS[3]] += 1
+            continue
+        cert = certify(family, links, contacts)
+        timings["certify"] += time.perf_counter() - t3
+        if isinstance(cert, str):
+            rejected[cert] += 1
+            continue
+        found.append(HandGrasp(scene.wrist(), scene.joints(), cert, penetration, ik))
+    timings["total"] = time.perf_counter() - t0
+    return FitResult(tuple(found), count, tried, dict(rejected), timings)
+
+
+def _random_rotvec(rng: np.random.Generator, max_angle: float) -> NDArray[np.float64]:
+    axis = rng.normal(size=3)
+    axis /= np.linalg.norm(axis)
+    return axis * rng.uniform(0.0, max_angle)
+
+
+def fit_message(result: FitResult) -> str:
+    """``F of K found in M tries`` with the dominant rejection reason."""
+    text = f"{len(result.grasps)} of {result.requested} found in {result.tried} tries"
+    if result.dominant_reason is not None:
+        text += (f"; most rejected: {result.dominant_reason} "
+                 f"({result.rejected[result.dominant_reason]})")
+    return text

@@ -1,0 +1,157 @@
+"""Inverse kinematics on MuJoCo Jacobians: damped least squares, written here.
+
+Unknowns: the wrist (the free joint of the root body, 6 DoF) and the hand's
+joints. Residuals, stacked into one least-squares problem per iteration:
+
+* per contact target ``k``: the link point ``a_k`` (fixed to its body) at the
+  target point pushed :data:`TARGET_DEPTH` into the object,
+  ``x_k(q) - (t_k - depth n_k)`` (3 rows, metres; the part along the surface
+  weighted by :data:`TANGENT_WEIGHT`), and the link's surface
+  normal ``u_k`` turned against the object's outward normal,
+  ``w_n (R_k(q) u_k + n_k)`` (3 rows, ``w_n`` = :data:`NORMAL_WEIGHT` metres
+  per unit of normal error);
+* per penetrating hand-object contact deeper than :data:`TARGET_DEPTH` + 0.2 mm
+  (read from MuJoCo's collision every iteration): its distance, along the
+  contact normal (1 row);
+* posture: ``w_p (q_j - q_ref_j)`` for every hand joint (keeps the joints that
+  no target constrains where the example had them).
+
+Step ``dq = -(J^T J + lambda I)^{-1} J^T r``, clipped to :data:`MAX_STEP`,
+applied with ``mj_integratePos``; joints are clipped into their limits after
+every step. Why not ``mink``: see ``docs/hands.md`` (it solves a QP per step
+through ``qpsolvers``; our problem is a few tens of rows and needs contact
+rows from MuJoCo's collision, which a plain normal-equations solve handles
+in microseconds).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .kinematics import body_jacobians, point_jacobian
+from .model import import_mujoco
+from .scene import Scene, read_contacts
+
+TARGET_DEPTH = 3e-4
+"""How far (m) a link point is aimed inside the object, so that it touches."""
+NORMAL_WEIGHT = 0.005
+"""Metres of position error worth one unit of normal error."""
+POSTURE_WEIGHT = 0.001
+"""Metres of position error worth one radian away from the reference posture."""
+DAMPING = 1e-5
+"""lambda of the damped least squares (m^2)."""
+MAX_STEP = 0.1
+"""Largest step norm per iteration (rad or m)."""
+TANGENT_WEIGHT = 0.1
+"""Weight of the error along the surface against the error along the normal: a link
+may touch anywhere near its target (the certificate decides whether that is inside
+its region), but it must touch."""
+DEPTH_TOL = 3e-4
+"""A target counts as reached when its link point is within this (m) of the aimed depth
+(how far it slid along the surface is reported; the certificate decides)."""
+
+
+@dataclass(frozen=True)
+class Target:
+    """Put the point ``local_point`` of ``body`` on ``point`` with the link normal against ``normal``.
+
+    ``local_point``, ``local_normal`` (unit, pointing out of the link toward
+    the object) are in the body's frame; ``point`` and the outward object
+    ``normal`` in the object frame.
+    """
+
+    body: int
+    local_point: NDArray[np.float64]
+    local_normal: NDArray[np.float64]
+    point: NDArray[np.float64]
+    normal: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """Outcome of :func:`solve_ik`: largest depth error and slide (m), normal error (rad), iterations."""
+
+    reached: bool
+    depth_error: float
+    slide: float
+    normal_error: float
+    iterations: int
+
+
+def target_errors(scene: Scene, targets: list[Target]
+                  ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Per target, now: depth error (m, along the normal, from the aimed depth), slide (m,
+    along the surface) and normal angle (rad)."""
+    d = scene.data
+    depth, slide, ang = [], [], []
+    for t in targets:
+        rot = d.xmat[t.body].reshape(3, 3)
+        x = d.xpos[t.body] + rot @ t.local_point
+        e = x - (t.point - TARGET_DEPTH * t.normal)
+        along = float(e @ t.normal)
+        depth.append(abs(along))
+        slide.append(float(np.linalg.norm(e - along * t.normal)))
+        c = float(np.clip(-(rot @ t.local_normal) @ t.normal, -1.0, 1.0))
+        ang.append(float(np.arccos(c)))
+    return np.array(depth), np.array(slide), np.array(ang)
+
+
+def solve_ik(scene: Scene, targets: list[Target], q_ref: NDArray[np.float64], *,
+             iterations: int = 80, avoid_penetration: bool = True) -> IKResult:
+    """Move wrist and joints of ``scene.data`` so the targets are met (see the module docstring).
+
+    Starts from the configuration in ``scene.data.qpos``.
+    """
+    mujoco = import_mujoco()
+    m, d = scene.model, scene.data
+    nv = m.nv
+    lo, hi = scene.hand.lower, scene.hand.upper
+    dadr = scene.dadr
+    eye = np.eye(nv)
+    it = 0
+    for it in range(1, iterations + 1):
+        mujoco.mj_forward(m, d)
+        rows, res = [], []
+        for t in targets:
+            rot = d.xmat[t.body].reshape(3, 3)
+            x = d.xpos[t.body] + rot @ t.local_point
+            jp, jr = body_jacobians(scene, x, t.body)
+            e = x - (t.point - TARGET_DEPTH * t.normal)
+            proj = np.outer(t.normal, t.normal)
+            side = TANGENT_WEIGHT * (np.eye(3) - proj)
+            rows.append(proj @ jp + side @ jp)
+            res.append(proj @ e + side @ e)
+            u = rot @ t.local_normal
+            skew = np.array([[0, -u[2], u[1]], [u[2], 0, -u[0]], [-u[1], u[0], 0]])
+            rows.append(-NORMAL_WEIGHT * skew @ jr)
+            res.append(NORMAL_WEIGHT * (u + t.normal))
+        if avoid_penetration:
+            contacts, _ = read_contacts(scene)
+            for k in np.flatnonzero(contacts.distances < -(TARGET_DEPTH + 2e-4)):
+                body = int(m.geom_bodyid[contacts.geoms[k]])
+                jp = point_jacobian(scene, contacts.hand_points[k], body)
+                rows.append((contacts.normals[k] @ jp)[None, :])
+                res.append(np.array([contacts.distances[k] + TARGET_DEPTH]))
+        post = np.zeros((len(dadr), nv))
+        post[np.arange(len(dadr)), dadr] = POSTURE_WEIGHT
+        rows.append(post)
+        res.append(POSTURE_WEIGHT * (d.qpos[scene.qadr] - q_ref))
+        jac = np.vstack(rows)
+        r = np.concatenate(res)
+        dq = -np.linalg.solve(jac.T @ jac + DAMPING * eye, jac.T @ r)
+        norm = float(np.linalg.norm(dq))
+        if norm > MAX_STEP:
+            dq *= MAX_STEP / norm
+        mujoco.mj_integratePos(m, d.qpos, dq, 1.0)
+        d.qpos[scene.qadr] = np.clip(d.qpos[scene.qadr], lo, hi)
+        if norm < 1e-6:
+            break
+    mujoco.mj_forward(m, d)
+    depth, slide, ang = target_errors(scene, targets)
+    de = float(depth.max()) if len(depth) else 0.0
+    se = float(slide.max()) if len(slide) else 0.0
+    ne = float(ang.max()) if len(ang) else 0.0
+    return IKResult(de <= DEPTH_TOL, de, se, ne, it)
