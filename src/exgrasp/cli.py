@@ -671,6 +671,76 @@ def batch(manifest: str, out: str, workers: int | None, engine: str, scheduler: 
         sys.exit(EXIT_CHECK_FAILED)
 
 
+# ------------------------------------------------------------------ hands (issue 13)
+
+
+@cli.group()
+def hand() -> None:
+    """Robot hands: models, example grasps from a hand, certified hand grasps.
+
+    Needs the sim extra (pip install 'exgrasp[sim]'). HAND is an MJCF (.xml)
+    or URDF (.urdf) file, or builtin:exhand. Lengths in metres.
+    """
+
+
+@hand.command("info")
+@click.argument("hand_spec", metavar="HAND")
+def hand_info_cmd(hand_spec: str) -> None:
+    """Joints (with limits), root and candidate contact links of HAND, as JSON."""
+    from .hands.app import run_info
+
+    click.echo(json.dumps(run_info(hand_spec), indent=1, allow_nan=False))
+
+
+@hand.command("example")
+@click.argument("hand_spec", metavar="HAND")
+@click.option("--object", "object_spec", default=None, help="Mesh path or builtin:NAME.")
+@click.option("--pose", default=None,
+              help="exgrasp.handpose/1 JSON (wrist pose in the object frame, joints by name), "
+                   "or builtin:exhand-box-fingertip. Without it, --close starts from the default "
+                   "pre-grasp.")
+@click.option("--close", is_flag=True,
+              help="Move the wrist toward the object until it touches, then close the fingers "
+                   "until their links touch.")
+@click.option("--out", required=True, help="Grasp file to write (exgrasp.grasp/1 with links).")
+@click.option("--force", is_flag=True, help="Overwrite an existing --out file.")
+def hand_example_cmd(hand_spec: str, object_spec: str | None, pose: str | None, close: bool,
+                     out: str, force: bool) -> None:
+    """An example grasp from HAND on an object: contacts with their links, posture kept."""
+    from .hands.app import run_example
+
+    _guard_file(out, force)
+    _emit(run_example(hand_spec, object_spec, pose, close, out))
+
+
+@hand.command("fit")
+@click.argument("regions_file", metavar="REGIONS")
+@click.option("--hand", "hand_spec", required=True, help="MJCF/URDF file or builtin:exhand.")
+@click.option("--count", type=click.IntRange(1, 100_000), default=10, show_default=True)
+@click.option("--tries", type=click.IntRange(1, 10_000_000), default=None,
+              help="Most configurations to try [default: 20 x count].")
+@click.option("--seed", type=click.IntRange(0, 2**63 - 1), default=0, show_default=True)
+@click.option("--object", "object_spec", default=None,
+              help="The mesh, when regions.json's object.source is not readable from here.")
+@click.option("--simulate/--no-simulate", default=True, show_default=True,
+              help="Check every returned grasp in simulation (docs/hands.md).")
+@click.option("--out", required=True, help="Output directory (handgrasps.json goes there).")
+@click.option("--force", is_flag=True, help="Overwrite an existing handgrasps.json.")
+def hand_fit_cmd(regions_file: str, hand_spec: str, count: int, tries: int | None, seed: int,
+                 object_spec: str | None, simulate: bool, out: str, force: bool) -> None:
+    """Certified hand grasps from REGIONS (whose example came from `hand example`).
+
+    Every returned grasp's actual contacts, read back from MuJoCo, lie in their
+    regions: Q(C) >= beta Q(G). Unreachable regions are not an error: the
+    summary says "0 of K found in M tries" and why.
+    """
+    from .hands.app import run_fit
+
+    _guard_out(out, force, "handgrasps.json")
+    _emit(run_fit(regions_file, hand_spec, count, out, seed=seed, tries=tries, simulate=simulate,
+                  object_spec=object_spec))
+
+
 # ------------------------------------------------------------------ entry point
 
 

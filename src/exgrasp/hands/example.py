@@ -162,10 +162,14 @@ def hand_example(
     wrist: Pose | None = None,
     joints: dict[str, float] | None = None,
     close: bool = False,
+    approach: bool = True,
     friction: float = 0.6,
     edges: int = 6,
 ) -> HandExample:
     """Contacts of ``hand`` on ``obj`` at a pose (or the default pre-grasp), optionally closed.
+
+    With ``close``, the wrist first moves along the palm normal until the hand
+    touches (unless ``approach`` is false), then the fingers close.
 
     Raises
     ------
@@ -188,9 +192,8 @@ def hand_example(
     if close:
         rot = np.array(scene.data.xmat[scene.root_body]).reshape(3, 3)
         normal, _, _ = hand_frame_cached(scene)
-        scene.set_configuration(wrist, scene.joint_vector(joints or {}))
-        mujoco.mj_forward(scene.model, scene.data)
-        approach_until_touch(scene, rot @ normal)
+        if approach:
+            approach_until_touch(scene, rot @ normal)
         close_fingers(scene, obj.center_of_mass)
     mujoco.mj_forward(scene.model, scene.data)
     contacts, self_pen = read_contacts(scene)

@@ -1,0 +1,134 @@
+"""What the ``exgrasp hand`` commands do, on file names (the CLI stays thin).
+
+Built-in examples of the built-in hand (``builtin_hand_example``):
+
+* ``exhand-cylinder-power``: default pre-grasp on ``builtin:cylinder``, closed
+  (palm, three fingertips and the thumb);
+* ``exhand-mug-power``: the same on ``builtin:mug``;
+* ``exhand-box-fingertip``: fingers and thumb bent down over the top of
+  ``builtin:box`` (knuckles at 1.2 rad), closed without moving the wrist, so
+  only the fingers and thumb touch the side faces.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from typing import Any
+
+import numpy as np
+
+from ..errors import ExgraspWarning, InputError
+from .example import HandExample, default_pregrasp, example_summary, hand_example
+from .model import hand_info, load_hand
+from .scene import Pose, build_scene
+
+BUILTIN_HAND_EXAMPLES = ("exhand-cylinder-power", "exhand-mug-power", "exhand-box-fingertip")
+
+
+def builtin_hand_example(name: str) -> tuple[HandExample, str]:
+    """A built-in example of the built-in hand and the object spec it is on."""
+    from ..objects import builtin_object
+
+    if name not in BUILTIN_HAND_EXAMPLES:
+        raise InputError(f"builtin:{name}: unknown built-in hand example; expected one of "
+                         f"{', '.join('builtin:' + n for n in BUILTIN_HAND_EXAMPLES)}")
+    hand = load_hand("builtin:exhand")
+    obj_name = name.split("-")[1]
+    obj = builtin_object(obj_name)
+    if name.endswith("power"):
+        return hand_example(hand, obj, close=True), f"builtin:{obj_name}"
+    scene = build_scene(hand, obj)
+    above = default_pregrasp(scene, obj)
+    top = float(obj.bounds[1][2])
+    wrist = Pose((0.0, 0.0, top + 0.022), above.quaternion)
+    joints = {f"{f}_mcp": 1.2 for f in ("index", "middle", "ring", "thumb")}
+    return hand_example(hand, obj, wrist=wrist, joints=joints, close=True, approach=False), \
+        f"builtin:{obj_name}"
+
+
+def run_info(hand_spec: str) -> dict[str, Any]:
+    return hand_info(load_hand(hand_spec))
+
+
+def run_example(hand_spec: str, object_spec: str | None, pose: str | None, close: bool,
+                out: str) -> dict[str, Any]:
+    """``exgrasp hand example``: writes the grasp file ``out``; returns the summary."""
+    from ..io import dumps, grasp_to_dict, write_atomic
+    from ..objects import load_object
+    from .pose import load_pose
+
+    if pose is not None and pose.startswith("builtin:"):
+        name = pose[len("builtin:"):]
+        if hand_spec != "builtin:exhand":
+            raise InputError(f"--pose {pose}: built-in poses are for builtin:exhand, not {hand_spec}")
+        ex, obj_spec = builtin_hand_example(name)
+        if object_spec is not None and object_spec != obj_spec:
+            raise InputError(f"--pose {pose}: made on {obj_spec}, not on {object_spec}")
+        object_spec = obj_spec
+    else:
+        if object_spec is None:
+            raise InputError("--object: required (a mesh path or builtin:NAME)")
+        hand = load_hand(hand_spec)
+        obj = load_object(object_spec)
+        wrist = joints = None
+        if pose is not None:
+            wrist, joints = load_pose(pose, hand)
+        ex = hand_example(hand, obj, wrist=wrist, joints=joints, close=close)
+    doc = grasp_to_dict(ex.grasp)
+    doc["object"] = object_spec
+    doc["description"] = f"hand example of {hand_spec} on {object_spec}"
+    write_atomic(out, dumps(doc))
+    summary = example_summary(ex)
+    summary["out"] = out
+    return summary
+
+
+def run_fit(regions_path: str, hand_spec: str, count: int, out: str, *, seed: int = 0,
+            tries: int | None = None, simulate: bool = True, object_spec: str | None = None
+            ) -> dict[str, Any]:
+    """``exgrasp hand fit``: writes ``out/handgrasps.json``; returns the summary."""
+    from ..family import Family
+    from ..io import dumps, write_atomic
+    from ..objects import load_object
+    from ..results import load_regions
+    from .fit import example_links, fit_hand_grasps, fit_message
+    from .report import handgrasps_to_dict
+    from .simulate import simulate_grasp
+
+    rf = load_regions(regions_path)
+    example_links(rf.example, rf.source)
+    hand = load_hand(hand_spec)
+    obj_info = rf.data.get("object", {})
+    spec = object_spec or obj_info.get("source")
+    if not spec:
+        raise InputError(f"{rf.source}: object.source: missing; pass --object")
+    obj = load_object(spec)
+    com = np.asarray(obj_info.get("center_of_mass", obj.center_of_mass), dtype=np.float64)
+    to_regions = com - obj.center_of_mass
+    placed = obj.translated(to_regions)
+    family = Family.build(rf.example, rf.task, rf.goal, rf.beta)
+    result = fit_hand_grasps(family, rf.regions, hand, placed, count, source=rf.source, seed=seed,
+                             max_tries=tries)
+    if simulate:
+        import time
+        from dataclasses import replace
+
+        t0 = time.perf_counter()
+        grasps = tuple(replace(g, simulation=simulate_grasp(hand, placed, g.wrist, g.joints))
+                       for g in result.grasps)
+        result = replace(result, grasps=grasps,
+                         timings={**result.timings, "simulation": time.perf_counter() - t0})
+    doc = handgrasps_to_dict(result, hand_spec, obj_info, -to_regions, family.guaranteed_quality)
+    os.makedirs(out, exist_ok=True)
+    write_atomic(os.path.join(out, "handgrasps.json"), dumps(doc))
+    message = fit_message(result)
+    if not result.grasps:
+        warnings.warn(message, ExgraspWarning, stacklevel=2)
+    summary = {"found": len(result.grasps), "requested": count, "tried": result.tried,
+               "rejected": result.rejected, "message": message,
+               "out": os.path.join(out, "handgrasps.json")}
+    if simulate:
+        summary["simulated_success"] = sum(bool(g.simulation and g.simulation["success"])
+                                           for g in result.grasps)
+    return summary
