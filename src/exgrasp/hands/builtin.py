@@ -50,7 +50,7 @@ def _finger(name: str, x: float, p: HandParameters) -> str:
              f'<joint name="{name}_abd" axis="0 0 1" range="-0.3 0.3"/>',
              f'<geom name="{name}_knuckle" type="sphere" size="{r * 0.95:.6g}" pos="0 0 0"/>']
     close = ""
-    for i, (link, length) in enumerate(zip(("proximal", "middle", "distal"), p.finger_links)):
+    for i, (link, length) in enumerate(zip(("proximal", "middle", "distal"), p.finger_links, strict=True)):
         joint = ("mcp", "pip", "dip")[i]
         pos = "0 0 0" if i == 0 else f"0 {p.finger_links[i - 1]:.6g} 0"
         parts.append(f'<body name="{name}_{link}" pos="{pos}">')
@@ -69,7 +69,7 @@ def _thumb(p: HandParameters) -> str:
              '<joint name="thumb_abd" axis="0 0 1" range="-0.5 0.5"/>',
              f'<geom name="thumb_knuckle" type="sphere" size="{r * 0.95:.6g}" pos="0 0 0"/>']
     close = ""
-    for i, (link, length) in enumerate(zip(("proximal", "middle", "distal"), p.thumb_links)):
+    for i, (link, length) in enumerate(zip(("proximal", "middle", "distal"), p.thumb_links, strict=True)):
         joint = ("mcp", "pip", "dip")[i]
         pos = "0 0 0" if i == 0 else f"0 {-p.thumb_links[i - 1]:.6g} 0"
         parts.append(f'<body name="thumb_{link}" pos="{pos}">')
@@ -93,7 +93,8 @@ def builtin_hand_xml(name: str = "exhand", params: HandParameters | None = None)
         raise KeyError(name)
     p = params or HandParameters()
     hx, hy, hz = p.palm_half
-    fingers = "\n".join(_finger(f, x, p) for f, x in zip(("index", "middle", "ring"), p.finger_x))
+    names = ("index", "middle", "ring")
+    fingers = "\n".join(_finger(f, x, p) for f, x in zip(names, p.finger_x, strict=True))
     return f"""<mujoco model="{name}">
   <compiler angle="radian" inertiafromgeom="true"/>
   <default>

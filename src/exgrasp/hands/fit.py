@@ -86,7 +86,8 @@ class FitResult:
         return max(self.rejected.items(), key=lambda kv: kv[1])[0]
 
 
-def kabsch(src: NDArray[np.float64], dst: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def kabsch(src: NDArray[np.float64], dst: NDArray[np.float64]
+           ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Rotation ``r`` (3, 3) and translation ``t`` (3,) minimising ``sum |r src_i + t - dst_i|^2``."""
     cs, cd = src.mean(axis=0), dst.mean(axis=0)
     if len(src) < 3:

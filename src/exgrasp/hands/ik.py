@@ -111,8 +111,9 @@ def solve_ik(scene: Scene, targets: list[Target], q_ref: NDArray[np.float64], *,
     lo, hi = scene.hand.lower, scene.hand.upper
     dadr = scene.dadr
     eye = np.eye(nv)
-    it = 0
+    done = 0
     for it in range(1, iterations + 1):
+        done = it
         mujoco.mj_forward(m, d)
         rows, res = [], []
         for t in targets:
@@ -154,4 +155,4 @@ def solve_ik(scene: Scene, targets: list[Target], q_ref: NDArray[np.float64], *,
     de = float(depth.max()) if len(depth) else 0.0
     se = float(slide.max()) if len(slide) else 0.0
     ne = float(ang.max()) if len(ang) else 0.0
-    return IKResult(de <= DEPTH_TOL, de, se, ne, it)
+    return IKResult(de <= DEPTH_TOL, de, se, ne, done)

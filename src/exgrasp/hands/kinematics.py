@@ -125,7 +125,7 @@ def close_fingers(scene: Scene, center: NDArray[np.float64], *,
         contacts, _ = read_contacts(scene)
         stop = np.zeros(len(jb), dtype=bool)
         undo = np.zeros(len(jb), dtype=bool)
-        for link, dist, g in zip(contacts.links, contacts.distances, contacts.geoms):
+        for _link, dist, g in zip(contacts.links, contacts.distances, contacts.geoms, strict=True):
             if dist > TOUCH:
                 continue
             up = ancestors(scene, int(m.geom_bodyid[g]))

@@ -98,7 +98,7 @@ class Scene:
                     tuple(float(v) for v in self.data.xquat[b]))
 
     def joints(self) -> dict[str, float]:
-        return {j.name: float(self.data.qpos[a]) for j, a in zip(self.hand.joints, self.qadr)}
+        return {j.name: float(self.data.qpos[a]) for j, a in zip(self.hand.joints, self.qadr, strict=True)}
 
 
 def is_convex(obj: ObjectMesh) -> bool:

@@ -97,7 +97,8 @@ def simulate_grasp(hand: Hand, obj: ObjectMesh, wrist: Pose, joints: dict[str, f
     force = p.force_per_mass * p.mass
     results = {}
     ok = True
-    for name, axis in zip(DIRECTIONS, np.repeat(np.eye(3), 2, axis=0) * np.tile([1, -1], 3)[:, None]):
+    axes = np.repeat(np.eye(3), 2, axis=0) * np.tile([1.0, -1.0], 3)[:, None]
+    for name, axis in zip(DIRECTIONS, axes, strict=True):
         d.qpos[:], d.qvel[:], d.act[:] = start[0], start[1], start[2]
         d.time = start[3]
         d.ctrl[:] = q_squeeze
