@@ -110,12 +110,18 @@ def run_fit(regions_path: str, hand_spec: str, count: int, out: str, *, seed: in
     family = Family.build(rf.example, rf.task, rf.goal, rf.beta)
     result = fit_hand_grasps(family, rf.regions, hand, placed, count, source=rf.source, seed=seed,
                              max_tries=tries)
+    pieces = None
+    if simulate and result.grasps:
+        from ..sim.scene import convex_pieces
+
+        pieces = convex_pieces(placed)
     if simulate:
         import time
         from dataclasses import replace
 
         t0 = time.perf_counter()
-        grasps = tuple(replace(g, simulation=simulate_grasp(hand, placed, g.wrist, g.joints))
+        grasps = tuple(replace(g, simulation=simulate_grasp(hand, placed, g.wrist, g.joints,
+                                                             pieces=pieces))
                        for g in result.grasps)
         result = replace(result, grasps=grasps,
                          timings={**result.timings, "simulation": time.perf_counter() - t0})
@@ -126,7 +132,8 @@ def run_fit(regions_path: str, hand_spec: str, count: int, out: str, *, seed: in
     if not result.grasps:
         warnings.warn(message, ExgraspWarning, stacklevel=2)
     summary = {"found": len(result.grasps), "requested": count, "tried": result.tried,
-               "rejected": result.rejected, "message": message,
+               "rejected": result.rejected, "empty_regions": list(result.empty),
+               "message": message,
                "out": os.path.join(out, "handgrasps.json")}
     if simulate:
         summary["simulated_success"] = sum(bool(g.simulation and g.simulation["success"])

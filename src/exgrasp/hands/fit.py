@@ -78,6 +78,8 @@ class FitResult:
     tried: int
     rejected: dict[str, int]
     timings: dict[str, float] = field(default_factory=dict)
+    empty: tuple[int, ...] = ()
+    """Example contacts whose region has no sample: nothing can be tried."""
 
     @property
     def dominant_reason(self) -> str | None:
@@ -164,6 +166,9 @@ def fit_hand_grasps(
     links, posture = example_links(example, source)
     wrist0, joints0 = check_posture(posture, hand, f"{source}: example.hand")
     tries = max_tries if max_tries is not None else 20 * count
+    empty = tuple(n for n, r in enumerate(regions) if len(r.positions) == 0)
+    if empty:
+        return FitResult((), count, 0, {}, {}, empty)
     t0 = time.perf_counter()
     scene = build_scene(hand, obj, margin=DETECT_MARGIN, excludes=rest_self_pairs(hand))
     _, _, size = hand_frame_cached(scene)
@@ -173,7 +178,6 @@ def fit_hand_grasps(
     q_ref = scene.joint_vector(joints0)
     scene.set_configuration(wrist0, q_ref)
     per_contact = link_targets(scene, example, links)
-    empty = [n for n, r in enumerate(regions) if len(r.positions) == 0]
     timings = {"setup": time.perf_counter() - t0, "ik": 0.0, "collision": 0.0, "certify": 0.0}
     rng = np.random.default_rng(seed)
     com = obj.center_of_mass
@@ -182,9 +186,6 @@ def fit_hand_grasps(
     tried = 0
     while tried < tries and len(found) < count:
         tried += 1
-        if empty:
-            rejected["a region is empty"] += 1
-            continue
         t1 = time.perf_counter()
         turn = Rotation.from_rotvec(_random_rotvec(rng, MAX_TURN)).as_matrix()
         shift = rng.uniform(-MAX_SHIFT, MAX_SHIFT, 3)
@@ -238,6 +239,9 @@ def _random_rotvec(rng: np.random.Generator, max_angle: float) -> NDArray[np.flo
 def fit_message(result: FitResult) -> str:
     """``F of K found in M tries`` with the dominant rejection reason."""
     text = f"{len(result.grasps)} of {result.requested} found in {result.tried} tries"
+    if result.empty:
+        return text + (f": region(s) {', '.join(map(str, result.empty))} are empty (no sample of "
+                       "the object is a member), so no hand grasp can be certified")
     if result.dominant_reason is not None:
         text += (f"; most rejected: {result.dominant_reason} "
                  f"({result.rejected[result.dominant_reason]})")

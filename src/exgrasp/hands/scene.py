@@ -6,29 +6,27 @@ The hand's root body is either free (a free joint: the wrist is 6 more
 degrees of freedom, for inverse kinematics) or fixed at a given wrist pose
 (for simulation).
 
-The object is one mesh geom; MuJoCo collides with its convex hull, so for a
-non-convex object the contacts are those of the hull (a warning says so).
-Contact parameters of the object geom win over the hand's (``priority``):
-friction ``(sliding, torsional, rolling)`` and ``condim = 4``.
+The object is added by :func:`exgrasp.sim.scene.add_object` (issue 12): its
+collision geoms are convex pieces (the mesh itself when convex, CoACD pieces,
+cached, otherwise; the convex hull, with a warning, when CoACD is missing), so
+the contacts read back are those of the pieces. Contact parameters of the
+object geoms win over the hand's (``priority``): friction ``(sliding,
+torsional, rolling)`` and ``condim = 4``.
 """
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import ExgraspWarning
 from ..objects import ObjectMesh
 from .model import Hand, import_mujoco
 
 OBJECT_NAME = "exgrasp_object"
 WRIST_JOINT = "exgrasp_wrist"
-CONVEX_SLACK = 1.02
-"""Hull volume over mesh volume above which an object is called non-convex."""
 
 
 @dataclass(frozen=True)
@@ -101,13 +99,6 @@ class Scene:
         return {j.name: float(self.data.qpos[a]) for j, a in zip(self.hand.joints, self.qadr, strict=True)}
 
 
-def is_convex(obj: ObjectMesh) -> bool:
-    """Whether the mesh is (within :data:`CONVEX_SLACK`) its own convex hull."""
-    mesh = obj.to_trimesh()
-    vol = abs(float(mesh.volume)) if obj.watertight else 0.0
-    return vol > 0 and float(mesh.convex_hull.volume) <= CONVEX_SLACK * vol
-
-
 def build_scene(
     hand: Hand,
     obj: ObjectMesh,
@@ -120,6 +111,7 @@ def build_scene(
     excludes: tuple[tuple[str, str], ...] = (),
     actuators: dict[str, float] | None = None,
     timestep: float = 0.002,
+    pieces: tuple[NDArray[np.float64], ...] | None = None,
 ) -> Scene:
     """Compile hand and object together.
 
@@ -140,11 +132,12 @@ def build_scene(
     actuators : dict or None
         Joint name -> position gain ``kp`` (N m/rad): adds one position
         actuator per named joint, with the joint's range as control range.
+    pieces : tuple of (k, 3) arrays or None
+        Convex pieces of the object (default: :func:`exgrasp.sim.scene.convex_pieces`).
     """
+    from ..sim.scene import add_object
+
     mujoco = import_mujoco()
-    if not obj.watertight or not is_convex(obj):
-        warnings.warn(f"{obj.source}: the object is not convex: MuJoCo collides with its convex "
-                      "hull, so contacts are those of the hull", ExgraspWarning, stacklevel=2)
     spec = hand.spec()
     spec.option.gravity = [0.0, 0.0, 0.0]
     spec.option.timestep = timestep
@@ -160,14 +153,10 @@ def build_scene(
         g.gap = margin
     for a, b in excludes:
         spec.add_exclude(bodyname1=a, bodyname2=b)
-    spec.add_mesh(name=OBJECT_NAME, uservert=np.asarray(obj.vertices, np.float32).ravel().tolist(),
-                  userface=np.asarray(obj.faces, np.int32).ravel().tolist())
-    body = spec.worldbody.add_body(name=OBJECT_NAME)
-    if object_free:
-        body.add_freejoint(name=OBJECT_NAME)
-    body.add_geom(name=OBJECT_NAME, type=mujoco.mjtGeom.mjGEOM_MESH, meshname=OBJECT_NAME,
-                  mass=object_mass, friction=list(friction), condim=4, priority=1,
-                  rgba=[0.6, 0.7, 0.9, 1.0])
+    info = add_object(spec, obj, mass=object_mass, friction=tuple(friction), pieces=pieces,
+                      name=OBJECT_NAME, free=object_free, condim=4)
+    for name in info.geoms:
+        spec.geom(name).priority = 1
     if actuators:
         for j in hand.joints:
             if j.name in actuators:
@@ -188,8 +177,8 @@ def build_scene(
         w = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, WRIST_JOINT)
         wq, wd = int(model.jnt_qposadr[w]), int(model.jnt_dofadr[w])
     if object_free:
-        o = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, OBJECT_NAME)
-        oq = int(model.jnt_qposadr[o])
+        obody_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, OBJECT_NAME)
+        oq = int(model.jnt_qposadr[model.body_jntadr[obody_id]])
     obody = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, OBJECT_NAME)
     rbody = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, hand.root)
     is_object = model.geom_bodyid == obody

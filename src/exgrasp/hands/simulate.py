@@ -59,17 +59,19 @@ def _angle_deg(q0: np.ndarray, q1: np.ndarray) -> float:
 
 
 def simulate_grasp(hand: Hand, obj: ObjectMesh, wrist: Pose, joints: dict[str, float],
-                   protocol: Protocol | None = None) -> dict[str, Any]:
+                   protocol: Protocol | None = None,
+                   pieces: tuple[np.ndarray, ...] | None = None) -> dict[str, Any]:
     """Run the protocol on one hand grasp; returns the result as JSON-ready dict.
 
     ``success`` and, per direction, ``shift`` (m) and ``turn`` (degrees) of the
     worst moment of that direction, plus the shift and turn after the squeeze.
+    ``pieces``: the object's convex pieces (default: decomposed here).
     """
     mujoco = import_mujoco()
     p = protocol or Protocol()
     scene = build_scene(hand, obj, wrist=wrist, object_free=True, object_mass=p.mass,
                         friction=p.friction, actuators={j.name: p.kp for j in hand.joints},
-                        timestep=p.timestep, excludes=rest_self_pairs(hand))
+                        timestep=p.timestep, excludes=rest_self_pairs(hand), pieces=pieces)
     m, d = scene.model, scene.data
     q = scene.joint_vector(joints)
     d.qpos[scene.qadr] = q
