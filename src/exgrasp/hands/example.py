@@ -31,7 +31,7 @@ from ..errors import ExgraspWarning, InputError
 from ..grasp import Grasp
 from ..objects import ObjectMesh
 from .kinematics import TOUCH, approach_until_touch, close_fingers, leaf_bodies, tip_point
-from .model import Hand, import_mujoco
+from .model import Hand, hand_size, import_mujoco
 from .pose import matrix_to_quat
 from .scene import Contacts, Pose, Scene, build_scene, read_contacts, rest_self_pairs
 
@@ -180,11 +180,10 @@ def hand_example(
     if wrist is None and not close:
         raise InputError("hand example: give --pose, or --close to close the hand from the "
                          "default pre-grasp")
-    scene = build_scene(hand, obj, margin=DETECT_MARGIN, excludes=rest_self_pairs(hand))
-    _, _, size = hand_frame(scene)
-    text = scale_warning(obj, size, obj.source)
+    text = scale_warning(obj, hand_size(hand), obj.source)
     if text:
         warnings.warn(text, ExgraspWarning, stacklevel=2)
+    scene = build_scene(hand, obj, margin=DETECT_MARGIN, excludes=rest_self_pairs(hand))
     if wrist is None:
         wrist = default_pregrasp(scene, obj)
     scene.set_configuration(wrist, scene.joint_vector(joints or {}))

@@ -12,7 +12,8 @@ For each try (seeded):
 2. *Inverse kinematics* (:mod:`exgrasp.hands.ik`): every example contact's
    link point goes onto its target with its surface normal against the
    object's, penetrations are pushed out.
-3. *Checks, on MuJoCo's collision of the final configuration*: joints within
+3. *Checks, on MuJoCo's collision of the final configuration* (whatever the IK
+   reached: its own errors are only reported, the contacts decide): joints within
    limits (clipped by construction, checked again), hand-object penetration at
    most :data:`~exgrasp.hands.example.MAX_PENETRATION`, no self-collision
    (hand-hand penetration beyond :data:`SELF_TOLERANCE`; body pairs touching
@@ -38,9 +39,9 @@ from ..family import Family
 from ..grasp import Grasp
 from ..objects import ObjectMesh
 from .certify import Certificate, certify
-from .example import DETECT_MARGIN, MAX_PENETRATION, hand_frame_cached, scale_warning
+from .example import DETECT_MARGIN, MAX_PENETRATION, scale_warning
 from .ik import IKResult, Target, solve_ik
-from .model import Hand, import_mujoco
+from .model import Hand, hand_size, import_mujoco
 from .pose import check_posture, compose
 from .scene import Pose, Scene, build_scene, read_contacts, rest_self_pairs
 
@@ -52,7 +53,7 @@ NEAREST = 8
 """Targets are drawn among this many region samples nearest to the moved example contact."""
 SELF_TOLERANCE = 1e-4
 """Hand-hand penetration (m) counted as a self-collision."""
-REASONS = ("inverse kinematics did not reach the targets", "penetration over 1 mm",
+REASONS = ("penetration over 1 mm",
            "self-collision", "joint out of limits", "a labelled link does not touch",
            "a contact lies outside its region")
 
@@ -166,15 +167,14 @@ def fit_hand_grasps(
     links, posture = example_links(example, source)
     wrist0, joints0 = check_posture(posture, hand, f"{source}: example.hand")
     tries = max_tries if max_tries is not None else 20 * count
+    text = scale_warning(obj, hand_size(hand), obj.source)
+    if text:
+        warnings.warn(text, ExgraspWarning, stacklevel=2)
     empty = tuple(n for n, r in enumerate(regions) if len(r.positions) == 0)
     if empty:
         return FitResult((), count, 0, {}, {}, empty)
     t0 = time.perf_counter()
     scene = build_scene(hand, obj, margin=DETECT_MARGIN, excludes=rest_self_pairs(hand))
-    _, _, size = hand_frame_cached(scene)
-    text = scale_warning(obj, size, obj.source)
-    if text:
-        warnings.warn(text, ExgraspWarning, stacklevel=2)
     q_ref = scene.joint_vector(joints0)
     scene.set_configuration(wrist0, q_ref)
     per_contact = link_targets(scene, example, links)
@@ -208,17 +208,14 @@ def fit_hand_grasps(
         timings["collision"] += t3 - t2
         q = scene.data.qpos[scene.qadr]
         penetration = max(0.0, -float(contacts.distances.min())) if len(contacts) else 0.0
-        if not ik.reached:
+        if penetration > MAX_PENETRATION:
             rejected[REASONS[0]] += 1
             continue
-        if penetration > MAX_PENETRATION:
+        if self_pen > SELF_TOLERANCE:
             rejected[REASONS[1]] += 1
             continue
-        if self_pen > SELF_TOLERANCE:
-            rejected[REASONS[2]] += 1
-            continue
         if np.any(q < hand.lower) or np.any(q > hand.upper):  # pragma: no cover - clipped in IK
-            rejected[REASONS[3]] += 1
+            rejected[REASONS[2]] += 1
             continue
         cert = certify(family, links, contacts)
         timings["certify"] += time.perf_counter() - t3

@@ -12,7 +12,7 @@ joints. Residuals, stacked into one least-squares problem per iteration:
   per unit of normal error);
 * per penetrating hand-object contact deeper than :data:`TARGET_DEPTH` + 0.2 mm
   (read from MuJoCo's collision every iteration): its distance, along the
-  contact normal (1 row);
+  contact normal (1 row, weighted by :data:`PENETRATION_WEIGHT`);
 * posture: ``w_p (q_j - q_ref_j)`` for every hand joint (keeps the joints that
   no target constrains where the example had them).
 
@@ -45,6 +45,8 @@ DAMPING = 1e-5
 """lambda of the damped least squares (m^2)."""
 MAX_STEP = 0.1
 """Largest step norm per iteration (rad or m)."""
+PENETRATION_WEIGHT = 3.0
+"""Weight of a penetration row against a target's depth row."""
 TANGENT_WEIGHT = 0.1
 """Weight of the error along the surface against the error along the normal: a link
 may touch anywhere near its target (the certificate decides whether that is inside
@@ -134,8 +136,8 @@ def solve_ik(scene: Scene, targets: list[Target], q_ref: NDArray[np.float64], *,
             for k in np.flatnonzero(contacts.distances < -(TARGET_DEPTH + 2e-4)):
                 body = int(m.geom_bodyid[contacts.geoms[k]])
                 jp = point_jacobian(scene, contacts.hand_points[k], body)
-                rows.append((contacts.normals[k] @ jp)[None, :])
-                res.append(np.array([contacts.distances[k] + TARGET_DEPTH]))
+                rows.append(PENETRATION_WEIGHT * (contacts.normals[k] @ jp)[None, :])
+                res.append(PENETRATION_WEIGHT * np.array([contacts.distances[k] + TARGET_DEPTH]))
         post = np.zeros((len(dadr), nv))
         post[np.arange(len(dadr)), dadr] = POSTURE_WEIGHT
         rows.append(post)

@@ -234,3 +234,19 @@ def hand_info(hand: Hand) -> dict[str, Any]:
         "mass": float(model.body_mass.sum()),
         "notes": list(hand.notes),
     }
+
+
+def hand_size(hand: Hand) -> float:
+    """Reach of the hand at rest (m): the largest distance from the root body's origin to the
+    bounding sphere of a colliding geom, every joint at 0 clipped into its range."""
+    mujoco = import_mujoco()
+    model = hand.spec().compile()
+    data = mujoco.MjData(model)
+    for j in hand.joints:
+        jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j.name)
+        data.qpos[model.jnt_qposadr[jid]] = np.clip(0.0, *j.range)
+    mujoco.mj_kinematics(model, data)
+    root = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, hand.root)
+    colliding = (model.geom_contype != 0) | (model.geom_conaffinity != 0)
+    reach = np.linalg.norm(data.geom_xpos - data.xpos[root], axis=1) + model.geom_rbound
+    return float(reach[colliding].max())

@@ -1,0 +1,44 @@
+"""Shared fixtures of the hand tests: the built-in hand's examples and regions, computed once."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("mujoco", reason="hand tests need the sim extra (pip install -e '.[sim]')")
+
+SHARED = Path(__file__).resolve().parents[2].parent / "shared"
+ALLEGRO = SHARED / "hands" / "allegro" / "allegro_right.urdf"
+
+
+@pytest.fixture(scope="session")
+def exhand():
+    from exgrasp.hands.model import load_hand
+
+    return load_hand("builtin:exhand")
+
+
+@pytest.fixture(scope="session")
+def cylinder_example():
+    from exgrasp.hands.app import builtin_hand_example
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return builtin_hand_example("exhand-cylinder-power")[0]
+
+
+@pytest.fixture(scope="session")
+def cylinder_regions(tmp_path_factory, cylinder_example):
+    """regions.json of the power example on the cylinder, gravity task (a polytope: the LP
+    form of Definition 5 applies), beta 0.3."""
+    from exgrasp.io import dumps, grasp_to_dict
+    from exgrasp.pipeline import run_regions
+
+    out = tmp_path_factory.mktemp("cyl")
+    ex = out / "example.json"
+    ex.write_text(dumps(grasp_to_dict(cylinder_example.grasp)))
+    run_regions(str(ex), "builtin:cylinder", "gravity", "quality", 0.3, "sample", 4000, 0,
+                str(out), render=False)
+    return out / "regions.json"
