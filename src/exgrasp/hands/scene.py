@@ -26,6 +26,11 @@ from ..objects import ObjectMesh
 from .model import Hand, import_mujoco
 
 OBJECT_NAME = "exgrasp_object"
+MIN_JOINT_DAMPING = 0.1
+"""Least joint damping (N m s/rad) of an actuated hand (simulation)."""
+MIN_JOINT_ARMATURE = 0.002
+"""Least joint armature (kg m^2) of an actuated hand: light URDF links (grams, inertia
+from geometry) under position servos are unstable at a 2 ms step without it."""
 WRIST_JOINT = "exgrasp_wrist"
 
 
@@ -131,7 +136,9 @@ def build_scene(
         Body pairs never checked for self-collision.
     actuators : dict or None
         Joint name -> position gain ``kp`` (N m/rad): adds one position
-        actuator per named joint, with the joint's range as control range.
+        actuator per named joint, with the joint's range as control range;
+        every joint then gets at least :data:`MIN_JOINT_DAMPING` and
+        :data:`MIN_JOINT_ARMATURE`.
     pieces : tuple of (k, 3) arrays or None
         Convex pieces of the object (default: :func:`exgrasp.sim.scene.convex_pieces`).
     """
@@ -158,6 +165,14 @@ def build_scene(
     for name in info.geoms:
         spec.geom(name).priority = 1
     if actuators:
+        for joint in spec.joints:  # URDF joints have neither: position servos need both
+            if np.ndim(joint.damping):  # mujoco >= 4: an array whose first entry is linear
+                damping = np.array(joint.damping, dtype=np.float64)
+                damping[0] = max(damping[0], MIN_JOINT_DAMPING)
+                joint.damping = damping
+            else:
+                joint.damping = max(float(joint.damping), MIN_JOINT_DAMPING)
+            joint.armature = max(float(joint.armature), MIN_JOINT_ARMATURE)
         for j in hand.joints:
             if j.name in actuators:
                 spec.add_actuator(name=f"act_{j.name}", target=j.name,
