@@ -2,8 +2,10 @@
 
 Built-in examples of the built-in hand (``builtin_hand_example``):
 
-* ``exhand-cylinder-power``: default pre-grasp on ``builtin:cylinder``, closed
-  (palm, three fingertips and the thumb);
+* ``exhand-cylinder-power``: the default pre-grasp on ``builtin:cylinder`` turned
+  to approach along ``-y`` (palm on the ``+y`` side, so that the example carries
+  over to the mug, whose handle is on ``+x``), closed: palm, three fingertips and
+  the thumb;
 * ``exhand-mug-power``: the same on ``builtin:mug``;
 * ``exhand-box-fingertip``: fingers and thumb bent down over the top of
   ``builtin:box`` (knuckles at 1.2 rad), closed without moving the wrist, so
@@ -21,6 +23,7 @@ import numpy as np
 from ..errors import ExgraspWarning, InputError
 from .example import HandExample, default_pregrasp, example_summary, hand_example
 from .model import hand_info, load_hand
+from .pose import compose
 from .scene import Pose, build_scene
 
 BUILTIN_HAND_EXAMPLES = ("exhand-cylinder-power", "exhand-mug-power", "exhand-box-fingertip")
@@ -36,9 +39,13 @@ def builtin_hand_example(name: str) -> tuple[HandExample, str]:
     hand = load_hand("builtin:exhand")
     obj_name = name.split("-")[1]
     obj = builtin_object(obj_name)
-    if name.endswith("power"):
-        return hand_example(hand, obj, close=True), f"builtin:{obj_name}"
     scene = build_scene(hand, obj)
+    if name.endswith("power"):
+        wrist = default_pregrasp(scene, obj)
+        if obj_name == "cylinder":  # the palm on the +y side (the mug's handle is on +x)
+            rz = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+            wrist = compose(rz, np.zeros(3), wrist)
+        return hand_example(hand, obj, wrist=wrist, close=True), f"builtin:{obj_name}"
     above = default_pregrasp(scene, obj)
     top = float(obj.bounds[1][2])
     wrist = Pose((0.0, 0.0, top + 0.022), above.quaternion)

@@ -3,8 +3,8 @@
 For every example contact ``n`` (of link ``L_n``), the actual contacts of
 ``L_n`` that touch (signed distance at most :data:`~exgrasp.hands.kinematics.TOUCH`)
 are tested with the family's exact membership test (``Family.contains``); one
-member is enough, and the member with the largest certified margin (LP,
-``Family.margin``) is the one reported for region ``n``. MuJoCo may report up
+member is enough: the deepest member is the one reported for region ``n``, with
+its certified margin (LP, ``Family.margin``). MuJoCo may report up
 to four points per geom pair: they are not merged here, each is tested on its
 own as a contact (a point on the object with MuJoCo's outward normal), so the
 certificate rests on contacts MuJoCo reported, never on an average. Two
@@ -68,22 +68,28 @@ def contact_wrench_set(family: Family, links: tuple[str, ...], contacts: Contact
 def certify(family: Family, links: tuple[str, ...], contacts: Contacts) -> Certificate | str:
     """A :class:`Certificate`, or the reason there is none (a short text)."""
     touching = contacts.select(contacts.distances <= TOUCH)
-    chosen, margins = [], []
-    for n, link in enumerate(links):
+    candidates = []
+    for link in links:
         idx = np.flatnonzero(np.array([lk == link for lk in touching.links], dtype=bool))
         if len(idx) == 0:
             return "a labelled link does not touch"
+        candidates.append(idx)
+    members_of = []
+    for n, idx in enumerate(candidates):
         inside = family.contains(n, touching.points[idx], touching.normals[idx])
         if not inside.any():
             return "a contact lies outside its region"
-        members = idx[inside]
-        y = family.candidate_wrenches(n, touching.points[members], touching.normals[members])
-        margin = family.margin(n, y)
-        best = int(np.argmax(margin))
-        if not margin[best] >= 0:  # pragma: no cover - membership and LP disagree: a bug
+        members_of.append(idx[inside])
+    chosen, margins = [], []
+    for n, members in enumerate(members_of):  # LPs only once every region has a member
+        best = int(members[np.argmin(touching.distances[members])])  # the deepest member
+        y = family.candidate_wrenches(n, touching.points[best : best + 1],
+                                      touching.normals[best : best + 1])
+        margin = float(family.margin(n, y)[0])
+        if not margin >= 0:  # pragma: no cover - membership and LP disagree: a bug
             return "membership and its LP margin disagree"
-        chosen.append(int(members[best]))
-        margins.append(float(margin[best]))
+        chosen.append(best)
+        margins.append(margin)
     try:
         q = quality(contact_wrench_set(family, links, touching), family.task)
     except DegenerateExampleError:  # pragma: no cover - a superset of a certified grasp spans

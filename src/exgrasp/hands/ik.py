@@ -12,7 +12,9 @@ joints. Residuals, stacked into one least-squares problem per iteration:
   per unit of normal error);
 * per penetrating hand-object contact deeper than :data:`TARGET_DEPTH` + 0.2 mm
   (read from MuJoCo's collision every iteration): its distance, along the
-  contact normal (1 row, weighted by :data:`PENETRATION_WEIGHT`);
+  contact normal (1 row, weighted by :data:`PENETRATION_WEIGHT`); likewise per
+  colliding pair of hand links, their relative motion along the contact normal,
+  aiming at :data:`SELF_CLEARANCE` apart;
 * posture: ``w_p (q_j - q_ref_j)`` for every hand joint (keeps the joints that
   no target constrains where the example had them).
 
@@ -33,7 +35,7 @@ from numpy.typing import NDArray
 
 from .kinematics import body_jacobians, point_jacobian
 from .model import import_mujoco
-from .scene import Scene, read_contacts
+from .scene import Scene, read_contacts, self_contacts
 
 TARGET_DEPTH = 3e-4
 """How far (m) a link point is aimed inside the object, so that it touches."""
@@ -47,6 +49,10 @@ MAX_STEP = 0.1
 """Largest step norm per iteration (rad or m)."""
 PENETRATION_WEIGHT = 3.0
 """Weight of a penetration row against a target's depth row."""
+STEP_TOL = 1e-4
+"""Iterations stop when a step is shorter than this (m or rad)."""
+SELF_CLEARANCE = 2e-4
+"""Gap (m) aimed at between two hand links that collide."""
 TANGENT_WEIGHT = 0.1
 """Weight of the error along the surface against the error along the normal: a link
 may touch anywhere near its target (the certificate decides whether that is inside
@@ -138,6 +144,10 @@ def solve_ik(scene: Scene, targets: list[Target], q_ref: NDArray[np.float64], *,
                 jp = point_jacobian(scene, contacts.hand_points[k], body)
                 rows.append(PENETRATION_WEIGHT * (contacts.normals[k] @ jp)[None, :])
                 res.append(PENETRATION_WEIGHT * np.array([contacts.distances[k] + TARGET_DEPTH]))
+            for b1, b2, pos, normal, dist in self_contacts(scene):
+                rel = point_jacobian(scene, pos, b2) - point_jacobian(scene, pos, b1)
+                rows.append(PENETRATION_WEIGHT * (normal @ rel)[None, :])
+                res.append(PENETRATION_WEIGHT * np.array([dist - SELF_CLEARANCE]))
         post = np.zeros((len(dadr), nv))
         post[np.arange(len(dadr)), dadr] = POSTURE_WEIGHT
         rows.append(post)
@@ -150,7 +160,7 @@ def solve_ik(scene: Scene, targets: list[Target], q_ref: NDArray[np.float64], *,
             dq *= MAX_STEP / norm
         mujoco.mj_integratePos(m, d.qpos, dq, 1.0)
         d.qpos[scene.qadr] = np.clip(d.qpos[scene.qadr], lo, hi)
-        if norm < 1e-6:
+        if norm < STEP_TOL:
             break
     mujoco.mj_forward(m, d)
     depth, slide, ang = target_errors(scene, targets)

@@ -287,6 +287,20 @@ def read_contacts(scene: Scene) -> tuple[Contacts, float]:
                     np.array(geoms, dtype=np.int64)), self_pen
 
 
+def self_contacts(scene: Scene, deeper_than: float = 0.0
+                  ) -> list[tuple[int, int, NDArray[np.float64], NDArray[np.float64], float]]:
+    """Hand-hand contacts with ``dist < -deeper_than``: (body1, body2, pos, normal 1->2, dist)."""
+    d, m = scene.data, scene.model
+    out = []
+    for i in range(d.ncon):
+        c = d.contact[i]
+        g1, g2 = int(c.geom1), int(c.geom2)
+        if scene.is_hand[g1] and scene.is_hand[g2] and c.dist < -deeper_than:
+            out.append((int(m.geom_bodyid[g1]), int(m.geom_bodyid[g2]), np.array(c.pos),
+                        np.array(c.frame[:3]), float(c.dist)))
+    return out
+
+
 def touching_self_pairs(scene: Scene) -> tuple[tuple[str, str], ...]:
     """Body pairs of the hand in contact in the current state (to exclude as structural)."""
     d = scene.data

@@ -1,0 +1,176 @@
+"""Hand grasps (issue 13): certified hand grasps per second, simulated success, penetration.
+
+For each hand (the built-in hand, from its power example on the cylinder; the Allegro
+URDF, from its closed example on the mug) and each of three built-in objects (cylinder,
+box, mug): regions of the example on the object (gravity task, beta 0.3, 4000 samples),
+then ``fit_hand_grasps`` for K = 10 grasps (at most 200 tries), each simulated with the
+protocol of :mod:`exgrasp.hands.simulate`. Columns:
+
+* ``found``/``tried``, ``grasps_per_s``: found over the fit's wall time (set-up, IK,
+  collision, certification; regions and simulation excluded), ``ms_ik`` ... per try;
+* ``certified_lp``: fraction of returned grasps whose certified contacts pass the LP of
+  Definition 5 (``quality_lp``, independent of the hull and membership code) at beta Q(G);
+* ``max_pen_mm``: deepest hand-object penetration of a returned grasp;
+* ``sim_success``: returned grasps that hold in all six directions;
+* ``random_success``: the same IK and physical checks with targets drawn anywhere on
+  the surface instead of from the regions (no certificate), simulated alike;
+* ``example_success``: the example's own grasp on its object, simulated.
+
+Needs the ``sim`` extra; without MuJoCo one row says so.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+ALLEGRO = ROOT.parent / "shared" / "hands" / "allegro" / "allegro_right.urdf"
+OBJECTS = ("cylinder", "box", "mug")
+COUNT = 10
+TRIES = 200
+BETA = 0.3
+
+
+def _example(hand_spec: str):
+    from exgrasp.hands.app import builtin_hand_example
+    from exgrasp.hands.example import hand_example
+    from exgrasp.hands.model import load_hand
+    from exgrasp.objects import builtin_object
+
+    if hand_spec == "builtin:exhand":
+        ex, obj = builtin_hand_example("exhand-cylinder-power")
+        return load_hand(hand_spec), ex, obj
+    hand = load_hand(hand_spec)
+    return hand, hand_example(hand, builtin_object("mug"), close=True), "builtin:mug"
+
+
+def _random_targets(hand, family, obj, tries: int, seed: int = 1) -> list:
+    """Configurations from targets anywhere on the surface that pass the physical checks."""
+    import mujoco
+    from scipy.spatial.transform import Rotation
+
+    from exgrasp.hands.example import DETECT_MARGIN, MAX_PENETRATION
+    from exgrasp.hands.fit import MAX_SHIFT, MAX_TURN, NEAREST, SELF_TOLERANCE, kabsch, link_targets
+    from exgrasp.hands.ik import Target, solve_ik
+    from exgrasp.hands.kinematics import TOUCH
+    from exgrasp.hands.pose import check_posture, compose
+    from exgrasp.hands.scene import build_scene, read_contacts, rest_self_pairs
+    from exgrasp.objects import sample_surface
+
+    ex = family.example
+    wrist0, joints0 = check_posture(dict(ex.hand), hand, "example")
+    scene = build_scene(hand, obj, margin=DETECT_MARGIN, excludes=rest_self_pairs(hand))
+    q_ref = scene.joint_vector(joints0)
+    scene.set_configuration(wrist0, q_ref)
+    per = link_targets(scene, ex, ex.links)
+    pts, nrm = sample_surface(obj, 4000, seed=seed)[:2]
+    rng = np.random.default_rng(seed)
+    com = obj.center_of_mass
+    out = []
+    for _ in range(tries):
+        turn = Rotation.from_rotvec(rng.normal(size=3) / np.sqrt(3) * rng.uniform(0, MAX_TURN))
+        moved = (ex.positions - com) @ turn.as_matrix().T + com + rng.uniform(-MAX_SHIFT, MAX_SHIFT, 3)
+        targets, tp = [], []
+        for n, (b, a, u) in enumerate(per):
+            near = np.argsort(np.linalg.norm(pts - moved[n], axis=1))[:NEAREST]
+            k = int(rng.choice(near))
+            targets.append(Target(b, a, u, pts[k], nrm[k]))
+            tp.append(pts[k])
+        r, t = kabsch(ex.positions, np.array(tp))
+        scene.set_configuration(compose(r, t, wrist0), q_ref)
+        solve_ik(scene, targets, q_ref)
+        mujoco.mj_forward(scene.model, scene.data)
+        contacts, self_pen = read_contacts(scene)
+        if not len(contacts) or -contacts.distances.min() > MAX_PENETRATION or self_pen > SELF_TOLERANCE:
+            continue
+        touching = {lk for lk, d in zip(contacts.links, contacts.distances, strict=True) if d <= TOUCH}
+        if set(ex.links) <= touching:
+            out.append((scene.wrist(), scene.joints()))
+    return out
+
+
+def _case(hand, ex, ex_obj: str, target: str, folder: Path) -> dict:
+    from exgrasp.family import Family
+    from exgrasp.hands.fit import fit_hand_grasps
+    from exgrasp.hands.simulate import simulate_grasp
+    from exgrasp.io import dumps, grasp_to_dict
+    from exgrasp.objects import builtin_object
+    from exgrasp.pipeline import run_regions
+    from exgrasp.quality import quality_lp
+    from exgrasp.results import load_regions
+    from exgrasp.sim.scene import convex_pieces
+
+    path = folder / "example.json"
+    path.write_text(dumps(grasp_to_dict(ex.grasp)))
+    out = folder / target
+    run_regions(str(path), f"builtin:{target}", "gravity", "quality", BETA, "sample", 4000, 0, str(out),
+                render=False)
+    rf = load_regions(str(out / "regions.json"))
+    fam = Family.build(rf.example, rf.task, rf.goal, rf.beta)
+    obj = builtin_object(target)
+    obj = obj.translated(np.asarray(rf.data["object"]["center_of_mass"]) - obj.center_of_mass)
+    pieces = convex_pieces(obj)
+    res = fit_hand_grasps(fam, rf.regions, hand, obj, COUNT, max_tries=TRIES)
+    fit_s = res.timings.get("total", 0.0)
+    beta_q = rf.beta * quality_lp(rf.example.extremes()[0], rf.task.points)
+    lp_ok = 0
+    for g in res.grasps:
+        c = g.certificate
+        w = rf.example.with_contacts(c.contacts.points[c.chosen], c.contacts.normals[c.chosen])
+        lp_ok += quality_lp(w.extremes()[0], rf.task.points) >= beta_q * (1 - 1e-7)
+    t0 = time.perf_counter()
+    sims = [simulate_grasp(hand, obj, g.wrist, g.joints, pieces=pieces)["success"] for g in res.grasps]
+    sim_s = time.perf_counter() - t0
+    rand = _random_targets(hand, fam, obj, tries=40)[:COUNT]
+    rand_ok = [simulate_grasp(hand, obj, w, j, pieces=pieces)["success"] for w, j in rand]
+    tried = max(res.tried, 1)
+    row = {
+        "bench": "hands", "hand": hand.source.split("/")[-1], "example_on": ex_obj.split(":")[-1],
+        "object": target, "found": len(res.grasps), "tried": res.tried,
+        "empty_regions": list(res.empty),
+        "grasps_per_s": round(len(res.grasps) / fit_s, 2) if fit_s > 0 else 0.0,
+        "ms_ik": round(1e3 * res.timings.get("ik", 0.0) / tried, 1),
+        "ms_collision": round(1e3 * res.timings.get("collision", 0.0) / tried, 2),
+        "ms_certify": round(1e3 * res.timings.get("certify", 0.0) / tried, 1),
+        "ms_sim_per_grasp": round(1e3 * sim_s / max(len(sims), 1), 1),
+        "certified_lp": f"{lp_ok}/{len(res.grasps)}",
+        "max_pen_mm": round(1e3 * max((g.penetration for g in res.grasps), default=0.0), 3),
+        "sim_success": f"{sum(sims)}/{len(sims)}",
+        "random_success": f"{sum(rand_ok)}/{len(rand_ok)}",
+        "rejected": res.rejected,
+    }
+    return row
+
+
+def run() -> list[dict]:
+    """One row per hand and object (see the module docstring)."""
+    try:
+        import mujoco  # noqa: F401
+    except ImportError:
+        return [{"bench": "hands", "note": "skipped: pip install exgrasp[sim]"}]
+    from exgrasp.hands.simulate import simulate_grasp
+    from exgrasp.objects import load_object
+
+    rows = []
+    warnings.simplefilter("ignore")
+    with tempfile.TemporaryDirectory(prefix="exgrasp-bench-hands-") as tmp:
+        for spec in ("builtin:exhand", str(ALLEGRO)):
+            hand, ex, ex_obj = _example(spec)
+            own = simulate_grasp(hand, load_object(ex_obj), ex.wrist, ex.joints)["success"]
+            for target in OBJECTS:
+                folder = Path(tmp) / f"{len(rows)}"
+                folder.mkdir()
+                row = _case(hand, ex, ex_obj, target, folder)
+                row["example_success"] = bool(own)
+                rows.append(row)
+    return rows
+
+
+if __name__ == "__main__":
+    for r in run():
+        print(r)
