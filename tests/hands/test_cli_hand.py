@@ -50,6 +50,10 @@ def test_hand_fit_writes_handgrasps(tmp_path, capsys, cylinder_regions):
     result = json.loads(out)
     doc = json.loads((tmp_path / "fit" / "handgrasps.json").read_text())
     assert result["found"] == len(doc["grasps"]) == doc["summary"]["found"] == 2  # seeded
+    from PIL import Image
+
+    with Image.open(tmp_path / "fit" / "hand.png") as img:  # the picture of the first grasp
+        assert img.size[0] > 500 and img.size[1] > 200
     n = len(doc["grasps"][0]["contacts"])
     assert n >= 5
     for g in doc["grasps"]:

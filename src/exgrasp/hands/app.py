@@ -91,10 +91,23 @@ def run_example(hand_spec: str, object_spec: str | None, pose: str | None, close
     return summary
 
 
+def _write_picture(regions_path: str, hand: Any, obj: Any, entry: dict, path: str) -> None:
+    """``hand.png`` of the first grasp; a failure only warns (the result is written)."""
+    try:
+        from ..render import save_png
+        from .picture import render_hand_grasp
+
+        save_png(render_hand_grasp(regions_path, hand, obj, entry), path)
+    except Exception as exc:  # a picture must never cost the result
+        warnings.warn(f"handgrasps.json written, but drawing hand.png failed: "
+                      f"{type(exc).__name__}: {exc}", ExgraspWarning, stacklevel=2)
+
+
 def run_fit(regions_path: str, hand_spec: str, count: int, out: str, *, seed: int = 0,
             tries: int | None = None, simulate: bool = True, object_spec: str | None = None
             ) -> dict[str, Any]:
-    """``exgrasp hand fit``: writes ``out/handgrasps.json``; returns the summary."""
+    """``exgrasp hand fit``: writes ``out/handgrasps.json`` (and ``out/hand.png`` of the first
+    grasp); returns the summary."""
     from ..family import Family
     from ..io import dumps, write_atomic
     from ..objects import load_object
@@ -135,6 +148,8 @@ def run_fit(regions_path: str, hand_spec: str, count: int, out: str, *, seed: in
     doc = handgrasps_to_dict(result, hand_spec, obj_info, -to_regions, family.guaranteed_quality)
     os.makedirs(out, exist_ok=True)
     write_atomic(os.path.join(out, "handgrasps.json"), dumps(doc))
+    if result.grasps:
+        _write_picture(rf.source, hand, placed, doc["grasps"][0], os.path.join(out, "hand.png"))
     message = fit_message(result)
     if not result.grasps:
         warnings.warn(message, ExgraspWarning, stacklevel=2)
