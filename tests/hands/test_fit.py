@@ -18,6 +18,7 @@ import warnings
 import numpy as np
 import pytest
 
+from exgrasp.family import Family
 from exgrasp.objects import builtin_object
 from exgrasp.quality import quality_lp
 from exgrasp.results import load_regions
@@ -69,6 +70,7 @@ def test_every_grasp_is_certified_by_an_independent_lp(fitted, cylinder_regions,
     task_points = rf.task.points
     assert task_points is not None  # the gravity task is a polytope: Definition 5 as an LP
     example = rf.example
+    family = Family.build(example, rf.task, rf.goal, rf.beta)
     beta_q = rf.beta * quality_lp(example.extremes()[0], task_points)
     np.testing.assert_allclose(doc["guaranteed_quality"], beta_q, rtol=1e-6)
     for entry in doc["grasps"]:
@@ -77,8 +79,11 @@ def test_every_grasp_is_certified_by_an_independent_lp(fitted, cylinder_regions,
         assert regions == list(range(example.n_contacts))
         chosen = sorted((c for c in contacts if c["region"] is not None), key=lambda c: c["region"])
         for c in chosen:
-            assert c["link"] == example.links[c["region"]]
-            assert c["margin"] is None or c["margin"] >= 0
+            n = c["region"]
+            assert c["link"] == example.links[n]
+            y = family.candidate_wrenches(n, np.array([c["point"]]), np.array([c["normal"]]))
+            lp_margin = float(family.margin(n, y)[0])  # the LP's (a vertex bound is below it)
+            assert c["margin"] is None or 0 <= c["margin"] <= lp_margin + 1e-12
         pos = np.array([c["point"] for c in chosen])
         nor = np.array([c["normal"] for c in chosen])
         w = example.with_contacts(pos, nor).extremes()[0]

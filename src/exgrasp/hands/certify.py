@@ -4,7 +4,8 @@ For every example contact ``n`` (of link ``L_n``), the actual contacts of
 ``L_n`` that touch (signed distance at most :data:`~exgrasp.hands.kinematics.TOUCH`)
 are tested with the family's exact membership test (``Family.contains``); one
 member is enough: the deepest member is the one reported for region ``n``, with
-its certified margin (LP, ``Family.margin``). MuJoCo may report up
+a certified margin: the best simplex vertex's (:func:`vertex_margin`, a lower bound
+on the LP margin) when that is ``>= 0``, else the LP's (``Family.margin``). MuJoCo may report up
 to four points per geom pair: they are not merged here, each is tested on its
 own as a contact (a point on the object with MuJoCo's outward normal), so the
 certificate rests on contacts MuJoCo reported, never on an average. Two
@@ -65,8 +66,29 @@ def contact_wrench_set(family: Family, links: tuple[str, ...], contacts: Contact
     return np.concatenate(blocks, axis=0) if blocks else np.zeros((0, 6))
 
 
-def certify(family: Family, links: tuple[str, ...], contacts: Contacts) -> Certificate | str:
-    """A :class:`Certificate`, or the reason there is none (a short text)."""
+def vertex_margin(family: Family, n: int, wrenches: NDArray[np.float64],
+                  acceptance: NDArray[np.float64]) -> float:
+    """A certified lower bound on ``Family.margin`` for one candidate, shape (L, D) extremes.
+
+    For each group (extreme ``l`` of the example contact with nonempty ``rho``) the best
+    vertex of the simplex, ``max_j min_h (Y_j . n_h - acceptance_h)``; the minimum over the
+    groups. Every vertex is a feasible ``alpha``, so this never exceeds the LP margin.
+    """
+    union, groups = family.constraints(n)
+    if not groups:
+        return float("inf")
+    p = wrenches @ family.hull.normals[union].T - acceptance[union]  # (L, |union|)
+    return float(min(p[:, cols].min(axis=1).max() for cols in groups))
+
+
+def certify(family: Family, links: tuple[str, ...], contacts: Contacts,
+            acceptance: NDArray[np.float64] | None = None) -> Certificate | str:
+    """A :class:`Certificate`, or the reason there is none (a short text).
+
+    ``acceptance``: ``family.acceptance``, computed once by the caller for speed.
+    """
+    if acceptance is None:
+        acceptance = family.acceptance
     touching = contacts.select(contacts.distances <= TOUCH)
     candidates = []
     for link in links:
@@ -85,7 +107,9 @@ def certify(family: Family, links: tuple[str, ...], contacts: Contacts) -> Certi
         best = int(members[np.argmin(touching.distances[members])])  # the deepest member
         y = family.candidate_wrenches(n, touching.points[best : best + 1],
                                       touching.normals[best : best + 1])
-        margin = float(family.margin(n, y)[0])
+        margin = vertex_margin(family, n, y[0], acceptance)
+        if margin < 0:  # no vertex certifies it alone: the LP (one per group)
+            margin = float(family.margin(n, y)[0])
         if not margin >= 0:  # pragma: no cover - membership and LP disagree: a bug
             return "membership and its LP margin disagree"
         chosen.append(best)

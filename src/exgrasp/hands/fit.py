@@ -145,7 +145,7 @@ def fit_hand_grasps(
     source: str = "<regions>",
     seed: int = 0,
     max_tries: int | None = None,
-    iterations: int = 80,
+    iterations: int = 40,
 ) -> FitResult:
     """Up to ``count`` certified hand grasps of ``obj`` (in the regions' frame).
 
@@ -175,6 +175,7 @@ def fit_hand_grasps(
         return FitResult((), count, 0, {}, {}, empty)
     t0 = time.perf_counter()
     scene = build_scene(hand, obj, margin=DETECT_MARGIN, excludes=rest_self_pairs(hand))
+    acceptance = family.acceptance
     q_ref = scene.joint_vector(joints0)
     scene.set_configuration(wrist0, q_ref)
     per_contact = link_targets(scene, example, links)
@@ -217,7 +218,7 @@ def fit_hand_grasps(
         if np.any(q < hand.lower) or np.any(q > hand.upper):  # pragma: no cover - clipped in IK
             rejected[REASONS[2]] += 1
             continue
-        cert = certify(family, links, contacts)
+        cert = certify(family, links, contacts, acceptance)
         timings["certify"] += time.perf_counter() - t3
         if isinstance(cert, str):
             rejected[cert] += 1

@@ -108,7 +108,7 @@ def target_errors(scene: Scene, targets: list[Target]
 
 
 def solve_ik(scene: Scene, targets: list[Target], q_ref: NDArray[np.float64], *,
-             iterations: int = 80, avoid_penetration: bool = True) -> IKResult:
+             iterations: int = 40, avoid_penetration: bool = True) -> IKResult:
     """Move wrist and joints of ``scene.data`` so the targets are met (see the module docstring).
 
     Starts from the configuration in ``scene.data.qpos``.

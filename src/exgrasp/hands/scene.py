@@ -257,48 +257,48 @@ def read_contacts(scene: Scene) -> tuple[Contacts, float]:
         ``max(0, -min dist)`` over contacts between two hand geoms (m).
     """
     d = scene.data
-    links, pts, nrm, dist, hpts, geoms = [], [], [], [], [], []
-    self_pen = 0.0
-    for i in range(d.ncon):
-        c = d.contact[i]
-        g1, g2 = int(c.geom1), int(c.geom2)
-        o1, o2 = scene.is_object[g1], scene.is_object[g2]
-        h1, h2 = scene.is_hand[g1], scene.is_hand[g2]
-        n = np.array(c.frame[:3])
-        if h1 and h2:
-            self_pen = max(self_pen, -float(c.dist))
-            continue
-        if o1 and h2:
-            out, hg = n, g2
-        elif o2 and h1:
-            out, hg = -n, g1
-        else:
-            continue
-        p = np.array(c.pos) - out * (float(c.dist) / 2.0)
-        links.append(scene.geom_link[hg])
-        pts.append(p)
-        nrm.append(out / np.linalg.norm(out))
-        dist.append(float(c.dist))
-        hpts.append(p + out * float(c.dist))
-        geoms.append(hg)
-    shape = (len(links), 3)
-    return Contacts(tuple(links), np.array(pts).reshape(shape), np.array(nrm).reshape(shape),
-                    np.array(dist), np.array(hpts).reshape(shape),
-                    np.array(geoms, dtype=np.int64)), self_pen
+    empty = Contacts((), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), np.zeros((0, 3)),
+                     np.zeros(0, dtype=np.int64))
+    if d.ncon == 0:
+        return empty, 0.0
+    con = d.contact
+    g = np.asarray(con.geom, dtype=np.int64).reshape(-1, 2)
+    dist = np.asarray(con.dist, dtype=np.float64).reshape(-1)
+    pos = np.asarray(con.pos, dtype=np.float64).reshape(-1, 3)
+    n = np.asarray(con.frame, dtype=np.float64).reshape(-1, 9)[:, :3]
+    o1, o2 = scene.is_object[g[:, 0]], scene.is_object[g[:, 1]]
+    h1, h2 = scene.is_hand[g[:, 0]], scene.is_hand[g[:, 1]]
+    both = h1 & h2
+    self_pen = max(0.0, -float(dist[both].min())) if both.any() else 0.0
+    first = o1 & h2  # normal from the object (geom1) to the hand: outward already
+    keep = first | (o2 & h1)
+    if not keep.any():
+        return empty, self_pen
+    out = np.where(first[:, None], n, -n)[keep]
+    out /= np.linalg.norm(out, axis=1)[:, None]
+    hg = np.where(first, g[:, 1], g[:, 0])[keep]
+    dk = dist[keep]
+    p = pos[keep] - out * (dk / 2.0)[:, None]
+    links = tuple(scene.geom_link[int(k)] for k in hg)
+    return Contacts(links, p, out, dk, p + out * dk[:, None], hg), self_pen
 
 
 def self_contacts(scene: Scene, deeper_than: float = 0.0
                   ) -> list[tuple[int, int, NDArray[np.float64], NDArray[np.float64], float]]:
     """Hand-hand contacts with ``dist < -deeper_than``: (body1, body2, pos, normal 1->2, dist)."""
     d, m = scene.data, scene.model
-    out = []
-    for i in range(d.ncon):
-        c = d.contact[i]
-        g1, g2 = int(c.geom1), int(c.geom2)
-        if scene.is_hand[g1] and scene.is_hand[g2] and c.dist < -deeper_than:
-            out.append((int(m.geom_bodyid[g1]), int(m.geom_bodyid[g2]), np.array(c.pos),
-                        np.array(c.frame[:3]), float(c.dist)))
-    return out
+    if d.ncon == 0:
+        return []
+    con = d.contact
+    g = np.asarray(con.geom, dtype=np.int64).reshape(-1, 2)
+    dist = np.asarray(con.dist, dtype=np.float64).reshape(-1)
+    sel = np.flatnonzero(scene.is_hand[g[:, 0]] & scene.is_hand[g[:, 1]] & (dist < -deeper_than))
+    if not len(sel):
+        return []
+    pos = np.asarray(con.pos, dtype=np.float64).reshape(-1, 3)
+    frame = np.asarray(con.frame, dtype=np.float64).reshape(-1, 9)
+    return [(int(m.geom_bodyid[g[i, 0]]), int(m.geom_bodyid[g[i, 1]]), pos[i].copy(),
+             frame[i, :3].copy(), float(dist[i])) for i in sel]
 
 
 def touching_self_pairs(scene: Scene) -> tuple[tuple[str, str], ...]:
