@@ -115,3 +115,16 @@ def test_scale_mismatch_warns(exhand):
             hand_example(exhand, huge, close=True)
         except InputError:
             pass  # whether the hand reaches it does not matter here
+
+
+@pytest.mark.parametrize("change,match", [
+    (lambda h: h["wrist"].update(quaternion=[0, 0, 0, 0]), r"hand.wrist.quaternion: expected a nonzero"),
+    (lambda h: h["joints"].update(index_mcp="a"), r"hand.joints.index_mcp: expected a finite number"),
+    (lambda h: h.update(extra=1), r"hand.extra: unknown field"),
+])
+def test_bad_hand_posture_in_a_grasp_file_is_refused(cylinder_example, change, match):
+    doc = json.loads(json.dumps(grasp_to_dict(cylinder_example.grasp)))
+    change(doc["hand"])
+    with pytest.raises(InputError, match=match):
+        grasp_from_dict(doc, "ex.json")
+    assert schema_errors(doc, "grasp")  # the schema refuses it too

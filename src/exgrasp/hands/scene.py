@@ -301,19 +301,6 @@ def self_contacts(scene: Scene, deeper_than: float = 0.0
              frame[i, :3].copy(), float(dist[i])) for i in sel]
 
 
-def touching_self_pairs(scene: Scene) -> tuple[tuple[str, str], ...]:
-    """Body pairs of the hand in contact in the current state (to exclude as structural)."""
-    d = scene.data
-    pairs = set()
-    for i in range(d.ncon):
-        c = d.contact[i]
-        g1, g2 = int(c.geom1), int(c.geom2)
-        if scene.is_hand[g1] and scene.is_hand[g2] and c.dist < 0:
-            a, b = sorted((scene.geom_link[g1], scene.geom_link[g2]))
-            pairs.add((a, b))
-    return tuple(sorted(pairs))
-
-
 def rest_self_pairs(hand: Hand) -> tuple[tuple[str, str], ...]:
     """Hand body pairs that touch at the rest posture (every joint at 0, clipped to its range).
 
