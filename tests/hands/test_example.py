@@ -90,17 +90,20 @@ def test_grasp_file_with_links_on_some_contacts_only_is_refused(cylinder_example
         grasp_from_dict(doc, "ex.json")
 
 
-def test_allegro_closes_on_the_mug():
+def test_allegro_closes_on_the_mug_without_self_collision():
+    """Regression: closing once swung two Allegro fingers 10 mm into each other."""
     from exgrasp.hands.example import MAX_PENETRATION, hand_example
     from exgrasp.hands.model import load_hand
 
     hand = _quiet(load_hand, str(ALLEGRO))
-    ex = _quiet(hand_example, hand, builtin_object("cylinder"), close=True)
+    ex = _quiet(hand_example, hand, builtin_object("mug"), close=True)
     assert len(set(ex.contacts.links)) >= 3
     assert set(ex.contacts.links) <= set(hand.links)
     assert ex.penetration <= MAX_PENETRATION
+    assert ex.self_penetration <= 1e-4
     moved = [k for k, v in ex.joints.items() if abs(v) > 0.05]
     assert moved  # the fingers closed
+    assert Hull.of(ex.grasp.extremes()[0]).force_closure
 
 
 def test_scale_mismatch_warns(exhand):

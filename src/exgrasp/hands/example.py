@@ -204,6 +204,9 @@ def hand_example(
     if penetration > MAX_PENETRATION:
         warnings.warn(f"hand example: the hand penetrates the object by {penetration * 1e3:.2f} mm "
                       f"(more than {MAX_PENETRATION * 1e3:g} mm)", ExgraspWarning, stacklevel=2)
+    if self_pen > 1e-4:
+        warnings.warn(f"hand example: two links of the hand collide ({self_pen * 1e3:.2f} mm deep) "
+                      "at this pose", ExgraspWarning, stacklevel=2)
     final = scene.wrist()
     posture = {"model": hand.source, "wrist": final.to_dict(), "joints": scene.joints()}
     model = ContactModel("hard", float(friction), int(edges))

@@ -3,7 +3,9 @@
 Closing (``close_fingers``) is kinematic, on MuJoCo's collision: joints step
 toward closing, the contacts are read back after every step, and a joint stops
 when a body downstream of it touches the object (or at its limit). A step that
-would press a link deeper than :data:`CLOSE_PENETRATION` is undone.
+would press a link deeper than :data:`CLOSE_PENETRATION`, or make two hand links
+collide (beyond :data:`SELF_PENETRATION`, pairs touching at rest excluded), is
+undone for the joints above them, which stop.
 """
 
 from __future__ import annotations
@@ -12,12 +14,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .model import import_mujoco
-from .scene import Scene, read_contacts
+from .scene import Scene, read_contacts, self_contacts
 
 TOUCH = 1e-4
 """A link touches the object when MuJoCo's signed distance is at most this (m)."""
 CLOSE_PENETRATION = 5e-4
 """Deepest penetration (m) a closing step may leave."""
+SELF_PENETRATION = 1e-4
+"""Hand-hand penetration (m) that stops the joints above both links while closing."""
 CLOSE_STEP = 0.004
 """Joint step of closing (rad, or m for slide joints)."""
 CLOSE_ITERATIONS = 600
@@ -133,6 +137,10 @@ def close_fingers(scene: Scene, center: NDArray[np.float64], *,
             stop |= hit
             if dist < -CLOSE_PENETRATION:
                 undo |= hit
+        for b1, b2, _, _, _ in self_contacts(scene, SELF_PENETRATION):
+            hit = np.array([b in ancestors(scene, b1) | ancestors(scene, b2) for b in jb])
+            undo |= hit & moving
+            stop |= hit
         if undo.any():
             d.qpos[scene.qadr[undo]] = before[undo]
             mujoco.mj_forward(m, d)
