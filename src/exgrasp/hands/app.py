@@ -25,14 +25,23 @@ from .example import HandExample, default_pregrasp, example_summary, hand_exampl
 from .model import hand_info, load_hand
 from .pose import compose
 from .scene import Pose, build_scene
+from .upstream import (
+    Family,
+    builtin_object,
+    dumps,
+    grasp_to_dict,
+    load_object,
+    load_regions,
+    renderer,
+    sim_scene,
+    write_atomic,
+)
 
 BUILTIN_HAND_EXAMPLES = ("exhand-cylinder-power", "exhand-mug-power", "exhand-box-fingertip")
 
 
 def builtin_hand_example(name: str) -> tuple[HandExample, str]:
     """A built-in example of the built-in hand and the object spec it is on."""
-    from ..objects import builtin_object
-
     if name not in BUILTIN_HAND_EXAMPLES:
         raise InputError(f"builtin:{name}: unknown built-in hand example; expected one of "
                          f"{', '.join('builtin:' + n for n in BUILTIN_HAND_EXAMPLES)}")
@@ -61,8 +70,6 @@ def run_info(hand_spec: str) -> dict[str, Any]:
 def run_example(hand_spec: str, object_spec: str | None, pose: str | None, close: bool,
                 out: str) -> dict[str, Any]:
     """``exgrasp hand example``: writes the grasp file ``out``; returns the summary."""
-    from ..io import dumps, grasp_to_dict, write_atomic
-    from ..objects import load_object
     from .pose import load_pose
 
     if pose is not None and pose.startswith("builtin:"):
@@ -94,10 +101,9 @@ def run_example(hand_spec: str, object_spec: str | None, pose: str | None, close
 def _write_picture(regions_path: str, hand: Any, obj: Any, entry: dict, path: str) -> None:
     """``hand.png`` of the first grasp; a failure only warns (the result is written)."""
     try:
-        from ..render import save_png
         from .picture import render_hand_grasp
 
-        save_png(render_hand_grasp(regions_path, hand, obj, entry), path)
+        renderer().save_png(render_hand_grasp(regions_path, hand, obj, entry), path)
     except Exception as exc:  # a picture must never cost the result
         warnings.warn(f"handgrasps.json written, but drawing hand.png failed: "
                       f"{type(exc).__name__}: {exc}", ExgraspWarning, stacklevel=2)
@@ -108,10 +114,6 @@ def run_fit(regions_path: str, hand_spec: str, count: int, out: str, *, seed: in
             ) -> dict[str, Any]:
     """``exgrasp hand fit``: writes ``out/handgrasps.json`` (and ``out/hand.png`` of the first
     grasp); returns the summary."""
-    from ..family import Family
-    from ..io import dumps, write_atomic
-    from ..objects import load_object
-    from ..results import load_regions
     from .fit import example_links, fit_hand_grasps, fit_message
     from .report import handgrasps_to_dict
     from .simulate import simulate_grasp
@@ -132,9 +134,7 @@ def run_fit(regions_path: str, hand_spec: str, count: int, out: str, *, seed: in
                              max_tries=tries)
     pieces = None
     if simulate and result.grasps:
-        from ..sim.scene import convex_pieces
-
-        pieces = convex_pieces(placed)
+        pieces = sim_scene().convex_pieces(placed)
     if simulate:
         import time
         from dataclasses import replace

@@ -25,10 +25,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import DegenerateExampleError
-from ..family import Family
-from ..quality import quality
 from .kinematics import TOUCH
 from .scene import Contacts
+from .upstream import Family, quality
 
 
 @dataclass(frozen=True)

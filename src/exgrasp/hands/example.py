@@ -26,14 +26,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..contact import ContactModel
 from ..errors import ExgraspWarning, InputError
-from ..grasp import Grasp
-from ..objects import ObjectMesh
 from .kinematics import TOUCH, approach_until_touch, close_fingers, leaf_bodies, tip_point
 from .model import Hand, hand_size, import_mujoco
 from .pose import matrix_to_quat
 from .scene import Contacts, Pose, Scene, build_scene, read_contacts, rest_self_pairs
+from .upstream import ContactModel, Grasp, ObjectMesh
 
 MERGE_RADIUS = 0.005
 """Contacts of one link closer than this (m) are merged (the deepest is kept)."""

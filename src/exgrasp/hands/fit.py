@@ -35,15 +35,13 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
 from ..errors import InputError
-from ..family import Family
-from ..grasp import Grasp
-from ..objects import ObjectMesh
 from .certify import Certificate, certify
 from .example import DETECT_MARGIN, MAX_PENETRATION, scale_warning
 from .ik import IKResult, Target, solve_ik
 from .model import Hand, hand_size, import_mujoco
 from .pose import check_posture, compose
 from .scene import Pose, Scene, build_scene, read_contacts, rest_self_pairs
+from .upstream import Family, Grasp, ObjectMesh
 
 MAX_TURN = 0.25
 """Largest random turn (rad) of the example's wrist about the centre of mass."""

@@ -13,9 +13,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..objects import ObjectMesh
 from .model import Hand, import_mujoco
 from .scene import Pose, build_scene
+from .upstream import ObjectMesh, renderer
 
 HAND_COLOR = (0.87, 0.75, 0.58)
 
@@ -70,9 +70,8 @@ def hand_triangles(hand: Hand, obj: ObjectMesh, wrist: Pose, joints: dict[str, f
 def render_hand_grasp(regions_path: str, hand: Hand, obj: ObjectMesh, entry: dict[str, Any],
                       *, size: tuple[int, int] = (512, 512)) -> NDArray[np.uint8]:
     """The picture of one ``handgrasps.json`` entry (front and back views), (H, W, 3) uint8."""
-    from ..render import Spheres, compose, region_scene, render_scene, trim_rows
-
-    rs = region_scene(regions_path, mesh=obj)
+    r = renderer()
+    rs = r.region_scene(regions_path, mesh=obj)
     w = entry["wrist"]
     hv, hf = hand_triangles(hand, obj, Pose(tuple(w["position"]), tuple(w["quaternion"])),
                             entry["joints"])
@@ -83,12 +82,12 @@ def render_hand_grasp(regions_path: str, hand: Hand, obj: ObjectMesh, entry: dic
                              np.tile(HAND_COLOR, (len(hf), 1))])
     chosen = [c for c in entry["contacts"] if c["region"] is not None]
     radius = 0.04 * float(np.linalg.norm(obj.bounds[1] - obj.bounds[0])) / 2
-    spheres = Spheres(np.array([c["point"] for c in chosen]).reshape(-1, 3),
+    spheres = r.Spheres(np.array([c["point"] for c in chosen]).reshape(-1, 3),
                       np.full(len(chosen), radius),
                       np.array([rs.colors[c["region"]] for c in chosen]).reshape(-1, 3),
                       tuple(f"{c['region']}" for c in chosen))
-    panels = render_scene(vertices, faces, colors, spheres=spheres, splats=rs.splats,
+    panels = r.render_scene(vertices, faces, colors, spheres=spheres, splats=rs.splats,
                           views=("front", "back"), size=size)
     title = (f"{hand.source}: certified Q(C) >= {entry['certified_quality']:.3g}, "
              f"Q(C) = {entry['quality']:.3g}")
-    return compose(trim_rows(panels), title=title, captions=["front", "back"])
+    return r.compose(r.trim_rows(panels), title=title, captions=["front", "back"])

@@ -22,9 +22,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
-from ..io import posture_from_dict, read_json
 from .model import Hand
 from .scene import Pose
+from .upstream import posture_from_dict, read_json
 
 POSE_FORMAT = "exgrasp.handpose/1"
 

@@ -22,8 +22,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..objects import ObjectMesh
 from .model import Hand, import_mujoco
+from .upstream import ObjectMesh, sim_scene
 
 OBJECT_NAME = "exgrasp_object"
 MIN_JOINT_DAMPING = 0.1
@@ -142,7 +142,6 @@ def build_scene(
     pieces : tuple of (k, 3) arrays or None
         Convex pieces of the object (default: :func:`exgrasp.sim.scene.convex_pieces`).
     """
-    from ..sim.scene import add_object
 
     mujoco = import_mujoco()
     spec = hand.spec()
@@ -160,7 +159,7 @@ def build_scene(
         g.gap = margin
     for a, b in excludes:
         spec.add_exclude(bodyname1=a, bodyname2=b)
-    info = add_object(spec, obj, mass=object_mass, friction=tuple(friction), pieces=pieces,
+    info = sim_scene().add_object(spec, obj, mass=object_mass, friction=tuple(friction), pieces=pieces,
                       name=OBJECT_NAME, free=object_free, condim=4)
     for name in info.geoms:
         spec.geom(name).priority = 1

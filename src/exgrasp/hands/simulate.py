@@ -27,10 +27,10 @@ from typing import Any
 
 import numpy as np
 
-from ..objects import ObjectMesh
 from .kinematics import closing_directions
 from .model import Hand, import_mujoco
 from .scene import Pose, build_scene, rest_self_pairs
+from .upstream import ObjectMesh
 
 DIRECTIONS = ("+x", "-x", "+y", "-y", "+z", "-z")
 
