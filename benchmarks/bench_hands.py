@@ -1,10 +1,11 @@
 """Hand grasps (issue 13): certified hand grasps per second, simulated success, penetration.
 
-For each hand (the built-in hand, from its power example on the cylinder; the Allegro
-URDF, from its closed example on the mug) and each of three built-in objects (cylinder,
-box, mug): regions of the example on the object (gravity task, beta 0.3, 4000 samples),
-then ``fit_hand_grasps`` for K = 10 grasps (at most 200 tries), each simulated with the
-protocol of :mod:`exgrasp.hands.simulate`. Columns:
+For each hand (the built-in hand, from its power example on the cylinder, and from its
+fingertip example on the box for the box; the Allegro URDF, from its closed example on the
+mug) and each of three built-in objects (cylinder, box, mug): regions of the example on
+the object (gravity task, beta 0.3, 4000 samples), then ``fit_hand_grasps`` for K = 10
+grasps (at most 200 tries), each simulated with the protocol of
+:mod:`exgrasp.hands.simulate`. Columns:
 
 * ``found``/``tried``, ``grasps_per_s``: found over the fit's wall time (set-up, IK,
   collision, certification; regions and simulation excluded), ``ms_ik`` ... per try;
@@ -36,14 +37,16 @@ TRIES = 200
 BETA = 0.3
 
 
-def _example(hand_spec: str):
+def _example(hand_spec: str, target: str):
+    """The example a hand's fits on ``target`` start from."""
     from exgrasp.hands.app import builtin_hand_example
     from exgrasp.hands.example import hand_example
     from exgrasp.hands.model import load_hand
     from exgrasp.objects import builtin_object
 
     if hand_spec == "builtin:exhand":
-        ex, obj = builtin_hand_example("exhand-cylinder-power")
+        name = "exhand-box-fingertip" if target == "box" else "exhand-cylinder-power"
+        ex, obj = builtin_hand_example(name)
         return load_hand(hand_spec), ex, obj
     hand = load_hand(hand_spec)
     return hand, hand_example(hand, builtin_object("mug"), close=True), "builtin:mug"
@@ -160,9 +163,9 @@ def run() -> list[dict]:
     warnings.simplefilter("ignore")
     with tempfile.TemporaryDirectory(prefix="exgrasp-bench-hands-") as tmp:
         for spec in ("builtin:exhand", str(ALLEGRO)):
-            hand, ex, ex_obj = _example(spec)
-            own = simulate_grasp(hand, load_object(ex_obj), ex.wrist, ex.joints)["success"]
             for target in OBJECTS:
+                hand, ex, ex_obj = _example(spec, target)
+                own = simulate_grasp(hand, load_object(ex_obj), ex.wrist, ex.joints)["success"]
                 folder = Path(tmp) / f"{len(rows)}"
                 folder.mkdir()
                 row = _case(hand, ex, ex_obj, target, folder)

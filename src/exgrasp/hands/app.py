@@ -7,9 +7,10 @@ Built-in examples of the built-in hand (``builtin_hand_example``):
   over to the mug, whose handle is on ``+x``), closed: palm, three fingertips and
   the thumb;
 * ``exhand-mug-power``: the same on ``builtin:mug``;
-* ``exhand-box-fingertip``: fingers and thumb bent down over the top of
-  ``builtin:box`` (knuckles at 1.2 rad), closed without moving the wrist, so
-  only the fingers and thumb touch the side faces.
+* ``exhand-box-fingertip``: the palm 40 mm above the top of ``builtin:box``,
+  fingers and thumb bent down over it (knuckles 1.0 rad, middle joints 0.4 rad),
+  closed without moving the wrist: only the four fingertips touch, on the side
+  faces.
 """
 
 from __future__ import annotations
@@ -57,8 +58,9 @@ def builtin_hand_example(name: str) -> tuple[HandExample, str]:
         return hand_example(hand, obj, wrist=wrist, close=True), f"builtin:{obj_name}"
     above = default_pregrasp(scene, obj)
     top = float(obj.bounds[1][2])
-    wrist = Pose((0.0, 0.0, top + 0.022), above.quaternion)
-    joints = {f"{f}_mcp": 1.2 for f in ("index", "middle", "ring", "thumb")}
+    wrist = Pose((0.0, 0.0, top + 0.04), above.quaternion)
+    digits = ("index", "middle", "ring", "thumb")
+    joints = {f"{f}_mcp": 1.0 for f in digits} | {f"{f}_pip": 0.4 for f in digits}
     return hand_example(hand, obj, wrist=wrist, joints=joints, close=True, approach=False), \
         f"builtin:{obj_name}"
 
