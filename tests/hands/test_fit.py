@@ -36,6 +36,35 @@ def fitted(tmp_path_factory, cylinder_regions):
     return summary, json.loads((out / "handgrasps.json").read_text())
 
 
+@pytest.fixture(scope="module")
+def mug_regions(tmp_path_factory, cylinder_example):
+    """The cross-object case (the paper's fig. 15): the cylinder example's regions on the mug."""
+    from exgrasp.io import dumps, grasp_to_dict
+    from exgrasp.pipeline import run_regions
+
+    out = tmp_path_factory.mktemp("mug")
+    ex = out / "example.json"
+    ex.write_text(dumps(grasp_to_dict(cylinder_example.grasp)))
+    run_regions(str(ex), "builtin:mug", "gravity", "quality", 0.3, "sample", 4000, 0, str(out),
+                render=False)
+    return out / "regions.json"
+
+
+@pytest.fixture(scope="module")
+def cross_fitted(tmp_path_factory, mug_regions):
+    from exgrasp.hands.app import run_fit
+
+    out = tmp_path_factory.mktemp("fitmug")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        summary = run_fit(str(mug_regions), "builtin:exhand", 3, str(out), seed=1, tries=60,
+                          simulate=False)
+    return summary, json.loads((out / "handgrasps.json").read_text())
+
+
+CASES = [("fitted", "cylinder_regions", "cylinder"), ("cross_fitted", "mug_regions", "mug")]
+
+
 def test_summary_counts_add_up(fitted):
     summary, doc = fitted
     assert doc["format"] == "exgrasp.handgrasps/1"
@@ -46,7 +75,7 @@ def test_summary_counts_add_up(fitted):
     assert summary["message"].startswith(f"4 of 4 found in {s['tried']} tries")
 
 
-def _rebuild(entry, hand):
+def _rebuild(entry, hand, obj_name="cylinder", to_mesh=(0.0, 0.0, 0.0)):
     """The entry's configuration in a fresh model, wrist fixed; its contacts (the object gets a
     free joint: MuJoCo skips collisions between two bodies welded to the world)."""
     import mujoco
@@ -56,7 +85,8 @@ def _rebuild(entry, hand):
     w = entry["wrist"]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        scene = build_scene(hand, builtin_object("cylinder"),
+        obj = builtin_object(obj_name).translated(-np.asarray(to_mesh))  # into the regions frame
+        scene = build_scene(hand, obj,
                             wrist=Pose(tuple(w["position"]), tuple(w["quaternion"])),
                             margin=2e-3, excludes=rest_self_pairs(hand), object_free=True)
     scene.data.qpos[scene.qadr] = [entry["joints"][j.name] for j in hand.joints]
@@ -64,9 +94,11 @@ def _rebuild(entry, hand):
     return read_contacts(scene)
 
 
-def test_every_grasp_is_certified_by_an_independent_lp(fitted, cylinder_regions, exhand):
-    _, doc = fitted
-    rf = load_regions(str(cylinder_regions))
+@pytest.mark.parametrize("fit_name,regions_name,obj_name", CASES)
+def test_every_grasp_is_certified_by_an_independent_lp(request, fit_name, regions_name, obj_name):
+    summary, doc = request.getfixturevalue(fit_name)
+    assert summary["found"] == len(doc["grasps"]) >= 2  # seeded runs: the case is reachable
+    rf = load_regions(str(request.getfixturevalue(regions_name)))
     task_points = rf.task.points
     assert task_points is not None  # the gravity task is a polytope: Definition 5 as an LP
     example = rf.example
@@ -99,12 +131,14 @@ def test_every_grasp_is_certified_by_an_independent_lp(fitted, cylinder_regions,
         assert entry["certified_quality"] == pytest.approx(doc["guaranteed_quality"], rel=1e-12)
 
 
-def test_every_grasp_is_physically_valid_when_rebuilt(fitted, exhand):
-    _, doc = fitted
+@pytest.mark.parametrize("fit_name,regions_name,obj_name", CASES)
+def test_every_grasp_is_physically_valid_when_rebuilt(request, exhand, fit_name, regions_name,
+                                                      obj_name):
+    _, doc = request.getfixturevalue(fit_name)
     for entry in doc["grasps"]:
         q = np.array([entry["joints"][j.name] for j in exhand.joints])
         assert np.all(q >= exhand.lower) and np.all(q <= exhand.upper)
-        contacts, self_pen = _rebuild(entry, exhand)
+        contacts, self_pen = _rebuild(entry, exhand, obj_name, doc["object"]["to_mesh"])
         assert self_pen <= 1e-4
         assert -contacts.distances.min() <= 1e-3 + 1e-9
         assert entry["penetration"] <= 1e-3
