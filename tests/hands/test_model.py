@@ -108,3 +108,21 @@ def test_bad_hand_files(tmp_path, content, match):
 def test_unknown_builtin_hand():
     with pytest.raises(InputError, match="unknown built-in hand.*builtin:exhand"):
         load_hand("builtin:shadow")
+
+
+@pytest.mark.parametrize("ext", ["obj", "stl"])
+def test_mesh_collision_geoms_from_obj_and_stl(tmp_path, ext):
+    import trimesh
+
+    trimesh.creation.box(extents=(0.02, 0.02, 0.05)).export(tmp_path / f"finger.{ext}")
+    (tmp_path / "h.xml").write_text(f"""<mujoco><asset><mesh name="f" file="finger.{ext}"/></asset>
+  <worldbody><body name="root"><geom type="box" size="0.03 0.03 0.01"/>
+    <body name="finger" pos="0 0 0.04"><joint name="j" axis="1 0 0" range="0 1.2"/>
+      <geom type="mesh" mesh="f"/></body></body></worldbody></mujoco>""")
+    hand = load_hand(str(tmp_path / "h.xml"))
+    info = hand_info(hand)
+    assert {link["name"]: link["geoms"] for link in info["links"]} == {"root": ["box"],
+                                                                        "finger": ["mesh"]}
+    model = hand.spec().compile()
+    np.testing.assert_allclose(model.mesh_vert.max(axis=0) - model.mesh_vert.min(axis=0),
+                               [0.02, 0.02, 0.05], atol=1e-6)
