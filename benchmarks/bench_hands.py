@@ -160,8 +160,8 @@ def run() -> list[dict]:
     from exgrasp.objects import load_object
 
     rows = []
-    warnings.simplefilter("ignore")
-    with tempfile.TemporaryDirectory(prefix="exgrasp-bench-hands-") as tmp:
+    with warnings.catch_warnings(), tempfile.TemporaryDirectory(prefix="exgrasp-bench-hands-") as tmp:
+        warnings.simplefilter("ignore")
         for spec in ("builtin:exhand", str(ALLEGRO)):
             for target in OBJECTS:
                 hand, ex, ex_obj = _example(spec, target)
