@@ -20,7 +20,14 @@ from .formats.fields import (
     MAX_TASK_WRENCHES,
     TASK_DIMS,
 )
-from .formats.grasp import GRASP_FORMAT, contact_model_from_dict, grasp_from_dict, grasp_to_dict, load_grasp
+from .formats.grasp import (
+    GRASP_FORMAT,
+    contact_model_from_dict,
+    grasp_from_dict,
+    grasp_to_dict,
+    load_grasp,
+    posture_from_dict,
+)
 from .formats.jsonfile import dumps, json_format, parse_json, read_json
 from .formats.regions import GOAL_NAMES, REGIONS_FORMAT, parse_regions
 from .formats.schemas import SCHEMA_DIR, load_schema, schema_errors, schema_names, schema_text
@@ -31,7 +38,7 @@ __all__ = [
     "MAX_MAGNITUDE", "MAX_REAL", "MAX_TASK_SAMPLES", "MAX_TASK_STEPS", "MAX_TASK_WRENCHES",
     "REGIONS_FORMAT", "SCHEMA_DIR", "TASK_DIMS", "TASK_FORMAT", "TASK_TYPES",
     "contact_model_from_dict", "dumps", "grasp_from_dict", "grasp_to_dict", "json_format",
-    "load_grasp", "load_schema", "load_task", "parse_json", "parse_regions", "read_json",
+    "load_grasp", "load_schema", "posture_from_dict", "load_task", "parse_json", "parse_regions", "read_json",
     "remove_stale_temporaries", "schema_errors", "schema_names", "schema_text", "task_from_dict",
     "write_atomic",
 ]

@@ -1,0 +1,59 @@
+"""Every exgrasp name the hands package uses, imported here and nowhere else in it.
+
+The hands package sits beside ``pictures`` and ``sim``: it uses ``core`` (grasps,
+families, quality), ``mesh`` (objects), ``formats`` (JSON, atomic files) and
+``regions`` (the regions file). Heavy modules (the renderer, the regions file, the
+MuJoCo scene) are imported when first used.
+"""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+from typing import Any
+
+from ..core.contact import ContactModel
+from ..core.family import Family
+from ..core.grasp import Grasp
+from ..formats.atomic import write_atomic
+from ..formats.grasp import grasp_to_dict, posture_from_dict
+from ..formats.jsonfile import dumps, read_json
+from ..mesh.builtin import builtin_object
+from ..mesh.load import load_object
+from ..mesh.objects import ObjectMesh
+
+
+def quality(wrenches: Any, task: Any) -> float:
+    """:func:`exgrasp.core.quality.quality`: ``Q`` of the wrenches (eq. 15)."""
+    from ..core.quality import quality as q
+
+    return q(wrenches, task)
+
+
+def load_regions(path: str) -> Any:
+    """:func:`exgrasp.regions.file.load_regions` (a ``RegionsFile``)."""
+    from ..regions.file import load_regions as load
+
+    return load(path)
+
+
+def renderer() -> Any:
+    """The renderer's functions (:mod:`exgrasp.pictures`): ``Spheres``, ``render_scene``,
+    ``region_scene``, ``compose``, ``trim_rows``, ``save_png``."""
+    from ..pictures.compose import compose, save_png, trim_rows
+    from ..pictures.render import Spheres, render_scene
+    from ..pictures.scene import region_scene
+
+    return SimpleNamespace(Spheres=Spheres, render_scene=render_scene, region_scene=region_scene,
+                           compose=compose, trim_rows=trim_rows, save_png=save_png)
+
+
+def sim_scene() -> Any:
+    """:mod:`exgrasp.sim.scene` (issue 12): ``add_object``, ``convex_pieces``."""
+    from ..sim import scene
+
+    return scene
+
+
+__all__ = ["ContactModel", "Family", "Grasp", "ObjectMesh", "builtin_object", "dumps",
+           "grasp_to_dict", "load_object", "load_regions", "posture_from_dict", "quality",
+           "read_json", "renderer", "sim_scene", "write_atomic"]
