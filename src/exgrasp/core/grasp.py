@@ -14,6 +14,21 @@ from ..errors import InputError
 from .contact import ContactModel, contact_wrenches
 
 
+def stack_extremes(
+    blocks: list[NDArray[np.float64]], dim: int
+) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
+    """Stack per-contact wrench extremes (block ``n`` of shape (L_n, dim)) contact by contact.
+
+    Returns ``(wrenches (M, dim), contact (M,), extreme (M,))``: the extremes, the
+    contact ``n`` each belongs to and its index ``l`` within that contact (shared by
+    the 3-D and the planar grasps).
+    """
+    wrenches = np.concatenate(blocks, axis=0) if blocks else np.zeros((0, dim))
+    contact = np.concatenate([np.full(len(b), n) for n, b in enumerate(blocks)] or [np.zeros(0)])
+    extreme = np.concatenate([np.arange(len(b)) for b in blocks] or [np.zeros(0)])
+    return wrenches, contact.astype(np.int64), extreme.astype(np.int64)
+
+
 def frozen(a: ArrayLike, shape: tuple[int, ...] | None = None) -> NDArray[np.float64]:
     """A read-only float64 copy of ``a`` (reshaped to ``shape`` when given)."""
     arr = np.array(a, dtype=np.float64)
@@ -102,11 +117,7 @@ class Grasp:
         extreme : ndarray of int, shape (M,)
             Index ``l`` of the extreme within its contact.
         """
-        blocks = [self.contact_extremes(n) for n in range(self.n_contacts)]
-        wrenches = np.concatenate(blocks, axis=0) if blocks else np.zeros((0, 6))
-        contact = np.concatenate([np.full(len(b), n) for n, b in enumerate(blocks)]).astype(np.int64)
-        extreme = np.concatenate([np.arange(len(b)) for b in blocks]).astype(np.int64)
-        return wrenches, contact, extreme
+        return stack_extremes([self.contact_extremes(n) for n in range(self.n_contacts)], 6)
 
     def candidate_wrenches(
         self, n: int, positions: ArrayLike, normals: ArrayLike

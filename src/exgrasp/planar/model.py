@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..core.grasp import frozen
+from ..core.grasp import frozen, stack_extremes
 from ..core.task import Task, ball_task
 from ..errors import InputError
 
@@ -216,11 +216,7 @@ class PlanarGrasp:
 
     def extremes(self) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
         """All wrench extremes: ``(wrenches (M, dim), contact (M,), extreme (M,))``, contact by contact."""
-        blocks = [self.contact_extremes(n) for n in range(self.n_contacts)]
-        wrenches = np.concatenate(blocks, axis=0) if blocks else np.zeros((0, self.dim))
-        contact = np.concatenate([np.full(len(b), n) for n, b in enumerate(blocks)]).astype(np.int64)
-        extreme = np.concatenate([np.arange(len(b)) for b in blocks]).astype(np.int64)
-        return wrenches, contact, extreme
+        return stack_extremes([self.contact_extremes(n) for n in range(self.n_contacts)], self.dim)
 
     def candidate_wrenches(
         self, n: int, positions: ArrayLike, normals: ArrayLike
