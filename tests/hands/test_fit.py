@@ -127,7 +127,11 @@ def test_every_grasp_is_certified_by_an_independent_lp(request, fit_name, region
                   for c in contacts]
         q_all = quality_lp(np.concatenate(blocks), task_points)
         assert q_all >= q_chosen * (1 - 1e-7)  # more contacts only grow the hull
-        np.testing.assert_allclose(entry["quality"], q_all, rtol=1e-5)
+        assert all(c["in_quality"] for c in chosen)  # the reported Q's subset holds the certified
+        kept = [b for b, c in zip(blocks, contacts, strict=True) if c["in_quality"]]
+        q_kept = quality_lp(np.concatenate(kept), task_points)
+        np.testing.assert_allclose(entry["quality"], q_kept, rtol=1e-5)
+        assert q_chosen * (1 - 1e-7) <= q_kept <= q_all * (1 + 1e-7)  # a lower bound on Q(all)
         assert entry["certified_quality"] == pytest.approx(doc["guaranteed_quality"], rel=1e-12)
 
 

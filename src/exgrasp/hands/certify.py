@@ -12,9 +12,16 @@ certificate rests on contacts MuJoCo reported, never on an average. Two
 example contacts on one link may be certified by the same actual contact.
 
 Every other touching contact only adds wrenches: the hull only grows, so
-``Q(C) >= beta Q(G)`` holds for the whole contact set; ``Q(C)`` recomputed on
-all touching contacts (each with the contact model of its link's example
-contact, or of contact 0 for links the example does not use) is reported too.
+``Q(C) >= beta Q(G)`` holds for the whole contact set. ``Q(C)`` recomputed on
+the touching contacts (each with the contact model of its link's example
+contact, or of contact 0 for links the example does not use) is reported too,
+on a subset (:func:`quality_subset`): the certified contacts, then every other
+contact unless one already kept on the same link lies within
+:data:`QUALITY_MERGE` of it with a normal within :data:`QUALITY_MERGE_COS`.
+The dropped ones are near-duplicates (MuJoCo's several points of one geom
+pair); since the hull only grows, the reported ``quality`` is a lower bound on
+Q of all touching contacts and still at least ``beta Q(G)``. It only speeds up
+the 6-D hull (many contacts on CoACD pieces); the certificate never uses it.
 """
 
 from __future__ import annotations
@@ -28,6 +35,11 @@ from ..errors import DegenerateExampleError
 from .kinematics import TOUCH
 from .scene import Contacts
 from .upstream import Family, quality
+
+QUALITY_MERGE = 3e-3
+"""Contacts of one link closer than this (m) to a kept one may be left out of the reported Q."""
+QUALITY_MERGE_COS = 0.95
+"""... if their outward normals also agree to this cosine (about 18 degrees)."""
 
 
 @dataclass(frozen=True)
@@ -43,7 +55,8 @@ class Certificate:
     contacts : Contacts
         Every touching hand-object contact.
     quality : float
-        ``Q(C)`` recomputed on all of ``contacts``.
+        ``Q(C)`` recomputed on ``contacts[quality_kept]`` (a lower bound on Q of all of
+        ``contacts``, at least ``guaranteed``).
     guaranteed : float
         ``beta Q(G)`` (the family's guaranteed quality).
     """
@@ -53,6 +66,8 @@ class Certificate:
     contacts: Contacts
     quality: float
     guaranteed: float
+    quality_kept: NDArray[np.int64] | None = None
+    """Indices of ``contacts`` the reported ``quality`` used (None: all)."""
 
 
 def contact_wrench_set(family: Family, links: tuple[str, ...], contacts: Contacts) -> NDArray[np.float64]:
@@ -63,6 +78,26 @@ def contact_wrench_set(family: Family, links: tuple[str, ...], contacts: Contact
         blocks.append(family.candidate_wrenches(n, contacts.points[k : k + 1],
                                                 contacts.normals[k : k + 1])[0])
     return np.concatenate(blocks, axis=0) if blocks else np.zeros((0, 6))
+
+
+def quality_subset(contacts: Contacts, first: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Indices (sorted) of the contacts kept for the reported Q: ``first``, then greedily every
+    contact with no kept contact of its link within :data:`QUALITY_MERGE` and
+    :data:`QUALITY_MERGE_COS` (see the module docstring). A subset: Q on it is a lower bound."""
+    kept = [int(i) for i in dict.fromkeys(np.asarray(first, dtype=np.int64).tolist())]
+    order = np.argsort(contacts.distances, kind="stable")  # deepest first
+    for i in order:
+        i = int(i)
+        if i in kept:
+            continue
+        same = [k for k in kept if contacts.links[k] == contacts.links[i]]
+        if same:
+            near = np.linalg.norm(contacts.points[same] - contacts.points[i], axis=1) < QUALITY_MERGE
+            alike = contacts.normals[same] @ contacts.normals[i] > QUALITY_MERGE_COS
+            if np.any(near & alike):
+                continue
+        kept.append(i)
+    return np.array(sorted(kept), dtype=np.int64)
 
 
 def vertex_margin(family: Family, n: int, wrenches: NDArray[np.float64],
@@ -81,10 +116,12 @@ def vertex_margin(family: Family, n: int, wrenches: NDArray[np.float64],
 
 
 def certify(family: Family, links: tuple[str, ...], contacts: Contacts,
-            acceptance: NDArray[np.float64] | None = None) -> Certificate | str:
+            acceptance: NDArray[np.float64] | None = None, *,
+            exact_quality: bool = False) -> Certificate | str:
     """A :class:`Certificate`, or the reason there is none (a short text).
 
     ``acceptance``: ``family.acceptance``, computed once by the caller for speed.
+    ``exact_quality``: the reported Q on every touching contact (no subset; slower).
     """
     if acceptance is None:
         acceptance = family.acceptance
@@ -113,9 +150,13 @@ def certify(family: Family, links: tuple[str, ...], contacts: Contacts,
             return "membership and its LP margin disagree"
         chosen.append(best)
         margins.append(margin)
+    chosen_idx = np.array(chosen, dtype=np.int64)
+    kept = (np.arange(len(touching), dtype=np.int64) if exact_quality
+            else quality_subset(touching, chosen_idx))
     try:
-        q = quality(contact_wrench_set(family, links, touching), family.task)
+        q = quality(contact_wrench_set(family, links, touching.select(np.isin(
+            np.arange(len(touching)), kept))), family.task)
     except DegenerateExampleError:  # pragma: no cover - a superset of a certified grasp spans
         q = 0.0
-    return Certificate(np.array(chosen, dtype=np.int64), np.array(margins), touching, float(q),
-                       float(family.guaranteed_quality))
+    return Certificate(chosen_idx, np.array(margins), touching, float(q),
+                       float(family.guaranteed_quality), kept)

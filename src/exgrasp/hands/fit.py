@@ -41,7 +41,7 @@ from .ik import IKResult, Target, solve_ik
 from .model import Hand, hand_size, import_mujoco
 from .pose import check_posture, compose
 from .scene import Pose, Scene, build_scene, read_contacts, rest_self_pairs
-from .upstream import Family, Grasp, ObjectMesh
+from .upstream import Family, Grasp, ObjectMesh, single_threaded_blas
 
 MAX_TURN = 0.25
 """Largest random turn (rad) of the example's wrist about the centre of mass."""
@@ -143,7 +143,7 @@ def fit_hand_grasps(
     source: str = "<regions>",
     seed: int = 0,
     max_tries: int | None = None,
-    iterations: int = 40,
+    iterations: int = 20,
 ) -> FitResult:
     """Up to ``count`` certified hand grasps of ``obj`` (in the regions' frame).
 
@@ -155,7 +155,16 @@ def fit_hand_grasps(
         Region samples (positions, normals) per example contact.
     max_tries : int or None
         Default ``20 * count``.
+    iterations : int
+        IK iterations per try (20: as many grasps per try as 40 on the benchmark, in half
+        the time).
     """
+    with single_threaded_blas():  # small products: BLAS threads only cost here
+        return _fit(family, regions, hand, obj, count, source, seed, max_tries, iterations)
+
+
+def _fit(family: Family, regions: tuple[Any, ...], hand: Hand, obj: ObjectMesh, count: int,
+         source: str, seed: int, max_tries: int | None, iterations: int) -> FitResult:
     import warnings
 
     from ..errors import ExgraspWarning

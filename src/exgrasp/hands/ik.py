@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .kinematics import body_jacobians, point_jacobian
+from .kinematics import point_jacobian
 from .model import import_mujoco
 from .scene import Scene, read_contacts, self_contacts
 
@@ -89,6 +89,15 @@ class IKResult:
     iterations: int
 
 
+def position_pass(m: object, d: object) -> None:
+    """What the IK reads of ``d``: kinematics, centres of mass (for ``mj_jac``) and
+    collision (``d.contact``); a third of ``mj_forward``'s time."""
+    mujoco = import_mujoco()
+    mujoco.mj_kinematics(m, d)
+    mujoco.mj_comPos(m, d)
+    mujoco.mj_collision(m, d)
+
+
 def target_errors(scene: Scene, targets: list[Target]
                   ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Per target, now: depth error (m, along the normal, from the aimed depth), slide (m,
@@ -119,24 +128,35 @@ def solve_ik(scene: Scene, targets: list[Target], q_ref: NDArray[np.float64], *,
     lo, hi = scene.hand.lower, scene.hand.upper
     dadr = scene.dadr
     eye = np.eye(nv)
+    if targets:
+        bodies = [t.body for t in targets]
+        local_p = np.array([t.local_point for t in targets])
+        local_n = np.array([t.local_normal for t in targets])
+        aim = np.array([t.point - TARGET_DEPTH * t.normal for t in targets])
+        nrm = np.array([t.normal for t in targets])
+        proj = np.einsum("ki,kj->kij", nrm, nrm)
+        weight = proj + TANGENT_WEIGHT * (np.eye(3) - proj)  # (T, 3, 3)
+    post = np.zeros((len(dadr), nv))
+    post[np.arange(len(dadr)), dadr] = POSTURE_WEIGHT
+    jacp = np.zeros((len(targets), 3, nv))
+    jacr = np.zeros((len(targets), 3, nv))
     done = 0
     for it in range(1, iterations + 1):
         done = it
-        mujoco.mj_forward(m, d)
+        position_pass(m, d)
         rows, res = [], []
-        for t in targets:
-            rot = d.xmat[t.body].reshape(3, 3)
-            x = d.xpos[t.body] + rot @ t.local_point
-            jp, jr = body_jacobians(scene, x, t.body)
-            e = x - (t.point - TARGET_DEPTH * t.normal)
-            proj = np.outer(t.normal, t.normal)
-            side = TANGENT_WEIGHT * (np.eye(3) - proj)
-            rows.append(proj @ jp + side @ jp)
-            res.append(proj @ e + side @ e)
-            u = rot @ t.local_normal
-            skew = np.array([[0, -u[2], u[1]], [u[2], 0, -u[0]], [-u[1], u[0], 0]])
-            rows.append(-NORMAL_WEIGHT * skew @ jr)
-            res.append(NORMAL_WEIGHT * (u + t.normal))
+        if targets:
+            rot = d.xmat[bodies].reshape(-1, 3, 3)
+            x = d.xpos[bodies] + np.einsum("kij,kj->ki", rot, local_p)
+            for k, b in enumerate(bodies):
+                mujoco.mj_jac(m, d, jacp[k], jacr[k], x[k], b)
+            rows.append(np.einsum("kij,kjv->kiv", weight, jacp).reshape(-1, nv))
+            res.append(np.einsum("kij,kj->ki", weight, x - aim).reshape(-1))
+            u = np.einsum("kij,kj->ki", rot, local_n)
+            # skew(u) @ jr: u x (every column of jr), for all targets at once
+            rows.append((-NORMAL_WEIGHT * np.cross(u[:, :, None], jacr, axisa=1, axisb=1, axisc=1)
+                         ).reshape(-1, nv))
+            res.append((NORMAL_WEIGHT * (u + nrm)).reshape(-1))
         if avoid_penetration:
             contacts, _ = read_contacts(scene)
             for k in np.flatnonzero(contacts.distances < -(TARGET_DEPTH + 2e-4)):
@@ -148,8 +168,6 @@ def solve_ik(scene: Scene, targets: list[Target], q_ref: NDArray[np.float64], *,
                 rel = point_jacobian(scene, pos, b2) - point_jacobian(scene, pos, b1)
                 rows.append(PENETRATION_WEIGHT * (normal @ rel)[None, :])
                 res.append(PENETRATION_WEIGHT * np.array([dist - SELF_CLEARANCE]))
-        post = np.zeros((len(dadr), nv))
-        post[np.arange(len(dadr)), dadr] = POSTURE_WEIGHT
         rows.append(post)
         res.append(POSTURE_WEIGHT * (d.qpos[scene.qadr] - q_ref))
         jac = np.vstack(rows)

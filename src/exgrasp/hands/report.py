@@ -41,6 +41,8 @@ def grasp_entry(g: HandGrasp) -> dict[str, Any]:
     cert = g.certificate
     region_of = {int(k): n for n, k in enumerate(cert.chosen)}
     margins = {int(k): float(cert.margins[n]) for n, k in enumerate(cert.chosen)}
+    kept = set(range(len(cert.contacts))) if cert.quality_kept is None else {
+        int(k) for k in cert.quality_kept}
     contacts = []
     for k in range(len(cert.contacts)):
         margin = margins.get(k)
@@ -51,6 +53,7 @@ def grasp_entry(g: HandGrasp) -> dict[str, Any]:
             "normal": cert.contacts.normals[k].tolist(),
             "margin": margin if margin is None or np.isfinite(margin) else None,
             "distance": float(cert.contacts.distances[k]),
+            "in_quality": k in kept,
         })
     return {
         "wrist": g.wrist.to_dict(),

@@ -14,6 +14,7 @@ from typing import Any
 from ..core.contact import ContactModel
 from ..core.family import Family
 from ..core.grasp import Grasp
+from ..core.membership.blas import single_threaded_blas
 from ..formats.atomic import write_atomic
 from ..formats.grasp import grasp_to_dict, posture_from_dict
 from ..formats.jsonfile import dumps, read_json
@@ -56,4 +57,4 @@ def sim_scene() -> Any:
 
 __all__ = ["ContactModel", "Family", "Grasp", "ObjectMesh", "builtin_object", "dumps",
            "grasp_to_dict", "load_object", "load_regions", "posture_from_dict", "quality",
-           "read_json", "renderer", "sim_scene", "write_atomic"]
+           "read_json", "renderer", "sim_scene", "single_threaded_blas", "write_atomic"]
