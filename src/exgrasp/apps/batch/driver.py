@@ -162,6 +162,7 @@ def run_batch(
                 "object": job.object_path, "task": job.task_path, "goal": job.goal, "beta": job.beta,
                 "method": job.method, "samples": job.samples, "seed": job.seed, "at": job.at,
                 "epsilon": job.epsilon, "options": job.options, "render": job.render, "fault": fault,
+                "hand": job.hand,
             }
 
         def finish(job: Job, record: dict[str, Any]) -> None:

@@ -22,6 +22,7 @@ from typing import Any
 from ...errors import InputError
 from ...formats.fields import Ctx, as_number, as_object
 from ...formats.jsonfile import read_json
+from . import handjob
 
 BATCH_FORMAT = "exgrasp.batch/1"
 JOB_FORMAT = "exgrasp.batch-job/1"
@@ -35,13 +36,13 @@ MAX_JOBS = 1_000_000
 SUMMARY_COLUMNS: tuple[str, ...] = (
     "job", "object", "example", "task", "goal", "beta", "method", "samples", "at", "seed",
     "status", "example_quality", "guaranteed_quality", "force_closure", "seconds", "error",
-    "warnings",
+    "warnings", "hand", "found", "tried", "certified", "held",
 )
 """Columns of ``summary.csv`` / ``summary.parquet``, in order."""
 
 DEFAULTS: dict[str, Any] = {
     "task": "ball", "goal": "quality", "beta": 0.8, "method": "sample", "samples": 20000,
-    "at": "area", "epsilon": None, "seed": 0, "options": {}, "render": False,
+    "at": "area", "epsilon": None, "seed": 0, "options": {}, "render": False, "hand": None,
 }
 """Values of the job fields a manifest's ``defaults`` and jobs leave out.
 
@@ -50,10 +51,10 @@ DEFAULTS: dict[str, Any] = {
 """
 
 _JOB_KEYS = {"example", "object", "task", "goal", "beta", "method", "samples", "at", "epsilon",
-             "seed", "options"}
+             "seed", "options", "hand"}
 _DEFAULT_KEYS = set(DEFAULTS)
 _PRODUCT_KEYS = {"objects": "object", "examples": "example", "tasks": "task", "goals": "goal",
-                 "betas": "beta", "methods": "method"}
+                 "betas": "beta", "methods": "method", "hands": "hand"}
 _TOP_KEYS = {"format", "jobs", "product", "defaults", "name", "description"}
 _TASK_NAMES = ("ball", "gravity", "rotation")
 _GLOB_CHARS = re.compile(r"[*?\[]")
@@ -90,6 +91,9 @@ class Job:
         Extra method options, passed to ``run_regions(extra_options=...)``.
     render : bool
         Ask ``run_regions`` for pictures (only where it can draw them).
+    hand : dict or None
+        A hand job (:mod:`exgrasp.apps.batch.handjob`): ``model``, ``path``, ``count``,
+        ``tries``, ``simulate``; None for a regions job.
     where : str
         Where the job comes from in the manifest (a JSON path), for messages.
     """
@@ -111,6 +115,7 @@ class Job:
     options: dict = field(default_factory=dict)
     render: bool = False
     where: str = ""
+    hand: dict | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """The job as it appears in ``plan.json``."""
@@ -118,7 +123,7 @@ class Job:
             "job": self.id, "object": self.object, "example": self.example, "task": self.task,
             "goal": self.goal, "beta": self.beta, "method": self.method, "samples": self.samples,
             "at": self.at, "epsilon": self.epsilon, "seed": self.seed, "options": self.options,
-            "where": self.where,
+            "where": self.where, **({"hand": self.hand} if self.hand else {}),
         }
 
 
@@ -221,6 +226,13 @@ class _Resolver:
             return [(self._canonical(p, absolute), p) for p in hits]
         return [(self._canonical(full, os.path.isabs(value)), full)]
 
+    def hand(self, ctx: Ctx, value: str) -> tuple[str, str]:
+        """``(canonical, path)`` of a hand file named in the manifest (no globs)."""
+        full = os.path.normpath(os.path.join(self.base_dir, value))
+        if not os.path.isfile(full):
+            raise ctx.fail("an existing hand file (MJCF .xml or URDF .urdf) or builtin:exhand", value)
+        return self._canonical(full, os.path.isabs(value)), full
+
     def _canonical(self, full: str, absolute: bool) -> str:
         if absolute:
             return Path(full).as_posix()
@@ -319,6 +331,8 @@ def load_manifest(path: str | os.PathLike[str]) -> Manifest:
             if key == "task":
                 resolver.one(dctx.at("task"), "task", value, allow_glob=False)
                 defaults[key] = value
+            elif key == "hand":
+                defaults[key] = handjob.parse_hand(dctx.at(key), value, resolver.hand)
             else:
                 defaults[key] = _param(dctx.at(key), key, value, GOALS, METHODS)
     base_seed = defaults["seed"]
@@ -332,6 +346,8 @@ def load_manifest(path: str | os.PathLike[str]) -> Manifest:
         desc: dict[str, Any] = {k: spec[k][0] for k in ("object", "example", "task")}
         desc.update({k: params[k] for k in ("goal", "beta", "method", "samples", "at", "epsilon",
                                             "options")})
+        if params.get("hand") is not None:  # regions jobs keep the ids they always had
+            desc["hand"] = handjob.identity(params["hand"])
         if params.get("seed") is not None:
             desc["seed"] = params["seed"]
         else:
@@ -348,7 +364,7 @@ def load_manifest(path: str | os.PathLike[str]) -> Manifest:
             task_path=spec["task"][1], goal=params["goal"], beta=params["beta"],
             method=params["method"], samples=params["samples"], at=params["at"],
             epsilon=params["epsilon"], seed=seed, options=params["options"], render=render,
-            where=where,
+            where=where, hand=params.get("hand"),
         ))
 
     if "jobs" in top:
@@ -375,6 +391,8 @@ def load_manifest(path: str | os.PathLike[str]) -> Manifest:
                                else defaults[key])
             params["seed"] = (_param(ictx.at("seed"), "seed", item["seed"], GOALS, METHODS)
                               if "seed" in item else None)
+            params["hand"] = (handjob.parse_hand(ictx.at("hand"), item["hand"], resolver.hand)
+                              if "hand" in item else defaults["hand"])
             add(spec, params, f"jobs[{i}]", dedupe=False)
 
     if "product" in top:
@@ -392,7 +410,12 @@ def load_manifest(path: str | os.PathLike[str]) -> Manifest:
                 raise lctx.fail("a non-empty list", values)
             axis: list[Any] = []
             for i, value in enumerate(values):
-                if single in ("object", "example", "task"):
+                if single == "hand":
+                    v = (handjob.parse_hand(lctx.at(i), value, resolver.hand) if key in prod
+                         else value)  # the default: parsed already
+                    if v not in axis:
+                        axis.append(v)
+                elif single in ("object", "example", "task"):
                     for entry in resolver.one(lctx.at(i), single, value, allow_glob=True):
                         if entry not in axis:
                             axis.append(entry)
@@ -405,9 +428,11 @@ def load_manifest(path: str | os.PathLike[str]) -> Manifest:
         if size + len(jobs) > MAX_JOBS:
             raise pctx.fail(f"at most {MAX_JOBS} jobs in all", f"{size} combinations")
         fixed = {k: defaults[k] for k in ("samples", "at", "epsilon", "options")}
-        for o, e, t, g, b, m in itertools.product(*(axes[k] for k in _PRODUCT_KEYS.values())):
+        for o, e, t, g, b, m, h in itertools.product(*(axes[k] for k in _PRODUCT_KEYS.values())):
             where = f"product (object {o[0]}, example {e[0]}, task {t[0]}, goal {g}, beta {b:g}, method {m})"
-            params = dict(fixed, goal=g, beta=b, method=m, seed=None)
+            if h is not None:
+                where = where[:-1] + f", hand {h['model']})"
+            params = dict(fixed, goal=g, beta=b, method=m, seed=None, hand=h)
             add({"object": o, "example": e, "task": t}, params, where, dedupe=True)
     if not jobs:
         raise ctx.at("jobs").fail("at least one job", [])

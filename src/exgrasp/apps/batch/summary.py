@@ -13,6 +13,7 @@ from ... import __version__
 from ...errors import ExgraspError, InputError
 from ...formats.atomic import write_atomic
 from ...formats.jsonfile import read_json
+from . import handjob
 from .manifest import SUMMARY_COLUMNS, Job
 from .worker import job_qualities
 
@@ -87,6 +88,11 @@ def check_result(job: Job, job_dir: str, hashes: dict[str, str | None] | None = 
     record = {"status": "ok", "error": "", "warnings": warn, "seconds": seconds,
               "example_quality": eq, "guaranteed_quality": gq,
               "force_closure": bool(d.get("force_closure"))}
+    if job.hand is not None:
+        hand_cols = handjob.check_hand_result(job.hand, job_dir)
+        if hand_cols is None:
+            return None
+        record.update(hand_cols)
     return summary_row(job, record)
 
 
@@ -99,6 +105,7 @@ def summary_row(job: Job, record: dict[str, Any]) -> dict[str, Any]:
         "guaranteed_quality": record.get("guaranteed_quality"),
         "force_closure": record.get("force_closure"), "seconds": float(record.get("seconds", 0.0)),
         "error": record.get("error", ""), "warnings": record.get("warnings", ""),
+        **{c: record.get(c) for c in handjob.HAND_COLUMNS}, "hand": record.get("hand") or "",
     }
 
 
@@ -125,7 +132,7 @@ def read_summary(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
         One dict per row, keys :data:`SUMMARY_COLUMNS`; empty cells are None.
     """
     floats = {"beta", "example_quality", "guaranteed_quality", "seconds"}
-    ints = {"samples", "seed"}
+    ints = {"samples", "seed", "found", "tried", "certified", "held"}
     rows = []
     with open(path, newline="", encoding="utf-8") as fh:
         for raw in csv.DictReader(fh):
@@ -214,7 +221,8 @@ def _parquet_bytes(rows: list[dict[str, Any]]) -> bytes:
 
     types = {"beta": pa.float64(), "example_quality": pa.float64(), "guaranteed_quality": pa.float64(),
              "seconds": pa.float64(), "samples": pa.int64(), "seed": pa.int64(),
-             "force_closure": pa.bool_()}
+             "force_closure": pa.bool_(), "found": pa.int64(), "tried": pa.int64(),
+             "certified": pa.int64(), "held": pa.int64()}
     schema = pa.schema([(c, types.get(c, pa.string())) for c in SUMMARY_COLUMNS])
     table = pa.Table.from_pylist([{c: r[c] for c in SUMMARY_COLUMNS} for r in rows], schema=schema)
     sink = pa.BufferOutputStream()

@@ -21,6 +21,7 @@ from typing import Any
 from ...errors import ExgraspError
 from ...formats.atomic import write_atomic
 from ...formats.jsonfile import dumps
+from . import handjob
 from .manifest import JOB_FORMAT
 
 # --------------------------------------------------------------------------- the job, in a worker
@@ -105,7 +106,8 @@ def run_job(payload: dict[str, Any]) -> dict[str, Any]:
     record: dict[str, Any] = {"format": JOB_FORMAT, "job": payload["id"], "status": "failed",
                               "seconds": 0.0, "error": "", "warnings": "", "example_quality": None,
                               "guaranteed_quality": None, "force_closure": None,
-                              "host": socket.gethostname(), "pid": os.getpid()}
+                              "host": socket.gethostname(), "pid": os.getpid(),
+                              **handjob.empty_columns()}
     start = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -126,8 +128,15 @@ def run_job(payload: dict[str, Any]) -> dict[str, Any]:
             record["error"] = one_line(exc)
         else:
             eq, gq = job_qualities(summary["example_quality"], summary["guaranteed_quality"])
-            record.update(status="ok", example_quality=eq, guaranteed_quality=gq,
+            record.update(example_quality=eq, guaranteed_quality=gq,
                           force_closure=bool(summary["force_closure"]))
+            try:
+                if payload.get("hand"):  # a hand job: hand fit on the regions just written
+                    record.update(handjob.run_hand(payload["hand"], job_dir, payload["seed"]))
+            except Exception as exc:  # noqa: BLE001 - recorded like a regions failure
+                record["error"] = one_line(exc)
+            else:
+                record["status"] = "ok"
     record["seconds"] = time.perf_counter() - start
     messages = []
     for w in caught:
@@ -136,10 +145,11 @@ def run_job(payload: dict[str, Any]) -> dict[str, Any]:
             messages.append(text)
     record["warnings"] = "; ".join(messages)
     if record["status"] != "ok":
-        try:
-            os.unlink(os.path.join(job_dir, "regions.json"))
-        except FileNotFoundError:
-            pass
+        for name in ("regions.json", "handgrasps.json"):
+            try:
+                os.unlink(os.path.join(job_dir, name))
+            except FileNotFoundError:
+                pass
     write_atomic(os.path.join(job_dir, "job.json"), dumps(jsonable(record)))
     return record
 
