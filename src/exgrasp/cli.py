@@ -850,6 +850,28 @@ def hand_fit_cmd(regions_file: str, hand_spec: str, count: int, tries: int | Non
                   object_spec=object_spec))
 
 
+@hand.command("view")
+@click.argument("handgrasps", metavar="HANDGRASPS")
+@click.option("--grasp", type=click.IntRange(0, None), default=0, show_default=True,
+              help="Which grasp of the file.")
+@click.option("--out", default=None, help="HTML file to write [default: hand.html beside HANDGRASPS].")
+@click.option("--glb", "glb_out", default=None, help="Also write the scene as glTF binary here.")
+@click.option("--regions", default=None,
+              help="regions.json of the fit [default: the file's regions field, else beside it].")
+@click.option("--object", "object_spec", default=None,
+              help="The mesh, when object.source is not readable from here.")
+def hand_view_cmd(handgrasps: str, grasp: int, out: str | None, glb_out: str | None,
+                  regions: str | None, object_spec: str | None) -> None:
+    """Interactive 3-D viewer (one HTML file) of a hand grasp: object, regions and the hand.
+
+    HANDGRASPS is a handgrasps.json or the directory holding one. Prints the paths written.
+    """
+    from .hands.app import run_view
+
+    for path in run_view(handgrasps, grasp, out, glb_out, regions, object_spec):
+        click.echo(path)
+
+
 # ------------------------------------------------------------------ physics check (issue 12)
 
 

@@ -111,6 +111,32 @@ def _write_picture(regions_path: str, hand: Any, obj: Any, entry: dict, path: st
                       f"{type(exc).__name__}: {exc}", ExgraspWarning, stacklevel=2)
 
 
+def _write_glb(handgrasps: str, hand: Any, path: str) -> None:
+    """``hand.glb`` of the first grasp; a failure only warns (the result is written)."""
+    try:
+        from .scene3d import export_hand_glb, hand_grasp_scene
+
+        export_hand_glb(hand_grasp_scene(handgrasps, 0, hand=hand), path)
+    except Exception as exc:  # a picture must never cost the result
+        warnings.warn(f"handgrasps.json written, but writing hand.glb failed: "
+                      f"{type(exc).__name__}: {exc}", ExgraspWarning, stacklevel=2)
+
+
+def run_view(handgrasps: str, grasp: int, out: str | None, glb: str | None,
+             regions: str | None, object_spec: str | None) -> list[str]:
+    """``exgrasp hand view``: ``hand.html`` (and with ``glb`` a GLB) of one grasp; the paths."""
+    from .scene3d import export_hand_glb, hand_grasp_scene, write_hand_viewer
+
+    scene = hand_grasp_scene(handgrasps, grasp, regions=regions, object_spec=object_spec)
+    if out is None:
+        base = handgrasps if os.path.isdir(handgrasps) else os.path.dirname(os.path.abspath(handgrasps))
+        out = os.path.join(base, "hand.html")
+    written = [write_hand_viewer(scene, out)]
+    if glb:
+        written.append(export_hand_glb(scene, glb))
+    return written
+
+
 def run_fit(regions_path: str, hand_spec: str, count: int, out: str, *, seed: int = 0,
             tries: int | None = None, simulate: bool = True, object_spec: str | None = None
             ) -> dict[str, Any]:
@@ -148,10 +174,12 @@ def run_fit(regions_path: str, hand_spec: str, count: int, out: str, *, seed: in
         result = replace(result, grasps=grasps,
                          timings={**result.timings, "simulation": time.perf_counter() - t0})
     doc = handgrasps_to_dict(result, hand_spec, obj_info, -to_regions, family.guaranteed_quality)
+    doc["regions"] = os.path.abspath(regions_path)  # where hand.glb / hand view find the regions
     os.makedirs(out, exist_ok=True)
     write_atomic(os.path.join(out, "handgrasps.json"), dumps(doc))
     if result.grasps:
         _write_picture(rf.source, hand, placed, doc["grasps"][0], os.path.join(out, "hand.png"))
+        _write_glb(os.path.join(out, "handgrasps.json"), hand, os.path.join(out, "hand.glb"))
     message = fit_message(result)
     if not result.grasps:
         warnings.warn(message, ExgraspWarning, stacklevel=2)

@@ -20,7 +20,8 @@ from .upstream import ObjectMesh, renderer
 HAND_COLOR = (0.87, 0.75, 0.58)
 
 
-def _primitive(kind: int, size: NDArray[np.float64], mujoco: Any, model: Any, g: int) -> Any:
+def primitive_mesh(kind: int, size: NDArray[np.float64], mujoco: Any, model: Any, g: int) -> Any:
+    """A ``trimesh.Trimesh`` of MuJoCo geom ``g`` in its own frame (None for planes and others)."""
     import trimesh
 
     t = mujoco.mjtGeom
@@ -45,23 +46,38 @@ def _primitive(kind: int, size: NDArray[np.float64], mujoco: Any, model: Any, g:
     return None
 
 
-def hand_triangles(hand: Hand, obj: ObjectMesh, wrist: Pose, joints: dict[str, float]
-                   ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
-    """Vertices (V, 3) and faces (F, 3) of the hand's colliding geoms at a configuration."""
+def hand_link_meshes(hand: Hand, obj: ObjectMesh, wrist: Pose, joints: dict[str, float]
+                     ) -> list[tuple[str, NDArray[np.float64], NDArray[np.int64]]]:
+    """Per hand link (body) with colliding geoms: ``(name, vertices (V, 3), faces (F, 3))``,
+    in the object frame at a configuration (link order: MuJoCo's body order)."""
     mujoco = import_mujoco()
     scene = build_scene(hand, obj, wrist=wrist)
     scene.data.qpos[scene.qadr] = scene.joint_vector(joints)
     mujoco.mj_kinematics(scene.model, scene.data)
     m, d = scene.model, scene.data
-    verts, faces, base = [], [], 0
+    per: dict[int, tuple[list, list, int]] = {}
     for g in np.flatnonzero(scene.is_hand):
-        mesh = _primitive(int(m.geom_type[g]), np.asarray(m.geom_size[g]), mujoco, m, int(g))
+        mesh = primitive_mesh(int(m.geom_type[g]), np.asarray(m.geom_size[g]), mujoco, m, int(g))
         if mesh is None:
             continue
+        body = int(m.geom_bodyid[g])
+        verts, faces, base = per.get(body, ([], [], 0))
         rot = d.geom_xmat[g].reshape(3, 3)
         verts.append(np.asarray(mesh.vertices) @ rot.T + d.geom_xpos[g])
         faces.append(np.asarray(mesh.faces) + base)
-        base += len(mesh.vertices)
+        per[body] = (verts, faces, base + len(mesh.vertices))
+    return [(m.body(b).name, np.concatenate(v), np.concatenate(f))
+            for b, (v, f, _) in sorted(per.items())]
+
+
+def hand_triangles(hand: Hand, obj: ObjectMesh, wrist: Pose, joints: dict[str, float]
+                   ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """Vertices (V, 3) and faces (F, 3) of the hand's colliding geoms at a configuration."""
+    verts, faces, base = [], [], 0
+    for _, v, f in hand_link_meshes(hand, obj, wrist, joints):
+        verts.append(v)
+        faces.append(f + base)
+        base += len(v)
     if not verts:
         return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
     return np.concatenate(verts), np.concatenate(faces)

@@ -48,6 +48,22 @@ def renderer() -> Any:
                            compose=compose, trim_rows=trim_rows, save_png=save_png)
 
 
+def pictures3d() -> Any:
+    """What ``hands.scene3d`` draws with: ``region_scene``, ``scene_to_trimesh``,
+    ``srgb_to_linear``, ``unit_sphere``, ``Frame``, ``crease_normals``, ``to_hex``,
+    ``viewer_data``, ``viewer_page``."""
+    from ..pictures.glb import scene_to_trimesh, srgb_to_linear
+    from ..pictures.palette import to_hex
+    from ..pictures.render import Frame, crease_normals, unit_sphere
+    from ..pictures.scene import region_scene
+    from ..pictures.viewer import viewer_data, viewer_page
+
+    return SimpleNamespace(region_scene=region_scene, scene_to_trimesh=scene_to_trimesh,
+                           srgb_to_linear=srgb_to_linear, unit_sphere=unit_sphere, Frame=Frame,
+                           crease_normals=crease_normals, to_hex=to_hex, viewer_data=viewer_data,
+                           viewer_page=viewer_page)
+
+
 def sim_scene() -> Any:
     """:mod:`exgrasp.sim.scene` (issue 12): ``add_object``, ``convex_pieces``."""
     from ..sim import scene
@@ -56,5 +72,5 @@ def sim_scene() -> Any:
 
 
 __all__ = ["ContactModel", "Family", "Grasp", "ObjectMesh", "builtin_object", "dumps",
-           "grasp_to_dict", "load_object", "load_regions", "posture_from_dict", "quality",
+           "grasp_to_dict", "load_object", "load_regions", "pictures3d", "posture_from_dict", "quality",
            "read_json", "renderer", "sim_scene", "single_threaded_blas", "write_atomic"]

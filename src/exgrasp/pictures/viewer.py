@@ -132,14 +132,20 @@ def viewer_script() -> str:
 
 def viewer_html(scene: RegionScene) -> str:
     """The complete page for a region scene (one string, no external references)."""
+    return viewer_page(viewer_data(scene), scene.title)
+
+
+def viewer_page(data: dict[str, Any], title: str) -> str:
+    """The page for viewer data (:func:`viewer_data`, possibly with ``extra`` meshes added:
+    ``[{"name", "positions", "normals", "color"}]``, drawn like the object)."""
     from .. import __version__
 
-    data = json.dumps(viewer_data(scene), separators=(",", ":"), allow_nan=False)
-    data = data.replace("</", "<\\/")              # never close the script element early
+    text = json.dumps(data, separators=(",", ":"), allow_nan=False)
+    text = text.replace("</", "<\\/")              # never close the script element early
     script = viewer_script().replace("</script", "<\\/script")
-    short = scene.title.split(" · ")[0]
+    short = title.split(" · ")[0]
     return _PAGE.format(version=html.escape(__version__), title_short=html.escape(f"exgrasp: {short}"),
-                        title=html.escape(scene.title), data=data, script=script)
+                        title=html.escape(title), data=text, script=script)
 
 
 def write_viewer(regions: str | os.PathLike[str] | dict | RegionScene,
@@ -161,4 +167,4 @@ def write_viewer(regions: str | os.PathLike[str] | dict | RegionScene,
     return os.fspath(out)
 
 
-__all__ = ["MAX_DISCS", "viewer_data", "viewer_html", "viewer_script", "write_viewer"]
+__all__ = ["MAX_DISCS", "viewer_data", "viewer_html", "viewer_page", "viewer_script", "write_viewer"]
