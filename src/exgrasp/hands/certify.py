@@ -3,12 +3,14 @@
 For every example contact ``n`` (of link ``L_n``), the actual contacts of
 ``L_n`` that touch (signed distance at most :data:`~exgrasp.hands.kinematics.TOUCH`)
 are tested with the family's exact membership test (``Family.contains``); one
-member is enough: the deepest member is the one reported for region ``n``, with
+member is enough: one member is reported for region ``n`` (see below), with
 a certified margin: the best simplex vertex's (:func:`vertex_margin`, a lower bound
 on the LP margin) when that is ``>= 0``, else the LP's (``Family.margin``). MuJoCo may report up
 to four points per geom pair: they are not merged here, each is tested on its
 own as a contact (a point on the object with MuJoCo's outward normal), so the
-certificate rests on contacts MuJoCo reported, never on an average. Two
+certificate rests on contacts MuJoCo reported, never on an average. The member
+reported is the deepest whose simplex-vertex bound is ``>= 0`` (no LP), else the
+deepest, with the LP's margin. Two
 example contacts on one link may be certified by the same actual contact.
 
 Every other touching contact only adds wrenches: the hull only grows, so
@@ -140,12 +142,13 @@ def certify(family: Family, links: tuple[str, ...], contacts: Contacts,
         members_of.append(idx[inside])
     chosen, margins = [], []
     for n, members in enumerate(members_of):  # LPs only once every region has a member
-        best = int(members[np.argmin(touching.distances[members])])  # the deepest member
-        y = family.candidate_wrenches(n, touching.points[best : best + 1],
-                                      touching.normals[best : best + 1])
-        margin = vertex_margin(family, n, y[0], acceptance)
-        if margin < 0:  # no vertex certifies it alone: the LP (one per group)
-            margin = float(family.margin(n, y)[0])
+        members = members[np.argsort(touching.distances[members], kind="stable")]  # deepest first
+        y = family.candidate_wrenches(n, touching.points[members], touching.normals[members])
+        vertex = np.array([vertex_margin(family, n, yk, acceptance) for yk in y])
+        k = int(np.flatnonzero(vertex >= 0)[0]) if np.any(vertex >= 0) else 0
+        best, margin = int(members[k]), float(vertex[k])
+        if margin < 0:  # no vertex certifies any member alone: the LP (one per group), deepest
+            margin = float(family.margin(n, y[:1])[0])
         if not margin >= 0:  # pragma: no cover - membership and LP disagree: a bug
             return "membership and its LP margin disagree"
         chosen.append(best)

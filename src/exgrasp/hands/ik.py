@@ -154,8 +154,10 @@ def solve_ik(scene: Scene, targets: list[Target], q_ref: NDArray[np.float64], *,
             res.append(np.einsum("kij,kj->ki", weight, x - aim).reshape(-1))
             u = np.einsum("kij,kj->ki", rot, local_n)
             # skew(u) @ jr: u x (every column of jr), for all targets at once
-            rows.append((-NORMAL_WEIGHT * np.cross(u[:, :, None], jacr, axisa=1, axisb=1, axisc=1)
-                         ).reshape(-1, nv))
+            ux, uy, uz = u[:, 0, None], u[:, 1, None], u[:, 2, None]
+            jx, jy, jz = jacr[:, 0], jacr[:, 1], jacr[:, 2]
+            cross = np.stack([uy * jz - uz * jy, uz * jx - ux * jz, ux * jy - uy * jx], axis=1)
+            rows.append((-NORMAL_WEIGHT * cross).reshape(-1, nv))
             res.append((NORMAL_WEIGHT * (u + nrm)).reshape(-1))
         if avoid_penetration:
             contacts, _ = read_contacts(scene)
