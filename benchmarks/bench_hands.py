@@ -8,7 +8,8 @@ grasps (at most 200 tries), each simulated with the protocol of
 :mod:`exgrasp.hands.simulate`. Columns:
 
 * ``found``/``tried``, ``grasps_per_s``: found over the fit's wall time (set-up, IK,
-  collision, certification; regions and simulation excluded), ``ms_ik`` ... per try;
+  collision, certification; regions and simulation excluded), ``grasps_per_cpu_s`` the
+  same over its CPU time (this process; steadier on a shared machine), ``ms_ik`` ... per try;
 * ``certified_lp``: fraction of returned grasps whose certified contacts pass the LP of
   Definition 5 (``quality_lp``, independent of the hull and membership code) at beta Q(G);
 * ``max_pen_mm``: deepest hand-object penetration of a returned grasp;
@@ -118,7 +119,9 @@ def _case(hand, ex, ex_obj: str, target: str, folder: Path) -> dict:
     obj = builtin_object(target)
     obj = obj.translated(np.asarray(rf.data["object"]["center_of_mass"]) - obj.center_of_mass)
     pieces = convex_pieces(obj)
+    cpu0 = time.process_time()
     res = fit_hand_grasps(fam, rf.regions, hand, obj, COUNT, max_tries=TRIES)
+    cpu_s = time.process_time() - cpu0
     fit_s = res.timings.get("total", 0.0)
     beta_q = rf.beta * quality_lp(rf.example.extremes()[0], rf.task.points)
     lp_ok = 0
@@ -137,6 +140,7 @@ def _case(hand, ex, ex_obj: str, target: str, folder: Path) -> dict:
         "object": target, "found": len(res.grasps), "tried": res.tried,
         "empty_regions": list(res.empty),
         "grasps_per_s": round(len(res.grasps) / fit_s, 2) if fit_s > 0 else 0.0,
+        "grasps_per_cpu_s": round(len(res.grasps) / cpu_s, 2) if cpu_s > 0 else 0.0,
         "ms_ik": round(1e3 * res.timings.get("ik", 0.0) / tried, 1),
         "ms_collision": round(1e3 * res.timings.get("collision", 0.0) / tried, 2),
         "ms_certify": round(1e3 * res.timings.get("certify", 0.0) / tried, 1),
