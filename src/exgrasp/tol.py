@@ -51,6 +51,16 @@ class Tolerances:
     its face's plane, relative to the diagonal of the mesh's bounding box. It only
     chooses where eqs. 36-39 are evaluated; patches are certified on the mesh's own
     triangles (see ``exgrasp.regions.faces`` and docs/projection.md)."""
+    landing_on: float = 1e-2
+    """``--connected``: an example contact within this distance of the object's surface,
+    relative to the diagonal of the object's bounding box, lies *on* the object (its region
+    is grown from the candidate nearest to it); farther, the example is cross-object."""
+    landing_far: float = 0.25
+    """``--connected``: an example contact farther than this from the surface (relative to
+    the diagonal) is an input error; it names the contact and the distance."""
+    touch: float = 1e-6
+    """``--connected --method project``: patches closer than this (relative to the
+    diagonal) touch; the seed patch holds the landing point within it."""
     plane_angle: float = 1e-5
     """Planar faces: largest angle (radians) between a triangle normal and its face's
     normal; same role as ``plane_distance``."""

@@ -115,6 +115,8 @@ def compute_regions(
     wrench_samples: int | None = None,
     construction: str = "certified",
     depth: int | None = None,
+    connected: bool = False,
+    radius: float | None = None,
 ) -> Regions:
     """Contact regions of ``family`` on ``obj`` (section 8).
 
@@ -142,6 +144,11 @@ def compute_regions(
         ``project``: certified patches (default) or eqs. 38-39 as printed.
     depth : int, optional
         ``project``: splits of an uncertified triangle before it is dropped.
+    connected : bool
+        Keep per contact the connected component of ``W_n`` holding the example's
+        contact, grown from it (:mod:`exgrasp.regions.connected` states the rule).
+    radius : float, optional
+        ``connected`` with area samples: neighbour radius (m).
     """
     if method not in METHODS:
         raise InputError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
@@ -159,11 +166,12 @@ def compute_regions(
         result = project_regions(family, placed, wrench_samples, construction,
                                  DEFAULT_DEPTH if depth is None else depth,
                                  points=min(int(samples), _PROJECT_POINTS), seed=int(seed),
-                                 progress=step)
+                                 progress=step, connected=connected)
     else:
         from .sample import sample_regions
 
-        result = sample_regions(family, placed, int(samples), int(seed), at, progress)
+        result = sample_regions(family, placed, int(samples), int(seed), at, progress,
+                                connected=connected, radius=radius)
     elapsed = time.perf_counter() - t0
     timings = dict(family.timings)
     timings["regions"] = elapsed

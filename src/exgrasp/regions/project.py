@@ -581,6 +581,7 @@ def project_regions(
     points: int = 2000,
     seed: int = 0,
     progress: Any = None,
+    connected: bool = False,
 ) -> dict:
     """Regions of ``family`` on the planar faces of ``obj`` (already in the example's frame).
 
@@ -601,6 +602,9 @@ def project_regions(
         Seed of those points.
     progress : callable, optional
         Called with the number of contacts done.
+    connected : bool
+        Keep per contact only the touching patches connected to the example's
+        contact (:mod:`exgrasp.regions.connected`).
 
     Returns
     -------
@@ -640,6 +644,16 @@ def project_regions(
                 patches[n] = _merge_kept(pieces, kept, faces, obj)
             if progress is not None:
                 progress(n + 1)
+    reasons: list[str | None] = []
+    if connected:
+        from .connected import connected_patches, land
+
+        landing = land(family.example.positions, obj)
+        for n in range(n_contacts):
+            keep, why = connected_patches([p.polygon for p in patches[n]], landing.points[n],
+                                          bool(landing.on_object[n]), landing.diagonal)
+            patches[n] = [p for p, k in zip(patches[n], keep) if k]
+            reasons.append(why)
     areas = np.array([sum(p.area for p in ps) for ps in patches])
     positions, normals, owner = _draw_points(patches, int(points), int(seed))
     members = np.zeros((n_contacts, len(positions)), dtype=bool)
@@ -656,6 +670,10 @@ def project_regions(
                                                       wrench_samples_count))),
               "construction": construction, "depth": int(depth), "faces": len(faces),
               "faces_split": int(split), "points_per_region": int(points)}
+    if connected:
+        params["connected"] = {
+            "rule": "touching patches", "landing_distance": [float(d) for d in landing.distance],
+            "on_object": [bool(b) for b in landing.on_object], "empty_reasons": reasons}
     if split:
         params["note"] = (f"{split} group(s) of nearly coplanar triangles were curved (beyond "
                           f"the planarity tolerances) and were split into planar faces")

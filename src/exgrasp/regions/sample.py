@@ -29,6 +29,7 @@ from ..core.grasp import Grasp
 from ..core.membership.blas import single_threaded_blas
 from ..core.membership.decide import decide_cells, decide_prepared
 from ..core.membership.screen import ConstraintSet, Screen, component_major, greedy_cover
+from ..errors import InputError
 from ..mesh.objects import ObjectMesh, sample_surface, vertex_candidates
 from ..tol import TOL
 
@@ -235,6 +236,47 @@ def _decide_all(family, con, obj, positions, normals, face, uv, members, stats, 
                     progress(done)
 
 
+def _grow_all(family, con, positions, normals, adjacency, landing, members, stats,
+              seed) -> tuple[list[int | None], list[str | None]]:
+    """Fill ``members`` (N, S) with each contact's connected region, grown from its seed
+    (:mod:`exgrasp.regions.connected`); returns the seeds and why a region is empty."""
+    from .connected import EMPTY, SEED_OUTSIDE, by_distance, nearest
+    from .grow import grow_component
+
+    seeds: list[int | None] = []
+    reasons: list[str | None] = []
+    for contacts in contact_classes(family):
+        con.train(contacts, positions, normals, seed)
+        for n in contacts:
+            screen = con.screen.setdefault(n, Screen())
+
+            def decide(rows, n=n, screen=screen):
+                y = family.candidate_wrenches(n, positions[rows], normals[rows])
+                return decide_prepared(component_major(y), con.sets[n], 0.0, stats, screen)
+
+            known = None
+            if landing.on_object[n]:
+                start: int | None = nearest(positions, landing.points[n])
+            else:  # the member nearest to the landing point: decide outwards until one is found
+                order, start = by_distance(positions, landing.points[n]), None
+                known = np.full(len(positions), -1, dtype=np.int8)
+                lo, size = 0, _TRAIN
+                while lo < len(order) and start is None:
+                    rows = np.sort(order[lo : lo + size])
+                    known[rows] = decide(rows)
+                    hit = order[lo : lo + size][known[order[lo : lo + size]] == 1]
+                    start = int(hit[0]) if len(hit) else None
+                    lo, size = lo + size, 4 * size
+            seeds.append(start)
+            if start is None:
+                reasons.append(EMPTY)
+                continue
+            comp, _ = grow_component(adjacency, start, decide, known=known)
+            members[n] = comp
+            reasons.append(None if comp[start] else SEED_OUTSIDE)
+    return seeds, reasons
+
+
 def sample_regions(
     family: Family,
     obj: ObjectMesh,
@@ -243,6 +285,9 @@ def sample_regions(
     at: str = "area",
     progress: Any = None,
     cells: bool = False,
+    connected: bool = False,
+    radius: float | None = None,
+    grow: bool = True,
 ) -> dict:
     """Decide every candidate contact against every region.
 
@@ -259,6 +304,17 @@ def sample_regions(
         Called with the number of (candidate, contact) decisions made so far.
     cells : bool
         Decide area samples cell by cell first (same answers, faster).
+    connected : bool
+        Keep per contact only the connected component of ``W_n`` that holds the
+        example's contact (:mod:`exgrasp.regions.connected`); vertices are
+        joined by mesh edges, area samples within ``radius``.
+    radius : float, optional
+        m; area samples closer than this are neighbours (``connected``; default
+        :func:`~exgrasp.regions.grow.default_radius`, twice the mean spacing).
+    grow : bool
+        ``connected``: grow each region from its seed, deciding only its
+        frontier (default); False decides every candidate and then takes the
+        component (the same answer; for tests and comparisons).
 
     Returns
     -------
@@ -277,13 +333,39 @@ def sample_regions(
     members = np.zeros((family.n_contacts, n_cand), dtype=bool)
     stats = MembershipStats()
     con = _Constraints(family)
-    use_cells = cells and face is not None
+    use_cells = cells and face is not None and not (connected and grow)
     uv = _barycentric(obj, positions, face) if use_cells else None
+    params: dict[str, Any] = {"samples": int(n_cand), "seed": int(seed), "at": at}
+    if connected:
+        from .connected import connected_members, land
+        from .grow import default_radius, mesh_adjacency, radius_adjacency
+
+        landing = land(family.example.positions, obj)
+        if at == "vertices":
+            adjacency = mesh_adjacency(obj.faces, n_cand)
+        else:
+            radius = default_radius(obj.area, n_cand) if radius is None else float(radius)
+            if not radius > 0:
+                raise InputError(f"radius: expected a number > 0 (m), got {radius!r}")
+            adjacency = radius_adjacency(positions, normals, radius)
+            params["radius"] = radius
     with single_threaded_blas():
-        _decide_all(family, con, obj, positions, normals, face, uv, members, stats, seed,
-                    use_cells, progress)
+        if connected and grow:
+            seeds, reasons = _grow_all(family, con, positions, normals, adjacency, landing,
+                                       members, stats, seed)
+            if progress is not None:
+                progress(n_cand * family.n_contacts)
+        else:
+            _decide_all(family, con, obj, positions, normals, face, uv, members, stats, seed,
+                        use_cells, progress)
+    if connected:
+        if not grow:
+            members, seeds, reasons = connected_members(members, adjacency, positions, landing)
+        params["connected"] = {
+            "rule": "mesh edges" if at == "vertices" else "radius graph, normals n_i . n_j > 0",
+            "seeds": seeds, "landing_distance": [float(d) for d in landing.distance],
+            "on_object": [bool(b) for b in landing.on_object], "empty_reasons": reasons}
     for a in (positions, normals, weights, members):
         a.flags.writeable = False
-    params = {"samples": int(n_cand), "seed": int(seed), "at": at}
     return {"positions": positions, "normals": normals, "weights": weights,
             "members": members, "params": params, "stats": stats}

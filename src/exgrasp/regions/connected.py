@@ -1,0 +1,206 @@
+"""Connected regions: per contact, the part of ``W_n`` a hand can slide in from the example.
+
+The rule (``--connected``), for contact ``n`` with example contact ``c_n``:
+
+1. ``c_n`` *lands* at the closest point ``p_n`` of the object's surface (the
+   object placed as for every method: centre of mass on the example's),
+   ``d_n = |p_n - c_n|``. With ``D`` the diagonal of the object's bounding
+   box: ``d_n > TOL.landing_far * D`` is an input error naming the contact
+   and the distance.
+2. ``d_n <= TOL.landing_on * D``: the example is on this object. The seed is
+   the candidate nearest to ``p_n`` (a vertex or an area sample), or, with
+   ``--method project``, every certified patch within ``TOL.touch * D`` of
+   ``p_n``. The region is the connected component of ``W_n`` that holds the
+   seed; a seed outside ``W_n`` gives an *empty* region, with that reason
+   (not an error).
+3. Otherwise the example is cross-object: the region is the component of the
+   member of ``W_n`` nearest to ``p_n`` (the patch nearest to ``p_n`` with
+   ``--method project``): the component nearest to where the contact lands.
+   It is empty only when ``W_n`` is.
+
+Connectivity: mesh edges for vertices, a radius graph for area samples
+(:mod:`exgrasp.regions.grow`), patches that touch (within ``TOL.touch * D``)
+for projection.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import NDArray
+from scipy.sparse.csgraph import connected_components
+
+from ..errors import InputError
+from ..mesh.closest import closest_points
+from ..mesh.objects import ObjectMesh
+from ..tol import TOL
+from .grow import component_of
+
+SEED_OUTSIDE = "seed outside W_n"
+EMPTY = "W_n is empty"
+
+
+@dataclass(frozen=True)
+class Landing:
+    """Where the example's contacts land on an object.
+
+    Attributes
+    ----------
+    points : ndarray, shape (N, 3)
+        ``p_n``, the closest surface points (m).
+    distance : ndarray, shape (N,)
+        ``d_n`` (m).
+    on_object : ndarray of bool, shape (N,)
+        ``d_n <= TOL.landing_on * D``.
+    diagonal : float
+        ``D`` (m).
+    """
+
+    points: NDArray[np.float64]
+    distance: NDArray[np.float64]
+    on_object: NDArray[np.bool_]
+    diagonal: float
+
+
+def land(contacts: NDArray[np.float64], obj: ObjectMesh) -> Landing:
+    """Land the example contacts ``contacts`` (N, 3) on ``obj`` (rule 1 of the module).
+
+    Raises
+    ------
+    InputError
+        A contact farther than ``TOL.landing_far * D`` from the surface.
+    """
+    contacts = np.asarray(contacts, dtype=np.float64)
+    lo, hi = obj.bounds
+    diagonal = float(np.linalg.norm(hi - lo))
+    points, distance, _ = closest_points(obj.vertices, obj.faces, contacts)
+    far = distance > TOL.landing_far * diagonal
+    if np.any(far):
+        n = int(np.flatnonzero(far)[0])
+        raise InputError(
+            f"{obj.source}: --connected: example contact {n} lands {distance[n]:.6g} m from the "
+            f"object's surface, more than {TOL.landing_far:g} x its bounding-box diagonal "
+            f"({TOL.landing_far * diagonal:.6g} m); place the object or the example so they meet")
+    return Landing(points, distance, distance <= TOL.landing_on * diagonal, diagonal)
+
+
+def nearest(positions: NDArray[np.float64], point: NDArray[np.float64]) -> int:
+    """Index of the candidate nearest to ``point`` (the first of equal distance)."""
+    d = np.linalg.norm(positions - point, axis=1)
+    return int(np.argmin(d))
+
+
+def by_distance(positions: NDArray[np.float64], point: NDArray[np.float64]) -> NDArray[np.int64]:
+    """Candidates ordered by distance to ``point`` (stable: equal distances by index)."""
+    return np.argsort(np.linalg.norm(positions - point, axis=1), kind="stable").astype(np.int64)
+
+
+def connected_members(
+    members: NDArray[np.bool_], adjacency: sp.csr_matrix, positions: NDArray[np.float64],
+    landing: Landing,
+) -> tuple[NDArray[np.bool_], list[int | None], list[str | None]]:
+    """The connected regions out of an answer decided for every candidate.
+
+    Parameters
+    ----------
+    members : ndarray of bool, shape (N, S)
+    adjacency : scipy.sparse.csr_matrix, shape (S, S)
+    positions : ndarray, shape (S, 3)
+    landing : Landing
+
+    Returns
+    -------
+    members : ndarray of bool, shape (N, S)
+        Only each region's seed component.
+    seeds : list of int or None
+        The seed candidate of each contact (None when ``W_n`` is empty off the object).
+    reasons : list of str or None
+        Why a region is empty (:data:`SEED_OUTSIDE`, :data:`EMPTY`), else None.
+    """
+    out = np.zeros_like(members, dtype=bool)
+    seeds: list[int | None] = []
+    reasons: list[str | None] = []
+    for n in range(members.shape[0]):
+        if landing.on_object[n]:
+            seed = nearest(positions, landing.points[n])
+        else:
+            inside = np.flatnonzero(members[n])
+            seed = (int(inside[nearest(positions[inside], landing.points[n])])
+                    if len(inside) else None)
+        seeds.append(seed)
+        if seed is None:
+            reasons.append(EMPTY)
+            continue
+        out[n] = component_of(adjacency, members[n], seed)
+        reasons.append(None if out[n, seed] else SEED_OUTSIDE)
+    return out, seeds, reasons
+
+
+# --------------------------------------------------------------------------- patches
+
+
+def polygon_distance(points: NDArray[np.float64], polygon: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Distance (m) of each point (K, 3) from a planar convex polygon (m, 3), m >= 3."""
+    points = np.atleast_2d(points)
+    poly = np.asarray(polygon, dtype=np.float64)
+    centre = poly.mean(axis=0)
+    nrm = np.cross(poly - centre, np.roll(poly, -1, axis=0) - centre).sum(axis=0)
+    length = np.linalg.norm(nrm)
+    a, b = poly, np.roll(poly, -1, axis=0)
+    # to each edge segment
+    ab = b - a  # (m, 3)
+    ap = points[:, None, :] - a[None]  # (K, m, 3)
+    t = np.clip(np.einsum("kmi,mi->km", ap, ab) / np.maximum(np.einsum("mi,mi->m", ab, ab),
+                                                             np.finfo(float).tiny), 0.0, 1.0)
+    to_edge = np.linalg.norm(ap - t[..., None] * ab[None], axis=2).min(axis=1)
+    if length == 0.0:
+        return to_edge
+    nrm = nrm / length
+    # inside the polygon's prism: every edge sees the point on its left (counter-clockwise about nrm)
+    side = np.einsum("kmi,mi->km", np.cross(ab[None], ap), np.broadcast_to(nrm, ab.shape))
+    inside = np.all(side >= 0.0, axis=1) | np.all(side <= 0.0, axis=1)
+    plane = np.abs((points - centre) @ nrm)
+    return np.where(inside, plane, to_edge)
+
+
+def patch_adjacency(polygons: list[NDArray[np.float64]], tol: float) -> sp.csr_matrix:
+    """Patches (convex polygons) that touch: a corner of one within ``tol`` (m) of the other."""
+    p = len(polygons)
+    if p == 0:
+        return sp.csr_matrix((0, 0), dtype=np.int8)
+    lo = np.array([q.min(axis=0) for q in polygons]) - tol
+    hi = np.array([q.max(axis=0) for q in polygons]) + tol
+    overlap = np.all((lo[:, None, :] <= hi[None, :, :]) & (lo[None, :, :] <= hi[:, None, :]), axis=2)
+    i, j = np.nonzero(np.triu(overlap, k=1))
+    keep = [k for k in range(len(i))
+            if polygon_distance(polygons[i[k]], polygons[j[k]]).min() <= tol
+            or polygon_distance(polygons[j[k]], polygons[i[k]]).min() <= tol]
+    ii, jj = i[keep], j[keep]
+    data = np.ones(2 * len(ii), dtype=np.int8)
+    return sp.csr_matrix((data, (np.concatenate([ii, jj]), np.concatenate([jj, ii]))),
+                         shape=(p, p))
+
+
+def connected_patches(polygons: list[NDArray[np.float64]], point: NDArray[np.float64],
+                      on_object: bool, diagonal: float) -> tuple[NDArray[np.bool_], str | None]:
+    """Which patches of one region to keep (rules 2 and 3 with patches), and why none.
+
+    Returns
+    -------
+    keep : ndarray of bool, shape (P,)
+    reason : str or None
+    """
+    keep = np.zeros(len(polygons), dtype=bool)
+    if not polygons:
+        return keep, (SEED_OUTSIDE if on_object else EMPTY)
+    tol = TOL.touch * diagonal
+    dist = np.array([float(polygon_distance(point, q)[0]) for q in polygons])
+    seeds = np.flatnonzero(dist <= tol) if on_object else np.array([int(np.argmin(dist))])
+    if not len(seeds):
+        return keep, SEED_OUTSIDE
+    _, label = connected_components(patch_adjacency(polygons, tol), directed=False)
+    keep = np.isin(label, label[seeds])
+    return keep, None
+
