@@ -277,12 +277,19 @@ def _family_options(command: Callable) -> Callable:
               help="--method project: certified patches (every point passes the exact test) or "
                    "the paper's hull (eqs. 38-39, not guaranteed with friction).")
 @click.option("--seed", type=click.IntRange(0, 2**63 - 1), default=0, show_default=True)
+@click.option("--connected", is_flag=True,
+              help="Keep per contact the connected part of its region that holds the example's "
+                   "contact (grown from it; vertices by mesh edges, area samples within "
+                   "--radius, patches that touch).")
+@click.option("--radius", type=float, default=None,
+              help="--connected with area samples: neighbour radius, m [default: twice the mean "
+                   "sample spacing].")
 @click.option("--out", required=True, help="Output directory (regions.json goes there).")
 @click.option("--force", is_flag=True, help="Overwrite an existing regions.json.")
 def regions(example: str, object_spec: str, task_spec: str, goal: str, beta: float,
             epsilon: float | None, method: str, samples: int, at: str,
-            wrench_samples: int | None, construction: str, seed: int, out: str,
-            force: bool) -> None:
+            wrench_samples: int | None, construction: str, seed: int, connected: bool,
+            radius: float | None, out: str, force: bool) -> None:
     """Contact regions of the family of EXAMPLE on an object (section 8).
 
     EXAMPLE is a grasp JSON file or builtin:NAME. Writes OUT/regions.json and
@@ -297,6 +304,8 @@ def regions(example: str, object_spec: str, task_spec: str, goal: str, beta: flo
     if epsilon is not None and not (0 < epsilon < float("inf")):
         raise InputError(f"--epsilon: expected a finite number > 0, got {epsilon}")
     if _is_planar(example, object_spec):  # planar example or polygon object (issue 4)
+        if connected:
+            raise InputError("--connected: only for 3-D examples and objects, not planar ones")
         _planar_regions(example, object_spec, task_spec, goal, beta, epsilon, method, samples, at,
                         out, force)
         return
@@ -306,7 +315,13 @@ def regions(example: str, object_spec: str, task_spec: str, goal: str, beta: flo
     update, close = _progress(1, "regions")
     try:
         extra = ({"wrench_samples": wrench_samples, "construction": construction}
-                 if method == "project" else None)
+                 if method == "project" else {})
+        if connected:
+            extra["connected"] = True
+            if radius is not None:
+                if not (0 < radius < float("inf")):
+                    raise InputError(f"--radius: expected a finite number > 0 (m), got {radius}")
+                extra["radius"] = radius
         summary = run_regions(example, object_spec, task_spec, goal, beta, method, samples,
                               seed, out, at=at, epsilon=epsilon, progress=update,
                               extra_options=extra)

@@ -114,7 +114,7 @@ def component_of(adjacency: sp.csr_matrix, members: NDArray[np.bool_],
 def grow_component(
     adjacency: sp.csr_matrix, seed: int,
     decide: Callable[[NDArray[np.int64]], NDArray[np.bool_]],
-    min_batch: int = MIN_BATCH,
+    min_batch: int | None = None,
     known: NDArray[np.int8] | None = None,
 ) -> tuple[NDArray[np.bool_], int]:
     """Grow the member component holding ``seed`` breadth-first.
@@ -140,6 +140,7 @@ def grow_component(
     decided : int
         Candidates decided.
     """
+    min_batch = MIN_BATCH if min_batch is None else min_batch
     s = adjacency.shape[0]
     status = (np.full(s, -1, dtype=np.int8) if known is None
               else np.array(known, dtype=np.int8))  # -1 undecided, 0 outside, 1 member

@@ -652,7 +652,7 @@ def project_regions(
         for n in range(n_contacts):
             keep, why = connected_patches([p.polygon for p in patches[n]], landing.points[n],
                                           bool(landing.on_object[n]), landing.diagonal)
-            patches[n] = [p for p, k in zip(patches[n], keep) if k]
+            patches[n] = [p for p, k in zip(patches[n], keep, strict=True) if k]
             reasons.append(why)
     areas = np.array([sum(p.area for p in ps) for ps in patches])
     positions, normals, owner = _draw_points(patches, int(points), int(seed))
