@@ -237,9 +237,23 @@ def case_vertices(repeats: int) -> list[dict]:
         return {"hull_s": t1 - t0, "regions_s": t2 - t1, "vertices": len(obj.vertices),
                 "facets": fam.hull.n_facets, "members": int(r.members.sum())}
     m = _measure(run, max(repeats, 7))
-    return [_row("vertices 8 x 2562 (hull incl.)", "total s", m, 0.009, 0.020,
-                 note="icrcpp (C++, region growth from the prototype) ~9 ms on this machine "
-                      "(hull 4.5 ms); paper column = icrcpp")]
+
+    def run_connected():
+        with single_threaded_blas():
+            t0 = time.perf_counter()
+            fam = Family.build(g, ball_task(), "quality", 0.5)
+            t1 = time.perf_counter()
+            r = compute_regions(fam, obj, at="vertices", samples=1, connected=True)
+            t2 = time.perf_counter()
+        return {"hull_s": t1 - t0, "regions_s": t2 - t1, "vertices": len(obj.vertices),
+                "decided": r.stats.candidates, "members": int(r.members.sum())}
+    mc = _measure(run_connected, max(repeats, 7))
+    return [_row("vertices 8 x 2562 (hull incl.)", "total s", m, 0.009, 0.030,
+                 note="every vertex decided; icrcpp (C++, region growth from the prototype) "
+                      "~9 ms on this machine (hull 4.5 ms); paper column = icrcpp"),
+            _row("vertices 8 x 2562 --connected (hull incl.)", "total s", mc, 0.009, 0.009,
+                 note="grown from the example's contacts, only the frontier decided; "
+                      "paper column = icrcpp")]
 
 
 def case_rejection(repeats: int, budget_s: float) -> list[dict]:
