@@ -241,16 +241,20 @@ def _decide_candidates(
         rows = rows_in[start : start + chunk]
         p = products(cs.ordered_normals, yt[:, :, rows])  # (R, L, s)
         p -= bnd
-        alive = ~(p.max(axis=1) < 0).any(axis=0)
-        if not alive.all():
-            rows, p = rows[alive], p[:, :, alive]
-        if not len(rows):
-            continue
-        # best vertex per group: max_j min_{h in group} P[h, j]
+        # a facet no extreme meets rejects (exact); the max over the extremes as L - 1
+        # contiguous maxima (twice as fast as a reduction over the middle axis)
+        best = p[:, 0].copy()
+        for j in range(1, big_l):
+            np.maximum(best, p[:, j], out=best)
+        dead = (best < 0).any(axis=0)
+        # best vertex per group: max_j min_{h in group} P[h, j]. A dead candidate fails
+        # the group of its rejecting facet, so it is never accepted; it is kept (not
+        # compacted away, a copy of P) and only kept out of the games
         per_j = np.minimum.reduceat(p, cs.starts, axis=0)  # (G, L, s)
         vert = per_j.max(axis=1)  # (G, s)
         ok = vert >= 0
-        all_ok = ok.all(axis=0)
+        ok[:, dead] = True  # no game for a rejected candidate
+        all_ok = ok.all(axis=0) & ~dead
         result[rows[all_ok]] = True
         if screen.guess is None and big_l > 1:
             best_j = per_j[:, :, all_ok].argmax(axis=1)  # (G, a)
