@@ -282,3 +282,28 @@ def test_cli_connected_far_contact_exits_2(tmp_path, capsys):
 
 def test_default_radius_is_twice_the_spacing():
     assert_allclose(default_radius(4.0, 100), 0.4, rtol=1e-15)
+
+
+def test_grown_regions_and_their_rims_agree_with_the_lp():
+    """The growth's members are in W_n by one LP per candidate (``Family.margin``), and the
+    rim it stopped at (non-members next to the region) is outside."""
+    obj = blob(11)
+    fam = Family.build(example_on(obj, 13, n=5), ball_task(), "quality", 0.5)  # force closure
+    placed = place_object(obj, fam)
+    r = sample_regions(fam, placed, 1, 0, at="vertices", connected=True)
+    adjacency = graph(placed, "vertices", placed.vertices, placed.vertex_normals, None)
+    band = 1e-9 * fam.hull.scale
+    checked = {True: 0, False: 0}
+    for n in range(fam.n_contacts):
+        comp = r["members"][n]
+        if not comp.any():
+            continue
+        rim = np.flatnonzero((adjacency @ comp.astype(np.int64) > 0) & ~comp)
+        inside = np.flatnonzero(comp)
+        for rows, want in ((inside, True), (rim, False)):
+            y = fam.candidate_wrenches(n, placed.vertices[rows], placed.vertex_normals[rows])
+            margin = fam.margin(n, y)
+            clear = np.abs(margin) > band
+            assert np.array_equal(margin[clear] >= 0, np.full(clear.sum(), want))
+            checked[want] += int(clear.sum())
+    assert checked[True] and checked[False]  # members and rims were both compared
