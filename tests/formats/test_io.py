@@ -476,7 +476,7 @@ def test_qhull_failure_is_retried_with_joggle_and_certified(monkeypatch):
     monkeypatch.setattr(hull_module, "ConvexHull", fake)
     with pytest.warns(ExgraspWarning, match=r"used Qhull with joggle \(QJ\).*certified"):
         joggled = Hull.of(w)
-    assert fake.calls == ["Qx", "QJ"]
+    assert fake.calls == ["Q0", "Qx", "QJ"]  # the fast attempt, the exact one, joggle
     # the same facets, up to the joggle's size (it only triangulates symmetric facets differently)
     a = np.column_stack([exact.normals, exact.offsets])
     b = np.column_stack([joggled.normals, joggled.offsets])

@@ -158,12 +158,18 @@ def in_tetrahedra(tets: NDArray[np.float64], points: NDArray[np.float64],
     """Whether points (k, 3) lie in any of the tetrahedra (P, 4, 3), within about ``tol`` m."""
     p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     out = np.zeros(len(p), dtype=bool)
-    if len(tets):  # a flat tetrahedron holds no volume (and has no barycentric inverse)
-        tets = tets[np.abs(np.linalg.det(tets[:, 1:] - tets[:, :1])) > 0]
+    tets = np.asarray(tets, dtype=np.float64).reshape(-1, 4, 3)
+    e = tets[:, 1:] - tets[:, :1]  # (P, 3, 3): edge vectors e1, e2, e3 as rows
+    det = np.einsum("pi,pi->p", e[:, 0], np.cross(e[:, 1], e[:, 2]))
+    keep = np.abs(det) > 0  # a flat tetrahedron holds no volume (and has no inverse)
+    tets, e, det = tets[keep], e[keep], det[keep]
     if not len(tets) or not len(p):
         return out
-    m = np.swapaxes(tets[:, 1:] - tets[:, :1], 1, 2)  # (P, 3, 3) columns
-    inv = np.linalg.inv(m)
+    # the inverse of the matrix with columns e1, e2, e3 by its adjugate: rows e2 x e3,
+    # e3 x e1, e1 x e2 over det. Unlike np.linalg.inv it never raises on a sliver whose
+    # det is tiny but not zero (1e-33 m^3 happens, and LU may then meet a zero pivot)
+    inv = np.stack([np.cross(e[:, 1], e[:, 2]), np.cross(e[:, 2], e[:, 0]),
+                    np.cross(e[:, 0], e[:, 1])], axis=1) / det[:, None, None]
     edge = np.linalg.norm(tets[:, 1:] - tets[:, :1], axis=2).max(axis=1)  # (P,)
     slack = tol / np.maximum(edge, 1e-300) + 1e-12
     for s in range(0, len(p), 256):
