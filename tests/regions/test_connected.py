@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 import trimesh
-from hypothesis import assume, given, note, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 from scipy.sparse.csgraph import connected_components
@@ -37,7 +37,7 @@ from exgrasp.regions.grow import default_radius
 from exgrasp.regions.sample import sample_regions
 from exgrasp.tol import TOL
 
-HARD = ContactModel("hard", 0.5, 6)
+HARD = ContactModel("hard", 1.0, 6)
 
 
 def blob(seed: int, radius: float = 0.05) -> ObjectMesh:
@@ -56,7 +56,7 @@ def blob(seed: int, radius: float = 0.05) -> ObjectMesh:
                       np.asarray(tm.center_mass), True)
 
 
-def example_on(obj: ObjectMesh, seed: int, n: int = 4) -> Grasp:
+def example_on(obj: ObjectMesh, seed: int, n: int = 6) -> Grasp:
     pos, nor, _ = sample_surface(obj, n, seed=seed)
     return Grasp(pos, nor, (HARD,), obj.center_of_mass, 1.0)
 
@@ -121,8 +121,8 @@ def check_rule(fam: Family, obj: ObjectMesh, at: str, samples: int):
     on = np.asarray(ld) <= TOL.landing_on * diag
     assert con["on_object"] == on.tolist()
     want, reasons = expected_connected(glob["members"], adjacency, glob["positions"], lp, on)
-    note(f"reasons {reasons}, sizes {want.sum(axis=1)}, global {glob['members'].sum(axis=1)}")
-    np.testing.assert_array_equal(grown["members"], want)
+    msg = f"reasons {reasons}, sizes {want.sum(axis=1)}, global {glob['members'].sum(axis=1)}"
+    np.testing.assert_array_equal(grown["members"], want, err_msg=msg)
     assert con["empty_reasons"] == reasons
     # growth decided no more than every candidate, and only what it needed
     assert grown["stats"].candidates <= glob["stats"].candidates
@@ -139,6 +139,23 @@ def test_growth_equals_component_of_global_answer(seed, beta, at):
     obj = blob(seed)
     fam = family(example_on(obj, seed + 1), beta)
     check_rule(fam, obj, at, 3000)
+
+
+def test_growth_over_large_regions_on_a_sphere():
+    """icrcpp's setting (8 contacts spread over a sphere, regions of hundreds of vertices):
+    the growth runs many batches and still equals the global answer's components."""
+    i = np.arange(8) + 0.5
+    phi, th = np.arccos(1 - 2 * i / 8), np.pi * (1 + 5**0.5) * i
+    d = np.stack([np.cos(th) * np.sin(phi), np.sin(th) * np.sin(phi), np.cos(phi)], axis=1)
+    fam = Family.build(Grasp(0.05 * d, d, (ContactModel("hard", 0.5, 6),)), ball_task(),
+                       "quality", 0.5)
+    m = trimesh.creation.icosphere(subdivisions=3, radius=0.05)
+    obj = ObjectMesh(np.asarray(m.vertices), np.asarray(m.faces, dtype=np.int64), "icosphere(3)",
+                     np.zeros(3), True)
+    for at, samples in (("vertices", 1), ("area", 4000)):
+        grown, glob = check_rule(fam, obj, at, samples)
+        assert grown["members"].sum(axis=1).min() > 20
+        assert grown["stats"].candidates < glob["stats"].candidates
 
 
 @settings(max_examples=8, deadline=None)
