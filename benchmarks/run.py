@@ -198,8 +198,8 @@ def case_sampling(repeats: int) -> list[dict]:
              "cpu_median": 800_000 / seconds["cpu_median"]}
         rows.append(_row(f"sampling {obj_name} 1e5 x 8", "decisions / s (higher wins)", m,
                          None, None, unit="1/s", value=rate,
-                         note=f"median {seconds['median']:.3f} s; target >= 1e6 / s") | {
-            "target": 1e6, "met": bool(rate >= 1e6), "ratio": None})
+                         note=f"median {seconds['median']:.3f} s; target >= 2e6 / s (issue 14)") | {
+            "target": 2e6, "met": bool(rate >= 2e6), "ratio": None})
     # peak memory for 10^6 samples, in a child process (peak RSS of the whole process)
     code = ("import resource,time;from exgrasp.core.membership.blas import single_threaded_blas;"
             "from exgrasp.mesh.examples import builtin_example;from exgrasp.core.family import Family;"
@@ -220,6 +220,21 @@ def case_sampling(repeats: int) -> list[dict]:
         rows.append(_row("sampling octahedron 1e6 x 8", "peak RSS MB", {"runs": 0}, None, 1024.0,
                          unit="MB", value=float("nan"), note=out.stderr.strip()[-200:]))
     return rows
+
+
+def case_hull(repeats: int) -> list[dict]:
+    """Hull + epsilon (``Family.build``) of footnote 3: 8 hard contacts, gravity, beta 0.8."""
+    g = builtin_example("octahedron-8-hard")
+
+    def run():
+        with single_threaded_blas():
+            fam = Family.build(g, gravity_task(), "quality", 0.8)
+        return {"facets": fam.hull.n_facets, "hull_s": fam.timings["hull"],
+                "epsilon_s": fam.timings["epsilon"]}
+    m = _measure(run, max(repeats, 15))
+    return [_row("hull + epsilon octahedron 8 hard", "s", m, 0.0045, 0.005,
+                 note="Qhull Q0 first, certified; paper column = icrcpp's hull (4.5 ms, "
+                      "2,400 facets)")]
 
 
 def case_vertices(repeats: int) -> list[dict]:
@@ -402,6 +417,7 @@ def main(argv: list[str] | None = None) -> int:
         "projection": lambda: case_projection(repeats),
         "fine-cylinder": lambda: case_fine_cylinder(3),
         "sampling": lambda: case_sampling(3),
+        "hull": lambda: case_hull(repeats),
         "vertices": lambda: case_vertices(repeats),
         "rejection": lambda: case_rejection(3, 30.0 if args.quick else 120.0),
         "growth": lambda: case_growth(args.quick),
