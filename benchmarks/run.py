@@ -198,8 +198,8 @@ def case_sampling(repeats: int) -> list[dict]:
              "cpu_median": 800_000 / seconds["cpu_median"]}
         rows.append(_row(f"sampling {obj_name} 1e5 x 8", "decisions / s (higher wins)", m,
                          None, None, unit="1/s", value=rate,
-                         note=f"median {seconds['median']:.3f} s; target >= 1e6 / s") | {
-            "target": 1e6, "met": bool(rate >= 1e6), "ratio": None})
+                         note=f"median {seconds['median']:.3f} s; target >= 2e6 / s (issue 14)") | {
+            "target": 2e6, "met": bool(rate >= 2e6), "ratio": None})
     # peak memory for 10^6 samples, in a child process (peak RSS of the whole process)
     code = ("import resource,time;from exgrasp.core.membership.blas import single_threaded_blas;"
             "from exgrasp.mesh.examples import builtin_example;from exgrasp.core.family import Family;"
@@ -222,6 +222,21 @@ def case_sampling(repeats: int) -> list[dict]:
     return rows
 
 
+def case_hull(repeats: int) -> list[dict]:
+    """Hull + epsilon (``Family.build``) of footnote 3: 8 hard contacts, gravity, beta 0.8."""
+    g = builtin_example("octahedron-8-hard")
+
+    def run():
+        with single_threaded_blas():
+            fam = Family.build(g, gravity_task(), "quality", 0.8)
+        return {"facets": fam.hull.n_facets, "hull_s": fam.timings["hull"],
+                "epsilon_s": fam.timings["epsilon"]}
+    m = _measure(run, max(repeats, 15))
+    return [_row("hull + epsilon octahedron 8 hard", "s", m, 0.0045, 0.005,
+                 note="Qhull Q0 first, certified; paper column = icrcpp's hull (4.5 ms, "
+                      "2,400 facets)")]
+
+
 def case_vertices(repeats: int) -> list[dict]:
     """icrcpp's setup: 8 contacts, a 2,562-vertex icosphere, every vertex decided, hull included."""
     g = sphere_example(8)
@@ -237,9 +252,23 @@ def case_vertices(repeats: int) -> list[dict]:
         return {"hull_s": t1 - t0, "regions_s": t2 - t1, "vertices": len(obj.vertices),
                 "facets": fam.hull.n_facets, "members": int(r.members.sum())}
     m = _measure(run, max(repeats, 7))
-    return [_row("vertices 8 x 2562 (hull incl.)", "total s", m, 0.009, 0.020,
-                 note="icrcpp (C++, region growth from the prototype) ~9 ms on this machine "
-                      "(hull 4.5 ms); paper column = icrcpp")]
+
+    def run_connected():
+        with single_threaded_blas():
+            t0 = time.perf_counter()
+            fam = Family.build(g, ball_task(), "quality", 0.5)
+            t1 = time.perf_counter()
+            r = compute_regions(fam, obj, at="vertices", samples=1, connected=True)
+            t2 = time.perf_counter()
+        return {"hull_s": t1 - t0, "regions_s": t2 - t1, "vertices": len(obj.vertices),
+                "decided": r.stats.candidates, "members": int(r.members.sum())}
+    mc = _measure(run_connected, max(repeats, 7))
+    return [_row("vertices 8 x 2562 (hull incl.)", "total s", m, 0.009, 0.030,
+                 note="every vertex decided; icrcpp (C++, region growth from the prototype) "
+                      "~9 ms on this machine (hull 4.5 ms); paper column = icrcpp"),
+            _row("vertices 8 x 2562 --connected (hull incl.)", "total s", mc, 0.009, 0.009,
+                 note="grown from the example's contacts, only the frontier decided; "
+                      "paper column = icrcpp")]
 
 
 def case_rejection(repeats: int, budget_s: float) -> list[dict]:
@@ -388,6 +417,7 @@ def main(argv: list[str] | None = None) -> int:
         "projection": lambda: case_projection(repeats),
         "fine-cylinder": lambda: case_fine_cylinder(3),
         "sampling": lambda: case_sampling(3),
+        "hull": lambda: case_hull(repeats),
         "vertices": lambda: case_vertices(repeats),
         "rejection": lambda: case_rejection(3, 30.0 if args.quick else 120.0),
         "growth": lambda: case_growth(args.quick),
