@@ -43,6 +43,8 @@ _EXPORTS = {
     "compute_regions": "regions",
     "draw_grasps": "regions.draw",
     "verify_grasps": "regions.draw",
+    "save_regions": "regions.file",
+    "load_regions": "regions.file",
     "builtin_example": "mesh.examples",
     "ExgraspError": "errors",
     "InputError": "errors",
@@ -53,7 +55,13 @@ _EXPORTS = {
 __all__ = sorted(_EXPORTS) + ["__version__"]
 
 
+_SUBMODULES = ("io",)
+"""Submodules reachable as attributes without their own import (``exgrasp.io.load_grasp``)."""
+
+
 def __getattr__(name: str) -> Any:
+    if name in _SUBMODULES:
+        return importlib.import_module(f".{name}", __name__)
     module = _EXPORTS.get(name)
     if module is None:
         raise AttributeError(f"module 'exgrasp' has no attribute {name!r}")

@@ -316,6 +316,42 @@ def regions(example: str, object_spec: str, task_spec: str, goal: str, beta: flo
     _emit(summary)
 
 
+# ------------------------------------------------------------------ snap
+
+
+@cli.command()
+@click.argument("rough")
+@click.option("--object", "object_spec", required=True, help="Mesh path or builtin:NAME.")
+@click.option("--out", default=None, help="Write the grasp here instead of stdout.")
+@click.option("--force", is_flag=True, help="Overwrite an existing --out file.")
+def snap(rough: str, object_spec: str, out: str | None, force: bool) -> None:
+    """Move ROUGH's contacts onto the object: a valid grasp file for your own object.
+
+    ROUGH is an exgrasp.grasp/1 file whose contacts need only a position near the
+    surface (normals may be left out). Each moves to the nearest surface point and
+    gets the outward normal there; contact models are kept. Without center_of_mass
+    in ROUGH, positions are in the mesh file's own coordinates and the result gets
+    the mesh's centre of mass. Prints {"out", "moved", "max_moved"} (--out), or the
+    grasp on stdout and how far each contact moved on stderr.
+    """
+    from .apps.snap import snap_example
+    from .formats.atomic import write_atomic
+
+    if out:
+        _guard_file(out, force)
+    result = snap_example(rough, object_spec)
+    text = json.dumps(result.doc, indent=1, allow_nan=False) + "\n"
+    moved = [float(d) for d in result.moved]
+    if out:
+        write_atomic(out, text)
+        _emit({"out": out, "moved": moved, "max_moved": max(moved)})
+    else:
+        click.echo(text, nl=False)
+        if not _State.quiet:
+            for n, d in enumerate(moved):
+                sys.stderr.write(f"exgrasp: contact {n} moved {d:.4g}\n")
+
+
 # ------------------------------------------------------------------ sample / verify
 
 

@@ -35,8 +35,16 @@ class Tolerances:
     membership: float = 1e-12
     facet_merge: float = 1e-10
     zero_offset: float = 1e-10
-    unit_normal: float = 1e-6
-    """Relative deviation of ``|normal|`` from 1 accepted without a warning."""
+    unit_normal: float = 1e-3
+    """Relative deviation of ``|normal|`` from 1 accepted without a warning (the normal is
+    normalised either way). Hand-typed normals such as ``(0.577, 0.577, 0.577)`` (length
+    0.99937) or ``(0.5, 0.866, 0)`` (0.99998) meet it."""
+    surface_distance: float = 1e-3
+    """An example's contact farther than this from the object's surface, relative to the
+    diagonal of the object's bounding box, is reported (``exgrasp.mesh.fit``)."""
+    normal_angle_deg: float = 30.0
+    """An example's normal farther than this (degrees) from the outward surface normal at
+    its contact is reported; one farther than ``180 -`` this points into the object."""
     rank: float = 1e-9
     """Relative singular value below which a wrench direction counts as missing."""
     lp: float = 1e-9

@@ -41,6 +41,7 @@ def run_regions(
     from ..formats.grasp import load_grasp
     from ..formats.jsonfile import dumps
     from ..formats.task import load_task
+    from ..mesh.fit import check_example_on_object, example_made_on
     from ..mesh.load import load_object
     from ..regions import compute_regions
     from ..regions.file import regions_to_dict
@@ -49,6 +50,7 @@ def run_regions(
     task = load_task(task_spec)
     obj = load_object(object_spec)
     fam = Family.build(g, task, goal, beta, closure_margin=epsilon)
+    check_example_on_object(g, obj, object_spec, example, example_made_on(example))
     total = samples * g.n_contacts if at == "area" else len(obj.vertices) * g.n_contacts
     update = None
     if progress is not None:

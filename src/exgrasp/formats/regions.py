@@ -46,7 +46,7 @@ _REGIONS_FIELDS = {"force_closure": "bool", "facets": "count", "samples": "count
                    "method": "name", "object": "object", "params": "object", "timings": "object",
                    "membership": "object", "provenance": "object"}
 _OBJECT_FIELDS = {"source": "string", "center_of_mass": "real3", "area": "real>=0",
-                  "faces": "count", "watertight": "bool"}
+                  "faces": "count", "watertight": "bool", "translation_from_mesh": "real3"}
 _PROVENANCE_FIELDS = {
     "exgrasp_version": "string", "example": "string", "example_sha256": "string|null",
     "example_content_sha256": "string", "object": "string", "object_sha256": "string|null",

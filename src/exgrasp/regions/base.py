@@ -72,6 +72,10 @@ class Regions(MemberSets):
         Method-specific results. ``project``: ``patches[n]`` (list of
         ``{"face", "normal", "polygon"}``), ``areas[n]`` (the patches' area, used
         by :attr:`areas`) and ``hull_areas[n]`` (eqs. 38-39 as printed).
+    translation_from_mesh : ndarray, shape (3,), optional
+        The frame of these results from the mesh file's own: a point here is the same
+        point in the mesh file's coordinates plus this (the example's centre of mass
+        minus the mesh's). None when not known.
     """
 
     family: Family
@@ -85,6 +89,7 @@ class Regions(MemberSets):
     timings: dict
     stats: MembershipStats = field(default_factory=MembershipStats)
     extra: dict[str, Any] = field(default_factory=dict)
+    translation_from_mesh: NDArray[np.float64] | None = None
 
     @property
     def n_contacts(self) -> int:
@@ -168,4 +173,6 @@ def compute_regions(
     timings = dict(family.timings)
     timings["regions"] = elapsed
     timings["total"] = timings.get("hull", 0.0) + timings.get("epsilon", 0.0) + elapsed
-    return Regions(family=family, object=placed, method=method, timings=timings, **result)
+    return Regions(family=family, object=placed, method=method, timings=timings,
+                   translation_from_mesh=family.example.center_of_mass - obj.center_of_mass,
+                   **result)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -26,10 +27,25 @@ class RegionPoints:
     weights: NDArray[np.float64] | None = None
 
 
+def region_points(regions: Any) -> tuple[RegionPoints, ...]:
+    """The regions as :class:`RegionPoints`, from a sequence of them or a
+    :class:`~exgrasp.regions.Regions` (what :func:`~exgrasp.compute_regions` returns)."""
+    if hasattr(regions, "members") and hasattr(regions, "weights"):
+        out = []
+        for n in range(regions.members.shape[0]):
+            m = regions.members[n]
+            out.append(RegionPoints(regions.positions[m], regions.normals[m], regions.weights[m]))
+        return tuple(out)
+    return tuple(regions)
+
+
 def draw_contacts(
-    regions: Sequence[RegionPoints], count: int, seed: int | None = 0
+    regions: Sequence[RegionPoints] | Any, count: int, seed: int | None = 0
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Draw ``count`` grasps, one point per region, area-uniformly within each.
+
+    ``regions`` is a sequence of :class:`RegionPoints` (one per contact) or a
+    :class:`~exgrasp.regions.Regions`.
 
     Returns
     -------
@@ -42,6 +58,7 @@ def draw_contacts(
     """
     if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
         raise InputError(f"count: expected an integer >= 1, got {count!r}")
+    regions = region_points(regions)
     empty = [n for n, r in enumerate(regions) if len(r.positions) == 0]
     if empty:
         raise InputError(
@@ -62,9 +79,12 @@ def draw_contacts(
 
 
 def draw_grasps(
-    example: Grasp, regions: Sequence[RegionPoints], count: int, seed: int | None = 0
+    example: Grasp, regions: Sequence[RegionPoints] | Any, count: int, seed: int | None = 0
 ) -> list[Grasp]:
-    """Grasps with the example's contact models, one contact in each region."""
+    """Grasps with the example's contact models, one contact in each region.
+
+    ``regions``: a :class:`~exgrasp.regions.Regions` or a sequence of :class:`RegionPoints`.
+    """
     pos, nor = draw_contacts(regions, count, seed)
     return [example.with_contacts(pos[i], nor[i]) for i in range(count)]
 

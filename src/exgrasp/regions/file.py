@@ -109,6 +109,13 @@ def regions_to_dict(
     fam = regions.family
     obj = regions.object
     src = object_source if object_source is not None else obj.source
+    object_entry: dict[str, Any] = {
+        "source": src,
+        "center_of_mass": obj.center_of_mass.tolist(),
+        "area": float(obj.area),
+        "faces": int(len(obj.faces)),
+        "watertight": bool(obj.watertight),
+    }
     contacts = []
     for n in range(regions.n_contacts):
         entry: dict[str, Any] = {
@@ -131,15 +138,12 @@ def regions_to_dict(
             if "hull_areas" in regions.extra:
                 entry["hull_area"] = float(regions.extra["hull_areas"][n])
         contacts.append(entry)
+    if regions.translation_from_mesh is not None:
+        # every position here = the same point in the mesh file's own coordinates + this
+        object_entry["translation_from_mesh"] = [float(x) for x in regions.translation_from_mesh]
     out: dict[str, Any] = {
         "format": REGIONS_FORMAT,
-        "object": {
-            "source": src,
-            "center_of_mass": obj.center_of_mass.tolist(),
-            "area": float(obj.area),
-            "faces": int(len(obj.faces)),
-            "watertight": bool(obj.watertight),
-        },
+        "object": object_entry,
         "example": grasp_to_dict(fam.example),
         "task": fam.task.to_dict(),
         "goal": fam.goal,
@@ -167,6 +171,27 @@ def regions_to_dict(
         "contacts": contacts,
     }
     return out
+
+
+def save_regions(
+    regions: Regions, path: str, *, example_source: str = "", task_source: str = "",
+    object_source: str | None = None,
+) -> str:
+    """Write ``regions`` as ``exgrasp.regions/1`` to ``path`` (a file, or a directory that
+    gets ``regions.json``), atomically and respecting the umask; returns the file written.
+
+    The ``*_source`` names go into ``provenance`` (as ``exgrasp regions`` records its
+    arguments); :func:`load_regions` reads the file back.
+    """
+    from ..formats.atomic import write_atomic
+    from ..formats.jsonfile import dumps
+
+    if os.path.isdir(path):
+        path = os.path.join(path, "regions.json")
+    doc = regions_to_dict(regions, example_source=example_source, task_source=task_source,
+                          object_source=object_source)
+    write_atomic(path, dumps(doc))
+    return path
 
 
 @dataclass(frozen=True)
@@ -200,4 +225,5 @@ def load_regions(path: str) -> RegionsFile:
     return regions_from_dict(read_json(path), path)
 
 
-__all__ = ["RegionsFile", "load_regions", "regions_from_dict", "regions_to_dict", "InputError"]
+__all__ = ["RegionsFile", "load_regions", "regions_from_dict", "regions_to_dict", "save_regions",
+           "InputError"]
