@@ -21,6 +21,7 @@ $(TEST_STAMP): $(BIN)/python pyproject.toml
 
 demo: $(STAMP)
 	$(BIN)/exgrasp demo --out demo-output --force
+	@echo "make: exgrasp is in $(VENV): run $(BIN)/exgrasp --help, or 'source $(BIN)/activate' then exgrasp --help"
 
 # Debian's chromium for the viewer test (tests/pictures/test_viewer.py skips, saying why, without it).
 deps-browser:

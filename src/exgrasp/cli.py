@@ -124,14 +124,18 @@ def quality(grasp: str, task_spec: str, object_spec: str | None) -> None:
         _quality_lines(grasp, task_spec, object_spec)
         return
     g = load_grasp(grasp)
-    g, task = _quality_inputs(g, task_spec, object_spec, _object_com(g, object_spec))
+    g, task = _quality_inputs(g, task_spec, object_spec, _object_com(g, object_spec, grasp))
     w, _, _ = g.extremes()
     _check_task_dim(task, w.shape[1], task_spec)
     _emit(assess(w, task).to_dict())
 
 
-def _object_com(g: Any, object_spec: str | None) -> Any:
-    """The centre of mass of --object (planar outline or mesh), None without it."""
+def _object_com(g: Any, object_spec: str | None, example: str | None = None) -> Any:
+    """The centre of mass of --object (planar outline or mesh), None without it.
+
+    With ``example`` (the grasp's name), a 3-D grasp is checked against the mesh first
+    (:func:`exgrasp.mesh.fit.check_example_on_object`).
+    """
     if object_spec is None:
         return None
     from .planar.model import PlanarGrasp
@@ -142,7 +146,14 @@ def _object_com(g: Any, object_spec: str | None) -> Any:
         return load_outline(object_spec).center_of_mass
     from .mesh.load import load_object
 
-    return load_object(object_spec).center_of_mass
+    obj = load_object(object_spec)
+    if example is not None:
+        from .mesh.fit import check_example_on_object, example_made_on
+
+        # quality --object takes the grasp in the mesh's own frame (torques about its COM)
+        check_example_on_object(_about(g, obj.center_of_mass), obj, object_spec, example,
+                                example_made_on(example))
+    return obj.center_of_mass
 
 
 def _quality_inputs(g: Any, task_spec: str, object_spec: str | None, com: Any) -> tuple:

@@ -41,16 +41,18 @@ def run_regions(
     from ..formats.grasp import load_grasp
     from ..formats.jsonfile import dumps
     from ..formats.task import load_task
-    from ..mesh.fit import check_example_on_object, example_made_on
+    from ..mesh.fit import check_example_on_object, check_units, example_made_on
     from ..mesh.load import load_object
     from ..regions import compute_regions
     from ..regions.file import regions_to_dict
+    from ..regions.why import empty_reasons
 
     g = load_grasp(example)
     task = load_task(task_spec)
     obj = load_object(object_spec)
     fam = Family.build(g, task, goal, beta, closure_margin=epsilon)
     check_example_on_object(g, obj, object_spec, example, example_made_on(example))
+    check_units(g, obj, object_spec)
     total = samples * g.n_contacts if at == "area" else len(obj.vertices) * g.n_contacts
     update = None
     if progress is not None:
@@ -60,13 +62,17 @@ def run_regions(
                               progress=update, **(extra_options or {}))
     doc = regions_to_dict(regions, example_source=example, task_source=task_spec,
                           object_source=object_spec)
+    reasons = empty_reasons(regions)
+    for n, why in reasons.items():
+        doc["contacts"][n]["empty_reason"] = why
     remove_stale_pictures(out)
     write_atomic(os.path.join(out, "regions.json"), dumps(doc))
     pictures = _write_pictures(doc, regions.object, out) if render else []
     if regions.empty:
         warnings.warn(
             f"the region of contact(s) {regions.empty} is empty on {object_spec}: no grasp of "
-            "this family fits the object", stacklevel=1,
+            "this family fits the object; "
+            + "; ".join(f"contact {n}: {why}" for n, why in reasons.items()), stacklevel=1,
         )
     return {
         "out": os.path.join(out, "regions.json"),
@@ -76,6 +82,7 @@ def run_regions(
         "areas": [c["area"] for c in doc["contacts"]],
         "fractions": [c["fraction"] for c in doc["contacts"]],
         "empty_regions": regions.empty,
+        "empty_reasons": {str(n): why for n, why in reasons.items()},
         "timings": doc["timings"],
         "pictures": pictures,
         "_regions": regions,

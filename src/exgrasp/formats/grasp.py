@@ -25,6 +25,8 @@ from .fields import (
 from .jsonfile import read_json
 
 GRASP_FORMAT = "exgrasp.grasp/1"
+TORQUE_SCALE_AUTO = "auto"
+"""The ``torque_scale`` value that means :func:`auto_torque_scale`."""
 
 
 # --------------------------------------------------------------------------- grasps
@@ -70,7 +72,9 @@ def parse_grasp(obj_in: Any, ctx: Ctx) -> Grasp:
         if key in obj:
             as_string(ctx.at(key), obj[key])
     com = as_vector(ctx.at("center_of_mass"), obj.get("center_of_mass", [0.0, 0.0, 0.0]))
-    ts = as_number(ctx.at("torque_scale"), obj.get("torque_scale", 1.0), minimum=1.0 / MAX_MAGNITUDE)
+    ts_in = obj.get("torque_scale", 1.0)
+    ts = (ts_in if ts_in == TORQUE_SCALE_AUTO else
+          as_number(ctx.at("torque_scale"), ts_in, minimum=1.0 / MAX_MAGNITUDE))
     default_model = None
     if "contact_model" in obj:
         default_model = contact_model_from_dict(obj["contact_model"], ctx.at("contact_model"))
@@ -97,7 +101,22 @@ def parse_grasp(obj_in: Any, ctx: Ctx) -> Grasp:
             raise ci.at("contact_model").fail(
                 "a contact model (here or in the top-level contact_model)", MISSING
             )
+    if ts == TORQUE_SCALE_AUTO:
+        ts = auto_torque_scale(np.array(positions), com)
+        if not ts >= 1.0 / MAX_MAGNITUDE:
+            raise ctx.at("torque_scale").error(
+                '"auto" needs a contact away from the center_of_mass; every contact is at it')
     return Grasp(np.array(positions), np.array(normals), tuple(models), com, ts)
+
+
+def auto_torque_scale(positions: np.ndarray, center_of_mass: np.ndarray) -> float:
+    """``"torque_scale": "auto"``: the largest distance of a contact from the centre of mass.
+
+    A length of the grasp's own size, so torques and forces weigh alike and the
+    quality does not depend on the unit of length (metres or millimetres give the
+    same Q). ``positions`` (N, 3), ``center_of_mass`` (3,), same length unit.
+    """
+    return float(np.max(np.linalg.norm(positions - center_of_mass, axis=1)))
 
 
 def grasp_from_dict(data: Any, source: str = "<grasp>") -> Grasp:

@@ -147,7 +147,7 @@ def parse_regions(data: Any, source: str = "<regions>") -> dict[str, Any]:
         for key in ("index",):
             if key in c and as_number(ci.at(key), c[key], minimum=0, integer=True) != i:
                 raise ci.at(key).fail(f"{i} (regions are listed in contact order)", c[key])
-        _fields(ci, c, {"area": "real>=0", "fraction": "real>=0"})
+        _fields(ci, c, {"area": "real>=0", "fraction": "real>=0", "empty_reason": "string"})
         if "samples" in c:
             arr = _samples(ci.at("samples"), c["samples"])
         elif "patches" in c:

@@ -121,7 +121,7 @@ def example_problems(grasp: Grasp, placed: ObjectMesh, own: ObjectMesh, name: st
         if d > far:
             p = ", ".join(f"{x:.4g}" for x in fit.closest[n])
             problems.append(f"contact {n} is {d:.3g} from the surface of {name} "
-                            f"({100 * d / size:.2g} % of its size; nearest surface point [{p}])")
+                            f"({100 * d / size:.3g} % of its size; nearest surface point [{p}])")
         elif cos[n] < -cos_ok:
             problems.append(f"contact {n}'s normal points into {name} (angle "
                             f"{np.degrees(np.arccos(np.clip(cos[n], -1, 1))):.0f} deg to the outward "
@@ -191,3 +191,29 @@ def example_made_on(example: str) -> str | None:
         return None
     made_on = data.get("object") if isinstance(data, dict) else None
     return made_on if isinstance(made_on, str) else None
+
+
+MILLIMETRE_SIZE = 10.0
+"""An object whose bounding-box diagonal exceeds this many length units looks like it is
+in millimetres (an object over 10 m across is rare for a grasp)."""
+
+
+def check_units(grasp: Grasp, obj: ObjectMesh, object_name: str) -> bool:
+    """Warn when ``obj`` looks like millimetres while ``grasp.torque_scale`` is 1.
+
+    With lengths in millimetres and ``torque_scale`` 1, torques (N mm) outweigh
+    forces a thousandfold and the quality and regions change with the unit; the
+    warning names ``"torque_scale": "auto"``. Returns whether it warned.
+    """
+    import warnings
+
+    from ..errors import ExgraspWarning
+
+    size = mesh_size(obj)
+    if grasp.torque_scale == 1.0 and size > MILLIMETRE_SIZE:
+        warnings.warn(
+            f"{object_name} is {size:.4g} length units across, which looks like millimetres, and "
+            'torque_scale is 1: torques then outweigh forces; give "torque_scale": "auto" (or '
+            "the object's size) in the example, or use metres", ExgraspWarning, stacklevel=2)
+        return True
+    return False
