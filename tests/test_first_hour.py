@@ -264,6 +264,10 @@ def test_item7_empty_region_reason_in_summary_and_regions_json(tmp_path, capsys)
             best, best_facet = short[h_worst], h_worst
     assert int(m.group(1)) == best_facet
     assert_allclose(float(m.group(2)), best, rtol=5e-3)
+    from exgrasp.regions.why import empty_reason
+
+    few = empty_reason(fam, n, regions.positions, regions.normals, nearest=10)
+    assert "(of the 10 candidates whose normals are nearest the example's)" in few
 
 
 def test_item7_reason_names_a_facet_no_candidate_reaches():

@@ -9,6 +9,8 @@ point can reach, and by how much (relative to the wrench scale of the example,
 its largest wrench norm). When every facet is reached by some candidate, the
 candidate closest to meeting all of them at once is named, with the facet it misses.
 The angle from the example's normal to the nearest candidate normal is given too.
+Only the :data:`NEAREST` candidates whose normals are nearest the example's are
+examined (the sentence says so), to keep the diagnosis fast.
 """
 
 from __future__ import annotations
@@ -18,19 +20,32 @@ from numpy.typing import NDArray
 
 from ..core.family import Family
 
-_CHUNK = 2048
+_CHUNK = 256
 """Candidates evaluated together (bounds memory at _CHUNK x L x facets doubles)."""
+NEAREST = 2000
+"""Candidates examined per empty region: those whose normals are nearest the example's
+(the whole check costs S x L x H; this keeps it well under a second)."""
 
 
 def empty_reason(family: Family, n: int, positions: NDArray[np.float64],
-                 normals: NDArray[np.float64]) -> str:
-    """Why no candidate (positions, outward normals (S, 3), example frame) is in ``W_n``."""
+                 normals: NDArray[np.float64], nearest: int = NEAREST) -> str:
+    """Why no candidate (positions, outward normals (S, 3), example frame) is in ``W_n``.
+
+    At most ``nearest`` candidates are examined: those whose normals are nearest
+    the example's normal of contact ``n`` (the sentence says so when that is fewer
+    than all).
+    """
     union, groups = family.constraints(n)
     if len(positions) == 0:
         return "there are no candidate contacts on the object"
     cosines = normals @ family.example.normals[n]
     angle = float(np.degrees(np.arccos(np.clip(cosines.max(), -1.0, 1.0))))
     near = f"the nearest candidate normal is {angle:.0f} deg from the example's"
+    among = ""
+    if len(positions) > nearest:
+        keep = np.argsort(-cosines, kind="stable")[:nearest]
+        positions, normals = positions[keep], normals[keep]
+        among = f" (of the {nearest} candidates whose normals are nearest the example's)"
     if not groups:  # pragma: no cover - a contact without constraints accepts everything
         return "contact has no constraints"
     normals_h = family.hull.normals[union]
@@ -41,7 +56,9 @@ def empty_reason(family: Family, n: int, positions: NDArray[np.float64],
     worst_best_facet = -1
     for i in range(0, len(positions), _CHUNK):
         y = family.candidate_wrenches(n, positions[i:i + _CHUNK], normals[i:i + _CHUNK])
-        best_ext = (y @ normals_h.T).max(axis=1) - bound  # (s, H)
+        s_, l_, d_ = y.shape
+        # one 2-D product (BLAS) rather than a batched one
+        best_ext = (y.reshape(s_ * l_, d_) @ normals_h.T).reshape(s_, l_, -1).max(axis=1) - bound
         reach = np.maximum(reach, best_ext.max(axis=0))
         short = -best_ext  # > 0: that facet is missed
         per_c = short.max(axis=1)
@@ -52,15 +69,15 @@ def empty_reason(family: Family, n: int, positions: NDArray[np.float64],
     missed = np.flatnonzero(reach < 0)
     if len(missed):
         h = int(np.argmin(reach))
-        return (f"no candidate's wrench reaches {len(missed)} of the {len(union)} hull facets "
+        return (f"no candidate's wrench{among} reaches {len(missed)} of the {len(union)} hull facets "
                 f"this contact needs (no surface point has the position and normal its friction "
                 f"cone requires); facet {int(union[h])} is missed by {-reach[h]:.3g} "
                 f"({-reach[h] / scale:.2g} of the wrench scale) by the best candidate; {near}")
     if worst_best > 0:
-        return (f"every needed facet is reached by some candidate, but none reaches all "
+        return (f"every needed facet is reached by some candidate{among}, but none reaches all "
                 f"{len(union)} at once: the best candidate misses facet {worst_best_facet} by "
                 f"{worst_best:.3g} ({worst_best / scale:.2g} of the wrench scale); {near}")
-    return (f"the best candidate reaches each of the {len(union)} needed facets with some "
+    return (f"the best candidate{among} reaches each of the {len(union)} needed facets with some "
             f"extreme, but no mixture of its extremes meets the facets of one example extreme "
             f"together (eq. 8); {near}")
 
