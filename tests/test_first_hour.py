@@ -329,6 +329,24 @@ def test_item8_torque_scale_auto_does_not_depend_on_the_unit():
     assert quality(one_mm.extremes()[0], ball_task()) > 10 * quality(one_m.extremes()[0], ball_task())
 
 
+@pytest.mark.parametrize("value,needle", [
+    ("big", 'torque_scale: expected a length > 0 or "auto", got "big"'),
+    (0, "torque_scale: expected a finite number >= 1e-12, got 0"),
+])
+def test_item8_torque_scale_bad_values_name_the_field(value, needle):
+    from exgrasp.errors import InputError
+    from exgrasp.formats.grasp import grasp_from_dict
+
+    with pytest.raises(InputError) as info:
+        grasp_from_dict(_octahedron_doc(1.0, value), "g.json")
+    assert str(info.value) == f"g.json: {needle}"
+    doc = _octahedron_doc(1.0, "auto")
+    for c in doc["contacts"]:
+        c["position"] = [0.0, 0.0, 0.0]
+    with pytest.raises(InputError, match='g.json: torque_scale: "auto" needs a contact away'):
+        grasp_from_dict(doc, "g.json")
+
+
 def test_item8_millimetre_mesh_with_torque_scale_1_warns(tmp_path, part, capsys):
     pos, nor = _own_frame_contacts()
     for ts, warned in ((None, True), (1.0, True), ("auto", False), (50.0, False)):

@@ -73,6 +73,8 @@ def parse_grasp(obj_in: Any, ctx: Ctx) -> Grasp:
             as_string(ctx.at(key), obj[key])
     com = as_vector(ctx.at("center_of_mass"), obj.get("center_of_mass", [0.0, 0.0, 0.0]))
     ts_in = obj.get("torque_scale", 1.0)
+    if isinstance(ts_in, str) and ts_in != TORQUE_SCALE_AUTO:
+        raise ctx.at("torque_scale").fail(f'a length > 0 or "{TORQUE_SCALE_AUTO}"', ts_in)
     ts = (ts_in if ts_in == TORQUE_SCALE_AUTO else
           as_number(ctx.at("torque_scale"), ts_in, minimum=1.0 / MAX_MAGNITUDE))
     default_model = None
