@@ -297,7 +297,9 @@ def regions(example: str, object_spec: str, task_spec: str, goal: str, beta: flo
     """Contact regions of the family of EXAMPLE on an object (section 8).
 
     EXAMPLE is a grasp JSON file or builtin:NAME. Writes OUT/regions.json and
-    prints a one-line JSON summary.
+    prints a one-line JSON summary (an empty region's reason in empty_reasons).
+    Each contact is first checked against the object's surface (distance, normal):
+    a certain mistake (positions in the mesh's own frame, inward normals) exits 2.
     """
     from .errors import InputError
 
