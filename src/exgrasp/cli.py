@@ -124,14 +124,18 @@ def quality(grasp: str, task_spec: str, object_spec: str | None) -> None:
         _quality_lines(grasp, task_spec, object_spec)
         return
     g = load_grasp(grasp)
-    g, task = _quality_inputs(g, task_spec, object_spec, _object_com(g, object_spec))
+    g, task = _quality_inputs(g, task_spec, object_spec, _object_com(g, object_spec, grasp))
     w, _, _ = g.extremes()
     _check_task_dim(task, w.shape[1], task_spec)
     _emit(assess(w, task).to_dict())
 
 
-def _object_com(g: Any, object_spec: str | None) -> Any:
-    """The centre of mass of --object (planar outline or mesh), None without it."""
+def _object_com(g: Any, object_spec: str | None, example: str | None = None) -> Any:
+    """The centre of mass of --object (planar outline or mesh), None without it.
+
+    With ``example`` (the grasp's name), a 3-D grasp is checked against the mesh first
+    (:func:`exgrasp.mesh.fit.check_example_on_object`).
+    """
     if object_spec is None:
         return None
     from .planar.model import PlanarGrasp
@@ -142,7 +146,14 @@ def _object_com(g: Any, object_spec: str | None) -> Any:
         return load_outline(object_spec).center_of_mass
     from .mesh.load import load_object
 
-    return load_object(object_spec).center_of_mass
+    obj = load_object(object_spec)
+    if example is not None:
+        from .mesh.fit import check_example_on_object, example_made_on
+
+        # quality --object takes the grasp in the mesh's own frame (torques about its COM)
+        check_example_on_object(_about(g, obj.center_of_mass), obj, object_spec, example,
+                                example_made_on(example))
+    return obj.center_of_mass
 
 
 def _quality_inputs(g: Any, task_spec: str, object_spec: str | None, com: Any) -> tuple:
@@ -293,7 +304,9 @@ def regions(example: str, object_spec: str, task_spec: str, goal: str, beta: flo
     """Contact regions of the family of EXAMPLE on an object (section 8).
 
     EXAMPLE is a grasp JSON file or builtin:NAME. Writes OUT/regions.json and
-    prints a one-line JSON summary.
+    prints a one-line JSON summary (an empty region's reason in empty_reasons).
+    Each contact is first checked against the object's surface (distance, normal):
+    a certain mistake (positions in the mesh's own frame, inward normals) exits 2.
     """
     from .errors import InputError
 
@@ -329,6 +342,42 @@ def regions(example: str, object_spec: str, task_spec: str, goal: str, beta: flo
         close()
     summary.pop("_regions")
     _emit(summary)
+
+
+# ------------------------------------------------------------------ snap
+
+
+@cli.command()
+@click.argument("rough")
+@click.option("--object", "object_spec", required=True, help="Mesh path or builtin:NAME.")
+@click.option("--out", default=None, help="Write the grasp here instead of stdout.")
+@click.option("--force", is_flag=True, help="Overwrite an existing --out file.")
+def snap(rough: str, object_spec: str, out: str | None, force: bool) -> None:
+    """Move ROUGH's contacts onto the object: a valid grasp file for your own object.
+
+    ROUGH is an exgrasp.grasp/1 file whose contacts need only a position near the
+    surface (normals may be left out). Each moves to the nearest surface point and
+    gets the outward normal there; contact models are kept. Without center_of_mass
+    in ROUGH, positions are in the mesh file's own coordinates and the result gets
+    the mesh's centre of mass. Prints {"out", "moved", "max_moved"} (--out), or the
+    grasp on stdout and how far each contact moved on stderr.
+    """
+    from .apps.snap import snap_example
+    from .formats.atomic import write_atomic
+
+    if out:
+        _guard_file(out, force)
+    result = snap_example(rough, object_spec)
+    text = json.dumps(result.doc, indent=1, allow_nan=False) + "\n"
+    moved = [float(d) for d in result.moved]
+    if out:
+        write_atomic(out, text)
+        _emit({"out": out, "moved": moved, "max_moved": max(moved)})
+    else:
+        click.echo(text, nl=False)
+        if not _State.quiet:
+            for n, d in enumerate(moved):
+                sys.stderr.write(f"exgrasp: contact {n} moved {d:.4g}\n")
 
 
 # ------------------------------------------------------------------ sample / verify

@@ -46,7 +46,7 @@ _REGIONS_FIELDS = {"force_closure": "bool", "facets": "count", "samples": "count
                    "method": "name", "object": "object", "params": "object", "timings": "object",
                    "membership": "object", "provenance": "object"}
 _OBJECT_FIELDS = {"source": "string", "center_of_mass": "real3", "area": "real>=0",
-                  "faces": "count", "watertight": "bool"}
+                  "faces": "count", "watertight": "bool", "translation_from_mesh": "real3"}
 _PROVENANCE_FIELDS = {
     "exgrasp_version": "string", "example": "string", "example_sha256": "string|null",
     "example_content_sha256": "string", "object": "string", "object_sha256": "string|null",
@@ -147,7 +147,7 @@ def parse_regions(data: Any, source: str = "<regions>") -> dict[str, Any]:
         for key in ("index",):
             if key in c and as_number(ci.at(key), c[key], minimum=0, integer=True) != i:
                 raise ci.at(key).fail(f"{i} (regions are listed in contact order)", c[key])
-        _fields(ci, c, {"area": "real>=0", "fraction": "real>=0"})
+        _fields(ci, c, {"area": "real>=0", "fraction": "real>=0", "empty_reason": "string"})
         if "samples" in c:
             arr = _samples(ci.at("samples"), c["samples"])
         elif "patches" in c:
