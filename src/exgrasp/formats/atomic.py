@@ -44,6 +44,24 @@ def remove_stale_temporaries(path: str | os.PathLike) -> list[str]:
     return removed
 
 
+def current_umask() -> int:
+    """The process's file-mode creation mask, read without changing it where possible.
+
+    Linux reports it in ``/proc/self/status``; elsewhere it is read by setting
+    and restoring it (``os.umask`` has no getter).
+    """
+    try:
+        with open("/proc/self/status", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError):  # pragma: no cover - not Linux
+        pass
+    mask = os.umask(0o077)  # pragma: no cover - not Linux
+    os.umask(mask)  # pragma: no cover
+    return mask  # pragma: no cover
+
+
 def write_atomic(path: str | os.PathLike, text: str | bytes) -> None:
     """Write a file so that readers see the old content or the new, never a part.
 
@@ -51,7 +69,9 @@ def write_atomic(path: str | os.PathLike, text: str | bytes) -> None:
     directory, is flushed and fsync'ed, then renamed over ``path`` (atomic on
     POSIX), and the directory is fsync'ed. On an exception (``KeyboardInterrupt``
     and ``SystemExit`` included) the temporary file is removed; one left by a
-    ``kill -9`` is removed by the next write to the same path.
+    ``kill -9`` is removed by the next write to the same path. The file gets
+    the mode an ordinary ``open(path, "w")`` would give it, ``0o666`` less the
+    umask (``mkstemp`` alone would leave ``0o600``).
     """
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
@@ -61,6 +81,7 @@ def write_atomic(path: str | os.PathLike, text: str | bytes) -> None:
                                dir=target.parent)
     try:
         with os.fdopen(fd, "wb") as fh:
+            os.fchmod(fh.fileno(), 0o666 & ~current_umask())
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())

@@ -34,10 +34,16 @@ MAX_JOBS = 1_000_000
 
 SUMMARY_COLUMNS: tuple[str, ...] = (
     "job", "object", "example", "task", "goal", "beta", "method", "samples", "at", "seed",
-    "status", "example_quality", "guaranteed_quality", "force_closure", "seconds", "error",
-    "warnings",
+    "status", "example_quality", "guaranteed_quality", "force_closure", "empty_regions",
+    "min_region_area", "max_region_area", "seconds", "error", "warnings",
 )
-"""Columns of ``summary.csv`` / ``summary.parquet``, in order."""
+"""Columns of ``summary.csv`` / ``summary.parquet``, in order.
+
+``empty_regions`` is the number of contacts whose region is empty (an "ok" job can have
+some: no grasp of its family fits the object); ``min_region_area`` / ``max_region_area``
+are the smallest and largest region area, in the object's length unit squared. All three
+are empty for a failed job.
+"""
 
 DEFAULTS: dict[str, Any] = {
     "task": "ball", "goal": "quality", "beta": 0.8, "method": "sample", "samples": 20000,

@@ -84,9 +84,14 @@ def check_result(job: Job, job_dir: str, hashes: dict[str, str | None] | None = 
             seconds = float(rec.get("seconds", seconds))
             warn = str(rec.get("warnings", ""))
     eq, gq = job_qualities(d.get("example_quality"), d.get("guaranteed_quality"))
+    contacts = d.get("contacts") if isinstance(d.get("contacts"), list) else []
+    areas = [float(c["area"]) for c in contacts if isinstance(c, dict) and "area" in c]
     record = {"status": "ok", "error": "", "warnings": warn, "seconds": seconds,
               "example_quality": eq, "guaranteed_quality": gq,
-              "force_closure": bool(d.get("force_closure"))}
+              "force_closure": bool(d.get("force_closure")), "areas": areas,
+              "empty_regions": [n for n, r in enumerate(rf.regions) if len(r.positions) == 0]}
+    if isinstance(d.get("empty_regions"), list):  # as the run that wrote the file found them
+        record["empty_regions"] = list(d["empty_regions"])
     return summary_row(job, record)
 
 
@@ -97,8 +102,23 @@ def summary_row(job: Job, record: dict[str, Any]) -> dict[str, Any]:
         "at": job.at, "seed": job.seed, "status": record["status"],
         "example_quality": record.get("example_quality"),
         "guaranteed_quality": record.get("guaranteed_quality"),
-        "force_closure": record.get("force_closure"), "seconds": float(record.get("seconds", 0.0)),
+        "force_closure": record.get("force_closure"), **region_columns(record),
+        "seconds": float(record.get("seconds", 0.0)),
         "error": record.get("error", ""), "warnings": record.get("warnings", ""),
+    }
+
+
+def region_columns(record: dict[str, Any]) -> dict[str, Any]:
+    """``empty_regions`` (a count), ``min_region_area``, ``max_region_area`` of a job record.
+
+    None for each when the record has no regions (a failed job).
+    """
+    areas = record.get("areas")
+    empty = record.get("empty_regions")
+    return {
+        "empty_regions": None if empty is None else len(empty),
+        "min_region_area": float(min(areas)) if areas else None,
+        "max_region_area": float(max(areas)) if areas else None,
     }
 
 
@@ -124,8 +144,9 @@ def read_summary(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
     list of dict
         One dict per row, keys :data:`SUMMARY_COLUMNS`; empty cells are None.
     """
-    floats = {"beta", "example_quality", "guaranteed_quality", "seconds"}
-    ints = {"samples", "seed"}
+    floats = {"beta", "example_quality", "guaranteed_quality", "seconds", "min_region_area",
+              "max_region_area"}
+    ints = {"samples", "seed", "empty_regions"}
     rows = []
     with open(path, newline="", encoding="utf-8") as fh:
         for raw in csv.DictReader(fh):
@@ -214,7 +235,8 @@ def _parquet_bytes(rows: list[dict[str, Any]]) -> bytes:
 
     types = {"beta": pa.float64(), "example_quality": pa.float64(), "guaranteed_quality": pa.float64(),
              "seconds": pa.float64(), "samples": pa.int64(), "seed": pa.int64(),
-             "force_closure": pa.bool_()}
+             "force_closure": pa.bool_(), "empty_regions": pa.int64(),
+             "min_region_area": pa.float64(), "max_region_area": pa.float64()}
     schema = pa.schema([(c, types.get(c, pa.string())) for c in SUMMARY_COLUMNS])
     table = pa.Table.from_pylist([{c: r[c] for c in SUMMARY_COLUMNS} for r in rows], schema=schema)
     sink = pa.BufferOutputStream()

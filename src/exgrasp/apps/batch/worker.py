@@ -93,7 +93,8 @@ def run_job(payload: dict[str, Any]) -> dict[str, Any]:
         The ``job.json`` record: ``job``, ``status`` (``ok``/``failed``),
         ``seconds`` (wall time of the run), ``error``, ``warnings``,
         ``example_quality``, ``guaranteed_quality``, ``force_closure``, ``host``,
-        ``pid``.
+        ``pid``; an ``ok`` job also ``areas`` (per contact) and ``empty_regions``
+        (the indices of the contacts whose region is empty).
     """
     _fault(payload.get("fault"), payload["id"])
     job_dir = payload["dir"]
@@ -127,7 +128,9 @@ def run_job(payload: dict[str, Any]) -> dict[str, Any]:
         else:
             eq, gq = job_qualities(summary["example_quality"], summary["guaranteed_quality"])
             record.update(status="ok", example_quality=eq, guaranteed_quality=gq,
-                          force_closure=bool(summary["force_closure"]))
+                          force_closure=bool(summary["force_closure"]),
+                          areas=[float(a) for a in summary["areas"]],
+                          empty_regions=[int(n) for n in summary["empty_regions"]])
     record["seconds"] = time.perf_counter() - start
     messages = []
     for w in caught:
