@@ -81,7 +81,32 @@ def _guard_file(path: str, force: bool) -> None:
         raise InputError(f"--out {path}: already exists; pass --force to overwrite it")
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+def _set_quiet(ctx: click.Context, param: click.Parameter, value: bool) -> None:
+    if value:
+        _State.quiet = True
+        _State.verbose = False
+
+
+def _set_verbose(ctx: click.Context, param: click.Parameter, value: bool) -> None:
+    if value and not _State.quiet:
+        _State.verbose = True
+
+
+class _Group(click.Group):
+    """A group whose every command also takes ``-q``/``-v`` (issue 11: ``exgrasp regions -v``)."""
+
+    def add_command(self, cmd: click.Command, name: str | None = None) -> None:
+        cmd.params.extend([
+            click.Option(["-q", "--quiet"], is_flag=True, expose_value=False, callback=_set_quiet,
+                         help="No warnings, no progress bars (also before the command)."),
+            click.Option(["-v", "--verbose"], is_flag=True, expose_value=False,
+                         callback=_set_verbose,
+                         help="Say what is being done, on stderr (also before the command)."),
+        ])
+        super().add_command(cmd, name)
+
+
+@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="exgrasp")
 @click.option("-q", "--quiet", is_flag=True, help="No warnings, no progress bars.")
 @click.option("-v", "--verbose", is_flag=True, help="Say what is being done, on stderr.")
@@ -279,14 +304,17 @@ def _family_options(command: Callable) -> Callable:
 @click.option("--seed", type=click.IntRange(0, 2**63 - 1), default=0, show_default=True)
 @click.option("--out", required=True, help="Output directory (regions.json goes there).")
 @click.option("--force", is_flag=True, help="Overwrite an existing regions.json.")
+@click.option("--no-pictures", "no_pictures", is_flag=True,
+              help="Write regions.json only: no regions.png/.glb (planar: no plots).")
 def regions(example: str, object_spec: str, task_spec: str, goal: str, beta: float,
             epsilon: float | None, method: str, samples: int, at: str,
             wrench_samples: int | None, construction: str, seed: int, out: str,
-            force: bool) -> None:
+            force: bool, no_pictures: bool) -> None:
     """Contact regions of the family of EXAMPLE on an object (section 8).
 
-    EXAMPLE is a grasp JSON file or builtin:NAME. Writes OUT/regions.json and
-    prints a one-line JSON summary.
+    EXAMPLE is a grasp JSON file or builtin:NAME. Writes OUT/regions.json (and
+    regions.png, regions.glb unless --no-pictures) and prints a one-line JSON
+    summary.
     """
     from .errors import InputError
 
@@ -298,7 +326,7 @@ def regions(example: str, object_spec: str, task_spec: str, goal: str, beta: flo
         raise InputError(f"--epsilon: expected a finite number > 0, got {epsilon}")
     if _is_planar(example, object_spec):  # planar example or polygon object (issue 4)
         _planar_regions(example, object_spec, task_spec, goal, beta, epsilon, method, samples, at,
-                        out, force)
+                        out, force, plots=not no_pictures)
         return
     from .apps.pipeline import run_regions
 
@@ -309,7 +337,7 @@ def regions(example: str, object_spec: str, task_spec: str, goal: str, beta: flo
                  if method == "project" else None)
         summary = run_regions(example, object_spec, task_spec, goal, beta, method, samples,
                               seed, out, at=at, epsilon=epsilon, progress=update,
-                              extra_options=extra)
+                              extra_options=extra, render=not no_pictures, info=_info)
     finally:
         close()
     summary.pop("_regions")
@@ -333,6 +361,7 @@ def sample(regions_file: str, count: int, seed: int, out: str | None, force: boo
         _guard_file(out, force)
     rf, draw, to_dict = _drawable(regions_file)
     grasps = draw(rf.example, rf.regions, count, seed)
+    _info(f"drew {len(grasps)} grasps from {regions_file} (seed {seed})")
     lines = "".join(json.dumps(to_dict(g)) + "\n" for g in grasps)
     if out:
         write_atomic(out, lines)
@@ -374,13 +403,20 @@ def verify(regions_file: str, count: int, seed: int) -> None:
     """
     from .regions.draw import verify_grasps
 
+    import time
+
     rf, draw, _ = _drawable(regions_file)
     grasps = draw(rf.example, rf.regions, count, seed)
+    _info(f"drew {len(grasps)} grasps from {regions_file} (seed {seed}); checking each against "
+          f"the guarantee {rf.guaranteed_quality:.6g}")
+    t0 = time.perf_counter()
     update, close = _progress(len(grasps), "verify")
     try:
         report = verify_grasps(grasps, rf.task, rf.guaranteed_quality, update)
     finally:
         close()
+    _info(f"checked {len(grasps)} grasps, {report.failures} below the guarantee "
+          f"({time.perf_counter() - t0:.2f} s)")
     _emit(report.to_dict())
     if not report.all_pass:
         sys.stderr.write(
@@ -451,8 +487,9 @@ def _floats(text: str, count: int, option: str) -> list[float]:
 @cli.command()
 @click.argument("example")
 @_family_options
-@click.option("--normal", "normals", multiple=True, required=True, metavar="NX,NY,NZ",
-              help="Expected outward surface normal; repeat to intersect over several.")
+@click.option("--normal", "normals", multiple=True, metavar="NX,NY,NZ",
+              help="Expected outward surface normal for every contact; repeat to intersect over "
+                   "several [default: each contact's own example normal].")
 @click.option("--bounds", default=None, metavar="XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX",
               help="Box the regions are clipped to, in the example's frame [default: a cube "
                    "about the centre of mass, 1.5 times the farthest contact away].")
@@ -469,7 +506,8 @@ def space(example: str, task_spec: str, goal: str, beta: float, epsilon: float |
 
     For each contact of EXAMPLE (a grasp JSON file or builtin:NAME): the
     polyhedron of positions where a surface with the given outward normal(s)
-    would be in region n, clipped to --bounds. Only certified geometry is the
+    would be in region n, clipped to --bounds. Without --normal, contact n's
+    expected normal is its own example normal. Only certified geometry is the
     region: 'pieces' (certified tetrahedra), and the polyhedron itself when
     every point of it passed ('status': certified); an uncertified polyhedron is
     kept as 'outer_bound' and never sampled. 'exgrasp sample' and 'verify'
@@ -488,7 +526,9 @@ def space(example: str, task_spec: str, goal: str, beta: float, epsilon: float |
     if not beta > 0:
         raise InputError(f"--beta: expected a number > 0, got {beta}")
     _guard_out(out, force, "space.json")
-    f = [_floats(t, 3, "--normal") for t in normals]
+    f = [_floats(t, 3, "--normal") for t in normals] or None
+    _info("expected normals: " + ("each contact's own example normal" if f is None else
+                                  f"{f} for every contact"))
     box = None
     if bounds is not None:
         b = _floats(bounds, 6, "--bounds")
@@ -527,12 +567,15 @@ def space(example: str, task_spec: str, goal: str, beta: float, epsilon: float |
               help="Mesh path or builtin:NAME instead of the file's object.source.")
 @click.option("--glb", "glb_out", default=None,
               help="Also write the regions as glTF binary to this path.")
+@click.option("--force", is_flag=True, help="Overwrite an existing PNG (and --glb file).")
 def render(regions_file: str, out: str | None, views: str, size: str, supersample: int,
-           object_spec: str | None, glb_out: str | None) -> None:
+           object_spec: str | None, glb_out: str | None, force: bool) -> None:
     """Draw regions.json as a PNG: shaded object, regions in colour, example contacts, legend.
 
-    REGIONS is a regions.json file or the directory holding one. Headless: a
-    software z-buffer, no display or GPU needed. Prints the path written.
+    REGIONS is a regions.json file or the directory holding one, or a space.json
+    of `exgrasp space` (its certified pieces in 3-D, default space.png beside
+    it). Headless: a software z-buffer, no display or GPU needed. Refuses to
+    overwrite a file without --force. Prints the path written.
     """
     from .pictures.compose import save_png
     from .pictures.render import parse_size, parse_views
@@ -540,9 +583,26 @@ def render(regions_file: str, out: str | None, views: str, size: str, supersampl
 
     vs = parse_views(views)
     sz = parse_size(size)
-    src = os.path.join(regions_file, "regions.json") if os.path.isdir(regions_file) else regions_file
+    src, kind = _picture_source(regions_file, "render")
+    if kind == "space":
+        from .errors import InputError
+        from .pictures.space_plot import render_space
+
+        if object_spec is not None or glb_out is not None:
+            raise InputError(f"{src}: a space.json has no object: --object and --glb apply to "
+                             "regions.json only")
+        if out is None:
+            out = os.path.join(os.path.dirname(os.path.abspath(src)), "space.png")
+        _guard_file(out, force)
+        _info(f"rendering {src} ({', '.join(v.name for v in vs)}, {sz[0]}x{sz[1]} per view)")
+        save_png(render_space(src, views=vs, size=sz, supersample=supersample), out)
+        click.echo(out)
+        return
     if out is None:
         out = os.path.join(os.path.dirname(os.path.abspath(src)), "regions.png")
+    _guard_file(out, force)
+    if glb_out:
+        _guard_file(glb_out, force)
     _info(f"rendering {src} ({', '.join(v.name for v in vs)}, {sz[0]}x{sz[1]} per view)")
     scene = region_scene(src, object_spec=object_spec)
     save_png(render_regions(scene, views=vs, size=sz, supersample=supersample), out)
@@ -559,17 +619,26 @@ def render(regions_file: str, out: str | None, views: str, size: str, supersampl
 @click.option("--object", "object_spec", default=None,
               help="Mesh path or builtin:NAME instead of the file's object.source.")
 @click.option("--open", "open_it", is_flag=True, help="Open the page in the default web browser.")
-def view(regions_file: str, out: str | None, object_spec: str | None, open_it: bool) -> None:
+@click.option("--force", is_flag=True, help="Overwrite an existing HTML file.")
+def view(regions_file: str, out: str | None, object_spec: str | None, open_it: bool,
+         force: bool) -> None:
     """Write a self-contained interactive 3-D viewer (one HTML file, works offline).
 
     Orbit by dragging, zoom with the wheel, toggle each contact's region, hover
-    for the contact index and region area. Prints the path written.
+    for the contact index and region area. Refuses to overwrite a file without
+    --force. Prints the path written.
     """
     from .pictures.viewer import write_viewer
 
-    src = os.path.join(regions_file, "regions.json") if os.path.isdir(regions_file) else regions_file
+    src, kind = _picture_source(regions_file, "view")
+    if kind == "space":
+        from .errors import InputError
+
+        raise InputError(f"{src}: the viewer shows regions.json on an object; draw a space.json "
+                         f"with: exgrasp render {regions_file}")
     if out is None:
         out = os.path.join(os.path.dirname(os.path.abspath(src)), "regions.html")
+    _guard_file(out, force)
     path = write_viewer(src, out, object_spec=object_spec)
     click.echo(path)
     if open_it:
@@ -578,6 +647,33 @@ def view(regions_file: str, out: str | None, object_spec: str | None, open_it: b
 
         if not webbrowser.open(pathlib.Path(path).resolve().as_uri()):
             warnings.warn(f"could not open a web browser; open {path} by hand", stacklevel=1)
+
+
+
+def _picture_source(regions_file: str, command: str) -> tuple[str, str]:
+    """``(file, kind)`` for render/view: kind ``regions`` or ``space``; a planar result is an
+    InputError that names the planar pictures (issue 11)."""
+    from .errors import InputError
+    from .formats.jsonfile import json_format
+    from .regions.planar import PLANAR_REGIONS_FORMAT
+    from .regions.space_file import SPACE_FORMATS
+
+    src = regions_file
+    if os.path.isdir(regions_file):
+        src = os.path.join(regions_file, "regions.json")
+        if not os.path.exists(src) and os.path.exists(os.path.join(regions_file, "space.json")):
+            src = os.path.join(regions_file, "space.json")
+    fmt = json_format(src)
+    if fmt in SPACE_FORMATS:
+        return src, "space"
+    if fmt == PLANAR_REGIONS_FORMAT:
+        here = os.path.dirname(os.path.abspath(src))
+        raise InputError(
+            f"{src}: format: {fmt} is a planar result; `exgrasp {command}` draws 3-D regions. Its "
+            f"pictures are {os.path.join(here, 'force_space.png')} and "
+            f"{os.path.join(here, 'outline.png')}, written by `exgrasp regions` (rerun it with "
+            "--force to redraw them)")
+    return src, "regions"
 
 # ------------------------------------------------------------------ planar grasps and figures (issue 4)
 
@@ -608,7 +704,7 @@ def _planar_quality_inputs(g: Any, task_spec: str, object_spec: str | None) -> t
 
 def _planar_regions(example: str, object_spec: str, task_spec: str, goal: str, beta: float,
                     epsilon: float | None, method: str, samples: int, at: str, out: str,
-                    force: bool) -> None:
+                    force: bool, plots: bool = True) -> None:
     """The planar branch of ``exgrasp regions``: regions.json (exgrasp.regions2d/1) and two plots."""
     from .apps.pipeline import run_planar_regions
     from .errors import InputError
@@ -623,7 +719,7 @@ def _planar_regions(example: str, object_spec: str, task_spec: str, goal: str, b
     update, close = _progress(1, "regions")
     try:
         summary = run_planar_regions(example, object_spec, task_spec, goal, beta, samples, out,
-                                     epsilon=epsilon, progress=update)
+                                     epsilon=epsilon, progress=update, plots=plots)
     finally:
         close()
     summary.pop("_regions")
@@ -673,11 +769,18 @@ def schema(name: str | None, check_file: str | None) -> None:
 
     Without NAME, list the schemas. With --check FILE, read FILE as the
     loaders do (every check of the schema and the few it cannot express) and
-    print "FILE: valid".
+    print "FILE: valid"; without NAME the schema is the one FILE's "format"
+    field names (planar grasps and results and space.json are read by their
+    loaders too).
     """
     from .formats.jsonfile import read_json
     from .formats.schemas import load_schema, schema_names, schema_text
 
+    if name is None and check_file is not None:
+        name = _check_by_format(check_file)
+        if name is None:
+            click.echo(f"{check_file}: valid")
+            return
     if name is None:
         for n in schema_names():
             click.echo(f"{n}\t{load_schema(n).get('title', '')}")
@@ -699,6 +802,11 @@ def schema(name: str | None, check_file: str | None) -> None:
         from .regions.file import regions_from_dict
 
         regions_from_dict(data, check_file)
+    elif name == "batch":  # the manifest's loader: no jsonschema needed (issue 11)
+        from .apps.batch.manifest import load_manifest
+
+        load_manifest(check_file)
+        _schema_errors_if_installed(data, name, check_file)
     else:
         from .errors import InputError
         from .formats.schemas import schema_errors
@@ -708,11 +816,61 @@ def schema(name: str | None, check_file: str | None) -> None:
         except ImportError:
             raise InputError(
                 f"schema {name}: checking it here needs the jsonschema package "
-                "(pip install jsonschema); the command that reads such files checks them itself"
+                "(pip install -e '.[test]' in the exgrasp checkout, or pip install jsonschema)"
             ) from None
         if errors:
             raise InputError(errors[0])
     click.echo(f"{check_file}: valid")
+
+
+def _schema_errors_if_installed(data: Any, name: str, check_file: str) -> None:
+    """Also check ``data`` against the JSON Schema where ``jsonschema`` is installed."""
+    from .errors import InputError
+    from .formats.schemas import schema_errors
+
+    try:
+        errors = schema_errors(data, name, check_file)
+    except ImportError:  # the loader has checked everything the schema says
+        return
+    if errors:
+        raise InputError(errors[0])
+
+
+_CHECK_FORMATS = {
+    "exgrasp.grasp/1": "grasp", "exgrasp.task/1": "task", "exgrasp.regions/1": "regions",
+    "exgrasp.batch/1": "batch", "exgrasp.grasp2d/1": "planar grasp",
+    "exgrasp.regions2d/1": "planar regions", "exgrasp.space/1": "space", "exgrasp.space/2": "space",
+}
+"""``format`` -> what ``exgrasp schema --check FILE`` (no NAME) reads the file as."""
+
+
+def _check_by_format(check_file: str) -> str | None:
+    """``exgrasp schema --check FILE``: the schema FILE's ``format`` names, or None when FILE
+    (a planar or space file, which has no schema) was validated here by its loader."""
+    from .errors import InputError
+    from .formats.jsonfile import read_json
+
+    data = read_json(check_file)
+    fmt = data.get("format") if isinstance(data, dict) else None
+    kind = _CHECK_FORMATS.get(fmt) if isinstance(fmt, str) else None
+    if kind is None:
+        raise InputError(f"{check_file}: format: expected one of {', '.join(_CHECK_FORMATS)}, got "
+                         f"{fmt!r}; or name the schema: exgrasp schema NAME --check {check_file}")
+    if kind in ("grasp", "task", "regions", "batch"):
+        return kind  # the same checks as `exgrasp schema KIND --check FILE`
+    if kind == "planar grasp":
+        from .formats.planar import load_planar_grasp
+
+        load_planar_grasp(check_file)
+    elif kind == "planar regions":
+        from .regions.planar import load_planar_regions
+
+        load_planar_regions(check_file)
+    else:
+        from .regions.space_file import load_space
+
+        load_space(check_file)
+    return None
 
 
 # ------------------------------------------------------------------ batch (issue 6)

@@ -26,16 +26,22 @@ def run_regions(
     example: str, object_spec: str, task_spec: str, goal: str, beta: float, method: str,
     samples: int, seed: int, out: str, at: str = "area", epsilon: float | None = None,
     progress: Callable[[float], None] | None = None, extra_options: dict | None = None,
-    render: bool = True,
+    render: bool = True, info: Callable[[str], None] | None = None,
 ) -> dict:
     """Load the inputs, compute regions and write ``out/regions.json`` atomically.
 
     Parameters are those of ``exgrasp regions``; ``progress`` is called with the
     fraction of candidate decisions done. With ``render`` (the default) the
     picture ``out/regions.png`` and ``out/regions.glb`` are written too; a
-    failure there only warns, ``regions.json`` is kept. Returns a summary dict
-    (the key ``_regions`` holds the :class:`~exgrasp.regions.Regions` object).
+    failure there only warns, ``regions.json`` is kept. ``info`` is called with
+    one line per stage done (what, counts, seconds: ``exgrasp -v``). Returns a
+    summary dict (the key ``_regions`` holds the :class:`~exgrasp.regions.Regions`
+    object).
     """
+    import time
+
+    say = info if info is not None else (lambda text: None)
+    clock = time.perf_counter()
     from ..core.family import Family
     from ..formats.atomic import write_atomic
     from ..formats.grasp import load_grasp
@@ -47,8 +53,16 @@ def run_regions(
 
     g = load_grasp(example)
     task = load_task(task_spec)
+    say(f"example {example}: {g.n_contacts} contacts; task {task_spec}")
+    t0 = time.perf_counter()
     obj = load_object(object_spec)
+    say(f"object {object_spec}: {len(obj.vertices)} vertices, {len(obj.faces)} faces, "
+        f"area {obj.area:.6g} ({time.perf_counter() - t0:.2f} s)")
+    t0 = time.perf_counter()
     fam = Family.build(g, task, goal, beta, closure_margin=epsilon)
+    say(f"family ({goal}, beta {beta}): Q(G) {fam.example_quality:.6g}, guaranteed "
+        f"{fam.guaranteed_quality:.6g}, {fam.hull.n_facets} hull facets "
+        f"({time.perf_counter() - t0:.2f} s)")
     total = samples * g.n_contacts if at == "area" else len(obj.vertices) * g.n_contacts
     update = None
     if progress is not None:
@@ -58,9 +72,21 @@ def run_regions(
                               progress=update, **(extra_options or {}))
     doc = regions_to_dict(regions, example_source=example, task_source=task_spec,
                           object_source=object_spec)
+    st = regions.stats
+    say(f"regions ({method}): {st.candidates} candidate decisions, {st.rejected_fast} rejected "
+        f"and {st.accepted_fast} accepted by the fast screens, the rest decided exactly; "
+        f"points per region {[int(k) for k in regions.members.sum(axis=1)]} "
+        f"({regions.timings.get('regions', 0.0):.2f} s)")
     remove_stale_pictures(out)
     write_atomic(os.path.join(out, "regions.json"), dumps(doc))
+    say(f"wrote {os.path.join(out, 'regions.json')}")
+    t0 = time.perf_counter()
     pictures = _write_pictures(doc, regions.object, out) if render else []
+    if pictures:
+        say(f"wrote {', '.join(pictures)} ({time.perf_counter() - t0:.2f} s)")
+    elif not render:
+        say("no pictures (--no-pictures)")
+    say(f"done in {time.perf_counter() - clock:.2f} s")
     if regions.empty:
         warnings.warn(
             f"the region of contact(s) {regions.empty} is empty on {object_spec}: no grasp of "

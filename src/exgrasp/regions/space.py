@@ -184,6 +184,12 @@ class SpaceResult:
     regions: tuple[SpaceRegion, ...]
     wrench_samples: int
     timings: dict = field(default_factory=dict)
+    contact_normals: tuple[NDArray[np.float64], ...] | None = None
+    """Per contact, the normals its region was computed for (F_n, 3); None: ``normals`` for all."""
+
+    def normals_of(self, n: int) -> NDArray[np.float64]:
+        """The expected outward normals (F_n, 3) of contact ``n``'s region."""
+        return self.normals if self.contact_normals is None else self.contact_normals[n]
 
 
 def default_bounds(example: Grasp, factor: float = 1.5) -> NDArray[np.float64]:
@@ -356,7 +362,7 @@ def _region(family: Family, n: int, f: NDArray[np.float64], box_hs: NDArray[np.f
 
 def space_regions(
     family: Family,
-    normals: ArrayLike,
+    normals: ArrayLike | None,
     bounds: ArrayLike | None = None,
     wrench_samples_count: int | None = None,
     depth: int = DEFAULT_DEPTH,
@@ -367,9 +373,11 @@ def space_regions(
     ----------
     family : Family
         Its example must be a 3-D :class:`~exgrasp.grasp.Grasp`.
-    normals : array_like, shape (F, 3)
-        Expected outward surface normals (normalised here); the region is the
-        intersection over them.
+    normals : array_like, shape (F, 3), or None
+        Expected outward surface normals (normalised here), the same for every
+        contact; the region is the intersection over them. None: each contact's
+        own example normal (contact n's region is where a surface with the
+        normal the example has at contact n would be in ``W_n``).
     bounds : array_like, shape (2, 3), optional
         ``[[xmin, ymin, zmin], [xmax, ymax, zmax]]`` in the example's frame;
         default :func:`default_bounds`.
@@ -382,7 +390,8 @@ def space_regions(
     ex = family.example
     if not isinstance(ex, Grasp):
         raise InputError("space: needs a 3-D grasp example (contacts with 3-D normals)")
-    f = np.asarray(normals, dtype=np.float64).reshape(-1, 3)
+    per_contact = normals is None
+    f = (ex.normals if per_contact else np.asarray(normals, dtype=np.float64)).reshape(-1, 3)
     if not len(f) or not np.all(np.isfinite(f)) or np.any(np.linalg.norm(f, axis=1) == 0):
         raise InputError(f"--normal: expected nonzero finite nx,ny,nz, got {f.tolist()!r}")
     f = f / np.linalg.norm(f, axis=1, keepdims=True)
@@ -400,9 +409,10 @@ def space_regions(
     with single_threaded_blas():
         for n in range(family.n_contacts):
             model = ex.models[n]
-            extrusion = -f[0] if model.type == "frictionless" and len(f) == 1 else None
+            fn = f[n:n + 1] if per_contact else f
+            extrusion = -fn[0] if model.type == "frictionless" and len(fn) == 1 else None
             try:
-                regions.append(_region(family, n, f, box_hs, bounds_h, scale,
+                regions.append(_region(family, n, fn, box_hs, bounds_h, scale,
                                        wrench_samples(model, wrench_samples_count), int(depth),
                                        margin, extrusion))
             except _Failed as exc:
@@ -417,7 +427,8 @@ def space_regions(
                       "outer_bound and never sampled", ExgraspWarning, stacklevel=2)
     return SpaceResult(family, f, box, tuple(regions),
                        int(len(wrench_samples(ex.models[0], wrench_samples_count))),
-                       {"space": time.perf_counter() - t0})
+                       {"space": time.perf_counter() - t0},
+                       tuple(f[n:n + 1] for n in range(len(f))) if per_contact else None)
 
 
 def space_to_dict(result: SpaceResult, example_source: str = "", task_source: str = "") -> dict:
@@ -427,7 +438,11 @@ def space_to_dict(result: SpaceResult, example_source: str = "", task_source: st
     fam = result.family
     frictionless = any(m.type == "frictionless" for m in fam.example.models)
     note = ("frictionless contacts: each region is an infinite extrusion along the expected "
-            "normal, clipped to bounds" if frictionless and len(result.normals) == 1 else None)
+            "normal, clipped to bounds" if frictionless and all(
+                len(result.normals_of(n)) == 1 for n in range(len(result.regions))) else None)
+    contacts = [r.to_dict() for r in result.regions]
+    for n, c in enumerate(contacts):
+        c["normals"] = result.normals_of(n).tolist()
     return {
         "format": SPACE_FORMAT,
         "example": grasp_to_dict(fam.example),
@@ -437,7 +452,9 @@ def space_to_dict(result: SpaceResult, example_source: str = "", task_source: st
         "goal": fam.goal,
         "beta": fam.beta,
         "guaranteed_quality": float(fam.guaranteed_quality),
-        "normals": result.normals.tolist(),
+        # the normals shared by every contact; with each contact's own example normal,
+        # "example" (contacts[n].normals holds the ones each region was computed for)
+        "normals": result.normals.tolist() if result.contact_normals is None else "example",
         "bounds": result.bounds.tolist(),
         "wrench_samples": result.wrench_samples,
         "example_quality": float(fam.example_quality),
@@ -447,5 +464,5 @@ def space_to_dict(result: SpaceResult, example_source: str = "", task_source: st
         "note": note,
         "timings": {**{k: float(v) for k, v in fam.timings.items()},
                     **{k: float(v) for k, v in result.timings.items()}},
-        "contacts": [r.to_dict() for r in result.regions],
+        "contacts": contacts,
     }

@@ -90,17 +90,11 @@ def space_from_dict(data: Any, source: str = "<space>", points: int = POINTS, se
     fmt = data["format"]
     example = grasp_from_dict(data.get("example"), f"{source}: example")
     task = task_from_dict(data.get("task"), f"{source}: task")
-    try:
-        normals = np.asarray(data.get("normals"), dtype=np.float64).reshape(-1, 3)
-    except (TypeError, ValueError):
-        normals = np.zeros((0, 3))
-    if not len(normals) or not np.isfinite(normals).all():
-        raise InputError(f"{source}: normals: expected a list of [nx, ny, nz], got "
-                         f"{data.get('normals')!r}")
-    normals = normals / np.linalg.norm(normals, axis=1, keepdims=True)
     contacts = data.get("contacts")
     if not isinstance(contacts, list) or len(contacts) != example.n_contacts:
         raise InputError(f"{source}: contacts: expected a list of {example.n_contacts} entries")
+    shared = None if data.get("normals") == "example" else _normals(data.get("normals"),
+                                                                    f"{source}: normals")
     gq = data.get("guaranteed_quality")
     beta = data.get("beta")
     if not isinstance(gq, (int, float)) or not isinstance(beta, (int, float)):
@@ -115,10 +109,27 @@ def space_from_dict(data: Any, source: str = "<space>", points: int = POINTS, se
     regions = []
     for n, c in enumerate(contacts):
         tets = _region_tets(c, fmt, f"{source}: contacts[{n}]")
+        own = c.get("normals") if isinstance(c, dict) else None
+        if own is None and shared is None:
+            raise InputError(f"{source}: contacts[{n}].normals: expected a list of [nx, ny, nz] "
+                             "(the file's normals is 'example'), got None")
+        normals = shared if own is None else _normals(own, f"{source}: contacts[{n}].normals")
         pos, nor = _draw(tets, normals, int(points), rng)
         regions.append(RegionPoints(pos, nor))
     return RegionsFile(source, example, task, str(data.get("goal", "quality")), float(beta),
                        float(eq), float(gq), tuple(regions), data)
+
+
+def _normals(value: Any, where: str) -> NDArray[np.float64]:
+    """Unit normals (F, 3) from a JSON list of [nx, ny, nz], or an InputError naming ``where``."""
+    try:
+        normals = np.asarray(value, dtype=np.float64).reshape(-1, 3)
+    except (TypeError, ValueError):
+        normals = np.zeros((0, 3))
+    if not len(normals) or not np.isfinite(normals).all() or np.any(
+            np.linalg.norm(normals, axis=1) == 0):
+        raise InputError(f"{where}: expected a list of [nx, ny, nz], got {value!r}")
+    return normals / np.linalg.norm(normals, axis=1, keepdims=True)
 
 
 def load_space(path: str, points: int = POINTS, seed: int = 0):
