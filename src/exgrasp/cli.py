@@ -814,9 +814,11 @@ def schema(name: str | None, check_file: str | None) -> None:
         try:
             errors = schema_errors(data, name, check_file)
         except ImportError:
+            from .errors import install_hint
+
             raise InputError(
                 f"schema {name}: checking it here needs the jsonschema package "
-                "(pip install -e '.[test]' in the exgrasp checkout, or pip install jsonschema)"
+                f"({install_hint('test')})"
             ) from None
         if errors:
             raise InputError(errors[0])
@@ -907,7 +909,8 @@ def _batch_bar() -> tuple[Callable[[int, int, int], None] | None, Callable[[], N
               help="Worker processes [default: number of cores]; with --engine dask and no "
                    "--scheduler, the LocalCluster's size.")
 @click.option("--engine", type=click.Choice(["local", "dask"]), default="local", show_default=True,
-              help="local: a process pool here; dask: dask.distributed (pip install exgrasp[dask]).")
+              help="local: a process pool here; dask: dask.distributed (pip install -e '.[dask]' "
+                   "in the checkout).")
 @click.option("--scheduler", default=None,
               help="Address of a running Dask scheduler (tcp://HOST:8786) [default: a LocalCluster "
                    "on this machine].")

@@ -11,6 +11,18 @@ the traceback). See ``docs/errors.md``.
 from __future__ import annotations
 
 
+def install_hint(extra: str) -> str:
+    """How to add an optional extra to an exgrasp installed from its checkout.
+
+    exgrasp is not on a package index, so installing the extra by the package's
+    name fails, and installing the checkout without ``-e`` would replace the
+    editable install by a copy. The hint keeps the install editable: ``-e`` on
+    the checkout with the extra, run in the checkout (``.venv/bin/pip`` after
+    ``make demo``).
+    """
+    return f"pip install -e '.[{extra}]' (in the exgrasp checkout; .venv/bin/pip after make demo)"
+
+
 class ExgraspError(Exception):
     """Base class of every error raised deliberately by exgrasp."""
 

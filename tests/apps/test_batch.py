@@ -502,7 +502,8 @@ def test_dask_engine_without_dask_says_how_to_install(tmp_path: Path, monkeypatc
         main(["batch", str(path), "--out", str(tmp_path / "out"), "--engine", "dask"])
     assert code.value.code == 2
     assert capsys.readouterr().err == ("exgrasp: error: --engine dask: dask.distributed is not "
-                                       "installed; pip install exgrasp[dask]\n")
+                                       "installed; pip install -e '.[dask]' (in the exgrasp "
+                                       "checkout; .venv/bin/pip after make demo)\n")
 
 
 def test_entry_point_runs_a_batch(tmp_path: Path) -> None:

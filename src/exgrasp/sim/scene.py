@@ -267,7 +267,7 @@ def decompose(
     try:
         import coacd  # noqa: F401
     except ImportError:
-        return _hull_fallback(obj, "CoACD is not installed (pip install -e '.[sim]')")
+        return _hull_fallback(obj, "CoACD is not installed (pip install -e '.[sim]' in the exgrasp checkout)")
     cache = Path(cache_dir) if cache_dir is not None else default_cache_dir()
     path = cache / "coacd" / f"{_mesh_key(obj, params)}.npz"
     if path.is_file():

@@ -13,7 +13,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from ...errors import ExgraspError, InputError
+from ...errors import ExgraspError, InputError, install_hint
 from .manifest import JOB_FORMAT, Job
 from .worker import one_line, run_job, worker_init
 
@@ -151,7 +151,7 @@ def run_dask(jobs: list[Job], payloads: dict[str, dict], workers: int | None,
         from distributed import Client, LocalCluster, as_completed
     except ImportError:
         raise InputError(
-            "--engine dask: dask.distributed is not installed; pip install exgrasp[dask]"
+            f"--engine dask: dask.distributed is not installed; {install_hint('dask')}"
         ) from None
     import contextlib
     import logging
