@@ -1,0 +1,94 @@
+"""Issue 11 item 13: atomic writes give files the mode the umask asks for (mkstemp alone: 0600)."""
+
+from __future__ import annotations
+
+import json
+import os
+import stat
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+from exgrasp.cli import main
+from exgrasp.formats.atomic import current_umask, write_atomic
+
+UMASKS = [0o022, 0o077, 0o002]
+
+
+@pytest.fixture(params=UMASKS, ids=lambda m: f"umask-{m:03o}")
+def umask(request: pytest.FixtureRequest) -> Iterator[int]:
+    old = os.umask(request.param)
+    try:
+        yield request.param
+    finally:
+        os.umask(old)
+
+
+def _mode(path: Path) -> int:
+    return stat.S_IMODE(os.stat(path).st_mode)
+
+
+def test_item13_current_umask_reads_without_changing_it(umask: int) -> None:
+    assert current_umask() == umask
+    assert current_umask() == umask  # unchanged by reading it
+
+
+def test_item13_write_atomic_respects_the_umask(umask: int, tmp_path: Path) -> None:
+    path = tmp_path / "a.json"
+    write_atomic(path, "{}\n")
+    assert _mode(path) == 0o666 & ~umask
+    # the same as an ordinary open() would give
+    plain = tmp_path / "plain"
+    plain.write_text("x")
+    assert _mode(path) == _mode(plain)
+    # an existing file with another mode is replaced by one with the umask's mode
+    os.chmod(path, 0o600)
+    write_atomic(path, b"{}\n")
+    assert _mode(path) == 0o666 & ~umask and path.read_bytes() == b"{}\n"
+    assert [p.name for p in tmp_path.iterdir() if p.name.endswith(".tmp")] == []
+
+
+@pytest.mark.parametrize("mask", [0o022, 0o077], ids=["umask-022", "umask-077"])
+def test_item13_output_files_respect_the_umask(mask: int, tmp_path: Path,
+                                                capsys: pytest.CaptureFixture[str]) -> None:
+    """regions.json, PNG, GLB, HTML, JSON lines, space.json, figures and batch outputs."""
+    old = os.umask(mask)
+    try:
+        def run(*args: str) -> None:
+            with pytest.raises(SystemExit) as exc:
+                main(["-q", *args])
+            assert exc.value.code == 0, capsys.readouterr().err
+        out = tmp_path / "mug"
+        run("regions", "builtin:mug-5-hard", "--object", "builtin:mug", "--task", "gravity",
+            "--samples", "300", "--out", str(out))
+        run("render", str(out), "--out", str(out / "again.png"), "--size", "64x64",
+            "--supersample", "1", "--glb", str(out / "again.glb"))
+        run("view", str(out))
+        run("sample", str(out / "regions.json"), "--count", "3", "--out", str(out / "g.jsonl"))
+        planar = tmp_path / "planar"
+        run("regions", "builtin:disk-3-frictionless", "--object", "builtin:disk", "--samples", "200",
+            "--out", str(planar))
+        figs = tmp_path / "figs"
+        run("figures", "--fast", "--only", "5", "--out", str(figs))
+        manifest = tmp_path / "m.json"
+        manifest.write_text(json.dumps({
+            "format": "exgrasp.batch/1", "defaults": {"samples": 100, "render": True},
+            "jobs": [{"example": "builtin:octahedron-8-frictionless",
+                      "object": "builtin:octahedron"}]}))
+        run("batch", str(manifest), "--out", str(tmp_path / "batch"), "--workers", "1")
+    finally:
+        os.umask(old)
+    capsys.readouterr()
+    expected = {"mug": {"regions.json", "regions.png", "regions.glb", "again.png", "again.glb",
+                        "regions.html", "g.jsonl"},
+                "planar": {"regions.json", "force_space.png", "outline.png"},
+                "figs": {"index.html", "figures.json", "fig05.png"}}
+    for sub, names in expected.items():
+        assert {p.name for p in (tmp_path / sub).iterdir()} == names
+    written = [p for p in tmp_path.rglob("*") if p.is_file() and p != manifest]
+    batch_files = {p.name for p in written if "batch" in p.parts}
+    assert {"summary.csv", "plan.json", "job.json", "regions.json", "regions.png"} <= batch_files
+    wrong = {str(p.relative_to(tmp_path)): oct(_mode(p)) for p in written
+             if _mode(p) != 0o666 & ~mask}
+    assert wrong == {}
