@@ -104,12 +104,8 @@ class RegionScene:
 
 
 def fmt_area(a: float) -> str:
-    """Areas in m^2 shown as cm^2 or mm^2 when that reads better (input units are metres)."""
-    if a >= 1e-2:
-        return f"{a:.3g} m²"
-    if a >= 1e-6:
-        return f"{a * 1e4:.3g} cm²"
-    return f"{a * 1e6:.3g} mm²"
+    """Areas in m^2 shown in cm^2, the unit of the demo table (input units are metres)."""
+    return f"{a * 1e4:.3g} cm²"
 
 
 def fmt_pct(f: float) -> str:
@@ -155,7 +151,27 @@ def region_title(data: dict) -> str:
         parts.append(f"guarantee Q(C) ≥ β·Q(G) for every task (here ≥ {_fmt_q(gq)})")
     else:
         parts.append("guarantee: force-closure" if fc else "guarantee: partial closure")
+    note = cross_object_note(prov.get("example"), obj)
+    if note:
+        parts.append(note)
     return " · ".join(parts)
+
+
+def cross_object_note(example: Any, object_source: Any) -> str:
+    """A note for a built-in example used on another object (the demo's octahedron-to-bowl).
+
+    Its contacts are drawn where they are on the object they were made for, so on this
+    one they float off the surface; the regions are on this object. Empty otherwise.
+    """
+    from ..mesh.examples import BUILTIN_EXAMPLES
+
+    if not (isinstance(example, str) and example.startswith("builtin:")):
+        return ""
+    entry = BUILTIN_EXAMPLES.get(example.removeprefix("builtin:"))
+    if entry is None or f"builtin:{entry[0]}" == object_source:
+        return ""
+    return (f"spheres: the example's contacts on builtin:{entry[0]}, the object it was made for, "
+            "so they float off this one (the regions are on this object)")
 
 
 def _load_mesh(data: dict, source: str, object_spec: str | None) -> Any:
