@@ -353,6 +353,13 @@ def _soup(vertices: NDArray[np.float64], faces: NDArray[np.int64], face_colors: 
 # --------------------------------------------------------------------------- rasteriser
 
 
+_SMALL_BOX = 40
+"""Triangles whose pixel bounding box is at most this many pixels a side are rasterised in
+vectorised passes; larger ones one at a time."""
+_CANDIDATES = 1 << 21
+"""Candidate pixels tested per vectorised pass (bounds the temporaries, about 50 MB)."""
+
+
 def rasterize(screen: NDArray[np.float64], depth: NDArray[np.float64], width: int,
               height: int) -> tuple[NDArray[np.float64], NDArray[np.int32], NDArray[np.float64]]:
     """Scan-convert triangles into a depth buffer (smaller depth is nearer).
@@ -399,23 +406,51 @@ def rasterize(screen: NDArray[np.float64], depth: NDArray[np.float64], width: in
     zbuf = np.full((height, width), np.inf, dtype=np.float32)
     ids = np.full((height, width), -1, dtype=np.int32)
     tol = -1e-9
-    # One pixel triangles are the bulk of a fine mesh: do those in one vectorised
-    # pass (nearest first), the rest one bounding box at a time.
-    single = todo[(hi_x[todo] == lo_x[todo]) & (hi_y[todo] == lo_y[todo])]
-    px = lo_x[single] + 0.5
-    py = lo_y[single] + 0.5
-    lam = coef[single, :, 0] * px[:, None] + coef[single, :, 1] * py[:, None] + coef[single, :, 2]
-    inside = (lam >= tol).all(1)
-    t1 = single[inside]
-    if len(t1):
-        zz = zc[t1, 0] * px[inside] + zc[t1, 1] * py[inside] + zc[t1, 2]
-        pix = lo_y[t1] * width + lo_x[t1]
-        order = np.lexsort((zz, pix))                      # by pixel, nearest first
-        pix, zz, t1 = pix[order], zz[order], t1[order]
-        first = np.r_[True, pix[1:] != pix[:-1]]
-        zbuf.ravel()[pix[first]] = zz[first]
-        ids.ravel()[pix[first]] = t1[first]
-    multi = np.setdiff1d(todo, single, assume_unique=True)
+    # Small triangles are the bulk of a fine mesh (82k faces: 9 s one box at a time, issue
+    # 11): those whose bounding box is at most _SMALL_BOX pixels a side go in vectorised
+    # passes, one per box size, every covered pixel a candidate; the nearest candidate of
+    # each pixel wins. The few larger ones are scanned one bounding box at a time after.
+    bw = hi_x - lo_x + 1
+    bh = hi_y - lo_y + 1
+    small = todo[(bw[todo] <= _SMALL_BOX) & (bh[todo] <= _SMALL_BOX)]
+    pix_c, z_c, t_c = [], [], []
+    key = bw[small] * (_SMALL_BOX + 1) + bh[small]
+    for k in np.unique(key).tolist():
+        group = small[key == k]
+        w_k, h_k = divmod(k, _SMALL_BOX + 1)
+        step = max(1, _CANDIDATES // (w_k * h_k))
+        for start in range(0, len(group), step):
+            tri = group[start:start + step]
+            px = (lo_x[tri][:, None] + np.arange(w_k)[None, :] + 0.5)[:, None, :]   # (t, 1, w)
+            py = (lo_y[tri][:, None] + np.arange(h_k)[None, :] + 0.5)[:, :, None]   # (t, h, 1)
+            c = coef[tri]
+            inside = np.ones((len(tri), h_k, w_k), dtype=bool)
+            for j in range(3):
+                inside &= (c[:, j, 0, None, None] * px + c[:, j, 1, None, None] * py
+                           + c[:, j, 2, None, None]) >= tol
+            ti, yi, xi = np.nonzero(inside)
+            if not len(ti):
+                continue
+            t = tri[ti]
+            x = px[ti, 0, xi]
+            y = py[ti, yi, 0]
+            z_c.append(zc[t, 0] * x + zc[t, 1] * y + zc[t, 2])
+            pix_c.append(lo_y[t] * width + lo_x[t] + yi * width + xi)
+            t_c.append(t)
+    if pix_c:
+        pix = np.concatenate(pix_c)
+        zz = np.concatenate(z_c)
+        t1 = np.concatenate(t_c)
+        # the nearest candidate of each pixel; of equally near ones, the lowest index
+        zmin = np.full(width * height, np.inf)
+        np.minimum.at(zmin, pix, zz)
+        win = zz == zmin[pix]
+        idmin = np.full(width * height, np.iinfo(np.int64).max, dtype=np.int64)
+        np.minimum.at(idmin, pix[win], t1[win])
+        hit = np.flatnonzero(np.isfinite(zmin))
+        zbuf.ravel()[hit] = zmin[hit]
+        ids.ravel()[hit] = idmin[hit]
+    multi = np.setdiff1d(todo, small, assume_unique=True)
     lx, hx, ly, hy = lo_x.tolist(), hi_x.tolist(), lo_y.tolist(), hi_y.tolist()
     for t in multi.tolist():
         xs = np.arange(lx[t], hx[t] + 1) + 0.5
