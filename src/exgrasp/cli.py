@@ -401,9 +401,9 @@ def verify(regions_file: str, count: int, seed: int) -> None:
 
     Prints min / median / all_pass as JSON; exits 1 if any grasp falls short.
     """
-    from .regions.draw import verify_grasps
-
     import time
+
+    from .regions.draw import verify_grasps
 
     rf, draw, _ = _drawable(regions_file)
     grasps = draw(rf.example, rf.regions, count, seed)

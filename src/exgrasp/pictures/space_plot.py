@@ -86,8 +86,8 @@ def render_space(
     supersample: int = 3,
 ) -> NDArray[np.uint8]:
     """The picture of ``space.json`` (or ``path/space.json``): (H, W, 3) uint8 image."""
-    from ..formats.jsonfile import read_json
     from ..formats.grasp import grasp_from_dict
+    from ..formats.jsonfile import read_json
 
     source = os.fspath(path)
     if os.path.isdir(source):
