@@ -92,3 +92,25 @@ def test_item13_output_files_respect_the_umask(mask: int, tmp_path: Path,
     wrong = {str(p.relative_to(tmp_path)): oct(_mode(p)) for p in written
              if _mode(p) != 0o666 & ~mask}
     assert wrong == {}
+
+
+def test_item13_batch_workers_use_the_drivers_umask(tmp_path: Path,
+                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    """The pool's workers fork from a forkserver that keeps the umask it started under."""
+    manifest = tmp_path / "m.json"
+    manifest.write_text(json.dumps({
+        "format": "exgrasp.batch/1", "defaults": {"samples": 100},
+        "jobs": [{"example": "builtin:octahedron-8-frictionless", "object": "builtin:octahedron"}]}))
+    for mask in (0o022, 0o077, 0o002):  # the first run may start the forkserver under 022
+        old = os.umask(mask)
+        try:
+            with pytest.raises(SystemExit) as exc:
+                main(["-q", "batch", str(manifest), "--out", str(tmp_path / f"b{mask:03o}"),
+                      "--workers", "1"])
+        finally:
+            os.umask(old)
+        assert exc.value.code == 0, capsys.readouterr().err
+        files = [p for p in (tmp_path / f"b{mask:03o}").rglob("*") if p.is_file()]
+        assert {"job.json", "regions.json", "summary.csv"} <= {p.name for p in files}
+        assert {p.name: oct(_mode(p)) for p in files if _mode(p) != 0o666 & ~mask} == {}
+    capsys.readouterr()

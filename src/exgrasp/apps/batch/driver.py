@@ -40,7 +40,7 @@ from collections.abc import Callable
 from typing import Any
 
 from ...errors import ExgraspWarning, InputError
-from ...formats.atomic import write_atomic
+from ...formats.atomic import current_umask, write_atomic
 from ...formats.jsonfile import dumps
 from .engines import BatchReport, lock_out, run_dask, run_local
 from .manifest import ENGINES, FAULT_ENV, MAX_ATTEMPTS, PLAN_FORMAT, Job, Manifest, load_manifest
@@ -155,6 +155,9 @@ def run_batch(
             progress(counts["done"], total, counts["failed"])
 
         fault = os.environ.get(FAULT_ENV) or None
+        # the driver's umask: pool workers fork from a forkserver started earlier, possibly
+        # under another umask, and their files must have the modes this run asks for
+        umask = current_umask()
         payloads = {}
         for job in todo:
             payloads[job.id] = {
@@ -162,6 +165,7 @@ def run_batch(
                 "object": job.object_path, "task": job.task_path, "goal": job.goal, "beta": job.beta,
                 "method": job.method, "samples": job.samples, "seed": job.seed, "at": job.at,
                 "epsilon": job.epsilon, "options": job.options, "render": job.render, "fault": fault,
+                "umask": umask,
             }
 
         def finish(job: Job, record: dict[str, Any]) -> None:

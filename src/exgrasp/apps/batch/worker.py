@@ -85,7 +85,8 @@ def run_job(payload: dict[str, Any]) -> dict[str, Any]:
     payload : dict
         ``id``, ``dir`` (absolute job directory), ``example``, ``object``,
         ``task`` (loadable specs), ``goal``, ``beta``, ``method``, ``samples``,
-        ``seed``, ``at``, ``epsilon``, ``options``, ``render``, ``fault``.
+        ``seed``, ``at``, ``epsilon``, ``options``, ``render``, ``fault`` and
+        optionally ``umask`` (the driver's, set in this process before writing).
 
     Returns
     -------
@@ -97,6 +98,8 @@ def run_job(payload: dict[str, Any]) -> dict[str, Any]:
         (the indices of the contacts whose region is empty).
     """
     _fault(payload.get("fault"), payload["id"])
+    if payload.get("umask") is not None:  # the driver's: this process may have forked from
+        os.umask(int(payload["umask"]))   # a forkserver started under another (issue 11)
     job_dir = payload["dir"]
     os.makedirs(job_dir, exist_ok=True)
     clean_tmp(job_dir)
