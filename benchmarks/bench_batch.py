@@ -97,7 +97,7 @@ def run(jobs: int = N_JOBS) -> list[dict]:
             cases.append(("dask", 2))
         except ImportError:
             rows.append({"bench": "batch", "case": "dask x2", "engine": "dask", "workers": 2,
-                         "jobs": jobs, "note": "skipped: pip install exgrasp[dask]"})
+                         "jobs": jobs, "note": "skipped: pip install -e '.[dask]' (in the exgrasp checkout)"})
         for engine, workers in cases:
             single = _batch(one, folder / f"{engine}-{workers}-one", engine, workers)
             wall, inside = _batch(many, folder / f"{engine}-{workers}", engine, workers)

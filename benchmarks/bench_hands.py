@@ -159,7 +159,7 @@ def run() -> list[dict]:
     try:
         import mujoco  # noqa: F401
     except ImportError:
-        return [{"bench": "hands", "note": "skipped: pip install exgrasp[sim]"}]
+        return [{"bench": "hands", "note": "skipped: pip install -e '.[sim]' (in the exgrasp checkout)"}]
     from exgrasp.hands.simulate import simulate_grasp
     from exgrasp.mesh.load import load_object
 

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import ExgraspWarning, InputError
+from ..errors import ExgraspWarning, InputError, install_hint
 from .builtin import BUILTIN_HANDS, builtin_hand_xml
 
 MIN_LINK_MASS = 1e-3
@@ -43,7 +43,7 @@ def import_mujoco() -> Any:
         import mujoco
     except ImportError:  # pragma: no cover - depends on the installation
         raise InputError(
-            "hands need the MuJoCo bindings: pip install 'exgrasp[sim]' (mujoco>=3.2)"
+            f"hands need the MuJoCo bindings (mujoco>=3.2): {install_hint('sim')}"
         ) from None
     return mujoco
 

@@ -86,7 +86,8 @@ def run_job(payload: dict[str, Any]) -> dict[str, Any]:
     payload : dict
         ``id``, ``dir`` (absolute job directory), ``example``, ``object``,
         ``task`` (loadable specs), ``goal``, ``beta``, ``method``, ``samples``,
-        ``seed``, ``at``, ``epsilon``, ``options``, ``render``, ``fault``.
+        ``seed``, ``at``, ``epsilon``, ``options``, ``render``, ``fault`` and
+        optionally ``umask`` (the driver's, set in this process before writing).
 
     Returns
     -------
@@ -94,9 +95,12 @@ def run_job(payload: dict[str, Any]) -> dict[str, Any]:
         The ``job.json`` record: ``job``, ``status`` (``ok``/``failed``),
         ``seconds`` (wall time of the run), ``error``, ``warnings``,
         ``example_quality``, ``guaranteed_quality``, ``force_closure``, ``host``,
-        ``pid``.
+        ``pid``; an ``ok`` job also ``areas`` (per contact) and ``empty_regions``
+        (the indices of the contacts whose region is empty).
     """
     _fault(payload.get("fault"), payload["id"])
+    if payload.get("umask") is not None:  # the driver's: this process may have forked from
+        os.umask(int(payload["umask"]))   # a forkserver started under another (issue 11)
     job_dir = payload["dir"]
     os.makedirs(job_dir, exist_ok=True)
     clean_tmp(job_dir)
@@ -129,7 +133,9 @@ def run_job(payload: dict[str, Any]) -> dict[str, Any]:
         else:
             eq, gq = job_qualities(summary["example_quality"], summary["guaranteed_quality"])
             record.update(example_quality=eq, guaranteed_quality=gq,
-                          force_closure=bool(summary["force_closure"]))
+                          force_closure=bool(summary["force_closure"]),
+                          areas=[float(a) for a in summary["areas"]],
+                          empty_regions=[int(n) for n in summary["empty_regions"]])
             try:
                 if payload.get("hand"):  # a hand job: hand fit on the regions just written
                     record.update(handjob.run_hand(payload["hand"], job_dir, payload["seed"]))
