@@ -169,6 +169,9 @@ def run_planar_regions(
     g = load_planar_grasp(example)
     task = planar_task(task_spec, g.dim)
     outline = load_outline(object_spec)
+    from ..planar.fit import check_planar_example_on_outline, planar_example_made_on
+
+    check_planar_example_on_outline(g, outline, object_spec, example, planar_example_made_on(example))
     fam = Family.build(g, task, goal, beta, closure_margin=epsilon)
     total = samples * g.n_contacts
     update = None
