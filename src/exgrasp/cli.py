@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import os
 import sys
+import time
 import warnings
 from collections.abc import Callable
 from typing import Any
@@ -158,8 +159,9 @@ def quality(grasp: str, task_spec: str, object_spec: str | None) -> None:
 def _object_com(g: Any, object_spec: str | None, example: str | None = None) -> Any:
     """The centre of mass of --object (planar outline or mesh), None without it.
 
-    With ``example`` (the grasp's name), a 3-D grasp is checked against the mesh first
-    (:func:`exgrasp.mesh.fit.check_example_on_object`).
+    With ``example`` (the grasp's name), the grasp is checked against the mesh or outline
+    first (:func:`exgrasp.mesh.fit.check_example_on_object`,
+    :func:`exgrasp.planar.fit.check_planar_example_on_outline`).
     """
     if object_spec is None:
         return None
@@ -168,7 +170,13 @@ def _object_com(g: Any, object_spec: str | None, example: str | None = None) -> 
     if isinstance(g, PlanarGrasp):
         from .formats.polygon import load_outline
 
-        return load_outline(object_spec).center_of_mass
+        outline = load_outline(object_spec)
+        if example is not None:
+            from .planar.fit import check_planar_example_on_outline, planar_example_made_on
+
+            check_planar_example_on_outline(g, outline, object_spec, example,
+                                            planar_example_made_on(example))
+        return outline.center_of_mass
     from .mesh.load import load_object
 
     obj = load_object(object_spec)
@@ -598,11 +606,20 @@ def space(example: str, task_spec: str, goal: str, beta: float, epsilon: float |
         b = _floats(bounds, 6, "--bounds")
         box = [b[:3], b[3:]]
     g = load_grasp(example)
+    t0 = time.perf_counter()
     fam = Family.build(g, load_task(task_spec), goal, beta, closure_margin=epsilon)
+    _info(f"family of {example}: {g.n_contacts} contacts, example quality "
+          f"{fam.example_quality:.6g}, guarantee {fam.guaranteed_quality:.6g} "
+          f"({time.perf_counter() - t0:.2f} s)")
+    t0 = time.perf_counter()
     result = space_regions(fam, f, box, wrench_samples, depth)
+    _info(f"space regions of {len(result.regions)} contacts (depth {depth}): "
+          + ", ".join(f"{r.index} {r.status}" for r in result.regions)
+          + f" ({time.perf_counter() - t0:.2f} s)")
     doc = space_to_dict(result, example_source=example, task_source=task_spec)
     path = os.path.join(out, "space.json")
     write_atomic(path, dumps(doc))
+    _info(f"wrote {path}")
     _emit({"out": path, "guaranteed_quality": doc["guaranteed_quality"],
            "volumes": [c["volume"] for c in doc["contacts"]],
            "status": [c["status"] for c in doc["contacts"]],
@@ -814,11 +831,15 @@ def figures(out: str, only: str | None, fast: bool, samples: int | None, count: 
     _guard_out(out, force, "index.html")
     total = len(ids) if ids else len(FIGURE_IDS)
     update, close = _progress(total, "figures")
+    _info(f"making {total} figure(s) in {out}" + (" (--fast)" if fast else ""))
+    t0 = time.perf_counter()
     try:
         summary = make_gallery(out, ids, fast=fast, samples=samples, count=count, progress=update,
                                info=_info)
     finally:
         close()
+    _info(f"made {len(summary.get('figures', []))} figure(s) ({time.perf_counter() - t0:.1f} s); "
+          f"wrote {os.path.join(out, 'index.html')}")
     _emit(summary)
 
 # ------------------------------------------------------------------ schemas and robustness (issue 5)
@@ -965,6 +986,25 @@ def _batch_bar() -> tuple[Callable[[int, int, int], None] | None, Callable[[], N
     return update, close
 
 
+def _batch_info(manifest: str, engine: str, bar: Callable[[int, int, int], None] | None
+                ) -> Callable[[int, int, int], None]:
+    """``progress(done, total, failed)`` for ``-v``: a stage line when the jobs are known, then
+    one line per finished job (and the bar, when there is one)."""
+    state = {"started": False}
+
+    def update(done: int, total: int, failed: int) -> None:
+        if not state["started"]:
+            state["started"] = True
+            _info(f"batch {manifest}: {total} jobs, {done} kept by --resume, {total - done} to run "
+                  f"(engine {engine})")
+        else:
+            _info(f"job {done} of {total} finished ({failed} failed so far)")
+        if bar is not None:
+            bar(done, total, failed)
+
+    return update
+
+
 @cli.command()
 @click.argument("manifest")
 @click.option("--out", required=True,
@@ -993,11 +1033,15 @@ def batch(manifest: str, out: str, workers: int | None, engine: str, scheduler: 
     from .apps.batch.driver import run_batch
 
     update, close = _batch_bar()
+    if _State.verbose:
+        update = _batch_info(manifest, engine, update)
     try:
         report = run_batch(manifest, out, workers=workers, engine=engine, scheduler=scheduler,
                            resume=resume, force=force, progress=update)
     finally:
         close()
+    _info(f"batch done: {report.ok} of {report.total} jobs ok, {report.failed} failed, "
+          f"{report.resumed} kept by --resume ({report.seconds:.1f} s)")
     _emit(report.to_dict())
     if report.failed:
         sys.stderr.write(f"exgrasp: check failed: {report.failed} of {report.total} jobs failed; "

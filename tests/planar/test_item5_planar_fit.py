@@ -39,8 +39,9 @@ def test_item5_planar_builtins_on_their_own_outlines_pass_silently(name):
     obj = f"builtin:{PLANAR_EXAMPLES[name][0]}"
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        assert check_planar_example_on_outline(planar_example(name), load_outline(obj), obj,
-                                               f"builtin:{name}", planar_example_made_on(f"builtin:{name}")) == []
+        example = f"builtin:{name}"
+        assert check_planar_example_on_outline(planar_example(name), load_outline(obj), obj, example,
+                                               planar_example_made_on(example)) == []
 
 
 def test_item5_planar_inward_normal_is_refused_naming_the_contact(tmp_path, capsys):
@@ -68,8 +69,9 @@ def test_item5_planar_contact_off_the_outline_is_warned_with_its_distance(tmp_pa
     pos = np.array(g.positions)
     pos[1, 0] -= 0.005  # 5 mm outside the left side (the square is 0.141 m across)
     moved = _with(g, positions=pos)
-    with pytest.warns(ExgraspWarning, match=r"contact 1 is 0\.005 from the outline of builtin:square "
-                                            r"\(3\.54 % of its size; nearest boundary point \[-0\.05, 0\.01\]\)"):
+    expected = (r"contact 1 is 0\.005 from the outline of builtin:square "
+                r"\(3\.54 % of its size; nearest boundary point \[-0\.05, 0\.01\]\)")
+    with pytest.warns(ExgraspWarning, match=expected):
         problems = check_planar_example_on_outline(moved, load_outline("builtin:square"),
                                                    "builtin:square", "g.json", None)
     assert len(problems) == 1
