@@ -148,23 +148,32 @@ def check_example_on_object(grasp: Grasp, own: ObjectMesh, object_name: str,
     smaller problems (a contact off the surface, a normal far from the surface's) warn.
     Returns the problems found.
     """
-    import warnings
-
-    from ..errors import ExgraspWarning, InputError
-
     placed = own.translated(grasp.center_of_mass - own.center_of_mass)
     problems, definite = example_problems(grasp, placed, own, object_name)
     if not problems:
         return problems
-    cross = made_on is not None and not same_object(made_on, object_name)
-    text = "; ".join(problems)
-    if cross:
-        pass  # legitimate: the example's contacts need not touch another object
-    elif definite:
-        raise InputError(f"{example_name}: contacts: {text}")
-    else:
-        warnings.warn(f"{example_name}: {text}", ExgraspWarning, stacklevel=2)
+    report_example_problems(problems, definite, example_name, object_name, made_on)
     return problems
+
+
+def report_example_problems(problems: list[str], definite: bool, example_name: str,
+                            object_name: str, made_on: str | None) -> None:
+    """Refuse, warn or stay silent about an example's contact problems (3-D and planar).
+
+    Silent for a cross-object example (``made_on`` names another object: its
+    contacts need not touch this one); :class:`InputError` when a mistake is
+    ``definite``; otherwise an :class:`ExgraspWarning` naming every problem.
+    """
+    import warnings
+
+    from ..errors import ExgraspWarning, InputError
+
+    if made_on is not None and not same_object(made_on, object_name):
+        return  # legitimate: the example's contacts need not touch another object
+    text = "; ".join(problems)
+    if definite:
+        raise InputError(f"{example_name}: contacts: {text}")
+    warnings.warn(f"{example_name}: {text}", ExgraspWarning, stacklevel=3)
 
 
 def same_object(a: str, b: str) -> bool:

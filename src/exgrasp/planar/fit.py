@@ -156,21 +156,12 @@ def check_planar_example_on_outline(grasp: PlanarGrasp, own: Outline, object_nam
     :class:`~exgrasp.errors.InputError` (one line naming every contact); smaller
     problems warn (:class:`~exgrasp.errors.ExgraspWarning`). Returns the problems found.
     """
-    import warnings
 
-    from ..errors import ExgraspWarning, InputError
-    from ..mesh.fit import same_object
+    from ..mesh.fit import report_example_problems
 
     placed = own.translated(grasp.center_of_mass - own.center_of_mass)
     problems, definite = example_problems_on_outline(grasp, placed, own, object_name)
     if not problems:
         return problems
-    cross = made_on is not None and not same_object(made_on, object_name)
-    text = "; ".join(problems)
-    if cross:
-        pass  # legitimate: the example's contacts need not touch another object
-    elif definite:
-        raise InputError(f"{example_name}: contacts: {text}")
-    else:
-        warnings.warn(f"{example_name}: {text}", ExgraspWarning, stacklevel=2)
+    report_example_problems(problems, definite, example_name, object_name, made_on)
     return problems
