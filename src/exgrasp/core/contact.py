@@ -9,12 +9,20 @@ Conventions (fixed; other tools rely on them):
 * every extreme has unit normal force;
 * the wrench of force ``f`` at ``p`` is ``[f, ((p - com) x f + m) / torque_scale]``
   with ``m`` the torsional moment (soft contacts only).
+
+The formulas are written once for contacts in ``d = 3`` or ``d = 2``
+dimensions (:func:`friction_forces`, :func:`point_wrenches`): the friction
+cone's edges are ``d_push + mu u . T`` with ``T`` the ``d - 1`` tangents at the
+contact and ``u`` the unit directions of the cone's edges in the tangent space
+(``(cos theta_k, sin theta_k)`` for the 3-D pyramid, ``+1`` and ``-1`` for the
+planar cone). The planar contact of :mod:`exgrasp.planar.model` is the
+restriction to the plane: force ``(fx, fy)``, torque ``rx fy - ry fx``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -70,6 +78,17 @@ class ContactModel:
             return int(self.edges)
         return int(self.edges) + 2
 
+    def tangent_directions(self) -> NDArray[np.float64]:
+        """Unit directions ``u`` of the pyramid's edges in the tangent plane, shape (edges, 2).
+
+        ``(cos theta_k, sin theta_k)`` with ``theta_k = 2 pi k / edges``; shape
+        (0, 2) for a frictionless contact.
+        """
+        if self.type == "frictionless":
+            return np.zeros((0, 2))
+        theta = 2.0 * np.pi * np.arange(int(self.edges)) / int(self.edges)
+        return np.stack([np.cos(theta), np.sin(theta)], axis=1)
+
     def to_dict(self) -> dict:
         """The JSON form (``contact_model`` field of the grasp format)."""
         if self.type == "frictionless":
@@ -108,6 +127,92 @@ def tangent_basis(d: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64
     return t1, t2
 
 
+class FrictionModel(Protocol):
+    """What :func:`friction_forces` needs of a contact model, in any dimension."""
+
+    @property
+    def type(self) -> str: ...
+
+    @property
+    def friction(self) -> float: ...
+
+    def tangent_directions(self) -> NDArray[np.float64]:
+        """Unit directions of the friction cone's edges in the tangent space, shape (k, d - 1)."""
+        ...
+
+
+def tangent_frame(d: ArrayLike) -> NDArray[np.float64]:
+    """The ``dim - 1`` tangents at unit pushing directions ``d``, shape (..., dim - 1, dim).
+
+    ``dim = 3``: ``(t1, t2)`` of :func:`tangent_basis`; ``dim = 2``:
+    ``t = (-d_y, d_x)`` (``d`` turned +90 degrees).
+    """
+    d = np.asarray(d, dtype=np.float64)
+    if d.shape[-1] == 3:
+        return np.stack(tangent_basis(d), axis=-2)
+    if d.shape[-1] == 2:
+        return np.stack([-d[..., 1], d[..., 0]], axis=-1)[..., None, :]
+    raise InputError(f"normals: expected 2 or 3 numbers per contact, got shape {d.shape}")
+
+
+def friction_forces(normals: ArrayLike, model: FrictionModel) -> NDArray[np.float64]:
+    """Force extremes of a point contact with friction at outward ``normals``, in 3-D or 2-D.
+
+    Parameters
+    ----------
+    normals : array_like, shape (S, dim)
+        Outward unit normals, ``dim`` = 3 or 2.
+    model : FrictionModel
+        ``type``, ``friction`` ``mu`` and the cone's edge directions ``u`` (k, dim - 1).
+
+    Returns
+    -------
+    ndarray, shape (S, k, dim)
+        ``d + mu sum_j u_j t_j`` for each edge (``d = -normal``, ``t_j`` of
+        :func:`tangent_frame`), each with unit normal component; ``d`` alone,
+        shape (S, 1, dim), for a frictionless contact.
+    """
+    d = -np.asarray(normals, dtype=np.float64)
+    if model.type == "frictionless":
+        return d[:, None, :].copy()
+    tangents = tangent_frame(d)
+    u = model.tangent_directions()
+    mu = float(model.friction)
+    along = u[None, :, 0, None] * tangents[:, None, 0, :]
+    for j in range(1, u.shape[1]):
+        along = along + u[None, :, j, None] * tangents[:, None, j, :]
+    return d[:, None, :] + mu * along
+
+
+def moments_of(r: NDArray[np.float64], forces: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``r x f`` of forces (S, L, dim) at lever arms ``r`` (S, dim): shape (S, L, 3) in 3-D,
+    (S, L, 1) in 2-D (``rx fy - ry fx``, the moment about the plane's normal)."""
+    if r.shape[-1] == 3:
+        return np.cross(r[:, None, :], forces)
+    return (r[:, None, 0] * forces[..., 1] - r[:, None, 1] * forces[..., 0])[..., None]
+
+
+def point_wrenches(
+    positions: ArrayLike,
+    forces: NDArray[np.float64],
+    center_of_mass: ArrayLike,
+    torque_scale: float,
+    moments: NDArray[np.float64] | None = None,
+) -> NDArray[np.float64]:
+    """Wrenches ``[f, ((p - com) x f + m) / torque_scale]`` of forces (S, L, dim) at ``positions`` (S, dim).
+
+    Shape (S, L, 6) in 3-D, (S, L, 3) in 2-D (``[fx, fy, tau]``). ``moments``
+    (torsion, 3-D only) is added to the lever-arm moments when given.
+    """
+    dim = forces.shape[-1]
+    p = np.asarray(positions, dtype=np.float64).reshape(-1, dim)
+    r = p - np.asarray(center_of_mass, dtype=np.float64)
+    torques = moments_of(r, forces)
+    if moments is not None:
+        torques = torques + moments
+    return np.concatenate([forces, torques / float(torque_scale)], axis=-1)
+
+
 def contact_forces(
     normals: ArrayLike, model: ContactModel
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -134,13 +239,8 @@ def contact_forces(
     if model.type == "frictionless":
         forces[:, 0] = d
         return forces, moments
-    t1, t2 = tangent_basis(d)
     edges = int(model.edges)
-    theta = 2.0 * np.pi * np.arange(edges) / edges
-    mu = float(model.friction)
-    forces[:, :edges] = d[:, None, :] + mu * (
-        np.cos(theta)[None, :, None] * t1[:, None, :] + np.sin(theta)[None, :, None] * t2[:, None, :]
-    )
+    forces[:, :edges] = friction_forces(normals, model)
     if model.type == "soft":
         forces[:, edges:] = d[:, None, :]
         moments[:, edges] = model.torsion * d
@@ -173,8 +273,5 @@ def contact_wrenches(
     ndarray, shape (S, L, 6)
         Rows ``[f, ((p - com) x f + m) / torque_scale]``.
     """
-    p = np.asarray(positions, dtype=np.float64)
-    r = p - np.asarray(center_of_mass, dtype=np.float64)
     forces, moments = contact_forces(normals, model)
-    torques = (np.cross(r[:, None, :], forces) + moments) / float(torque_scale)
-    return np.concatenate([forces, torques], axis=-1)
+    return point_wrenches(positions, forces, center_of_mass, torque_scale, moments)

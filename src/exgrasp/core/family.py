@@ -17,7 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import DegenerateExampleError, InputError
 from ..tol import TOL
-from .grasp import Grasp
+from .grasplike import GraspLike
 from .hull import Hull
 from .membership.blas import single_threaded_blas
 from .membership.decide import MembershipStats, decide_membership
@@ -78,7 +78,9 @@ class Family:
 
     Attributes
     ----------
-    example : Grasp
+    example : GraspLike
+        A :class:`~exgrasp.core.grasp.Grasp` or a planar grasp: anything that
+        offers :class:`~exgrasp.core.grasplike.GraspLike`.
     task : Task
     goal : {"quality", "any-task", "closure"}
     beta : float
@@ -96,7 +98,7 @@ class Family:
         Seconds spent on ``hull`` and ``epsilon``.
     """
 
-    example: Grasp
+    example: GraspLike
     task: Task
     goal: str
     beta: float
@@ -118,7 +120,7 @@ class Family:
     @classmethod
     def build(
         cls,
-        example: Grasp,
+        example: GraspLike,
         task: Task,
         goal: str = "quality",
         beta: float = 0.8,

@@ -12,6 +12,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
 from .contact import ContactModel, contact_wrenches
+from .grasplike import classes_by_model
 
 
 def stack_extremes(
@@ -94,6 +95,22 @@ class Grasp:
     @property
     def n_contacts(self) -> int:
         return len(self.positions)
+
+    @property
+    def wrench_dim(self) -> int:
+        """6: wrenches ``[f, tau / torque_scale]`` (see :class:`~exgrasp.core.grasplike.GraspLike`)."""
+        return 6
+
+    def candidate_classes(self) -> list[list[int]]:
+        """Contacts with equal models, grouped: their candidates share ``Y(c)``.
+
+        One centre of mass and torque scale serve every contact, so ``Y(c)``
+        depends on the model alone. A subclass that overrides
+        :meth:`candidate_wrenches` gets one class per contact.
+        """
+        if type(self).candidate_wrenches is not Grasp.candidate_wrenches:
+            return [[n] for n in range(self.n_contacts)]
+        return classes_by_model(self.models)
 
     def contact_extremes(self, n: int) -> NDArray[np.float64]:
         """``Y(g_n)`` as rows: the unit wrench extremes of contact ``n``, shape (L_n, 6)."""

@@ -35,7 +35,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..core.contact import friction_forces, point_wrenches, tangent_frame
 from ..core.grasp import frozen, stack_extremes
+from ..core.grasplike import classes_by_model
 from ..core.task import Task, ball_task
 from ..errors import InputError
 
@@ -81,6 +83,13 @@ class PlanarContactModel:
         """``L``: 1 (frictionless) or 2 (the two edges of the friction cone)."""
         return 1 if self.type == "frictionless" else 2
 
+    def tangent_directions(self) -> NDArray[np.float64]:
+        """Directions of the cone's edges along the tangent ``t``: ``[[1], [-1]]``, shape (2, 1)
+        ((0, 1) when frictionless); see :func:`exgrasp.core.contact.friction_forces`."""
+        if self.type == "frictionless":
+            return np.zeros((0, 1))
+        return np.array([[1.0], [-1.0]])
+
     def to_dict(self) -> dict:
         if self.type == "frictionless":
             return {"type": "frictionless"}
@@ -92,12 +101,13 @@ PLANAR_FRICTIONLESS = PlanarContactModel("frictionless", 0.0)
 
 def planar_tangent(d: ArrayLike) -> NDArray[np.float64]:
     """``t = (-d_y, d_x)``: the pushing direction turned +90 degrees, shape like ``d`` (..., 2)."""
-    d = np.asarray(d, dtype=np.float64)
-    return np.stack([-d[..., 1], d[..., 0]], axis=-1)
+    return tangent_frame(np.asarray(d, dtype=np.float64))[..., 0, :]
 
 
 def planar_contact_forces(normals: ArrayLike, model: PlanarContactModel) -> NDArray[np.float64]:
     """Force extremes of ``model`` at outward ``normals``.
+
+    The planar case of :func:`exgrasp.core.contact.friction_forces`.
 
     Parameters
     ----------
@@ -110,12 +120,7 @@ def planar_contact_forces(normals: ArrayLike, model: PlanarContactModel) -> NDAr
     ndarray, shape (S, L, 2)
         ``d`` (frictionless) or ``d + mu t, d - mu t`` (hard), ``d = -normal``.
     """
-    d = -np.asarray(normals, dtype=np.float64).reshape(-1, 2)
-    if model.type == "frictionless":
-        return d[:, None, :].copy()
-    t = planar_tangent(d)
-    mu = model.friction
-    return np.stack([d + mu * t, d - mu * t], axis=1)
+    return friction_forces(np.asarray(normals, dtype=np.float64).reshape(-1, 2), model)
 
 
 def planar_contact_wrenches(
@@ -127,6 +132,8 @@ def planar_contact_wrenches(
     dim: int = 3,
 ) -> NDArray[np.float64]:
     """Unit wrench extremes ``Y(c)`` of planar contacts (eq. 1 in the plane).
+
+    The planar case of :func:`exgrasp.core.contact.point_wrenches`.
 
     Parameters
     ----------
@@ -147,9 +154,7 @@ def planar_contact_wrenches(
     forces = planar_contact_forces(normals, model)
     if dim == 2:
         return forces
-    r = np.asarray(positions, dtype=np.float64).reshape(-1, 2) - np.asarray(center_of_mass, dtype=np.float64)
-    tau = (r[:, None, 0] * forces[..., 1] - r[:, None, 1] * forces[..., 0]) / float(torque_scale)
-    return np.concatenate([forces, tau[..., None]], axis=-1)
+    return point_wrenches(positions, forces, center_of_mass, torque_scale)
 
 
 # --------------------------------------------------------------------------- grasps
@@ -209,6 +214,15 @@ class PlanarGrasp:
     @property
     def n_contacts(self) -> int:
         return len(self.positions)
+
+    @property
+    def wrench_dim(self) -> int:
+        """``dim``: 3 for ``(fx, fy, tau)``, 2 for forces only."""
+        return self.dim
+
+    def candidate_classes(self) -> list[list[int]]:
+        """Contacts with equal models, grouped: their candidates share ``Y(c)``."""
+        return classes_by_model(self.models)
 
     def contact_extremes(self, n: int) -> NDArray[np.float64]:
         """``Y(g_n)``: the unit wrench extremes of contact ``n``, shape (L_n, dim)."""

@@ -44,6 +44,10 @@ class MemberSets:
         m = self.members[n]
         return self.positions[m], self.normals[m]
 
+    def point_weights(self, n: int) -> NDArray[np.float64] | None:
+        """What each candidate of region ``n`` stands for when drawing (k,), or None: all alike."""
+        return None
+
 
 @dataclass(frozen=True, eq=False)
 class Regions(MemberSets):
@@ -94,6 +98,10 @@ class Regions(MemberSets):
     @property
     def n_contacts(self) -> int:
         return self.members.shape[0]
+
+    def point_weights(self, n: int) -> NDArray[np.float64]:
+        """Surface area each candidate of region ``n`` stands for, shape (k,)."""
+        return self.weights[self.members[n]]
 
     @property
     def areas(self) -> NDArray[np.float64]:

@@ -1,4 +1,10 @@
-"""Drawing grasps from contact regions, and checking the guarantee (Proposition 2, eq. 17)."""
+"""Drawing grasps from contact regions, and checking the guarantee (Proposition 2, eq. 17).
+
+One path for both dimensions: the regions of a surface (3-D, points weighted by
+the area they stand for) and those of a planar outline (2-D, evenly spaced
+points: uniform in length) are drawn from by the same :func:`draw_contacts`,
+and any :class:`~exgrasp.core.grasplike.GraspLike` example gives the grasps.
+"""
 
 from __future__ import annotations
 
@@ -9,10 +15,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..core.grasp import Grasp
+from ..core.grasplike import GraspLike
 from ..core.quality import quality
 from ..core.task import Task
 from ..errors import DegenerateExampleError, InputError
+from .base import MemberSets
 
 VERIFY_RTOL = 1e-9
 """A drawn grasp passes when ``Q(C) >= guarantee * (1 - VERIFY_RTOL)``."""
@@ -20,7 +27,11 @@ VERIFY_RTOL = 1e-9
 
 @dataclass(frozen=True)
 class RegionPoints:
-    """The candidate contacts of one region: positions (k, 3), normals (k, 3), weights (k,)."""
+    """The candidate contacts of one region: positions (k, d), normals (k, d), weights (k,).
+
+    ``d`` = 3 on a surface, 2 on a planar outline; ``weights`` (what each point
+    stands for: area, or None when all stand for the same) set how it is drawn.
+    """
 
     positions: NDArray[np.float64]
     normals: NDArray[np.float64]
@@ -28,14 +39,12 @@ class RegionPoints:
 
 
 def region_points(regions: Any) -> tuple[RegionPoints, ...]:
-    """The regions as :class:`RegionPoints`, from a sequence of them or a
-    :class:`~exgrasp.regions.Regions` (what :func:`~exgrasp.compute_regions` returns)."""
-    if hasattr(regions, "members") and hasattr(regions, "weights"):
-        out = []
-        for n in range(regions.members.shape[0]):
-            m = regions.members[n]
-            out.append(RegionPoints(regions.positions[m], regions.normals[m], regions.weights[m]))
-        return tuple(out)
+    """The regions as :class:`RegionPoints`, from a sequence of them or a region result
+    (:class:`~exgrasp.regions.Regions`, what :func:`~exgrasp.compute_regions` returns, or
+    :class:`~exgrasp.regions.planar.PlanarRegions`)."""
+    if isinstance(regions, MemberSets):
+        return tuple(RegionPoints(*regions.points(n), regions.point_weights(n))
+                     for n in range(regions.members.shape[0]))
     return tuple(regions)
 
 
@@ -45,11 +54,13 @@ def draw_contacts(
     """Draw ``count`` grasps, one point per region, area-uniformly within each.
 
     ``regions`` is a sequence of :class:`RegionPoints` (one per contact) or a
-    :class:`~exgrasp.regions.Regions`.
+    region result (see :func:`region_points`). Points with weights are drawn in
+    proportion to them, points without uniformly (on an evenly sampled planar
+    outline: uniform in length, the 1-D case of area-uniform).
 
     Returns
     -------
-    positions, normals : ndarray, shape (count, N, 3)
+    positions, normals : ndarray, shape (count, N, d)
 
     Raises
     ------
@@ -65,8 +76,9 @@ def draw_contacts(
             f"regions: cannot draw grasps, the region of contact(s) {empty} is empty"
         )
     rng = np.random.default_rng(seed)
-    pos = np.empty((count, len(regions), 3))
-    nor = np.empty((count, len(regions), 3))
+    dim = np.shape(regions[0].positions)[-1] if regions else 3
+    pos = np.empty((count, len(regions), dim))
+    nor = np.empty((count, len(regions), dim))
     for n, r in enumerate(regions):
         if r.weights is None:
             idx = rng.integers(0, len(r.positions), size=count)
@@ -79,11 +91,12 @@ def draw_contacts(
 
 
 def draw_grasps(
-    example: Grasp, regions: Sequence[RegionPoints] | Any, count: int, seed: int | None = 0
-) -> list[Grasp]:
+    example: GraspLike, regions: Sequence[RegionPoints] | Any, count: int, seed: int | None = 0
+) -> list[Any]:
     """Grasps with the example's contact models, one contact in each region.
 
-    ``regions``: a :class:`~exgrasp.regions.Regions` or a sequence of :class:`RegionPoints`.
+    ``regions``: a region result or a sequence of :class:`RegionPoints`. The grasps
+    are of the example's type (:meth:`~exgrasp.core.grasplike.GraspLike.with_contacts`).
     """
     pos, nor = draw_contacts(regions, count, seed)
     return [example.with_contacts(pos[i], nor[i]) for i in range(count)]
@@ -118,7 +131,7 @@ class VerifyReport:
                 "all_pass": self.all_pass}
 
 
-def grasp_quality(grasp: Grasp, task: Task) -> float:
+def grasp_quality(grasp: GraspLike, task: Task) -> float:
     """``Q(C)`` of one grasp (eq. 15 on its own hull with the zero wrench).
 
     A grasp whose wrenches do not span R^6 is evaluated in its span (see
@@ -130,7 +143,7 @@ def grasp_quality(grasp: Grasp, task: Task) -> float:
 
 
 def verify_grasps(
-    grasps: Sequence[Grasp],
+    grasps: Sequence[GraspLike],
     task: Task,
     guarantee: float,
     progress: Callable[[int], None] | None = None,

@@ -29,7 +29,9 @@ from ..core.membership.decide import MembershipStats
 from ..errors import InputError
 from ..planar.model import PlanarGrasp
 from ..planar.outline import Outline, sample_outline
+from . import draw
 from .base import MemberSets
+from .draw import RegionPoints
 
 PLANAR_REGIONS_FORMAT = "exgrasp.regions2d/1"
 _BATCH = 50_000
@@ -249,38 +251,29 @@ def compute_planar_regions(
 # --------------------------------------------------------------------------- drawing grasps
 
 
-@dataclass(frozen=True)
-class PlanarRegionPoints:
-    """The member candidates of one planar region: positions (k, 2), normals (k, 2)."""
-
-    positions: NDArray[np.float64]
-    normals: NDArray[np.float64]
+PlanarRegionPoints = RegionPoints
+"""The member candidates of one planar region: positions (k, 2), normals (k, 2) (no weights)."""
 
 
-def region_points(regions: PlanarRegions) -> tuple[PlanarRegionPoints, ...]:
-    return tuple(PlanarRegionPoints(*regions.points(n)) for n in range(regions.n_contacts))
+def region_points(regions: PlanarRegions) -> tuple[RegionPoints, ...]:
+    """Each region's member candidates (:func:`exgrasp.regions.draw.region_points`)."""
+    return draw.region_points(regions)
 
 
 def draw_planar_grasps(
-    example: PlanarGrasp, regions: Sequence[PlanarRegionPoints], count: int, seed: int | None = 0
+    example: PlanarGrasp, regions: Sequence[RegionPoints], count: int, seed: int | None = 0
 ) -> list[PlanarGrasp]:
     """``count`` grasps with one contact drawn uniformly among each region's members.
+
+    :func:`exgrasp.regions.draw.draw_grasps`: the members are evenly spaced along
+    the outline, so this is uniform in length.
 
     Raises
     ------
     InputError
         When a region is empty.
     """
-    if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
-        raise InputError(f"--count: expected an integer >= 1, got {count!r}")
-    empty = [n for n, r in enumerate(regions) if len(r.positions) == 0]
-    if empty:
-        raise InputError(f"regions: cannot draw grasps, the region of contact(s) {empty} is empty")
-    rng = np.random.default_rng(seed)
-    idx = [rng.integers(0, len(r.positions), size=count) for r in regions]
-    return [example.with_contacts(np.array([r.positions[i[k]] for r, i in zip(regions, idx, strict=True)]),
-                                  np.array([r.normals[i[k]] for r, i in zip(regions, idx, strict=True)]))
-            for k in range(count)]
+    return draw.draw_grasps(example, regions, count, seed)
 
 
 # --------------------------------------------------------------------------- JSON

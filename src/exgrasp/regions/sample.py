@@ -25,7 +25,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..core.family import Family, MembershipStats
-from ..core.grasp import Grasp
 from ..core.membership.blas import single_threaded_blas
 from ..core.membership.decide import decide_cells, decide_prepared
 from ..core.membership.screen import ConstraintSet, Screen, component_major, greedy_cover
@@ -49,17 +48,11 @@ def vertex_areas(obj: ObjectMesh) -> np.ndarray:
 def contact_classes(family: Family) -> list[list[int]]:
     """Contacts whose candidates have the same wrenches ``Y(c)``, grouped.
 
-    For a :class:`~exgrasp.grasp.Grasp` (one centre of mass and torque scale)
-    these are the contacts with equal models; any other grasp type gets one
-    class per contact.
+    The example says which (:meth:`~exgrasp.core.grasplike.GraspLike.candidate_classes`):
+    for a :class:`~exgrasp.core.grasp.Grasp` (one centre of mass and torque
+    scale), the contacts with equal models.
     """
-    ex = family.example
-    if isinstance(ex, Grasp) and type(ex).candidate_wrenches is Grasp.candidate_wrenches:
-        classes: dict[Any, list[int]] = {}
-        for n, model in enumerate(ex.models):
-            classes.setdefault(model, []).append(n)
-        return list(classes.values())
-    return [[n] for n in range(family.n_contacts)]
+    return family.example.candidate_classes()
 
 
 class _Constraints:
