@@ -1,4 +1,14 @@
-"""The ``regions.json`` result file: writing it, and reading it back to draw grasps."""
+"""The ``regions.json`` result file: writing it, and reading it back to draw grasps.
+
+The blocks that the 3-D file ``exgrasp.regions/1`` and the planar file
+``exgrasp.regions2d/1`` (:mod:`exgrasp.regions.planar`) both write are made
+here, once: the inputs' provenance (:func:`input_provenance`), the family
+(:func:`family_fields`), the run (:func:`run_fields`, with the membership
+counters of :func:`membership_fields`) and the head of each contact's entry
+(:func:`contact_head`). Each file adds only what its dimension has: the
+object and the region points (samples, patches) in 3-D; the outline and the
+arcs in the plane.
+"""
 
 from __future__ import annotations
 
@@ -11,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
+from ..core.family import Family, MembershipStats
 from ..core.grasp import Grasp
 from ..core.task import Task
 from ..errors import InputError
@@ -54,6 +65,36 @@ def _versions() -> dict[str, str]:
     return out
 
 
+MEMBERSHIP_FIELDS: tuple[str, ...] = ("candidates", "rejected_fast", "accepted_fast", "lp",
+                                      "lp_accepted", "highs", "by_cells")
+"""The :class:`~exgrasp.core.membership.decide.MembershipStats` counters a file records, in order."""
+
+PLANAR_MEMBERSHIP_FIELDS: tuple[str, ...] = MEMBERSHIP_FIELDS[:5]
+"""Those of the planar file (``exgrasp.regions2d/1``)."""
+
+
+def input_provenance(
+    example_source: str, task_source: str, object_source: str,
+    content: dict[str, str] | None = None, *, object_name: bool = True,
+) -> dict[str, Any]:
+    """The inputs of a run: names as given and SHA-256 of their files (null for built-ins).
+
+    Keys in order: ``exgrasp_version``, then per input (example, object, task)
+    its name, ``*_sha256`` and, when ``content`` maps the input to it,
+    ``*_content_sha256``. ``object_name=False`` leaves out the object's name
+    (the planar file records it under ``object.source`` only).
+    """
+    out: dict[str, Any] = {"exgrasp_version": __version__}
+    for kind, source in (("example", example_source), ("object", object_source),
+                         ("task", task_source)):
+        if kind != "object" or object_name:
+            out[kind] = source
+        out[f"{kind}_sha256"] = file_sha256(source) if source else None
+        if content is not None and kind in content:
+            out[f"{kind}_content_sha256"] = content[kind]
+    return out
+
+
 def provenance(regions: Regions, example_source: str, task_source: str,
                object_source: str) -> dict[str, Any]:
     """What is needed to reproduce a regions result.
@@ -79,17 +120,10 @@ def provenance(regions: Regions, example_source: str, task_source: str,
         positive = fam.epsilon[fam.epsilon > 0]
         params["epsilon"] = float(positive.max()) if len(positive) else 0.0
     params.update({k: v for k, v in regions.params.items()})
+    content = {"example": _canonical_sha256(grasp_to_dict(fam.example)),
+               "object": mesh.hexdigest(), "task": _canonical_sha256(fam.task.to_dict())}
     return {
-        "exgrasp_version": __version__,
-        "example": example_source,
-        "example_sha256": file_sha256(example_source) if example_source else None,
-        "example_content_sha256": _canonical_sha256(grasp_to_dict(fam.example)),
-        "object": object_source,
-        "object_sha256": file_sha256(object_source),
-        "object_content_sha256": mesh.hexdigest(),
-        "task": task_source,
-        "task_sha256": file_sha256(task_source) if task_source else None,
-        "task_content_sha256": _canonical_sha256(fam.task.to_dict()),
+        **input_provenance(example_source, task_source, object_source, content),
         "parameters": params,
         "tolerances": asdict(TOL),
         "versions": _versions(),
@@ -99,6 +133,56 @@ def provenance(regions: Regions, example_source: str, task_source: str,
 def finite_or_none(x: float) -> float | None:
     """``x`` as a float, or None (JSON null) when it is not finite."""
     return float(x) if np.isfinite(x) else None
+
+
+def family_fields(family: Family, example: dict[str, Any], *, epsilon: bool = False
+                  ) -> dict[str, Any]:
+    """The family's block: ``example`` (its JSON form, given), ``task``, ``goal``, ``beta``,
+    (``epsilon``, the bounds (H,), when asked), ``example_quality``, ``guaranteed_quality``
+    (null when not finite), ``force_closure`` and ``facets``, in this order."""
+    out: dict[str, Any] = {"example": example, "task": family.task.to_dict(),
+                           "goal": family.goal, "beta": family.beta}
+    if epsilon:
+        out["epsilon"] = family.epsilon.tolist()
+    out.update({
+        "example_quality": finite_or_none(family.example_quality),
+        "guaranteed_quality": finite_or_none(family.guaranteed_quality),
+        "force_closure": bool(family.hull.force_closure),
+        "facets": int(family.hull.n_facets),
+    })
+    return out
+
+
+def membership_fields(stats: MembershipStats, names: tuple[str, ...] = MEMBERSHIP_FIELDS
+                      ) -> dict[str, int]:
+    """The membership counters ``names`` of ``stats`` (how candidates were decided)."""
+    return {name: getattr(stats, name) for name in names}
+
+
+def run_fields(
+    regions: Any, method: str, samples: int, placement: dict[str, Any],
+    membership: tuple[str, ...] = MEMBERSHIP_FIELDS,
+) -> dict[str, Any]:
+    """The run's block: ``method``, ``samples``, the candidate ``placement`` fields (``seed``;
+    ``spacing`` in the plane), ``params``, ``empty_regions``, ``timings`` and ``membership``.
+
+    ``regions``: a :class:`~exgrasp.regions.Regions` or a planar result (both have
+    ``params``, ``timings``, ``stats`` and ``empty``)."""
+    return {
+        "method": method,
+        "samples": int(samples),
+        **placement,
+        "params": {k: v for k, v in regions.params.items()},
+        "empty_regions": regions.empty,
+        "timings": {k: float(v) for k, v in regions.timings.items()},
+        "membership": membership_fields(regions.stats, membership),
+    }
+
+
+def contact_head(n: int, measure: str, value: float, fraction: float) -> dict[str, Any]:
+    """The head of contact ``n``'s entry: ``index``, its region's size under ``measure``
+    (``area``; ``length`` in the plane) and the ``fraction`` of the object it covers."""
+    return {"index": n, measure: float(value), "fraction": float(fraction)}
 
 
 def regions_to_dict(
@@ -118,11 +202,7 @@ def regions_to_dict(
     }
     contacts = []
     for n in range(regions.n_contacts):
-        entry: dict[str, Any] = {
-            "index": n,
-            "area": float(regions.areas[n]),
-            "fraction": float(regions.fractions[n]),
-        }
+        entry = contact_head(n, "area", regions.areas[n], regions.fractions[n])
         if regions.method == "sample" or "patches" not in regions.extra:
             pos, nor = regions.points(n)
             # not rounded: the file holds exactly the contacts that were certified
@@ -144,29 +224,10 @@ def regions_to_dict(
     out: dict[str, Any] = {
         "format": REGIONS_FORMAT,
         "object": object_entry,
-        "example": grasp_to_dict(fam.example),
-        "task": fam.task.to_dict(),
-        "goal": fam.goal,
-        "beta": fam.beta,
-        "example_quality": finite_or_none(fam.example_quality),
-        "guaranteed_quality": finite_or_none(fam.guaranteed_quality),
-        "force_closure": bool(fam.hull.force_closure),
-        "facets": int(fam.hull.n_facets),
-        "method": regions.method,
-        "samples": int(regions.params.get("samples", len(regions.positions))),
-        "seed": int(regions.params.get("seed", 0)),
-        "params": {k: v for k, v in regions.params.items()},
-        "empty_regions": regions.empty,
-        "timings": {k: float(v) for k, v in regions.timings.items()},
-        "membership": {
-            "candidates": regions.stats.candidates,
-            "rejected_fast": regions.stats.rejected_fast,
-            "accepted_fast": regions.stats.accepted_fast,
-            "lp": regions.stats.lp,
-            "lp_accepted": regions.stats.lp_accepted,
-            "highs": regions.stats.highs,
-            "by_cells": regions.stats.by_cells,
-        },
+        **family_fields(fam, grasp_to_dict(fam.example)),
+        **run_fields(regions, regions.method,
+                     int(regions.params.get("samples", len(regions.positions))),
+                     {"seed": int(regions.params.get("seed", 0))}),
         "provenance": provenance(regions, example_source, task_source, src),
         "contacts": contacts,
     }
@@ -226,4 +287,5 @@ def load_regions(path: str) -> RegionsFile:
 
 
 __all__ = ["RegionsFile", "load_regions", "regions_from_dict", "regions_to_dict", "save_regions",
-           "InputError"]
+           "InputError", "contact_head", "family_fields", "input_provenance", "membership_fields",
+           "run_fields"]

@@ -32,6 +32,7 @@ from ..planar.outline import Outline, sample_outline
 from . import draw
 from .base import MemberSets
 from .draw import RegionPoints
+from .file import PLANAR_MEMBERSHIP_FIELDS, contact_head, family_fields, input_provenance, run_fields
 
 PLANAR_REGIONS_FORMAT = "exgrasp.regions2d/1"
 _BATCH = 50_000
@@ -283,10 +284,12 @@ def planar_regions_to_dict(
     regions: PlanarRegions, *, example_source: str = "", task_source: str = "",
     object_source: str | None = None,
 ) -> dict[str, Any]:
-    """The ``exgrasp.regions2d/1`` JSON form (see ``docs/figures.md``)."""
-    from .. import __version__
+    """The ``exgrasp.regions2d/1`` JSON form (see ``docs/figures.md``).
+
+    The blocks shared with ``exgrasp.regions/1`` come from :mod:`exgrasp.regions.file`;
+    planar are ``dim``, the outline, ``epsilon``, ``spacing`` and each region's arcs.
+    """
     from ..formats.planar import planar_grasp_to_dict
-    from .file import file_sha256, finite_or_none
 
     fam = regions.family
     out_line = regions.outline
@@ -302,9 +305,7 @@ def planar_regions_to_dict(
             arcs.append({"start": float(start), "length": float(length), "from": a[0].tolist(),
                          "to": b[0].tolist()})
         contacts.append({
-            "index": n,
-            "length": float(regions.lengths[n]),
-            "fraction": float(regions.fractions[n]),
+            **contact_head(n, "length", regions.lengths[n], regions.fractions[n]),
             "arcs": arcs,
             "samples": np.round(np.hstack([pos, nor, s[:, None]]), 12).tolist(),
         })
@@ -314,29 +315,10 @@ def planar_regions_to_dict(
         "object": {"source": src, "center_of_mass": out_line.center_of_mass.tolist(),
                    "perimeter": out_line.perimeter, "area": out_line.area,
                    "vertices": out_line.vertices.tolist()},
-        "example": planar_grasp_to_dict(fam.example),
-        "task": fam.task.to_dict(),
-        "goal": fam.goal,
-        "beta": fam.beta,
-        "epsilon": fam.epsilon.tolist(),
-        "example_quality": finite_or_none(fam.example_quality),
-        "guaranteed_quality": finite_or_none(fam.guaranteed_quality),
-        "force_closure": bool(fam.hull.force_closure),
-        "facets": int(fam.hull.n_facets),
-        "method": "sample",
-        "samples": int(len(regions.s)),
-        "spacing": float(regions.spacing),
-        "params": dict(regions.params),
-        "empty_regions": regions.empty,
-        "timings": {k: float(v) for k, v in regions.timings.items()},
-        "membership": {"candidates": regions.stats.candidates,
-                       "rejected_fast": regions.stats.rejected_fast,
-                       "accepted_fast": regions.stats.accepted_fast, "lp": regions.stats.lp,
-                       "lp_accepted": regions.stats.lp_accepted},
-        "provenance": {"exgrasp_version": __version__, "example": example_source,
-                       "example_sha256": file_sha256(example_source) if example_source else None,
-                       "object_sha256": file_sha256(src), "task": task_source,
-                       "task_sha256": file_sha256(task_source) if task_source else None},
+        **family_fields(fam, planar_grasp_to_dict(fam.example), epsilon=True),
+        **run_fields(regions, "sample", len(regions.s), {"spacing": float(regions.spacing)},
+                     PLANAR_MEMBERSHIP_FIELDS),
+        "provenance": input_provenance(example_source, task_source, src, object_name=False),
         "contacts": contacts,
     }
 
