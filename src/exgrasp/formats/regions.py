@@ -1,5 +1,9 @@
 """Validation of the regions format ``exgrasp.regions/1`` (read and written by :mod:`exgrasp.regions.file`).
 
+The parts both regions files share (the head, the family's outcome, the contact
+list and the region points' rows) are public here and used by the planar reader
+(:func:`exgrasp.regions.planar.planar_regions_from_dict`) too.
+
 A few conditions that JSON Schema cannot express (one region per example
 contact, one weight per sample) are checked here only. Unknown ``format``
 versions are refused.
@@ -7,6 +11,7 @@ versions are refused.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -24,20 +29,31 @@ GOAL_NAMES = ("quality", "any-task", "closure")
 # --------------------------------------------------------------------------- regions
 
 
-def _samples(ctx: Ctx, value: Any) -> NDArray[np.float64]:
-    """Rows ``[x, y, z, nx, ny, nz]`` with finite coordinates and nonzero normals, shape (k, 6)."""
-    expected = "a list of [x, y, z, nx, ny, nz] rows of finite numbers"
+def sample_rows(ctx: Ctx, value: Any, dim: int = 3, extra: tuple[str, ...] = ()) -> NDArray[np.float64]:
+    """Rows of a region's points: position and normal in ``dim`` = 3 or 2 dimensions, then the
+    ``extra`` columns (the planar file's arc length ``s``); finite, normals nonzero (made unit).
+
+    Shape (k, 2 dim + len(extra)): ``[x, y, z, nx, ny, nz]`` in 3-D, ``[x, y, nx, ny, s]``
+    in the plane.
+    """
+    axes = "xyz"[:dim]
+    names = [*axes, *(f"n{a}" for a in axes), *extra]
+    row_text = f"[{', '.join(names)}]"
+    width = len(names)
+    expected = f"a list of {row_text} rows of finite numbers"
     if not isinstance(value, list):
         raise ctx.fail(expected, value)
     for i, row in enumerate(value):
-        if not isinstance(row, list) or len(row) != 6 or not all(bounded(v) for v in row):
-            raise ctx.at(i).fail("[x, y, z, nx, ny, nz]: 6 finite numbers", row)
-    arr = np.array(value, dtype=np.float64).reshape(-1, 6)
-    lengths = norms(arr[:, 3:])
+        if not isinstance(row, list) or len(row) != width or not all(bounded(v) for v in row):
+            raise ctx.at(i).fail(f"{row_text}: {width} finite numbers", row)
+    arr = np.array(value, dtype=np.float64).reshape(-1, width)
+    lengths = norms(arr[:, dim:2 * dim])
     zero = np.flatnonzero(~(lengths > 0))
     if len(zero):
-        raise ctx.at(int(zero[0])).fail("a nonzero normal (last three numbers)", value[zero[0]])
-    arr[:, 3:] /= lengths[:, None]
+        where = ("last three numbers" if dim == 3 and not extra
+                 else f"numbers {dim + 1} to {2 * dim}")
+        raise ctx.at(int(zero[0])).fail(f"a nonzero normal ({where})", value[zero[0]])
+    arr[:, dim:2 * dim] /= lengths[:, None]
     return arr
 
 
@@ -92,6 +108,62 @@ def _fields(ctx: Ctx, obj: dict, kinds: dict[str, str]) -> None:
             _typed(ctx.at(key), obj[key], kind)
 
 
+def check_head(ctx: Ctx, obj: dict, fmt: str) -> None:
+    """``obj`` is a regions document of format ``fmt`` with every required field present."""
+    value = obj.get("format", MISSING)
+    if value != fmt:
+        raise ctx.at("format").fail(f'"{fmt}"', value)
+    for key in _REGIONS_REQUIRED:
+        if key not in obj:
+            raise ctx.at(key).fail("a value (required field)", MISSING)
+
+
+def parse_outcome(ctx: Ctx, obj: dict) -> dict[str, Any]:
+    """``goal``, ``beta``, ``example_quality`` (``inf`` when absent or null) and
+    ``guaranteed_quality`` (0 when absent or null) of a regions document, 3-D or planar."""
+    goal = obj["goal"]
+    if goal not in GOAL_NAMES:
+        raise ctx.at("goal").fail(f"one of {', '.join(GOAL_NAMES)}", goal)
+    beta = as_number(ctx.at("beta"), obj["beta"], minimum=0.0, exclusive=True)
+    out: dict[str, Any] = {"goal": goal, "beta": beta}
+    for key, default in (("example_quality", float("inf")), ("guaranteed_quality", 0.0)):
+        value = obj.get(key)
+        out[key] = default if value is None else _typed(ctx.at(key), value, "real>=0")
+    return out
+
+
+def contact_entries(ctx: Ctx, obj: dict, n_contacts: int, measure: str = "area"
+                    ) -> Iterator[tuple[Ctx, dict]]:
+    """The ``contacts`` list, one JSON object per example contact in order: yields ``(ctx, entry)``.
+
+    Checks the ``empty_regions`` indices and the list's length first, then, as
+    each entry is taken, its ``index`` and its ``measure`` (``area``; ``length``
+    in the plane) and ``fraction`` (numbers >= 0).
+    """
+    if "empty_regions" in obj:
+        er = obj["empty_regions"]
+        ectx = ctx.at("empty_regions")
+        if not isinstance(er, list):
+            raise ectx.fail("a list of contact indices", er)
+        for i, v in enumerate(er):
+            as_number(ectx.at(i), v, minimum=0, maximum=n_contacts - 1, integer=True)
+    contacts = obj["contacts"]
+    cctx = ctx.at("contacts")
+    if not isinstance(contacts, list):
+        raise cctx.fail("a list of regions, one per example contact", contacts)
+    if len(contacts) != n_contacts:
+        raise cctx.fail(f"{n_contacts} regions (one per example contact)",
+                        f"{len(contacts)} regions")
+    for i, c in enumerate(contacts):
+        ci = cctx.at(i)
+        c = as_object(ci, c)
+        for key in ("index",):
+            if key in c and as_number(ci.at(key), c[key], minimum=0, integer=True) != i:
+                raise ci.at(key).fail(f"{i} (regions are listed in contact order)", c[key])
+        _fields(ci, c, {measure: "real>=0", "fraction": "real>=0", "empty_reason": "string"})
+        yield ci, c
+
+
 def parse_regions(data: Any, source: str = "<regions>") -> dict[str, Any]:
     """Validate an ``exgrasp.regions/1`` document (schema ``regions``) and parse what drawing needs.
 
@@ -105,53 +177,21 @@ def parse_regions(data: Any, source: str = "<regions>") -> dict[str, Any]:
     """
     ctx = Ctx(source)
     obj = as_object(ctx, data)
-    fmt = obj.get("format", MISSING)
-    if fmt != REGIONS_FORMAT:
-        raise ctx.at("format").fail(f'"{REGIONS_FORMAT}"', fmt)
-    for key in _REGIONS_REQUIRED:
-        if key not in obj:
-            raise ctx.at(key).fail("a value (required field)", MISSING)
+    check_head(ctx, obj, REGIONS_FORMAT)
     example = parse_grasp(obj["example"], ctx.at("example"))
     task = parse_task(obj["task"], ctx.at("task"))
-    goal = obj["goal"]
-    if goal not in GOAL_NAMES:
-        raise ctx.at("goal").fail(f"one of {', '.join(GOAL_NAMES)}", goal)
-    beta = as_number(ctx.at("beta"), obj["beta"], minimum=0.0, exclusive=True)
-    out: dict[str, Any] = {"example": example, "task": task, "goal": goal, "beta": beta}
-    for key, default in (("example_quality", float("inf")), ("guaranteed_quality", 0.0)):
-        value = obj.get(key)
-        out[key] = default if value is None else _typed(ctx.at(key), value, "real>=0")
+    out: dict[str, Any] = {"example": example, "task": task, **parse_outcome(ctx, obj)}
     _fields(ctx, obj, _REGIONS_FIELDS)
     if isinstance(obj.get("object"), dict):
         _fields(ctx.at("object"), obj["object"], _OBJECT_FIELDS)
     if isinstance(obj.get("provenance"), dict):
         _fields(ctx.at("provenance"), obj["provenance"], _PROVENANCE_FIELDS)
-    if "empty_regions" in obj:
-        er = obj["empty_regions"]
-        ectx = ctx.at("empty_regions")
-        if not isinstance(er, list):
-            raise ectx.fail("a list of contact indices", er)
-        for i, v in enumerate(er):
-            as_number(ectx.at(i), v, minimum=0, maximum=example.n_contacts - 1, integer=True)
-    contacts = obj["contacts"]
-    cctx = ctx.at("contacts")
-    if not isinstance(contacts, list):
-        raise cctx.fail("a list of regions, one per example contact", contacts)
-    if len(contacts) != example.n_contacts:
-        raise cctx.fail(f"{example.n_contacts} regions (one per example contact)",
-                        f"{len(contacts)} regions")
     regions = []
-    for i, c in enumerate(contacts):
-        ci = cctx.at(i)
-        c = as_object(ci, c)
-        for key in ("index",):
-            if key in c and as_number(ci.at(key), c[key], minimum=0, integer=True) != i:
-                raise ci.at(key).fail(f"{i} (regions are listed in contact order)", c[key])
-        _fields(ci, c, {"area": "real>=0", "fraction": "real>=0", "empty_reason": "string"})
+    for ci, c in contact_entries(ctx, obj, example.n_contacts):
         if "samples" in c:
-            arr = _samples(ci.at("samples"), c["samples"])
+            arr = sample_rows(ci.at("samples"), c["samples"])
         elif "patches" in c:
-            arr = _samples(ci.at("points"), c.get("points", []))
+            arr = sample_rows(ci.at("points"), c.get("points", []))
         else:
             raise ci.at("samples").fail("a list of [x, y, z, nx, ny, nz] rows", MISSING)
         w = None
@@ -170,5 +210,3 @@ def parse_regions(data: Any, source: str = "<regions>") -> dict[str, Any]:
         regions.append((arr[:, :3], arr[:, 3:], w))
     out["regions"] = regions
     return out
-
-

@@ -340,44 +340,26 @@ class PlanarRegionsFile:
 
 
 def planar_regions_from_dict(data: Any, source: str = "<regions2d>") -> PlanarRegionsFile:
-    """Validate and read back an ``exgrasp.regions2d/1`` document."""
+    """Validate and read back an ``exgrasp.regions2d/1`` document.
+
+    With the validators of ``exgrasp.regions/1`` (:mod:`exgrasp.formats.regions`) for
+    the head, the outcome, the contact list and the sample rows ``[x, y, nx, ny, s]``;
+    planar are the arcs.
+    """
     from ..formats.fields import Ctx, as_number, as_object
     from ..formats.planar import planar_grasp_from_dict, planar_task_from_dict
+    from ..formats.regions import check_head, contact_entries, parse_outcome, sample_rows
 
     ctx = Ctx(source)
     obj = as_object(ctx, data)
-    if obj.get("format") != PLANAR_REGIONS_FORMAT:
-        raise ctx.at("format").fail(f'"{PLANAR_REGIONS_FORMAT}"', obj.get("format"))
-    for key in ("example", "task", "goal", "beta", "contacts"):
-        if key not in obj:
-            raise ctx.at(key).fail("a value (required field is missing)", None)
+    check_head(ctx, obj, PLANAR_REGIONS_FORMAT)
     example = planar_grasp_from_dict(obj["example"], f"{source}: example")
     task = planar_task_from_dict(obj["task"], example.dim, f"{source}: task")
-    beta = as_number(ctx.at("beta"), obj["beta"], minimum=0.0, exclusive=True)
-    gq = obj.get("guaranteed_quality")
-    gq = 0.0 if gq is None else as_number(ctx.at("guaranteed_quality"), gq, minimum=0.0)
-    eq = obj.get("example_quality")
-    eq = float("inf") if eq is None else as_number(ctx.at("example_quality"), eq, minimum=0.0)
-    contacts = obj["contacts"]
-    cctx = ctx.at("contacts")
-    if not isinstance(contacts, list) or len(contacts) != example.n_contacts:
-        raise cctx.fail(f"a list of {example.n_contacts} regions (one per example contact)",
-                        contacts if not isinstance(contacts, list) else f"{len(contacts)} items")
+    outcome = parse_outcome(ctx, obj)
     regions, arcs = [], []
-    for i, c in enumerate(contacts):
-        ci = cctx.at(i)
-        c = as_object(ci, c)
-        sctx = ci.at("samples")
-        try:
-            arr = np.array(c.get("samples"), dtype=np.float64).reshape(-1, 5)
-        except (ValueError, TypeError):
-            raise sctx.fail("a list of [x, y, nx, ny, s] rows", c.get("samples")) from None
-        if not np.all(np.isfinite(arr)):
-            raise sctx.fail("finite numbers", "non-finite value")
-        norms = np.linalg.norm(arr[:, 2:4], axis=1)
-        if np.any(norms == 0):
-            raise sctx.fail("nonzero normals", "a zero normal")
-        regions.append(PlanarRegionPoints(arr[:, :2], arr[:, 2:4] / norms[:, None]))
+    for ci, c in contact_entries(ctx, obj, example.n_contacts, "length"):
+        arr = sample_rows(ci.at("samples"), c.get("samples"), 2, ("s",))
+        regions.append(RegionPoints(arr[:, :2], arr[:, 2:4]))
         actx = ci.at("arcs")
         raw = c.get("arcs", [])
         if not isinstance(raw, list):
@@ -388,10 +370,9 @@ def planar_regions_from_dict(data: Any, source: str = "<regions2d>") -> PlanarRe
             rows.append([as_number(actx.at(k).at("start"), a.get("start"), minimum=0.0),
                          as_number(actx.at(k).at("length"), a.get("length"), minimum=0.0)])
         arcs.append(np.array(rows, dtype=np.float64).reshape(-1, 2))
-    goal = obj["goal"]
-    if not isinstance(goal, str):
-        raise ctx.at("goal").fail("a string", goal)
-    return PlanarRegionsFile(source, example, task, goal, beta, eq, gq, tuple(regions), tuple(arcs), obj)
+    return PlanarRegionsFile(source, example, task, outcome["goal"], outcome["beta"],
+                             outcome["example_quality"], outcome["guaranteed_quality"],
+                             tuple(regions), tuple(arcs), obj)
 
 
 def load_planar_regions(path: str) -> PlanarRegionsFile:
