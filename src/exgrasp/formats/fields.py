@@ -159,6 +159,16 @@ def as_vector(ctx: Ctx, value: Any, n: int = 3) -> NDArray[np.float64]:
     return np.array(value, dtype=np.float64)
 
 
+def as_list(ctx: Ctx, value: Any, what: str, limit: int) -> list:
+    """``value`` if it is a non-empty list of at most ``limit`` items (``what``: their name,
+    plural, for the message), else an error naming the field."""
+    if not isinstance(value, list) or not value:
+        raise ctx.fail(f"a non-empty list of {what}", value)
+    if len(value) > limit:
+        raise ctx.fail(f"at most {limit} {what}", f"{len(value)} {what}")
+    return value
+
+
 def as_object(ctx: Ctx, value: Any) -> dict:
     """``value`` if it is a JSON object, else an error naming the field."""
     if not isinstance(value, dict):

@@ -16,6 +16,7 @@ from .fields import (
     MAX_MAGNITUDE,
     MISSING,
     Ctx,
+    as_list,
     as_number,
     as_object,
     as_string,
@@ -123,10 +124,7 @@ def parse_grasp(obj_in: Any, ctx: Ctx) -> Grasp:
         default_model = contact_model_from_dict(obj["contact_model"], ctx.at("contact_model"))
     contacts = obj.get("contacts", MISSING)
     cctx = ctx.at("contacts")
-    if not isinstance(contacts, list) or not contacts:
-        raise cctx.fail("a non-empty list of contacts", contacts)
-    if len(contacts) > MAX_CONTACTS:
-        raise cctx.fail(f"at most {MAX_CONTACTS} contacts", f"{len(contacts)} contacts")
+    as_list(cctx, contacts, "contacts", MAX_CONTACTS)
     positions, normals, models, links = [], [], [], []
     for i, c in enumerate(contacts):
         ci = cctx.at(i)

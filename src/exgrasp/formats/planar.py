@@ -39,6 +39,7 @@ from .fields import (
     MAX_TASK_STEPS,
     MAX_TASK_WRENCHES,
     Ctx,
+    as_list,
     as_number,
     as_object,
     as_vector,
@@ -73,10 +74,7 @@ def planar_task_from_dict(data: Any, dim: int, source: str = "<task>") -> Task:
         check_keys(ctx, obj, common | {"wrenches"})
         w = obj.get("wrenches")
         wctx = ctx.at("wrenches")
-        if not isinstance(w, list) or not w:
-            raise wctx.fail("a non-empty list of wrenches", w)
-        if len(w) > MAX_TASK_WRENCHES:
-            raise wctx.fail(f"at most {MAX_TASK_WRENCHES} wrenches", f"{len(w)} wrenches")
+        as_list(wctx, w, "wrenches", MAX_TASK_WRENCHES)
         rows = np.array([as_vector(wctx.at(i), row, dim) for i, row in enumerate(w)])
         task = polytope_task(rows)
         return Task("polytope", dim, points=task.points, spec={**(task.spec or {}), "dim": dim})
@@ -161,10 +159,7 @@ def planar_grasp_from_dict(data: Any, source: str = "<grasp2d>") -> PlanarGrasp:
         default = planar_contact_model_from_dict(obj["contact_model"], ctx.at("contact_model"))
     contacts = obj.get("contacts")
     cctx = ctx.at("contacts")
-    if not isinstance(contacts, list) or not contacts:
-        raise cctx.fail("a non-empty list of contacts", contacts)
-    if len(contacts) > MAX_CONTACTS:
-        raise cctx.fail(f"at most {MAX_CONTACTS} contacts", f"{len(contacts)} contacts")
+    as_list(cctx, contacts, "contacts", MAX_CONTACTS)
     positions, normals, models = [], [], []
     for i, c in enumerate(contacts):
         ci = cctx.at(i)

@@ -18,6 +18,7 @@ from .fields import (
     MISSING,
     TASK_DIMS,
     Ctx,
+    as_list,
     as_number,
     as_object,
     as_string,
@@ -65,10 +66,7 @@ def parse_task(obj_in: Any, ctx: Ctx) -> Task:
         check_keys(ctx, obj, common | {"wrenches"})
         w = obj.get("wrenches", MISSING)
         wctx = ctx.at("wrenches")
-        if not isinstance(w, list) or not w:
-            raise wctx.fail("a non-empty list of wrenches", w)
-        if len(w) > MAX_TASK_WRENCHES:
-            raise wctx.fail(f"at most {MAX_TASK_WRENCHES} wrenches", f"{len(w)} wrenches")
+        as_list(wctx, w, "wrenches", MAX_TASK_WRENCHES)
         first = w[0]
         if not isinstance(first, list) or len(first) not in TASK_DIMS:
             raise wctx.at(0).fail(
