@@ -142,134 +142,25 @@ def quality(grasp: str, task_spec: str, object_spec: str | None) -> None:
     frame). A grasp whose wrenches do not span the wrench space is evaluated in
     its span (rank < 6): Q = 0 for a task that leaves it.
     """
-    from .core.quality import assess
-    from .formats.grasp import load_grasp
-    from .formats.grasp_lines import is_grasp_lines
+    from .apps.quality import grasp_quality, is_grasp_lines
 
     if is_grasp_lines(grasp):
         _quality_lines(grasp, task_spec, object_spec)
         return
-    g = load_grasp(grasp)
-    g, task = _quality_inputs(g, task_spec, object_spec, _object_com(g, object_spec, grasp))
-    w, _, _ = g.extremes()
-    _check_task_dim(task, w.shape[1], task_spec)
-    _emit(assess(w, task).to_dict())
-
-
-def _object_com(g: Any, object_spec: str | None, example: str | None = None) -> Any:
-    """The centre of mass of --object (planar outline or mesh), None without it.
-
-    With ``example`` (the grasp's name), the grasp is checked against the mesh or outline
-    first (:func:`exgrasp.mesh.fit.check_example_on_object`,
-    :func:`exgrasp.planar.fit.check_planar_example_on_outline`).
-    """
-    if object_spec is None:
-        return None
-    from .planar.model import PlanarGrasp
-
-    if isinstance(g, PlanarGrasp):
-        from .formats.polygon import load_outline
-
-        outline = load_outline(object_spec)
-        if example is not None:
-            from .planar.fit import check_planar_example_on_outline, planar_example_made_on
-
-            check_planar_example_on_outline(g, outline, object_spec, example,
-                                            planar_example_made_on(example))
-        return outline.center_of_mass
-    from .mesh.load import load_object
-
-    obj = load_object(object_spec)
-    if example is not None:
-        from .mesh.fit import check_example_on_object, example_made_on
-
-        # quality --object takes the grasp in the mesh's own frame (torques about its COM)
-        check_example_on_object(_about(g, obj.center_of_mass), obj, object_spec, example,
-                                example_made_on(example))
-    return obj.center_of_mass
-
-
-def _quality_inputs(g: Any, task_spec: str, object_spec: str | None, com: Any) -> tuple:
-    """``(grasp about com, task)``: a planar task for a planar grasp."""
-    planar = _planar_quality_inputs(g, task_spec, None)  # issue 4
-    if planar is not None:
-        g, task, _ = planar
-    else:
-        from .formats.task import load_task
-
-        task = load_task(task_spec)
-    return _about(g, com), task
-
-
-def _about(g: Any, com: Any) -> Any:
-    """The grasp with torques about ``com`` (unchanged when None)."""
-    if com is None:
-        return g
-    if hasattr(g, "dim"):  # planar
-        return type(g)(g.positions, g.normals, g.models, com, g.torque_scale, g.dim)
-    from .core.grasp import Grasp
-
-    return Grasp(g.positions, g.normals, g.models, com, g.torque_scale)
-
-
-def _check_task_dim(task: Any, dim: int, task_spec: str) -> None:
-    if task.dim != dim:  # issue 5: a mismatched task is bad input, not a crash
-        from .errors import InputError
-
-        raise InputError(f"--task {task_spec}: wrench dimension {task.dim} does not match the "
-                         f"grasp's {dim}")
-
-
-_LINES_CHUNK = 2048
-"""Grasps read, evaluated and printed together in the many-grasps mode of ``quality``."""
+    _emit(grasp_quality(grasp, task_spec, object_spec))
 
 
 def _quality_lines(path: str, task_spec: str, object_spec: str | None) -> None:
     """``exgrasp quality grasps.jsonl``: one JSON line per grasp, in order, as they are done."""
-    from .core.quality_many import assess_many
-    from .errors import InputError
-    from .formats.grasp_lines import count_lines, iter_grasp_lines
+    from .apps.quality import count_grasp_lines, iter_quality_lines
 
-    total = count_lines(path) if (sys.stderr.isatty() and not _State.quiet) else 0
+    total = count_grasp_lines(path) if (sys.stderr.isatty() and not _State.quiet) else 0
     update, close = _progress(total, "quality")
-    task = first = com = None
-    done = 0
-    chunk: list[Any] = []
-
-    def flush() -> None:
-        nonlocal done
-        step = None if update is None else (lambda k: update(done + k))
-        reports = assess_many([g for _, g in chunk], task, progress=step,
-                              names=[f"{path}: line {n}" for n, _ in chunk])
-        click.echo("".join(json.dumps(r.to_dict(), allow_nan=False) + "\n" for r in reports),
-                   nl=False)
-        done += len(chunk)
-        chunk.clear()
-
     try:
-        for number, g in iter_grasp_lines(path):
-            if first is None:
-                first = g
-                com = _object_com(g, object_spec)
-            elif type(g) is not type(first) or getattr(g, "dim", 6) != getattr(first, "dim", 6):
-                raise InputError(f"{path}: line {number}: a {_kind(g)} grasp after "
-                                 f"{_kind(first)} ones; the file must hold one kind")
-            if task is None:
-                g, task = _quality_inputs(g, task_spec, object_spec, com)
-                _check_task_dim(task, g.extremes()[0].shape[1], task_spec)
-            else:
-                g = _about(g, com)
-            chunk.append((number, g))
-            if len(chunk) == _LINES_CHUNK:
-                flush()
-        if chunk:
-            flush()
+        for reports in iter_quality_lines(path, task_spec, object_spec, progress=update):
+            click.echo("".join(json.dumps(r, allow_nan=False) + "\n" for r in reports), nl=False)
     finally:
         close()
-
-
-def _kind(g: Any) -> str:
-    return f"planar ({g.dim}-D wrench)" if hasattr(g, "dim") else "3-D"
 
 
 def _positive(ctx: click.Context, param: click.Parameter, value: float | None) -> float | None:
@@ -352,25 +243,30 @@ def regions(example: str, object_spec: str, task_spec: str, goal: str, beta: flo
         raise InputError(f"--samples: expected an integer >= 1, got {samples}")
     if epsilon is not None and not (0 < epsilon < float("inf")):
         raise InputError(f"--epsilon: expected a finite number > 0, got {epsilon}")
-    if _is_planar(example, object_spec):  # planar example or polygon object (issue 4)
-        if connected:
-            raise InputError("--connected: only for 3-D examples and objects, not planar ones")
-        _planar_regions(example, object_spec, task_spec, goal, beta, epsilon, method, samples, at,
-                        out, force, plots=not no_pictures)
+    from .apps.regions import check_planar_options, is_planar_run, region_options
+
+    if is_planar_run(example, object_spec):  # planar example or polygon object (issue 4)
+        from .apps.pipeline import run_planar_regions
+
+        check_planar_options(method, at, connected)
+        _guard_out(out, force, "regions.json")
+        _info(f"planar regions of {example} on {object_spec} ({samples} outline samples)")
+        update, close = _progress(1, "regions")
+        try:
+            summary = run_planar_regions(example, object_spec, task_spec, goal, beta, samples,
+                                         out, epsilon=epsilon, progress=update,
+                                         plots=not no_pictures)
+        finally:
+            close()
+        summary.pop("_regions")
+        _emit(summary)
         return
     from .apps.pipeline import run_regions
 
     _guard_out(out, force, "regions.json")
     update, close = _progress(1, "regions")
     try:
-        extra = ({"wrench_samples": wrench_samples, "construction": construction}
-                 if method == "project" else {})
-        if connected:
-            extra["connected"] = True
-            if radius is not None:
-                if not (0 < radius < float("inf")):
-                    raise InputError(f"--radius: expected a finite number > 0 (m), got {radius}")
-                extra["radius"] = radius
+        extra = region_options(method, wrench_samples, construction, connected, radius)
         summary = run_regions(example, object_spec, task_spec, goal, beta, method, samples,
                               seed, out, at=at, epsilon=epsilon, progress=update,
                               extra_options=extra, render=not no_pictures, info=_info)
@@ -399,18 +295,16 @@ def snap(rough: str, object_spec: str, out: str | None, force: bool) -> None:
     grasp on stdout and how far each contact moved on stderr.
     """
     from .apps.snap import snap_example
-    from .formats.atomic import write_atomic
 
     if out:
         _guard_file(out, force)
     result = snap_example(rough, object_spec)
-    text = json.dumps(result.doc, indent=1, allow_nan=False) + "\n"
     moved = [float(d) for d in result.moved]
     if out:
-        write_atomic(out, text)
+        result.write(out)
         _emit({"out": out, "moved": moved, "max_moved": max(moved)})
     else:
-        click.echo(text, nl=False)
+        click.echo(result.text, nl=False)
         if not _State.quiet:
             for n, d in enumerate(moved):
                 sys.stderr.write(f"exgrasp: contact {n} moved {d:.4g}\n")
@@ -427,41 +321,16 @@ def snap(rough: str, object_spec: str, out: str | None, force: bool) -> None:
 @click.option("--force", is_flag=True, help="Overwrite an existing --out file.")
 def sample(regions_file: str, count: int, seed: int, out: str | None, force: bool) -> None:
     """Draw grasps from regions.json: one grasp JSON per line."""
-    from .formats.atomic import write_atomic
+    from .apps.draw import draw_from_file, write_lines
 
     if out:
         _guard_file(out, force)
-    rf, draw, to_dict = _drawable(regions_file)
-    grasps = draw(rf.example, rf.regions, count, seed)
-    _info(f"drew {len(grasps)} grasps from {regions_file} (seed {seed})")
-    lines = "".join(json.dumps(to_dict(g)) + "\n" for g in grasps)
+    drawn = draw_from_file(regions_file, count, seed)
+    _info(f"drew {len(drawn.grasps)} grasps from {regions_file} (seed {seed})")
     if out:
-        write_atomic(out, lines)
+        write_lines(drawn, out)
     else:
-        click.echo(lines, nl=False)
-
-
-def _drawable(regions_file: str):  # noqa: ANN202 - (file, draw function, to-JSON function)
-    """Read a spatial, planar or space regions file, with the matching grasp drawer and writer."""
-    from .regions.planar import is_planar_regions_file
-    from .regions.space_file import is_space_file, load_space
-
-    if is_space_file(regions_file):  # certified tetrahedra only (issue 9)
-        from .formats.grasp import grasp_to_dict
-        from .regions.draw import draw_grasps
-
-        return load_space(regions_file), draw_grasps, grasp_to_dict
-
-    if is_planar_regions_file(regions_file):
-        from .formats.planar import planar_grasp_to_dict
-        from .regions.planar import draw_planar_grasps, load_planar_regions
-
-        return load_planar_regions(regions_file), draw_planar_grasps, planar_grasp_to_dict
-    from .formats.grasp import grasp_to_dict
-    from .regions.draw import draw_grasps
-    from .regions.file import load_regions
-
-    return load_regions(regions_file), draw_grasps, grasp_to_dict
+        click.echo(drawn.lines(), nl=False)
 
 
 @cli.command()
@@ -473,27 +342,25 @@ def verify(regions_file: str, count: int, seed: int) -> None:
 
     Prints min / median / all_pass as JSON; exits 1 if any grasp falls short.
     """
-    import time
+    from .apps.draw import draw_from_file, verify_drawn
 
-    from .regions.draw import verify_grasps
-
-    rf, draw, _ = _drawable(regions_file)
-    grasps = draw(rf.example, rf.regions, count, seed)
-    _info(f"drew {len(grasps)} grasps from {regions_file} (seed {seed}); checking each against "
-          f"the guarantee {rf.guaranteed_quality:.6g}")
+    drawn = draw_from_file(regions_file, count, seed)
+    n, guarantee = len(drawn.grasps), drawn.result.guaranteed_quality
+    _info(f"drew {n} grasps from {regions_file} (seed {seed}); checking each against "
+          f"the guarantee {guarantee:.6g}")
     t0 = time.perf_counter()
-    update, close = _progress(len(grasps), "verify")
+    update, close = _progress(n, "verify")
     try:
-        report = verify_grasps(grasps, rf.task, rf.guaranteed_quality, update)
+        report = verify_drawn(drawn, update)
     finally:
         close()
-    _info(f"checked {len(grasps)} grasps, {report.failures} below the guarantee "
+    _info(f"checked {n} grasps, {report.failures} below the guarantee "
           f"({time.perf_counter() - t0:.2f} s)")
     _emit(report.to_dict())
     if not report.all_pass:
         sys.stderr.write(
-            f"exgrasp: check failed: {report.failures} of {len(grasps)} grasps fall below the "
-            f"guaranteed quality {rf.guaranteed_quality:.6g}\n"
+            f"exgrasp: check failed: {report.failures} of {n} grasps fall below the "
+            f"guaranteed quality {guarantee:.6g}\n"
         )
         sys.exit(EXIT_CHECK_FAILED)
 
@@ -504,25 +371,19 @@ def verify(regions_file: str, count: int, seed: int) -> None:
 @cli.command()
 def objects() -> None:
     """List the built-in objects."""
-    from .mesh.builtin import BUILTIN_OBJECTS
-    from .planar.outline import BUILTIN_OUTLINES
+    from .apps.builtins import builtin_objects
 
-    for name, text in BUILTIN_OBJECTS.items():
-        click.echo(f"builtin:{name}\t{text}")
-    for name, text in BUILTIN_OUTLINES.items():
-        click.echo(f"builtin:{name}\t(planar outline) {text}")
+    for spec, text in builtin_objects():
+        click.echo(f"{spec}\t{text}")
 
 
 @cli.command()
 def examples() -> None:
     """List the built-in example grasps."""
-    from .mesh.examples import BUILTIN_EXAMPLES
-    from .planar.model import PLANAR_EXAMPLES
+    from .apps.builtins import builtin_examples
 
-    for name, (obj, text, _) in BUILTIN_EXAMPLES.items():
-        click.echo(f"builtin:{name}\t(on builtin:{obj})\t{text}")
-    for name, (obj, text, _) in PLANAR_EXAMPLES.items():
-        click.echo(f"builtin:{name}\t(planar, on builtin:{obj})\t{text}")
+    for spec, where, text in builtin_examples():
+        click.echo(f"{spec}\t{where}\t{text}")
 
 
 @cli.command()
@@ -587,13 +448,8 @@ def space(example: str, task_spec: str, goal: str, beta: float, epsilon: float |
     infinite extrusions along the normal, clipped. Writes OUT/space.json and
     prints a one-line JSON summary.
     """
-    from .core.family import Family
+    from .apps.space import run_space
     from .errors import InputError
-    from .formats.atomic import write_atomic
-    from .formats.grasp import load_grasp
-    from .formats.jsonfile import dumps
-    from .formats.task import load_task
-    from .regions.space import space_regions, space_to_dict
 
     if not beta > 0:
         raise InputError(f"--beta: expected a number > 0, got {beta}")
@@ -605,31 +461,8 @@ def space(example: str, task_spec: str, goal: str, beta: float, epsilon: float |
     if bounds is not None:
         b = _floats(bounds, 6, "--bounds")
         box = [b[:3], b[3:]]
-    g = load_grasp(example)
-    t0 = time.perf_counter()
-    fam = Family.build(g, load_task(task_spec), goal, beta, closure_margin=epsilon)
-    _info(f"family of {example}: {g.n_contacts} contacts, example quality "
-          f"{fam.example_quality:.6g}, guarantee {fam.guaranteed_quality:.6g} "
-          f"({time.perf_counter() - t0:.2f} s)")
-    t0 = time.perf_counter()
-    result = space_regions(fam, f, box, wrench_samples, depth)
-    _info(f"space regions of {len(result.regions)} contacts (depth {depth}): "
-          + ", ".join(f"{r.index} {r.status}" for r in result.regions)
-          + f" ({time.perf_counter() - t0:.2f} s)")
-    doc = space_to_dict(result, example_source=example, task_source=task_spec)
-    path = os.path.join(out, "space.json")
-    write_atomic(path, dumps(doc))
-    _info(f"wrote {path}")
-    _emit({"out": path, "guaranteed_quality": doc["guaranteed_quality"],
-           "volumes": [c["volume"] for c in doc["contacts"]],
-           "status": [c["status"] for c in doc["contacts"]],
-           "certified": [c["certified"] for c in doc["contacts"]],
-           "certified_volumes": [c["certified_volume"] for c in doc["contacts"]],
-           "outer_bound_volumes": [c["outer_bound"]["volume"] if "outer_bound" in c else None
-                                   for c in doc["contacts"]],
-           "empty_regions": [c["index"] for c in doc["contacts"] if c["empty"]],
-           "failed_regions": [c["index"] for c in doc["contacts"] if c["status"] == "failed"],
-           "note": doc["note"], "timings": doc["timings"]})
+    _emit(run_space(example, out, task_spec, goal, beta, epsilon, f, box, wrench_samples, depth,
+                    info=_info))
 
 
 # ------------------------------------------------------------------ pictures and viewer (issue 4)
@@ -658,40 +491,19 @@ def render(regions_file: str, out: str | None, views: str, size: str, supersampl
     it). Headless: a software z-buffer, no display or GPU needed. Refuses to
     overwrite a file without --force. Prints the path written.
     """
-    from .pictures.compose import save_png
-    from .pictures.render import parse_size, parse_views
-    from .pictures.scene import region_scene, render_regions
+    from .apps import pictures
 
-    vs = parse_views(views)
-    sz = parse_size(size)
-    src, kind = _picture_source(regions_file, "render")
-    if kind == "space":
-        from .errors import InputError
-        from .pictures.space_plot import render_space
-
-        if object_spec is not None or glb_out is not None:
-            raise InputError(f"{src}: a space.json has no object: --object and --glb apply to "
-                             "regions.json only")
-        if out is None:
-            out = os.path.join(os.path.dirname(os.path.abspath(src)), "space.png")
-        _guard_file(out, force)
-        _info(f"rendering {src} ({', '.join(v.name for v in vs)}, {sz[0]}x{sz[1]} per view)")
-        save_png(render_space(src, views=vs, size=sz, supersample=supersample), out)
-        click.echo(out)
-        return
+    vs, sz = pictures.parse_picture_options(views, size)
+    source = pictures.picture_source(regions_file, "render")
+    pictures.check_render_options(source, object_spec, glb_out)
     if out is None:
-        out = os.path.join(os.path.dirname(os.path.abspath(src)), "regions.png")
+        out = source.default_png
     _guard_file(out, force)
     if glb_out:
         _guard_file(glb_out, force)
-    _info(f"rendering {src} ({', '.join(v.name for v in vs)}, {sz[0]}x{sz[1]} per view)")
-    scene = region_scene(src, object_spec=object_spec)
-    save_png(render_regions(scene, views=vs, size=sz, supersample=supersample), out)
-    click.echo(out)
-    if glb_out:
-        from .pictures.glb import export_glb
-
-        click.echo(export_glb(scene, glb_out))
+    _info(f"rendering {source.path} ({', '.join(v.name for v in vs)}, {sz[0]}x{sz[1]} per view)")
+    for path in pictures.render_pictures(source, out, vs, sz, supersample, object_spec, glb_out):
+        click.echo(path)
 
 
 @cli.command()
@@ -709,102 +521,19 @@ def view(regions_file: str, out: str | None, object_spec: str | None, open_it: b
     for the contact index and region area. Refuses to overwrite a file without
     --force. Prints the path written.
     """
-    from .pictures.viewer import write_viewer
+    from .apps.pictures import open_in_browser, viewer_source, write_html_viewer
 
-    src, kind = _picture_source(regions_file, "view")
-    if kind == "space":
-        from .errors import InputError
-
-        raise InputError(f"{src}: the viewer shows regions.json on an object; draw a space.json "
-                         f"with: exgrasp render {regions_file}")
+    source = viewer_source(regions_file)
     if out is None:
-        out = os.path.join(os.path.dirname(os.path.abspath(src)), "regions.html")
+        out = source.beside("regions.html")
     _guard_file(out, force)
-    path = write_viewer(src, out, object_spec=object_spec)
+    path = write_html_viewer(source, out, object_spec=object_spec)
     click.echo(path)
     if open_it:
-        import pathlib
-        import webbrowser
+        open_in_browser(path)
 
-        if not webbrowser.open(pathlib.Path(path).resolve().as_uri()):
-            warnings.warn(f"could not open a web browser; open {path} by hand", stacklevel=1)
-
-
-
-def _picture_source(regions_file: str, command: str) -> tuple[str, str]:
-    """``(file, kind)`` for render/view: kind ``regions`` or ``space``; a planar result is an
-    InputError that names the planar pictures (issue 11)."""
-    from .errors import InputError
-    from .formats.jsonfile import json_format
-    from .regions.planar import PLANAR_REGIONS_FORMAT
-    from .regions.space_file import SPACE_FORMATS
-
-    src = regions_file
-    if os.path.isdir(regions_file):
-        src = os.path.join(regions_file, "regions.json")
-        if not os.path.exists(src) and os.path.exists(os.path.join(regions_file, "space.json")):
-            src = os.path.join(regions_file, "space.json")
-    fmt = json_format(src)
-    if fmt in SPACE_FORMATS:
-        return src, "space"
-    if fmt == PLANAR_REGIONS_FORMAT:
-        here = os.path.dirname(os.path.abspath(src))
-        raise InputError(
-            f"{src}: format: {fmt} is a planar result; `exgrasp {command}` draws 3-D regions. Its "
-            f"pictures are {os.path.join(here, 'force_space.png')} and "
-            f"{os.path.join(here, 'outline.png')}, written by `exgrasp regions` (rerun it with "
-            "--force to redraw them)")
-    return src, "regions"
 
 # ------------------------------------------------------------------ planar grasps and figures (issue 4)
-
-
-def _is_planar(example: str, object_spec: str) -> bool:
-    """Whether ``exgrasp regions`` takes the planar path (planar example or polygon object)."""
-    from .formats.planar import is_planar_example
-    from .formats.polygon import is_outline_spec
-
-    return is_planar_example(example) or is_outline_spec(object_spec)
-
-
-def _planar_quality_inputs(g: Any, task_spec: str, object_spec: str | None) -> tuple | None:
-    """For a planar grasp: ``(grasp, planar task, None)``, the grasp moved onto the outline's
-    centre of mass when ``--object`` names one; None for a 3-D grasp."""
-    from .formats.planar import planar_task
-    from .planar.model import PlanarGrasp
-
-    if not isinstance(g, PlanarGrasp):
-        return None
-    if object_spec is not None:
-        from .formats.polygon import load_outline
-
-        com = load_outline(object_spec).center_of_mass
-        g = type(g)(g.positions, g.normals, g.models, com, g.torque_scale, g.dim)
-    return g, planar_task(task_spec, g.dim), None
-
-
-def _planar_regions(example: str, object_spec: str, task_spec: str, goal: str, beta: float,
-                    epsilon: float | None, method: str, samples: int, at: str, out: str,
-                    force: bool, plots: bool = True) -> None:
-    """The planar branch of ``exgrasp regions``: regions.json (exgrasp.regions2d/1) and two plots."""
-    from .apps.pipeline import run_planar_regions
-    from .errors import InputError
-
-    if method != "sample":
-        raise InputError(f"--method {method}: planar regions are computed by sampling the outline only")
-    if at != "area":
-        raise InputError(f"--at {at}: planar candidates are evenly spaced along the outline; "
-                         "use the default --at area")
-    _guard_out(out, force, "regions.json")
-    _info(f"planar regions of {example} on {object_spec} ({samples} outline samples)")
-    update, close = _progress(1, "regions")
-    try:
-        summary = run_planar_regions(example, object_spec, task_spec, goal, beta, samples, out,
-                                     epsilon=epsilon, progress=update, plots=plots)
-    finally:
-        close()
-    summary.pop("_regions")
-    _emit(summary)
 
 
 @cli.command()
@@ -858,106 +587,17 @@ def schema(name: str | None, check_file: str | None) -> None:
     field names (planar grasps and results and space.json are read by their
     loaders too).
     """
-    from .formats.jsonfile import read_json
-    from .formats.schemas import load_schema, schema_names, schema_text
+    from .apps.schema import schema_list, schema_text, validate_file
 
-    if name is None and check_file is not None:
-        name = _check_by_format(check_file)
-        if name is None:
-            click.echo(f"{check_file}: valid")
-            return
+    if check_file is not None:
+        validate_file(check_file, name)
+        click.echo(f"{check_file}: valid")
+        return
     if name is None:
-        for n in schema_names():
-            click.echo(f"{n}\t{load_schema(n).get('title', '')}")
+        for n, title in schema_list():
+            click.echo(f"{n}\t{title}")
         return
-    text = schema_text(name)
-    if check_file is None:
-        click.echo(text, nl=False)
-        return
-    data = read_json(check_file)
-    if name == "grasp":
-        from .formats.grasp import grasp_from_dict
-
-        grasp_from_dict(data, check_file)
-    elif name == "task":
-        from .formats.task import task_from_dict
-
-        task_from_dict(data, check_file)
-    elif name == "regions":
-        from .regions.file import regions_from_dict
-
-        regions_from_dict(data, check_file)
-    elif name == "batch":  # the manifest's loader: no jsonschema needed (issue 11)
-        from .apps.batch.manifest import load_manifest
-
-        load_manifest(check_file)
-        _schema_errors_if_installed(data, name, check_file)
-    else:
-        from .errors import InputError
-        from .formats.schemas import schema_errors
-
-        try:
-            errors = schema_errors(data, name, check_file)
-        except ImportError:
-            from .errors import install_hint
-
-            raise InputError(
-                f"schema {name}: checking it here needs the jsonschema package "
-                f"({install_hint('test')})"
-            ) from None
-        if errors:
-            raise InputError(errors[0])
-    click.echo(f"{check_file}: valid")
-
-
-def _schema_errors_if_installed(data: Any, name: str, check_file: str) -> None:
-    """Also check ``data`` against the JSON Schema where ``jsonschema`` is installed."""
-    from .errors import InputError
-    from .formats.schemas import schema_errors
-
-    try:
-        errors = schema_errors(data, name, check_file)
-    except ImportError:  # the loader has checked everything the schema says
-        return
-    if errors:
-        raise InputError(errors[0])
-
-
-_CHECK_FORMATS = {
-    "exgrasp.grasp/1": "grasp", "exgrasp.task/1": "task", "exgrasp.regions/1": "regions",
-    "exgrasp.batch/1": "batch", "exgrasp.grasp2d/1": "planar grasp",
-    "exgrasp.regions2d/1": "planar regions", "exgrasp.space/1": "space", "exgrasp.space/2": "space",
-}
-"""``format`` -> what ``exgrasp schema --check FILE`` (no NAME) reads the file as."""
-
-
-def _check_by_format(check_file: str) -> str | None:
-    """``exgrasp schema --check FILE``: the schema FILE's ``format`` names, or None when FILE
-    (a planar or space file, which has no schema) was validated here by its loader."""
-    from .errors import InputError
-    from .formats.jsonfile import read_json
-
-    data = read_json(check_file)
-    fmt = data.get("format") if isinstance(data, dict) else None
-    kind = _CHECK_FORMATS.get(fmt) if isinstance(fmt, str) else None
-    if kind is None:
-        raise InputError(f"{check_file}: format: expected one of {', '.join(_CHECK_FORMATS)}, got "
-                         f"{fmt!r}; or name the schema: exgrasp schema NAME --check {check_file}")
-    if kind in ("grasp", "task", "regions", "batch"):
-        return kind  # the same checks as `exgrasp schema KIND --check FILE`
-    if kind == "planar grasp":
-        from .formats.planar import load_planar_grasp
-
-        load_planar_grasp(check_file)
-    elif kind == "planar regions":
-        from .regions.planar import load_planar_regions
-
-        load_planar_regions(check_file)
-    else:
-        from .regions.space_file import load_space
-
-        load_space(check_file)
-    return None
+    click.echo(schema_text(name), nl=False)
 
 
 # ------------------------------------------------------------------ batch (issue 6)
@@ -1165,26 +805,18 @@ def simulate(regions_file: str, count: int, seed: int, compare: str | None, mass
     Prints the hold rates; writes simulate.json and simulate.png. Needs the
     [sim] extra. See docs/simulation.md.
     """
-    from .sim import require_mujoco
+    from .apps.simulate import run_simulate, simulate_paths, simulate_summary
 
-    require_mujoco()
-    from .sim.protocol import SimParams
-    from .sim.report import summary_line, write_results
-    from .sim.run import simulate as run_simulation
-
-    src = os.path.join(regions_file, "regions.json") if os.path.isdir(regions_file) else regions_file
-    if out is None:
-        out = os.path.dirname(os.path.abspath(src))
+    src, out = simulate_paths(regions_file, out)
     _guard_out(out, force, "simulate.json")
     sets = 2 if compare else 1
     update, close = _progress(count * sets, "simulate")
     try:
-        res = run_simulation(src, count=count, seed=seed, compare=compare, params=SimParams(mass=mass),
-                             method=method, progress=update)
+        data = run_simulate(src, out, count=count, seed=seed, compare=compare, mass=mass,
+                            method=method, progress=update)
     finally:
         close()
-    data = write_results(res, out)
-    click.echo(f"{summary_line(data)}; wrote {os.path.join(out, 'simulate.json')}")
+    click.echo(simulate_summary(data, out))
 
 
 # ------------------------------------------------------------------ entry point

@@ -12,6 +12,7 @@ snapped grasp gets the mesh's centre of mass, so the two frames coincide.
 from __future__ import annotations
 
 import copy
+import json
 from dataclasses import dataclass
 from typing import Any
 
@@ -25,6 +26,17 @@ class Snapped:
 
     doc: dict[str, Any]
     moved: NDArray[np.float64]
+
+    @property
+    def text(self) -> str:
+        """The grasp file's text: the document as indented JSON, ending in a newline."""
+        return json.dumps(self.doc, indent=1, allow_nan=False) + "\n"
+
+    def write(self, out: str) -> None:
+        """Write the grasp file (:attr:`text`) to ``out``, atomically."""
+        from ..formats.atomic import write_atomic
+
+        write_atomic(out, self.text)
 
 
 def snap_example(rough: str, object_spec: str) -> Snapped:
