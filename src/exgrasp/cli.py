@@ -235,6 +235,7 @@ def regions(example: str, object_spec: str, task_spec: str, goal: str, beta: flo
     checked against the object's surface (distance, normal): a certain mistake
     (positions in the mesh's own frame, inward normals) exits 2.
     """
+    from .apps.regions import check_planar_options, is_planar_run, region_options
     from .errors import InputError
 
     if beta is not None and not beta > 0:
@@ -243,8 +244,6 @@ def regions(example: str, object_spec: str, task_spec: str, goal: str, beta: flo
         raise InputError(f"--samples: expected an integer >= 1, got {samples}")
     if epsilon is not None and not (0 < epsilon < float("inf")):
         raise InputError(f"--epsilon: expected a finite number > 0, got {epsilon}")
-    from .apps.regions import check_planar_options, is_planar_run, region_options
-
     if is_planar_run(example, object_spec):  # planar example or polygon object (issue 4)
         from .apps.pipeline import run_planar_regions
 

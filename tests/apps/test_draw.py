@@ -19,6 +19,7 @@ from exgrasp.apps.space import run_space
 from exgrasp.core.quality import quality_lp
 from exgrasp.errors import ExgraspWarning, InputError
 from exgrasp.formats.grasp import GRASP_FORMAT, grasp_from_dict
+
 LP_RTOL = 1e-7
 """The LP (HiGHS) and the hull agree to this relative tolerance."""
 

@@ -11,8 +11,15 @@ import pytest
 from PIL import Image
 
 from exgrasp.apps.pictures import (
-    PictureSource, check_render_options, open_in_browser, parse_picture_options,
-    picture_source, render_pictures, viewer_source, write_html_viewer)
+    PictureSource,
+    check_render_options,
+    open_in_browser,
+    parse_picture_options,
+    picture_source,
+    render_pictures,
+    viewer_source,
+    write_html_viewer,
+)
 from exgrasp.apps.pipeline import run_planar_regions, run_regions
 from exgrasp.errors import InputError
 

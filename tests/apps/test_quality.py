@@ -13,8 +13,15 @@ import pytest
 from numpy.testing import assert_allclose
 
 from exgrasp.apps.quality import (
-    about, check_task_dim, grasp_kind, grasp_quality, is_grasp_lines, iter_quality_lines,
-    object_com, quality_inputs)
+    about,
+    check_task_dim,
+    grasp_kind,
+    grasp_quality,
+    is_grasp_lines,
+    iter_quality_lines,
+    object_com,
+    quality_inputs,
+)
 from exgrasp.core.contact import ContactModel
 from exgrasp.core.grasp import Grasp
 from exgrasp.core.quality import quality_lp

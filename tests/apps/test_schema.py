@@ -9,7 +9,13 @@ from pathlib import Path
 import pytest
 
 from exgrasp.apps.schema import (
-    CHECK_FORMATS, check_against, check_by_format, schema_list, schema_text, validate_file)
+    CHECK_FORMATS,
+    check_against,
+    check_by_format,
+    schema_list,
+    schema_text,
+    validate_file,
+)
 from exgrasp.errors import InputError
 from exgrasp.formats.grasp import grasp_to_dict, load_grasp
 from exgrasp.formats.planar import planar_grasp_to_dict
