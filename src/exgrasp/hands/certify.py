@@ -35,6 +35,7 @@ from numpy.typing import NDArray
 
 from ..errors import DegenerateExampleError
 from .kinematics import TOUCH
+from .quality import quality_block_lp
 from .scene import Contacts
 from .upstream import Family, quality
 
@@ -42,6 +43,9 @@ QUALITY_MERGE = 3e-3
 """Contacts of one link closer than this (m) to a kept one may be left out of the reported Q."""
 QUALITY_MERGE_COS = 0.95
 """... if their outward normals also agree to this cosine (about 18 degrees)."""
+SIMPLEX_TRIES = 8
+"""When no member's simplex vertex certifies it, the deepest this many members are tried
+on the simplex's edge midpoints and centre before the LP."""
 
 
 @dataclass(frozen=True)
@@ -73,13 +77,18 @@ class Certificate:
 
 
 def contact_wrench_set(family: Family, links: tuple[str, ...], contacts: Contacts) -> NDArray[np.float64]:
-    """Wrench extremes (M, 6) of ``contacts``, each with its link's example contact model."""
-    blocks = []
-    for k in range(len(contacts)):
-        n = links.index(contacts.links[k]) if contacts.links[k] in links else 0
-        blocks.append(family.candidate_wrenches(n, contacts.points[k : k + 1],
-                                                contacts.normals[k : k + 1])[0])
-    return np.concatenate(blocks, axis=0) if blocks else np.zeros((0, 6))
+    """Wrench extremes (M, 6) of ``contacts``, each with its link's example contact model
+    (contact 0's for links the example does not use), in the order of ``contacts``."""
+    if not len(contacts):
+        return np.zeros((0, 6))
+    model = np.array([links.index(lk) if lk in links else 0 for lk in contacts.links])
+    blocks: list[NDArray[np.float64]] = [np.zeros((0, 6))] * len(contacts)
+    for n in np.unique(model):
+        idx = np.flatnonzero(model == n)
+        y = family.candidate_wrenches(int(n), contacts.points[idx], contacts.normals[idx])
+        for i, yk in zip(idx, y, strict=True):
+            blocks[i] = yk
+    return np.concatenate(blocks, axis=0)
 
 
 def quality_subset(contacts: Contacts, first: NDArray[np.int64]) -> NDArray[np.int64]:
@@ -102,19 +111,61 @@ def quality_subset(contacts: Contacts, first: NDArray[np.int64]) -> NDArray[np.i
     return np.array(sorted(kept), dtype=np.int64)
 
 
+def simplex_points(size: int) -> NDArray[np.float64]:
+    """Points of the probability simplex in R^size, shape (S, size): its vertices, the
+    midpoints of its edges and its centre (each row >= 0, summing to 1)."""
+    eye = np.eye(size)
+    i, j = np.triu_indices(size, 1)
+    return np.vstack([eye, (eye[i] + eye[j]) / 2.0, np.full((1, size), 1.0 / size)])
+
+
 def vertex_margin(family: Family, n: int, wrenches: NDArray[np.float64],
                   acceptance: NDArray[np.float64]) -> float:
     """A certified lower bound on ``Family.margin`` for one candidate, shape (L, D) extremes.
 
     For each group (extreme ``l`` of the example contact with nonempty ``rho``) the best
-    vertex of the simplex, ``max_j min_h (Y_j . n_h - acceptance_h)``; the minimum over the
-    groups. Every vertex is a feasible ``alpha``, so this never exceeds the LP margin.
+    of a few points ``alpha`` of the simplex (:func:`simplex_points`: vertices, edge
+    midpoints, centre), ``max_alpha min_h (Y alpha . n_h - acceptance_h)``; the minimum
+    over the groups. Every such ``alpha`` is feasible in the margin's LP, so this never
+    exceeds the LP margin; the midpoints and the centre certify members that no single
+    extreme does alone (it then spares the LP).
     """
     union, groups = family.constraints(n)
     if not groups:
         return float("inf")
     p = wrenches @ family.hull.normals[union].T - acceptance[union]  # (L, |union|)
+    p = simplex_points(len(p)) @ p  # (S, |union|): Y alpha . n_h - acceptance_h, linear in alpha
     return float(min(p[:, cols].min(axis=1).max() for cols in groups))
+
+
+def simplex_margins(family: Family, n: int, wrenches: NDArray[np.float64],
+                    acceptance: NDArray[np.float64], points: NDArray[np.float64] | None = None
+                    ) -> NDArray[np.float64]:
+    """Certified lower bounds on ``Family.margin`` of many candidates, ``wrenches`` (C, L, D)
+    -> (C,): per group the best of the simplex points ``points`` (S, L) (default: the L
+    vertices), the minimum over the groups (see :func:`vertex_margin`)."""
+    union, groups = family.constraints(n)
+    if not groups:
+        return np.full(len(wrenches), np.inf)
+    if len(wrenches) == 0:
+        return np.zeros(0)
+    p = wrenches @ family.hull.normals[union].T - acceptance[union]  # (C, L, U)
+    if points is not None:
+        p = np.matmul(points, p)  # (C, S, U): linear in alpha
+    per_group = np.stack([p[:, :, cols].min(axis=2) for cols in groups], axis=2)  # (C, S, G)
+    return per_group.max(axis=1).min(axis=1)
+
+
+def reported_quality(family: Family, wrenches: NDArray[np.float64]) -> float:
+    """``Q`` of the wrench extremes (M, 6) for the family's task: one LP
+    (:func:`~exgrasp.hands.quality.quality_block_lp`) for a polytope task, else the hull."""
+    task = family.task
+    if task.kind == "polytope" and task.points is not None:
+        return quality_block_lp(wrenches, task.points)
+    try:
+        return float(quality(wrenches, task))
+    except DegenerateExampleError:  # pragma: no cover - a superset of a certified grasp spans
+        return 0.0
 
 
 def certify(family: Family, links: tuple[str, ...], contacts: Contacts,
@@ -134,20 +185,25 @@ def certify(family: Family, links: tuple[str, ...], contacts: Contacts,
         if len(idx) == 0:
             return "a labelled link does not touch"
         candidates.append(idx)
-    members_of = []
+    wrenches_of, members_of = [], []
     for n, idx in enumerate(candidates):
-        inside = family.contains(n, touching.points[idx], touching.normals[idx])
+        y = family.candidate_wrenches(n, touching.points[idx], touching.normals[idx])  # (C, L, D)
+        inside = family.contains_wrenches(n, y)
         if not inside.any():
             return "a contact lies outside its region"
-        members_of.append(idx[inside])
+        order = np.argsort(touching.distances[idx[inside]], kind="stable")  # deepest first
+        members_of.append(idx[inside][order])
+        wrenches_of.append(y[inside][order])
     chosen, margins = [], []
-    for n, members in enumerate(members_of):  # LPs only once every region has a member
-        members = members[np.argsort(touching.distances[members], kind="stable")]  # deepest first
-        y = family.candidate_wrenches(n, touching.points[members], touching.normals[members])
-        vertex = np.array([vertex_margin(family, n, yk, acceptance) for yk in y])
-        k = int(np.flatnonzero(vertex >= 0)[0]) if np.any(vertex >= 0) else 0
-        best, margin = int(members[k]), float(vertex[k])
-        if margin < 0:  # no vertex certifies any member alone: the LP (one per group), deepest
+    for n, (members, y) in enumerate(zip(members_of, wrenches_of, strict=True)):
+        # LPs only once every region has a member, and only when no simplex point certifies
+        bound = simplex_margins(family, n, y, acceptance)  # the vertices: cheapest
+        if not np.any(bound >= 0):  # edge midpoints and centre, for the deepest few
+            bound = simplex_margins(family, n, y[:SIMPLEX_TRIES], acceptance,
+                                    simplex_points(y.shape[1]))
+        k = int(np.flatnonzero(bound >= 0)[0]) if np.any(bound >= 0) else 0
+        best, margin = int(members[k]), float(bound[k])
+        if margin < 0:  # no simplex point certifies any member: the LP (one per group), deepest
             margin = float(family.margin(n, y[:1])[0])
         if not margin >= 0:  # pragma: no cover - membership and LP disagree: a bug
             return "membership and its LP margin disagree"
@@ -156,10 +212,7 @@ def certify(family: Family, links: tuple[str, ...], contacts: Contacts,
     chosen_idx = np.array(chosen, dtype=np.int64)
     kept = (np.arange(len(touching), dtype=np.int64) if exact_quality
             else quality_subset(touching, chosen_idx))
-    try:
-        q = quality(contact_wrench_set(family, links, touching.select(np.isin(
-            np.arange(len(touching)), kept))), family.task)
-    except DegenerateExampleError:  # pragma: no cover - a superset of a certified grasp spans
-        q = 0.0
+    q = reported_quality(family, contact_wrench_set(family, links, touching.select(np.isin(
+        np.arange(len(touching)), kept))))
     return Certificate(chosen_idx, np.array(margins), touching, float(q),
                        float(family.guaranteed_quality), kept)

@@ -1,0 +1,63 @@
+"""The reported ``Q(C)`` of a hand grasp as one linear program (Definition 5).
+
+For a polytope task with vertices ``t_k`` (K, D), ``Q = max s`` such that every
+``s t_k`` lies in ``conv(W u {0})``, i.e. ``s t_k = W^T a_k`` with ``a_k >= 0`` and
+``sum(a_k) <= 1`` for every ``k``. All ``K`` vertices share ``s``, so this is one LP
+with ``K M + 1`` unknowns (``M`` wrench extremes), solved by HiGHS in a few
+milliseconds, where the 6-D hull of a hand grasp's many contacts takes tens
+(Allegro on the mug: about 60 ms against 5 ms CPU). It is the same number as
+``exgrasp.core.quality.quality`` (eq. 15 on the hull) and as
+``exgrasp.core.quality.quality_lp`` (one gauge LP per task vertex), up to the LP's
+tolerance; it is only *reported*: the certificate ``Q(C) >= beta Q(G)`` rests on
+the membership test (:mod:`exgrasp.hands.certify`), never on this number.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy import sparse
+from scipy.optimize import linprog
+
+from ..errors import InputError, SolverError
+from .upstream import TOL
+
+
+def quality_block_lp(wrenches: ArrayLike, task_points: ArrayLike) -> float:
+    """``Q`` (Definition 5) of wrench extremes ``wrenches`` (M, D) for the polytope task
+    with vertices ``task_points`` (K, D), by one LP (see the module docstring).
+
+    Returns ``inf`` for a task whose vertices are all zero, ``0.0`` when some task vertex
+    leaves the cone of the wrenches.
+
+    Raises
+    ------
+    InputError
+        Shapes that do not match.
+    SolverError
+        HiGHS stops with no answer (iteration limit, numerical trouble).
+    """
+    w = np.asarray(wrenches, dtype=np.float64)
+    t = np.atleast_2d(np.asarray(task_points, dtype=np.float64))
+    if w.ndim != 2 or len(w) == 0 or t.ndim != 2 or t.shape[1] != w.shape[1]:
+        raise InputError(f"quality_block_lp: wrenches {w.shape} and task_points {t.shape} do not "
+                         "match: expected (M, D) and (K, D)")
+    if not np.any(t):
+        return float("inf")
+    k, dim = t.shape
+    m = len(w)
+    # unknowns [a_1 .. a_K, s]: W^T a_k - s t_k = 0, sum(a_k) <= 1
+    a_eq = sparse.hstack([sparse.block_diag([w.T] * k), sparse.csc_matrix(-t.reshape(-1, 1))],
+                         format="csc")
+    a_ub = sparse.hstack([sparse.kron(sparse.eye(k), np.ones((1, m))), sparse.csc_matrix((k, 1))],
+                         format="csc")
+    cost = np.zeros(k * m + 1)
+    cost[-1] = -1.0
+    res = linprog(cost, A_ub=a_ub, b_ub=np.ones(k), A_eq=a_eq, b_eq=np.zeros(k * dim),
+                  bounds=(0, None), method="highs",
+                  options={"primal_feasibility_tolerance": TOL.lp,
+                           "dual_feasibility_tolerance": TOL.lp})
+    if res.status == 0:
+        return max(0.0, float(-res.fun))
+    raise SolverError(f"quality_block_lp: HiGHS failed on {m} wrenches and {k} task vertices "
+                      f"(status {res.status}: {' '.join(str(res.message).split())[:160]})")
