@@ -5,8 +5,9 @@ For each try (seeded):
 1. *Targets from the regions.* The example's wrist is turned about the
    object's centre of mass by a random rotation (angle up to
    :data:`MAX_TURN`) and shifted by up to :data:`MAX_SHIFT`; every example
-   contact, moved with it, picks at random one of the :data:`NEAREST` region
-   samples of its own region nearest to it. A rigid fit (Kabsch) of the example
+   contact, moved with it, picks at random one of the :data:`DEEPER` deepest
+   (:func:`sample_depth`) of the :data:`NEAREST` samples of its own region
+   nearest to it. A rigid fit (Kabsch) of the example
    contacts onto these targets gives the starting wrist; the joints start at
    the example's.
 2. *Inverse kinematics* (:mod:`exgrasp.hands.ik`): every example contact's
@@ -35,7 +36,7 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
 from ..errors import InputError
-from .certify import Certificate, certify
+from .certify import Certificate, certify, simplex_margins
 from .example import DETECT_MARGIN, MAX_PENETRATION, scale_warning
 from .ik import IKResult, Target, solve_ik
 from .model import Hand, hand_size, import_mujoco
@@ -49,6 +50,11 @@ MAX_SHIFT = 0.01
 """Largest random shift (m) of the example's wrist."""
 NEAREST = 8
 """Targets are drawn among this many region samples nearest to the moved example contact."""
+DEEPER = 2
+"""... and among the DEEPER of those that lie deepest inside the region (largest simplex-vertex
+margin bound, :func:`sample_depth`): a contact that slides a little stays inside
+(``DEEPER = NEAREST``: any of the nearest). On the benchmark's five cases, seeds 0-2: 285
+tries for 150 grasps against 385 with any of the 8 nearest."""
 SELF_TOLERANCE = 1e-4
 """Hand-hand penetration (m) counted as a self-collision."""
 REASONS = ("penetration over 1 mm",
@@ -186,6 +192,7 @@ def _fit(family: Family, regions: tuple[Any, ...], hand: Hand, obj: ObjectMesh, 
     q_ref = scene.joint_vector(joints0)
     scene.set_configuration(wrist0, q_ref)
     per_contact = link_targets(scene, example, links)
+    depth = [sample_depth(family, n, r, acceptance) for n, r in enumerate(regions)]
     timings = {"setup": time.perf_counter() - t0, "ik": 0.0, "collision": 0.0, "certify": 0.0}
     rng = np.random.default_rng(seed)
     com = obj.center_of_mass
@@ -202,6 +209,7 @@ def _fit(family: Family, regions: tuple[Any, ...], hand: Hand, obj: ObjectMesh, 
         for n, (b, a, u) in enumerate(per_contact):
             pts, nrm = regions[n].positions, regions[n].normals
             near = np.argsort(np.linalg.norm(pts - moved[n], axis=1))[:NEAREST]
+            near = near[np.argsort(-depth[n][near], kind="stable")[:DEEPER]]
             k = int(rng.choice(near))
             targets.append(Target(b, a, u, pts[k], nrm[k]))
             tpts.append(pts[k])
@@ -233,6 +241,14 @@ def _fit(family: Family, regions: tuple[Any, ...], hand: Hand, obj: ObjectMesh, 
         found.append(HandGrasp(scene.wrist(), scene.joints(), cert, penetration, ik))
     timings["total"] = time.perf_counter() - t0
     return FitResult(tuple(found), count, tried, dict(rejected), timings)
+
+
+def sample_depth(family: Family, n: int, region: Any, acceptance: NDArray[np.float64]
+                 ) -> NDArray[np.float64]:
+    """How deep inside ``W_n`` each region sample lies: its simplex-vertex margin bound
+    (:func:`~exgrasp.hands.certify.simplex_margins`, in the family's wrench units), shape (k,)."""
+    y = family.candidate_wrenches(n, region.positions, region.normals)
+    return simplex_margins(family, n, y, acceptance)
 
 
 def _random_rotvec(rng: np.random.Generator, max_angle: float) -> NDArray[np.float64]:

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy import sparse
 from scipy.optimize import linprog
 
 from ..errors import InputError, SolverError
@@ -47,10 +46,12 @@ def quality_block_lp(wrenches: ArrayLike, task_points: ArrayLike) -> float:
     k, dim = t.shape
     m = len(w)
     # unknowns [a_1 .. a_K, s]: W^T a_k - s t_k = 0, sum(a_k) <= 1
-    a_eq = sparse.hstack([sparse.block_diag([w.T] * k), sparse.csc_matrix(-t.reshape(-1, 1))],
-                         format="csc")
-    a_ub = sparse.hstack([sparse.kron(sparse.eye(k), np.ones((1, m))), sparse.csc_matrix((k, 1))],
-                         format="csc")
+    a_eq = np.zeros((k * dim, k * m + 1))  # dense: a few tens of rows, building sparse costs more
+    a_ub = np.zeros((k, k * m + 1))
+    for i in range(k):
+        a_eq[i * dim : (i + 1) * dim, i * m : (i + 1) * m] = w.T
+        a_ub[i, i * m : (i + 1) * m] = 1.0
+    a_eq[:, -1] = -t.reshape(-1)
     cost = np.zeros(k * m + 1)
     cost[-1] = -1.0
     res = linprog(cost, A_ub=a_ub, b_ub=np.ones(k), A_eq=a_eq, b_eq=np.zeros(k * dim),
