@@ -149,7 +149,7 @@ def fit_hand_grasps(
     source: str = "<regions>",
     seed: int = 0,
     max_tries: int | None = None,
-    iterations: int = 20,
+    iterations: int = 12,
 ) -> FitResult:
     """Up to ``count`` certified hand grasps of ``obj`` (in the regions' frame).
 
@@ -162,8 +162,9 @@ def fit_hand_grasps(
     max_tries : int or None
         Default ``20 * count``.
     iterations : int
-        IK iterations per try (20: as many grasps per try as 40 on the benchmark, in half
-        the time).
+        IK iterations per try (12: with the targets drawn deep in the regions, as many
+        grasps per try as 20 on the benchmark's five cases, seeds 0-5: 150 grasps in 575
+        tries against 577, 8 % less CPU).
     """
     with single_threaded_blas():  # small products: BLAS threads only cost here
         return _fit(family, regions, hand, obj, count, source, seed, max_tries, iterations)

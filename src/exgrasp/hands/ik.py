@@ -33,9 +33,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .kinematics import point_jacobian
 from .model import import_mujoco
-from .scene import Scene, read_contacts, self_contacts
+from .scene import Scene
 
 TARGET_DEPTH = 3e-4
 """How far (m) a link point is aimed inside the object, so that it touches."""
@@ -116,6 +115,53 @@ def target_errors(scene: Scene, targets: list[Target]
     return np.array(depth), np.array(slide), np.array(ang)
 
 
+def contact_rows(scene: Scene) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The penetration rows of the current collision (``d.contact``), shapes (P, nv) and (P,).
+
+    One row per hand-object contact deeper than :data:`TARGET_DEPTH` + 0.2 mm (the hand
+    point's motion along the object's outward normal, residual ``dist + TARGET_DEPTH``)
+    and per hand-hand contact with ``dist < 0`` (the relative motion of the two bodies
+    along the contact normal, residual ``dist - SELF_CLEARANCE``), each weighted by
+    :data:`PENETRATION_WEIGHT`. Reads MuJoCo's contact arrays once (what
+    :func:`~exgrasp.hands.scene.read_contacts` and ``self_contacts`` give, without their
+    per-contact Python objects).
+    """
+    m, d = scene.model, scene.data
+    mj_jac = import_mujoco().mj_jac
+    con = d.contact
+    dist = np.asarray(con.dist, dtype=np.float64).reshape(-1)
+    g = np.asarray(con.geom, dtype=np.int64).reshape(-1, 2)
+    o1, o2 = scene.is_object[g[:, 0]], scene.is_object[g[:, 1]]
+    h1, h2 = scene.is_hand[g[:, 0]], scene.is_hand[g[:, 1]]
+    deep = ((o1 & h2) | (o2 & h1)) & (dist < -(TARGET_DEPTH + 2e-4))
+    clash = h1 & h2 & (dist < 0.0)
+    sel = np.flatnonzero(deep | clash)
+    if not len(sel):
+        return np.zeros((0, m.nv)), np.zeros(0)
+    pos = np.asarray(con.pos, dtype=np.float64).reshape(-1, 3)
+    normal = np.asarray(con.frame, dtype=np.float64).reshape(-1, 9)[:, :3]  # geom1 -> geom2
+    body = m.geom_bodyid
+    jac = np.zeros((len(sel), m.nv))
+    res = np.zeros(len(sel))
+    jp = np.zeros((3, m.nv))
+    jq = np.zeros((3, m.nv))
+    for r, i in enumerate(sel):
+        if deep[i]:
+            out = normal[i] if o1[i] else -normal[i]  # outward from the object
+            out = out / np.linalg.norm(out)
+            hand_geom = g[i, 1] if o1[i] else g[i, 0]
+            point = pos[i] + out * (dist[i] / 2.0)  # on the hand's surface
+            mj_jac(m, d, jp, None, point, int(body[hand_geom]))
+            jac[r] = out @ jp
+            res[r] = dist[i] + TARGET_DEPTH
+        else:
+            mj_jac(m, d, jp, None, pos[i], int(body[g[i, 0]]))
+            mj_jac(m, d, jq, None, pos[i], int(body[g[i, 1]]))
+            jac[r] = normal[i] @ (jq - jp)
+            res[r] = dist[i] - SELF_CLEARANCE
+    return PENETRATION_WEIGHT * jac, PENETRATION_WEIGHT * res
+
+
 def solve_ik(scene: Scene, targets: list[Target], q_ref: NDArray[np.float64], *,
              iterations: int = 40, avoid_penetration: bool = True) -> IKResult:
     """Move wrist and joints of ``scene.data`` so the targets are met (see the module docstring).
@@ -159,17 +205,11 @@ def solve_ik(scene: Scene, targets: list[Target], q_ref: NDArray[np.float64], *,
             cross = np.stack([uy * jz - uz * jy, uz * jx - ux * jz, ux * jy - uy * jx], axis=1)
             rows.append((-NORMAL_WEIGHT * cross).reshape(-1, nv))
             res.append((NORMAL_WEIGHT * (u + nrm)).reshape(-1))
-        if avoid_penetration:
-            contacts, _ = read_contacts(scene)
-            for k in np.flatnonzero(contacts.distances < -(TARGET_DEPTH + 2e-4)):
-                body = int(m.geom_bodyid[contacts.geoms[k]])
-                jp = point_jacobian(scene, contacts.hand_points[k], body)
-                rows.append(PENETRATION_WEIGHT * (contacts.normals[k] @ jp)[None, :])
-                res.append(PENETRATION_WEIGHT * np.array([contacts.distances[k] + TARGET_DEPTH]))
-            for b1, b2, pos, normal, dist in self_contacts(scene):
-                rel = point_jacobian(scene, pos, b2) - point_jacobian(scene, pos, b1)
-                rows.append(PENETRATION_WEIGHT * (normal @ rel)[None, :])
-                res.append(PENETRATION_WEIGHT * np.array([dist - SELF_CLEARANCE]))
+        if avoid_penetration and d.ncon:
+            jac_rows, res_rows = contact_rows(scene)
+            if len(res_rows):
+                rows.append(jac_rows)
+                res.append(res_rows)
         rows.append(post)
         res.append(POSTURE_WEIGHT * (d.qpos[scene.qadr] - q_ref))
         jac = np.vstack(rows)

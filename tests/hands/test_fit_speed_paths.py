@@ -1,0 +1,145 @@
+"""The fast paths of the fit and the certificate, each against the slow code it replaces:
+
+* simplex-point margin bounds (``certify.simplex_margins``) never exceed the LP margin
+  (``Family.margin``) and a bound >= 0 implies membership (``Family.contains``);
+* ``fit.sample_depth`` ranks region samples by that bound;
+* ``certify.contact_wrench_set`` (grouped by contact model) equals one call per contact;
+* ``ik.contact_rows`` (one read of MuJoCo's contact arrays) equals the rows built from
+  ``read_contacts``, ``self_contacts`` and ``point_jacobian``.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from exgrasp.core.family import Family
+from exgrasp.mesh.builtin import builtin_object
+from exgrasp.regions.file import load_regions
+
+
+@pytest.fixture(scope="module")
+def cyl_family(cylinder_regions):
+    rf = load_regions(str(cylinder_regions))
+    return rf, Family.build(rf.example, rf.task, rf.goal, rf.beta)
+
+
+def _candidates(rf, n, rng, count=40):
+    """Region samples of contact n and nearby perturbed copies (members and non-members)."""
+    r = rf.regions[n]
+    k = rng.choice(len(r.positions), size=min(count, len(r.positions)), replace=False)
+    pts = r.positions[k] + rng.normal(scale=0.01, size=(len(k), 3))
+    nrm = r.normals[k] + rng.normal(scale=0.3, size=(len(k), 3))
+    nrm /= np.linalg.norm(nrm, axis=1)[:, None]
+    return np.vstack([r.positions[k], pts]), np.vstack([r.normals[k], nrm])
+
+
+def test_simplex_points_lie_on_the_simplex():
+    from exgrasp.hands.certify import simplex_points
+
+    p = simplex_points(6)
+    assert p.shape == (6 + 15 + 1, 6)
+    assert np.all(p >= 0)
+    np.testing.assert_allclose(p.sum(axis=1), 1.0, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_simplex_bounds_are_certified_lower_bounds_of_the_lp_margin(cyl_family, seed):
+    from exgrasp.hands.certify import simplex_margins, simplex_points, vertex_margin
+
+    rf, fam = cyl_family
+    rng = np.random.default_rng(seed)
+    acc = fam.acceptance
+    for n in range(fam.example.n_contacts):
+        pts, nrm = _candidates(rf, n, rng)
+        y = fam.candidate_wrenches(n, pts, nrm)
+        lp = fam.margin(n, y)
+        vert = simplex_margins(fam, n, y, acc)
+        mid = simplex_margins(fam, n, y, acc, simplex_points(y.shape[1]))
+        assert np.all(vert <= mid + 1e-12)  # the vertices are among the simplex points
+        assert np.all(mid <= lp + 1e-9)  # every simplex point is feasible in the LP
+        single = np.array([vertex_margin(fam, n, yk, acc) for yk in y])
+        np.testing.assert_allclose(single, mid, rtol=0, atol=1e-12)
+        inside = fam.contains(n, pts, nrm)
+        assert np.all(inside[mid >= 0])  # a certified bound >= 0 is a member
+        assert np.any(inside) and np.any(~inside)  # the case separates
+
+
+def test_sample_depth_ranks_region_samples(cyl_family):
+    from exgrasp.hands.certify import simplex_margins
+    from exgrasp.hands.fit import sample_depth
+
+    rf, fam = cyl_family
+    acc = fam.acceptance
+    for n, region in enumerate(rf.regions):
+        depth = sample_depth(fam, n, region, acc)
+        assert depth.shape == (len(region.positions),)
+        y = fam.candidate_wrenches(n, region.positions, region.normals)
+        np.testing.assert_allclose(depth, simplex_margins(fam, n, y, acc), rtol=0, atol=0)
+        best = int(np.argmax(depth))
+        lp = fam.margin(n, y[best : best + 1])[0]
+        assert depth[best] <= lp + 1e-9
+
+
+def _scene_in_contact(exhand, cylinder_example):
+    """The power example's configuration pushed 2 mm toward the cylinder: penetrating contacts."""
+    import mujoco
+
+    from exgrasp.hands.example import DETECT_MARGIN
+    from exgrasp.hands.pose import check_posture
+    from exgrasp.hands.scene import build_scene, rest_self_pairs
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        obj = builtin_object("cylinder")
+        scene = build_scene(exhand, obj, margin=DETECT_MARGIN, excludes=rest_self_pairs(exhand))
+    wrist, joints = check_posture(dict(cylinder_example.grasp.hand), exhand, "example")
+    q = scene.joint_vector(joints)
+    scene.set_configuration(wrist, q + 0.15 * (exhand.upper > 0))  # fingers closed further
+    mujoco.mj_forward(scene.model, scene.data)
+    return scene
+
+
+def test_contact_rows_match_the_rows_from_read_contacts(exhand, cylinder_example):
+    from exgrasp.hands.ik import PENETRATION_WEIGHT, SELF_CLEARANCE, TARGET_DEPTH, contact_rows
+    from exgrasp.hands.kinematics import point_jacobian
+    from exgrasp.hands.scene import read_contacts, self_contacts
+
+    scene = _scene_in_contact(exhand, cylinder_example)
+    m = scene.model
+    rows, res = [], []
+    contacts, _ = read_contacts(scene)
+    for k in np.flatnonzero(contacts.distances < -(TARGET_DEPTH + 2e-4)):
+        body = int(m.geom_bodyid[contacts.geoms[k]])
+        rows.append(contacts.normals[k] @ point_jacobian(scene, contacts.hand_points[k], body))
+        res.append(contacts.distances[k] + TARGET_DEPTH)
+    for b1, b2, pos, normal, dist in self_contacts(scene):
+        rows.append(normal @ (point_jacobian(scene, pos, b2) - point_jacobian(scene, pos, b1)))
+        res.append(dist - SELF_CLEARANCE)
+    assert len(res) >= 2  # the case has penetrating contacts
+    jac, r = contact_rows(scene)
+    old = np.array(rows) * PENETRATION_WEIGHT
+    old_r = np.array(res) * PENETRATION_WEIGHT
+    # same rows, possibly in another order: compare as sorted by residual
+    order_new, order_old = np.argsort(r, kind="stable"), np.argsort(old_r, kind="stable")
+    np.testing.assert_allclose(r[order_new], old_r[order_old], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(jac[order_new], old[order_old], rtol=1e-10, atol=1e-12)
+
+
+def test_contact_wrench_set_equals_one_call_per_contact(cyl_family, exhand, cylinder_example):
+    from exgrasp.hands.certify import contact_wrench_set
+    from exgrasp.hands.scene import read_contacts
+
+    _, fam = cyl_family
+    scene = _scene_in_contact(exhand, cylinder_example)
+    contacts, _ = read_contacts(scene)
+    links = fam.example.links
+    assert len(contacts) >= 3 and len(set(contacts.links)) >= 2
+    got = contact_wrench_set(fam, links, contacts)
+    want = np.concatenate([
+        fam.candidate_wrenches(links.index(lk) if lk in links else 0, contacts.points[k : k + 1],
+                               contacts.normals[k : k + 1])[0]
+        for k, lk in enumerate(contacts.links)])
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
