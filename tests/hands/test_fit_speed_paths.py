@@ -143,3 +143,32 @@ def test_contact_wrench_set_equals_one_call_per_contact(cyl_family, exhand, cyli
                                contacts.normals[k : k + 1])[0]
         for k, lk in enumerate(contacts.links)])
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+
+
+def test_touch_rows_pull_each_link_that_does_not_touch(exhand, cylinder_example):
+    """With ``touch_bodies``, one extra row per such body whose deepest contact is shallower
+    than TARGET_DEPTH: residual TOUCH_WEIGHT (dist + TARGET_DEPTH) > 0 of that contact."""
+    import mujoco
+
+    from exgrasp.hands.ik import TARGET_DEPTH, TOUCH_WEIGHT, contact_rows
+    from exgrasp.hands.scene import read_contacts
+
+    scene = _scene_in_contact(exhand, cylinder_example)
+    m = scene.model
+    mujoco.mj_forward(m, scene.data)
+    contacts, _ = read_contacts(scene)
+    bodies = np.array(sorted({mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, lk)
+                              for lk in contacts.links}), dtype=np.int64)
+    deepest = {}
+    for lk, dist in zip(contacts.links, contacts.distances, strict=True):
+        b = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, lk)
+        deepest[b] = min(deepest.get(b, np.inf), dist)
+    shallow = sorted(TOUCH_WEIGHT * (dist + TARGET_DEPTH) for dist in deepest.values()
+                     if dist > -TARGET_DEPTH)
+    assert shallow  # the case has a link near the object that does not press into it
+    _, base = contact_rows(scene)
+    _, with_touch = contact_rows(scene, bodies)
+    extra = sorted(set(np.round(with_touch, 15)) - set(np.round(base, 15)))
+    assert len(with_touch) == len(base) + len(shallow)
+    np.testing.assert_allclose(extra, shallow, rtol=0, atol=1e-12)
+    assert all(e > 0 for e in extra)

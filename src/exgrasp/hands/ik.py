@@ -48,6 +48,9 @@ MAX_STEP = 0.1
 """Largest step norm per iteration (rad or m)."""
 PENETRATION_WEIGHT = 3.0
 """Weight of a penetration row against a target's depth row."""
+TOUCH_WEIGHT = 1.0
+"""Weight of the row that pulls a target link's nearest contact onto the surface
+(:func:`contact_rows`); 0 leaves it out."""
 STEP_TOL = 1e-4
 """Iterations stop when a step is shorter than this (m or rad)."""
 SELF_CLEARANCE = 2e-4
@@ -115,7 +118,8 @@ def target_errors(scene: Scene, targets: list[Target]
     return np.array(depth), np.array(slide), np.array(ang)
 
 
-def contact_rows(scene: Scene) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def contact_rows(scene: Scene, touch_bodies: NDArray[np.int64] | None = None
+                 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The penetration rows of the current collision (``d.contact``), shapes (P, nv) and (P,).
 
     One row per hand-object contact deeper than :data:`TARGET_DEPTH` + 0.2 mm (the hand
@@ -125,6 +129,12 @@ def contact_rows(scene: Scene) -> tuple[NDArray[np.float64], NDArray[np.float64]
     :data:`PENETRATION_WEIGHT`. Reads MuJoCo's contact arrays once (what
     :func:`~exgrasp.hands.scene.read_contacts` and ``self_contacts`` give, without their
     per-contact Python objects).
+
+    ``touch_bodies``: bodies that must touch (the targets' links). For each whose deepest
+    hand-object contact (MuJoCo reports those within the detection margin) is shallower
+    than :data:`TARGET_DEPTH`, that contact gives one more row, the same as a
+    penetration row with weight :data:`TOUCH_WEIGHT`: the link's actual nearest point
+    is pulled onto the surface, where the target row only aims one point of it.
     """
     m, d = scene.model, scene.data
     mj_jac = import_mujoco().mj_jac
@@ -133,8 +143,20 @@ def contact_rows(scene: Scene) -> tuple[NDArray[np.float64], NDArray[np.float64]
     g = np.asarray(con.geom, dtype=np.int64).reshape(-1, 2)
     o1, o2 = scene.is_object[g[:, 0]], scene.is_object[g[:, 1]]
     h1, h2 = scene.is_hand[g[:, 0]], scene.is_hand[g[:, 1]]
-    deep = ((o1 & h2) | (o2 & h1)) & (dist < -(TARGET_DEPTH + 2e-4))
+    hand_object = (o1 & h2) | (o2 & h1)
+    deep = hand_object & (dist < -(TARGET_DEPTH + 2e-4))
     clash = h1 & h2 & (dist < 0.0)
+    weight = np.where(deep, PENETRATION_WEIGHT, 0.0)
+    if touch_bodies is not None and len(touch_bodies):
+        owner = m.geom_bodyid[np.where(o1, g[:, 1], g[:, 0])]
+        for b in touch_bodies:
+            mine = np.flatnonzero(hand_object & (owner == b))
+            if len(mine):
+                k = mine[np.argmin(dist[mine])]
+                if dist[k] > -TARGET_DEPTH:
+                    deep[k] = True
+                    weight[k] = TOUCH_WEIGHT
+    weight[clash] = PENETRATION_WEIGHT
     sel = np.flatnonzero(deep | clash)
     if not len(sel):
         return np.zeros((0, m.nv)), np.zeros(0)
@@ -159,7 +181,7 @@ def contact_rows(scene: Scene) -> tuple[NDArray[np.float64], NDArray[np.float64]
             mj_jac(m, d, jq, None, pos[i], int(body[g[i, 1]]))
             jac[r] = normal[i] @ (jq - jp)
             res[r] = dist[i] - SELF_CLEARANCE
-    return PENETRATION_WEIGHT * jac, PENETRATION_WEIGHT * res
+    return weight[sel, None] * jac, weight[sel] * res
 
 
 def solve_ik(scene: Scene, targets: list[Target], q_ref: NDArray[np.float64], *,
@@ -186,6 +208,7 @@ def solve_ik(scene: Scene, targets: list[Target], q_ref: NDArray[np.float64], *,
     post[np.arange(len(dadr)), dadr] = POSTURE_WEIGHT
     jacp = np.zeros((len(targets), 3, nv))
     jacr = np.zeros((len(targets), 3, nv))
+    touch = np.unique([t.body for t in targets]).astype(np.int64) if TOUCH_WEIGHT > 0 else None
     done = 0
     for it in range(1, iterations + 1):
         done = it
@@ -206,7 +229,7 @@ def solve_ik(scene: Scene, targets: list[Target], q_ref: NDArray[np.float64], *,
             rows.append((-NORMAL_WEIGHT * cross).reshape(-1, nv))
             res.append((NORMAL_WEIGHT * (u + nrm)).reshape(-1))
         if avoid_penetration and d.ncon:
-            jac_rows, res_rows = contact_rows(scene)
+            jac_rows, res_rows = contact_rows(scene, touch)
             if len(res_rows):
                 rows.append(jac_rows)
                 res.append(res_rows)
