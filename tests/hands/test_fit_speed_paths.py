@@ -172,3 +172,18 @@ def test_touch_rows_pull_each_link_that_does_not_touch(exhand, cylinder_example)
     assert len(with_touch) == len(base) + len(shallow)
     np.testing.assert_allclose(extra, shallow, rtol=0, atol=1e-12)
     assert all(e > 0 for e in extra)
+
+
+def test_prepared_tables_decide_as_family_contains(cyl_family):
+    """certify's membership on its prepared tables is the family's exact test."""
+    from exgrasp.core.membership.decide import decide_membership
+    from exgrasp.hands.certify import contact_tables
+
+    rf, fam = cyl_family
+    tables = contact_tables(fam)
+    rng = np.random.default_rng(5)
+    for n, t in enumerate(tables):
+        pts, nrm = _candidates(rf, n, rng)
+        y = fam.candidate_wrenches(n, pts, nrm)
+        got = decide_membership(np.ascontiguousarray(y), t.normals, t.bounds, list(t.groups), 0.0)
+        np.testing.assert_array_equal(got, fam.contains(n, pts, nrm))

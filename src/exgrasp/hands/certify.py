@@ -37,7 +37,7 @@ from ..errors import DegenerateExampleError
 from .kinematics import TOUCH
 from .quality import quality_block_lp
 from .scene import Contacts
-from .upstream import Family, quality
+from .upstream import Family, decide_membership, quality
 
 QUALITY_MERGE = 3e-3
 """Contacts of one link closer than this (m) to a kept one may be left out of the reported Q."""
@@ -138,21 +138,56 @@ def vertex_margin(family: Family, n: int, wrenches: NDArray[np.float64],
     return float(min(p[:, cols].min(axis=1).max() for cols in groups))
 
 
+@dataclass(frozen=True)
+class ContactTable:
+    """The facets that constrain one example contact, prepared once per fit.
+
+    ``normals`` (U, D) and ``bounds`` (U,): the union of its ``rho_{n,l}`` and the
+    family's acceptance there; ``groups``: per extreme with nonempty ``rho``, positions in
+    the union; ``order``/``starts``: the groups concatenated, and where each begins (for
+    one ``minimum.reduceat``).
+    """
+
+    normals: NDArray[np.float64]
+    bounds: NDArray[np.float64]
+    groups: tuple[NDArray[np.int64], ...]
+    order: NDArray[np.int64]
+    starts: NDArray[np.int64]
+
+
+def contact_tables(family: Family, acceptance: NDArray[np.float64] | None = None
+                   ) -> tuple[ContactTable, ...]:
+    """One :class:`ContactTable` per example contact (``acceptance``: ``family.acceptance``)."""
+    acc = family.acceptance if acceptance is None else acceptance
+    out = []
+    for n in range(family.n_contacts):
+        union, groups = family.constraints(n)
+        sizes = [len(g) for g in groups]
+        starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64) if groups \
+            else np.zeros(0, dtype=np.int64)
+        order = np.concatenate(groups) if groups else np.zeros(0, dtype=np.int64)
+        out.append(ContactTable(np.ascontiguousarray(family.hull.normals[union]),
+                                np.ascontiguousarray(acc[union]), tuple(groups), order, starts))
+    return tuple(out)
+
+
 def simplex_margins(family: Family, n: int, wrenches: NDArray[np.float64],
-                    acceptance: NDArray[np.float64], points: NDArray[np.float64] | None = None
-                    ) -> NDArray[np.float64]:
+                    acceptance: NDArray[np.float64], points: NDArray[np.float64] | None = None,
+                    *, table: ContactTable | None = None) -> NDArray[np.float64]:
     """Certified lower bounds on ``Family.margin`` of many candidates, ``wrenches`` (C, L, D)
     -> (C,): per group the best of the simplex points ``points`` (S, L) (default: the L
-    vertices), the minimum over the groups (see :func:`vertex_margin`)."""
-    union, groups = family.constraints(n)
-    if not groups:
+    vertices), the minimum over the groups (see :func:`vertex_margin`). ``table``: contact
+    ``n``'s :class:`ContactTable` (built from ``family`` and ``acceptance`` when None)."""
+    if table is None:
+        table = contact_tables(family, acceptance)[n]
+    if not table.groups:
         return np.full(len(wrenches), np.inf)
     if len(wrenches) == 0:
         return np.zeros(0)
-    p = wrenches @ family.hull.normals[union].T - acceptance[union]  # (C, L, U)
+    p = wrenches @ table.normals.T - table.bounds  # (C, L, U)
     if points is not None:
         p = np.matmul(points, p)  # (C, S, U): linear in alpha
-    per_group = np.stack([p[:, :, cols].min(axis=2) for cols in groups], axis=2)  # (C, S, G)
+    per_group = np.minimum.reduceat(p[:, :, table.order], table.starts, axis=2)  # (C, S, G)
     return per_group.max(axis=1).min(axis=1)
 
 
@@ -170,14 +205,20 @@ def reported_quality(family: Family, wrenches: NDArray[np.float64]) -> float:
 
 def certify(family: Family, links: tuple[str, ...], contacts: Contacts,
             acceptance: NDArray[np.float64] | None = None, *,
-            exact_quality: bool = False) -> Certificate | str:
+            exact_quality: bool = False,
+            tables: tuple[ContactTable, ...] | None = None) -> Certificate | str:
     """A :class:`Certificate`, or the reason there is none (a short text).
 
     ``acceptance``: ``family.acceptance``, computed once by the caller for speed.
     ``exact_quality``: the reported Q on every touching contact (no subset; slower).
+    ``tables``: :func:`contact_tables` of the family, prepared once by the caller for speed.
+    Membership is the family's exact test (``decide_membership`` on the facets and bounds
+    of ``Family.contains_wrenches``).
     """
     if acceptance is None:
         acceptance = family.acceptance
+    if tables is None:
+        tables = contact_tables(family, acceptance)
     touching = contacts.select(contacts.distances <= TOUCH)
     candidates = []
     for link in links:
@@ -188,7 +229,8 @@ def certify(family: Family, links: tuple[str, ...], contacts: Contacts,
     wrenches_of, members_of = [], []
     for n, idx in enumerate(candidates):
         y = family.candidate_wrenches(n, touching.points[idx], touching.normals[idx])  # (C, L, D)
-        inside = family.contains_wrenches(n, y)
+        t = tables[n]
+        inside = decide_membership(np.ascontiguousarray(y), t.normals, t.bounds, list(t.groups), 0.0)
         if not inside.any():
             return "a contact lies outside its region"
         order = np.argsort(touching.distances[idx[inside]], kind="stable")  # deepest first
@@ -197,10 +239,11 @@ def certify(family: Family, links: tuple[str, ...], contacts: Contacts,
     chosen, margins = [], []
     for n, (members, y) in enumerate(zip(members_of, wrenches_of, strict=True)):
         # LPs only once every region has a member, and only when no simplex point certifies
-        bound = simplex_margins(family, n, y, acceptance)  # the vertices: cheapest
+        t = tables[n]
+        bound = simplex_margins(family, n, y, acceptance, table=t)  # the vertices: cheapest
         if not np.any(bound >= 0):  # edge midpoints and centre, for the deepest few
             bound = simplex_margins(family, n, y[:SIMPLEX_TRIES], acceptance,
-                                    simplex_points(y.shape[1]))
+                                    simplex_points(y.shape[1]), table=t)
         k = int(np.flatnonzero(bound >= 0)[0]) if np.any(bound >= 0) else 0
         best, margin = int(members[k]), float(bound[k])
         if margin < 0:  # no simplex point certifies any member: the LP (one per group), deepest

@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
 from ..errors import InputError
-from .certify import Certificate, certify, simplex_margins
+from .certify import Certificate, ContactTable, certify, contact_tables, simplex_margins
 from .example import DETECT_MARGIN, MAX_PENETRATION, scale_warning
 from .ik import IKResult, Target, solve_ik
 from .model import Hand, hand_size, import_mujoco
@@ -193,7 +193,8 @@ def _fit(family: Family, regions: tuple[Any, ...], hand: Hand, obj: ObjectMesh, 
     q_ref = scene.joint_vector(joints0)
     scene.set_configuration(wrist0, q_ref)
     per_contact = link_targets(scene, example, links)
-    depth = [sample_depth(family, n, r, acceptance) for n, r in enumerate(regions)]
+    tables = contact_tables(family, acceptance)
+    depth = [sample_depth(family, n, r, acceptance, tables[n]) for n, r in enumerate(regions)]
     timings = {"setup": time.perf_counter() - t0, "ik": 0.0, "collision": 0.0, "certify": 0.0}
     rng = np.random.default_rng(seed)
     com = obj.center_of_mass
@@ -234,7 +235,7 @@ def _fit(family: Family, regions: tuple[Any, ...], hand: Hand, obj: ObjectMesh, 
         if np.any(q < hand.lower) or np.any(q > hand.upper):  # pragma: no cover - clipped in IK
             rejected[REASONS[2]] += 1
             continue
-        cert = certify(family, links, contacts, acceptance)
+        cert = certify(family, links, contacts, acceptance, tables=tables)
         timings["certify"] += time.perf_counter() - t3
         if isinstance(cert, str):
             rejected[cert] += 1
@@ -244,12 +245,12 @@ def _fit(family: Family, regions: tuple[Any, ...], hand: Hand, obj: ObjectMesh, 
     return FitResult(tuple(found), count, tried, dict(rejected), timings)
 
 
-def sample_depth(family: Family, n: int, region: Any, acceptance: NDArray[np.float64]
-                 ) -> NDArray[np.float64]:
+def sample_depth(family: Family, n: int, region: Any, acceptance: NDArray[np.float64],
+                 table: ContactTable | None = None) -> NDArray[np.float64]:
     """How deep inside ``W_n`` each region sample lies: its simplex-vertex margin bound
     (:func:`~exgrasp.hands.certify.simplex_margins`, in the family's wrench units), shape (k,)."""
     y = family.candidate_wrenches(n, region.positions, region.normals)
-    return simplex_margins(family, n, y, acceptance)
+    return simplex_margins(family, n, y, acceptance, table=table)
 
 
 def _random_rotvec(rng: np.random.Generator, max_angle: float) -> NDArray[np.float64]:
