@@ -2,14 +2,16 @@
 
 For every example contact ``n`` (of link ``L_n``), the actual contacts of
 ``L_n`` that touch (signed distance at most :data:`~exgrasp.hands.kinematics.TOUCH`)
-are tested with the family's exact membership test (``Family.contains``); one
+are tested with the family's exact membership test (``Family.contains``, run on
+facet tables prepared once per fit, :func:`contact_tables`); one
 member is enough: one member is reported for region ``n`` (see below), with
-a certified margin: the best simplex vertex's (:func:`vertex_margin`, a lower bound
+a certified margin: the best of a few simplex points' (:func:`vertex_margin`,
+:func:`simplex_margins`: the vertices, then edge midpoints and the centre; a lower bound
 on the LP margin) when that is ``>= 0``, else the LP's (``Family.margin``). MuJoCo may report up
 to four points per geom pair: they are not merged here, each is tested on its
 own as a contact (a point on the object with MuJoCo's outward normal), so the
 certificate rests on contacts MuJoCo reported, never on an average. The member
-reported is the deepest whose simplex-vertex bound is ``>= 0`` (no LP), else the
+reported is the deepest whose simplex-point bound is ``>= 0`` (no LP), else the
 deepest, with the LP's margin. Two
 example contacts on one link may be certified by the same actual contact.
 
@@ -23,7 +25,10 @@ contact unless one already kept on the same link lies within
 The dropped ones are near-duplicates (MuJoCo's several points of one geom
 pair); since the hull only grows, the reported ``quality`` is a lower bound on
 Q of all touching contacts and still at least ``beta Q(G)``. It only speeds up
-the 6-D hull (many contacts on CoACD pieces); the certificate never uses it.
+the computation (many contacts on CoACD pieces); the certificate never uses it.
+For a polytope task (the gravity task) the reported Q is one LP
+(:func:`~exgrasp.hands.quality.quality_block_lp`, Definition 5 directly: 3-5 ms
+where the 6-D hull took 4-60 ms), for a ball task the hull (eq. 15).
 """
 
 from __future__ import annotations

@@ -15,6 +15,11 @@ joints. Residuals, stacked into one least-squares problem per iteration:
   contact normal (1 row, weighted by :data:`PENETRATION_WEIGHT`); likewise per
   colliding pair of hand links, their relative motion along the contact normal,
   aiming at :data:`SELF_CLEARANCE` apart;
+* per target link whose deepest actual contact (within the detection margin) is
+  shallower than :data:`TARGET_DEPTH`: that contact's distance, pulled to
+  ``-TARGET_DEPTH`` (1 row, weighted by :data:`TOUCH_WEIGHT`): the target row aims one
+  point of the link, this row its actual nearest point (without it, most Allegro tries
+  on the mug ended with a labelled link 0.1-0.8 mm short of touching);
 * posture: ``w_p (q_j - q_ref_j)`` for every hand joint (keeps the joints that
   no target constrains where the example had them).
 
