@@ -187,3 +187,16 @@ def test_prepared_tables_decide_as_family_contains(cyl_family):
         y = fam.candidate_wrenches(n, pts, nrm)
         got = decide_membership(np.ascontiguousarray(y), t.normals, t.bounds, list(t.groups), 0.0)
         np.testing.assert_array_equal(got, fam.contains(n, pts, nrm))
+
+
+def test_sample_depth_of_a_subset_is_the_subset_of_all(cyl_family):
+    from exgrasp.hands.fit import sample_depth
+
+    rf, fam = cyl_family
+    acc = fam.acceptance
+    rng = np.random.default_rng(3)
+    for n, region in enumerate(rf.regions):
+        every = sample_depth(fam, n, region, acc)
+        idx = rng.choice(len(region.positions), size=min(8, len(region.positions)), replace=False)
+        np.testing.assert_allclose(sample_depth(fam, n, region, acc, index=idx), every[idx],
+                                   rtol=0, atol=1e-12)

@@ -194,7 +194,7 @@ def _fit(family: Family, regions: tuple[Any, ...], hand: Hand, obj: ObjectMesh, 
     scene.set_configuration(wrist0, q_ref)
     per_contact = link_targets(scene, example, links)
     tables = contact_tables(family, acceptance)
-    depth = [sample_depth(family, n, r, acceptance, tables[n]) for n, r in enumerate(regions)]
+    depth = [np.full(len(r.positions), np.nan) for r in regions]  # filled as samples come near
     timings = {"setup": time.perf_counter() - t0, "ik": 0.0, "collision": 0.0, "certify": 0.0}
     rng = np.random.default_rng(seed)
     com = obj.center_of_mass
@@ -211,6 +211,9 @@ def _fit(family: Family, regions: tuple[Any, ...], hand: Hand, obj: ObjectMesh, 
         for n, (b, a, u) in enumerate(per_contact):
             pts, nrm = regions[n].positions, regions[n].normals
             near = np.argsort(np.linalg.norm(pts - moved[n], axis=1))[:NEAREST]
+            todo = near[np.isnan(depth[n][near])]
+            if len(todo):
+                depth[n][todo] = sample_depth(family, n, regions[n], acceptance, tables[n], todo)
             near = near[np.argsort(-depth[n][near], kind="stable")[:DEEPER]]
             k = int(rng.choice(near))
             targets.append(Target(b, a, u, pts[k], nrm[k]))
@@ -246,10 +249,16 @@ def _fit(family: Family, regions: tuple[Any, ...], hand: Hand, obj: ObjectMesh, 
 
 
 def sample_depth(family: Family, n: int, region: Any, acceptance: NDArray[np.float64],
-                 table: ContactTable | None = None) -> NDArray[np.float64]:
-    """How deep inside ``W_n`` each region sample lies: its simplex-vertex margin bound
-    (:func:`~exgrasp.hands.certify.simplex_margins`, in the family's wrench units), shape (k,)."""
-    y = family.candidate_wrenches(n, region.positions, region.normals)
+                 table: ContactTable | None = None, index: NDArray[np.int64] | None = None
+                 ) -> NDArray[np.float64]:
+    """How deep inside ``W_n`` region samples lie: their simplex-vertex margin bound
+    (:func:`~exgrasp.hands.certify.simplex_margins`, in the family's wrench units), shape
+    (k,) for all k samples, or for ``region.positions[index]`` (the fit computes only the
+    samples that come near a moved example contact)."""
+    pts, nrm = region.positions, region.normals
+    if index is not None:
+        pts, nrm = pts[index], nrm[index]
+    y = family.candidate_wrenches(n, pts, nrm)
     return simplex_margins(family, n, y, acceptance, table=table)
 
 
