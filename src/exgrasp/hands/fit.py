@@ -5,8 +5,9 @@ For each try (seeded):
 1. *Targets from the regions.* The example's wrist is turned about the
    object's centre of mass by a random rotation (angle up to
    :data:`MAX_TURN`) and shifted by up to :data:`MAX_SHIFT`; every example
-   contact, moved with it, picks at random one of the :data:`NEAREST` region
-   samples of its own region nearest to it. A rigid fit (Kabsch) of the example
+   contact, moved with it, picks at random one of the :data:`DEEPER` deepest
+   (:func:`sample_depth`) of the :data:`NEAREST` samples of its own region
+   nearest to it. A rigid fit (Kabsch) of the example
    contacts onto these targets gives the starting wrist; the joints start at
    the example's.
 2. *Inverse kinematics* (:mod:`exgrasp.hands.ik`): every example contact's
@@ -35,7 +36,7 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
 from ..errors import InputError
-from .certify import Certificate, certify
+from .certify import Certificate, ContactTable, certify, contact_tables, simplex_margins
 from .example import DETECT_MARGIN, MAX_PENETRATION, scale_warning
 from .ik import IKResult, Target, solve_ik
 from .model import Hand, hand_size, import_mujoco
@@ -49,6 +50,11 @@ MAX_SHIFT = 0.01
 """Largest random shift (m) of the example's wrist."""
 NEAREST = 8
 """Targets are drawn among this many region samples nearest to the moved example contact."""
+DEEPER = 2
+"""... and among the DEEPER of those that lie deepest inside the region (largest simplex-vertex
+margin bound, :func:`sample_depth`): a contact that slides a little stays inside
+(``DEEPER = NEAREST``: any of the nearest). On the benchmark's five cases, seeds 0-2: 285
+tries for 150 grasps against 385 with any of the 8 nearest."""
 SELF_TOLERANCE = 1e-4
 """Hand-hand penetration (m) counted as a self-collision."""
 REASONS = ("penetration over 1 mm",
@@ -143,7 +149,7 @@ def fit_hand_grasps(
     source: str = "<regions>",
     seed: int = 0,
     max_tries: int | None = None,
-    iterations: int = 20,
+    iterations: int = 12,
 ) -> FitResult:
     """Up to ``count`` certified hand grasps of ``obj`` (in the regions' frame).
 
@@ -156,8 +162,9 @@ def fit_hand_grasps(
     max_tries : int or None
         Default ``20 * count``.
     iterations : int
-        IK iterations per try (20: as many grasps per try as 40 on the benchmark, in half
-        the time).
+        IK iterations per try (12: with the targets drawn deep in the regions, as many
+        grasps per try as 20 on the benchmark's five cases, seeds 0-5: 150 grasps in 575
+        tries against 577, 8 % less CPU).
     """
     with single_threaded_blas():  # small products: BLAS threads only cost here
         return _fit(family, regions, hand, obj, count, source, seed, max_tries, iterations)
@@ -186,6 +193,8 @@ def _fit(family: Family, regions: tuple[Any, ...], hand: Hand, obj: ObjectMesh, 
     q_ref = scene.joint_vector(joints0)
     scene.set_configuration(wrist0, q_ref)
     per_contact = link_targets(scene, example, links)
+    tables = contact_tables(family, acceptance)
+    depth = [np.full(len(r.positions), np.nan) for r in regions]  # filled as samples come near
     timings = {"setup": time.perf_counter() - t0, "ik": 0.0, "collision": 0.0, "certify": 0.0}
     rng = np.random.default_rng(seed)
     com = obj.center_of_mass
@@ -202,6 +211,10 @@ def _fit(family: Family, regions: tuple[Any, ...], hand: Hand, obj: ObjectMesh, 
         for n, (b, a, u) in enumerate(per_contact):
             pts, nrm = regions[n].positions, regions[n].normals
             near = np.argsort(np.linalg.norm(pts - moved[n], axis=1))[:NEAREST]
+            todo = near[np.isnan(depth[n][near])]
+            if len(todo):
+                depth[n][todo] = sample_depth(family, n, regions[n], acceptance, tables[n], todo)
+            near = near[np.argsort(-depth[n][near], kind="stable")[:DEEPER]]
             k = int(rng.choice(near))
             targets.append(Target(b, a, u, pts[k], nrm[k]))
             tpts.append(pts[k])
@@ -225,7 +238,7 @@ def _fit(family: Family, regions: tuple[Any, ...], hand: Hand, obj: ObjectMesh, 
         if np.any(q < hand.lower) or np.any(q > hand.upper):  # pragma: no cover - clipped in IK
             rejected[REASONS[2]] += 1
             continue
-        cert = certify(family, links, contacts, acceptance)
+        cert = certify(family, links, contacts, acceptance, tables=tables)
         timings["certify"] += time.perf_counter() - t3
         if isinstance(cert, str):
             rejected[cert] += 1
@@ -233,6 +246,20 @@ def _fit(family: Family, regions: tuple[Any, ...], hand: Hand, obj: ObjectMesh, 
         found.append(HandGrasp(scene.wrist(), scene.joints(), cert, penetration, ik))
     timings["total"] = time.perf_counter() - t0
     return FitResult(tuple(found), count, tried, dict(rejected), timings)
+
+
+def sample_depth(family: Family, n: int, region: Any, acceptance: NDArray[np.float64],
+                 table: ContactTable | None = None, index: NDArray[np.int64] | None = None
+                 ) -> NDArray[np.float64]:
+    """How deep inside ``W_n`` region samples lie: their simplex-vertex margin bound
+    (:func:`~exgrasp.hands.certify.simplex_margins`, in the family's wrench units), shape
+    (k,) for all k samples, or for ``region.positions[index]`` (the fit computes only the
+    samples that come near a moved example contact)."""
+    pts, nrm = region.positions, region.normals
+    if index is not None:
+        pts, nrm = pts[index], nrm[index]
+    y = family.candidate_wrenches(n, pts, nrm)
+    return simplex_margins(family, n, y, acceptance, table=table)
 
 
 def _random_rotvec(rng: np.random.Generator, max_angle: float) -> NDArray[np.float64]:

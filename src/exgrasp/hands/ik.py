@@ -15,6 +15,11 @@ joints. Residuals, stacked into one least-squares problem per iteration:
   contact normal (1 row, weighted by :data:`PENETRATION_WEIGHT`); likewise per
   colliding pair of hand links, their relative motion along the contact normal,
   aiming at :data:`SELF_CLEARANCE` apart;
+* per target link whose deepest actual contact (within the detection margin) is
+  shallower than :data:`TARGET_DEPTH`: that contact's distance, pulled to
+  ``-TARGET_DEPTH`` (1 row, weighted by :data:`TOUCH_WEIGHT`): the target row aims one
+  point of the link, this row its actual nearest point (without it, most Allegro tries
+  on the mug ended with a labelled link 0.1-0.8 mm short of touching);
 * posture: ``w_p (q_j - q_ref_j)`` for every hand joint (keeps the joints that
   no target constrains where the example had them).
 
@@ -33,9 +38,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .kinematics import point_jacobian
 from .model import import_mujoco
-from .scene import Scene, read_contacts, self_contacts
+from .scene import Scene
 
 TARGET_DEPTH = 3e-4
 """How far (m) a link point is aimed inside the object, so that it touches."""
@@ -49,6 +53,9 @@ MAX_STEP = 0.1
 """Largest step norm per iteration (rad or m)."""
 PENETRATION_WEIGHT = 3.0
 """Weight of a penetration row against a target's depth row."""
+TOUCH_WEIGHT = 1.0
+"""Weight of the row that pulls a target link's nearest contact onto the surface
+(:func:`contact_rows`); 0 leaves it out."""
 STEP_TOL = 1e-4
 """Iterations stop when a step is shorter than this (m or rad)."""
 SELF_CLEARANCE = 2e-4
@@ -116,6 +123,72 @@ def target_errors(scene: Scene, targets: list[Target]
     return np.array(depth), np.array(slide), np.array(ang)
 
 
+def contact_rows(scene: Scene, touch_bodies: NDArray[np.int64] | None = None
+                 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The penetration rows of the current collision (``d.contact``), shapes (P, nv) and (P,).
+
+    One row per hand-object contact deeper than :data:`TARGET_DEPTH` + 0.2 mm (the hand
+    point's motion along the object's outward normal, residual ``dist + TARGET_DEPTH``)
+    and per hand-hand contact with ``dist < 0`` (the relative motion of the two bodies
+    along the contact normal, residual ``dist - SELF_CLEARANCE``), each weighted by
+    :data:`PENETRATION_WEIGHT`. Reads MuJoCo's contact arrays once (what
+    :func:`~exgrasp.hands.scene.read_contacts` and ``self_contacts`` give, without their
+    per-contact Python objects).
+
+    ``touch_bodies``: bodies that must touch (the targets' links). For each whose deepest
+    hand-object contact (MuJoCo reports those within the detection margin) is shallower
+    than :data:`TARGET_DEPTH`, that contact gives one more row, the same as a
+    penetration row with weight :data:`TOUCH_WEIGHT`: the link's actual nearest point
+    is pulled onto the surface, where the target row only aims one point of it.
+    """
+    m, d = scene.model, scene.data
+    mj_jac = import_mujoco().mj_jac
+    con = d.contact
+    dist = np.asarray(con.dist, dtype=np.float64).reshape(-1)
+    g = np.asarray(con.geom, dtype=np.int64).reshape(-1, 2)
+    o1, o2 = scene.is_object[g[:, 0]], scene.is_object[g[:, 1]]
+    h1, h2 = scene.is_hand[g[:, 0]], scene.is_hand[g[:, 1]]
+    hand_object = (o1 & h2) | (o2 & h1)
+    deep = hand_object & (dist < -(TARGET_DEPTH + 2e-4))
+    clash = h1 & h2 & (dist < 0.0)
+    weight = np.where(deep, PENETRATION_WEIGHT, 0.0)
+    if touch_bodies is not None and len(touch_bodies):
+        owner = m.geom_bodyid[np.where(o1, g[:, 1], g[:, 0])]
+        for b in touch_bodies:
+            mine = np.flatnonzero(hand_object & (owner == b))
+            if len(mine):
+                k = mine[np.argmin(dist[mine])]
+                if dist[k] > -TARGET_DEPTH:
+                    deep[k] = True
+                    weight[k] = TOUCH_WEIGHT
+    weight[clash] = PENETRATION_WEIGHT
+    sel = np.flatnonzero(deep | clash)
+    if not len(sel):
+        return np.zeros((0, m.nv)), np.zeros(0)
+    pos = np.asarray(con.pos, dtype=np.float64).reshape(-1, 3)
+    normal = np.asarray(con.frame, dtype=np.float64).reshape(-1, 9)[:, :3]  # geom1 -> geom2
+    body = m.geom_bodyid
+    jac = np.zeros((len(sel), m.nv))
+    res = np.zeros(len(sel))
+    jp = np.zeros((3, m.nv))
+    jq = np.zeros((3, m.nv))
+    for r, i in enumerate(sel):
+        if deep[i]:
+            out = normal[i] if o1[i] else -normal[i]  # outward from the object
+            out = out / np.linalg.norm(out)
+            hand_geom = g[i, 1] if o1[i] else g[i, 0]
+            point = pos[i] + out * (dist[i] / 2.0)  # on the hand's surface
+            mj_jac(m, d, jp, None, point, int(body[hand_geom]))
+            jac[r] = out @ jp
+            res[r] = dist[i] + TARGET_DEPTH
+        else:
+            mj_jac(m, d, jp, None, pos[i], int(body[g[i, 0]]))
+            mj_jac(m, d, jq, None, pos[i], int(body[g[i, 1]]))
+            jac[r] = normal[i] @ (jq - jp)
+            res[r] = dist[i] - SELF_CLEARANCE
+    return weight[sel, None] * jac, weight[sel] * res
+
+
 def solve_ik(scene: Scene, targets: list[Target], q_ref: NDArray[np.float64], *,
              iterations: int = 40, avoid_penetration: bool = True) -> IKResult:
     """Move wrist and joints of ``scene.data`` so the targets are met (see the module docstring).
@@ -140,6 +213,7 @@ def solve_ik(scene: Scene, targets: list[Target], q_ref: NDArray[np.float64], *,
     post[np.arange(len(dadr)), dadr] = POSTURE_WEIGHT
     jacp = np.zeros((len(targets), 3, nv))
     jacr = np.zeros((len(targets), 3, nv))
+    touch = np.unique([t.body for t in targets]).astype(np.int64) if TOUCH_WEIGHT > 0 else None
     done = 0
     for it in range(1, iterations + 1):
         done = it
@@ -159,17 +233,11 @@ def solve_ik(scene: Scene, targets: list[Target], q_ref: NDArray[np.float64], *,
             cross = np.stack([uy * jz - uz * jy, uz * jx - ux * jz, ux * jy - uy * jx], axis=1)
             rows.append((-NORMAL_WEIGHT * cross).reshape(-1, nv))
             res.append((NORMAL_WEIGHT * (u + nrm)).reshape(-1))
-        if avoid_penetration:
-            contacts, _ = read_contacts(scene)
-            for k in np.flatnonzero(contacts.distances < -(TARGET_DEPTH + 2e-4)):
-                body = int(m.geom_bodyid[contacts.geoms[k]])
-                jp = point_jacobian(scene, contacts.hand_points[k], body)
-                rows.append(PENETRATION_WEIGHT * (contacts.normals[k] @ jp)[None, :])
-                res.append(PENETRATION_WEIGHT * np.array([contacts.distances[k] + TARGET_DEPTH]))
-            for b1, b2, pos, normal, dist in self_contacts(scene):
-                rel = point_jacobian(scene, pos, b2) - point_jacobian(scene, pos, b1)
-                rows.append(PENETRATION_WEIGHT * (normal @ rel)[None, :])
-                res.append(PENETRATION_WEIGHT * np.array([dist - SELF_CLEARANCE]))
+        if avoid_penetration and d.ncon:
+            jac_rows, res_rows = contact_rows(scene, touch)
+            if len(res_rows):
+                rows.append(jac_rows)
+                res.append(res_rows)
         rows.append(post)
         res.append(POSTURE_WEIGHT * (d.qpos[scene.qadr] - q_ref))
         jac = np.vstack(rows)
