@@ -94,3 +94,32 @@ def test_disk_and_builtins() -> None:
     assert builtin_outline("disk-12").n_vertices == 12
     with pytest.raises(InputError, match="builtin"):
         builtin_outline("no-such-shape")
+
+
+def test_outline_geometry():
+    # clockwise input is turned counter-clockwise
+    sq = Outline(np.array([[0, 0], [0, 2], [2, 2], [2, 0]], dtype=float))
+    assert_allclose(sq.area, 4.0, rtol=1e-15)
+    assert_allclose(sq.perimeter, 8.0, rtol=1e-15)
+    assert_allclose(sq.center_of_mass, [1, 1], atol=1e-15)
+    pos, nor = sq.point_at([0.5, 2.5, 8.5])
+    assert_allclose(pos, [[0.5, 0], [2, 0.5], [0.5, 0]], atol=1e-15)
+    assert_allclose(nor, [[0, -1], [1, 0], [0, -1]], atol=1e-15)
+    assert_allclose(sq.arclength_of(pos), [0.5, 2.5, 0.5], atol=1e-12)
+    # an L shape: centroid by hand
+    ell = Outline(np.array([[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]], dtype=float))
+    assert_allclose(ell.center_of_mass, [5 / 6, 5 / 6], rtol=1e-12)
+    p, n, s = sample_outline(ell, 8)
+    assert_allclose(s, (np.arange(8) + 0.5), rtol=1e-12)
+    assert_allclose(np.linalg.norm(n, axis=1), 1.0, rtol=1e-12)
+
+
+def test_bad_outlines_are_refused():
+    with pytest.raises(InputError, match="crosses itself"):
+        Outline(np.array([[0, 0], [2, 0], [0, 1], [2, 2], [0, 2.5]], dtype=float))
+    with pytest.raises(InputError, match="at least 3"):
+        Outline(np.array([[0, 0], [1, 1], [1, 1]], dtype=float))
+    with pytest.raises(InputError, match="zero area"):
+        Outline(np.array([[0, 0], [1, 1], [2, 2]], dtype=float))
+    with pytest.raises(InputError, match="unknown planar object"):
+        builtin_outline("blob")

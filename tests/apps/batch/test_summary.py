@@ -1,15 +1,37 @@
-"""Issue 11 item 14: the batch summary shows empty regions and the region areas in columns."""
+"""The batch summary (:mod:`exgrasp.apps.batch.summary`): throttled rewrites, region columns."""
 
 from __future__ import annotations
 
 import json
 import math
+import time
 from pathlib import Path
 
 import pytest
 
 import exgrasp.apps.batch as B
+from exgrasp.apps.batch import summary as S
 from exgrasp.cli import main
+
+
+def test_summary_rows_reach_disk_without_waiting_for_the_next_job(tmp_path: Path, manifest) -> None:
+    """Rewrites are throttled, but a row that came in a burst is written by a timer."""
+    jobs = manifest.jobs[:3]
+    summary = S.SummaryFile(str(tmp_path), {j.id: i for i, j in enumerate(jobs)}, interval=0.3)
+    record = {"status": "failed", "seconds": 0.0, "error": "x", "warnings": ""}
+    summary.add(S.summary_row(jobs[0], record))  # first: written at once
+    assert [r["job"] for r in B.read_summary(tmp_path / "summary.csv")] == [jobs[0].id]
+    summary.add(S.summary_row(jobs[2], record))  # a burst: deferred
+    summary.add(S.summary_row(jobs[1], record))
+    deadline = time.monotonic() + 10
+    while len(B.read_summary(tmp_path / "summary.csv")) < 3 and time.monotonic() < deadline:
+        time.sleep(0.02)
+    assert [r["job"] for r in B.read_summary(tmp_path / "summary.csv")] == [j.id for j in jobs]
+    summary.flush()
+
+
+
+# Issue 11 item 14: the batch summary shows empty regions and the region areas in columns.
 
 
 def _manifest(tmp_path: Path) -> Path:

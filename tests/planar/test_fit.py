@@ -12,11 +12,7 @@ from exgrasp.cli import main
 from exgrasp.errors import ExgraspWarning, InputError
 from exgrasp.formats.planar import planar_grasp_to_dict
 from exgrasp.formats.polygon import load_outline
-from exgrasp.planar.fit import (
-    check_planar_example_on_outline,
-    nearest_on_outline,
-    planar_example_made_on,
-)
+from exgrasp.planar.fit import check_planar_example_on_outline, nearest_on_outline, planar_example_made_on
 from exgrasp.planar.model import PLANAR_EXAMPLES, PlanarGrasp, planar_example
 from exgrasp.planar.outline import Outline
 from exgrasp.tol import TOL
