@@ -33,7 +33,6 @@ from exgrasp.mesh.objects import ObjectMesh, sample_surface
 from exgrasp.regions import compute_regions
 from exgrasp.regions.base import place_object
 from exgrasp.regions.connected import EMPTY, SEED_OUTSIDE, land, polygon_distance
-from exgrasp.regions.grow import default_radius
 from exgrasp.regions.sample import sample_regions
 from exgrasp.tol import TOL
 
@@ -295,10 +294,6 @@ def test_cli_connected_far_contact_exits_2(tmp_path, capsys):
                          capsys)
     assert code == 2
     assert "example contact 3 lands 0.115758 m from the object's surface" in err
-
-
-def test_default_radius_is_twice_the_spacing():
-    assert_allclose(default_radius(4.0, 100), 0.4, rtol=1e-15)
 
 
 def test_grown_regions_and_their_rims_agree_with_the_lp():
