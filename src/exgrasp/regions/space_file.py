@@ -40,8 +40,9 @@ def is_space_file(path: str) -> bool:
 def _tets(value: Any, where: str) -> NDArray[np.float64]:
     try:
         t = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        t = np.zeros((0,))
+    except (TypeError, ValueError):  # non-numbers or ragged lists: refused, never read as empty
+        raise InputError(f"{where}: expected a list of tetrahedra [[x, y, z] x 4], got "
+                         f"{str(value)[:60]}") from None
     if t.size == 0:
         return np.zeros((0, 4, 3))
     if t.ndim != 3 or t.shape[1:] != (4, 3) or not np.isfinite(t).all():

@@ -1,0 +1,83 @@
+"""Regions by sampling (:mod:`exgrasp.regions.sample`): candidates, weights, decisions vs the LP."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from exgrasp.core.contact import ContactModel
+from exgrasp.core.family import Family
+from exgrasp.core.grasp import Grasp
+from exgrasp.core.task import ball_task, gravity_task
+from exgrasp.mesh.builtin import builtin_object
+from exgrasp.mesh.examples import builtin_example
+from exgrasp.mesh.objects import vertex_candidates
+from exgrasp.regions.base import place_object
+from exgrasp.regions.sample import contact_classes, sample_regions, vertex_areas
+
+
+@pytest.fixture(scope="module")
+def mug():
+    fam = Family.build(builtin_example("mug-5-hard"), gravity_task(), "quality", 0.8)
+    return fam, place_object(builtin_object("mug"), fam)
+
+
+def test_vertex_areas_share_out_the_surface() -> None:
+    obj = builtin_object("octahedron")
+    areas = vertex_areas(obj)
+    assert_allclose(areas.sum(), obj.area, rtol=1e-12)
+    assert_allclose(areas, obj.area / 6, rtol=1e-12)  # six equal vertices, four faces each
+
+
+def test_contact_classes_group_equal_models() -> None:
+    hard, soft = ContactModel("hard", 0.5, 6), ContactModel("soft", 0.5, 6, torsion=0.01)
+    pos = np.eye(3) * 0.05
+    fam = Family.build(builtin_example("mug-5-hard"), gravity_task(), "quality", 0.8)
+    assert contact_classes(fam) == [[0, 1, 2, 3, 4]]
+    g = Grasp(np.vstack([pos, -pos]), np.vstack([np.eye(3), -np.eye(3)]),
+              (hard, soft, hard, soft, hard, soft))
+    fam = Family.build(g, ball_task(), "quality", 0.5)
+    assert contact_classes(fam) == [[0, 2, 4], [1, 3, 5]]
+
+
+def test_members_agree_with_the_lp_margin(mug) -> None:
+    """Each decision against ``Family.margin`` (one LP per candidate), away from the boundary."""
+    fam, obj = mug
+    r = sample_regions(fam, obj, 50, 9)
+    band = 1e-9 * fam.hull.scale
+    compared = 0
+    for n in range(fam.n_contacts):
+        margin = fam.margin(n, fam.candidate_wrenches(n, r["positions"], r["normals"]))
+        clear = np.abs(margin) > band
+        np.testing.assert_array_equal(r["members"][n][clear], margin[clear] >= 0)
+        compared += int(clear.sum())
+    assert compared > 0.9 * 50 * fam.n_contacts
+    assert 0 < r["members"].sum() < r["members"].size  # both answers occur
+
+
+def test_cells_and_plain_decisions_agree_and_progress_counts_every_decision(mug) -> None:
+    fam, obj = mug
+    seen = []
+    plain = sample_regions(fam, obj, 800, 1, progress=seen.append)
+    cells = sample_regions(fam, obj, 800, 1, cells=True)
+    np.testing.assert_array_equal(plain["members"], cells["members"])
+    assert seen[-1] == 800 * fam.n_contacts and seen == sorted(seen)
+
+
+def test_vertex_candidates_and_their_weights(mug) -> None:
+    fam, obj = mug
+    r = sample_regions(fam, obj, 1, 0, at="vertices")
+    pos, nor = vertex_candidates(obj)
+    assert_allclose(r["positions"], pos, rtol=0)
+    assert_allclose(r["normals"], nor, rtol=0)
+    assert_allclose(r["weights"], vertex_areas(obj), rtol=0)
+    assert r["params"] == {"samples": len(obj.vertices), "seed": 0, "at": "vertices"}
+
+
+def test_results_are_read_only(mug) -> None:
+    fam, obj = mug
+    r = sample_regions(fam, obj, 50, 0)
+    for key in ("positions", "normals", "weights", "members"):
+        with pytest.raises(ValueError):
+            r[key][0] = 0
