@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import warnings
 from pathlib import Path
 
@@ -42,3 +43,16 @@ def cylinder_regions(tmp_path_factory, cylinder_example):
     run_regions(str(ex), "builtin:cylinder", "gravity", "quality", 0.3, "sample", 4000, 0,
                 str(out), render=False)
     return out / "regions.json"
+
+
+@pytest.fixture(scope="session")
+def fitted(tmp_path_factory, cylinder_regions):
+    """hand fit of 4 grasps on the cylinder regions (simulated): its summary and handgrasps.json."""
+    from exgrasp.hands.app import run_fit
+
+    out = tmp_path_factory.mktemp("fit")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        summary = run_fit(str(cylinder_regions), "builtin:exhand", 4, str(out), seed=3,
+                          tries=80, simulate=True)
+    return summary, json.loads((out / "handgrasps.json").read_text())

@@ -25,18 +25,6 @@ from exgrasp.regions.file import load_regions
 
 
 @pytest.fixture(scope="module")
-def fitted(tmp_path_factory, cylinder_regions):
-    from exgrasp.hands.app import run_fit
-
-    out = tmp_path_factory.mktemp("fit")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        summary = run_fit(str(cylinder_regions), "builtin:exhand", 4, str(out), seed=3,
-                          tries=80, simulate=True)
-    return summary, json.loads((out / "handgrasps.json").read_text())
-
-
-@pytest.fixture(scope="module")
 def mug_regions(tmp_path_factory, cylinder_example):
     """The cross-object case (the paper's fig. 15): the cylinder example's regions on the mug."""
     from exgrasp.apps.pipeline import run_regions
