@@ -8,7 +8,7 @@ import numpy as np
 
 from exgrasp.mesh.builtin import builtin_object
 from exgrasp.pictures.render import parse_views, render_scene
-from exgrasp.pictures.scene import region_scene, render_regions
+from exgrasp.pictures.scene import fmt_area, fmt_pct, region_scene, region_title, render_regions
 
 from .pixels import near_colour
 
@@ -88,3 +88,19 @@ def test_overlapping_regions_show_stripes_of_both_colours(octa_doc):
                         views="front", size=(200, 200), supersample=2)
     assert near_colour(r.image, scene.colors[k]).sum() > 30
     assert near_colour(r.image, scene.colors[j]).sum() > 30
+
+
+def test_area_and_percentage_formats() -> None:
+    assert fmt_area(1e-4) == "1 cm²" and fmt_area(1.234e-3) == "12.3 cm²"
+    assert [fmt_pct(f) for f in (0.5, 0.05, 0.0005, 0.0)] == ["50%", "5.0%", "0.05%", "0%"]
+
+
+def test_region_title_states_task_goal_and_guarantee(octa_doc) -> None:
+    title = region_title(octa_doc)
+    parts = title.split(" · ")
+    assert parts[0] == octa_doc["object"]["source"]
+    assert "goal quality" in parts and "β = 0.4" in parts
+    assert f"guarantee Q(C) ≥ {octa_doc['guaranteed_quality']:.4g} (β·Q(G))" in parts
+    closure = dict(octa_doc, goal="closure", force_closure=True)
+    assert region_title(closure).endswith("guarantee: force-closure")
+    assert "β" not in region_title(closure)
