@@ -1,14 +1,11 @@
-"""The membership engine: exact decisions, whatever path decides them (eqs. 30-35)."""
+"""Deciding membership for many candidates: exact decisions, whatever path decides them (eqs. 30-35)."""
 
 import numpy as np
 import pytest
 
 from exgrasp.core.contact import ContactModel
 from exgrasp.core.family import Family
-from exgrasp.core.membership.blas import single_threaded_blas
-from exgrasp.core.membership.decide import MembershipStats, decide_cells, decide_membership
-from exgrasp.core.membership.game import game_bounds, lp_margins
-from exgrasp.core.membership.screen import Screen, screening_facets
+from exgrasp.core.membership.decide import MembershipStats, decide_cells
 from exgrasp.core.task import ball_task, gravity_task
 from exgrasp.mesh.builtin import builtin_object
 from exgrasp.mesh.examples import builtin_example
@@ -16,42 +13,9 @@ from exgrasp.mesh.objects import sample_surface
 from exgrasp.regions import place_object
 from exgrasp.regions.sample import sample_regions
 
-from ..helpers import random_example
+from ...helpers import random_example
 
 BAND = 1e-9  # decisions are compared with HiGHS outside this band around the threshold
-
-
-def _random_games(rng, b, big_l, r, near_zero=False):
-    a = rng.normal(size=(b, big_l, r)) + 0.3
-    if near_zero:  # shift each game so its value sits just off zero
-        a -= lp_margins(a)[:, None, None]
-        a += rng.choice([-1.0, 1.0], size=b)[:, None, None] * 10 ** rng.uniform(-8, -3, size=b)[
-            :, None, None]
-    return a
-
-
-@pytest.mark.parametrize("shape", [(300, 6, 40), (200, 4, 120), (100, 8, 30), (50, 6, 300)])
-@pytest.mark.parametrize("near_zero", [False, True])
-def test_game_bounds_bracket_the_lp_value(shape, near_zero):
-    rng = np.random.default_rng(hash((shape, near_zero)) % 2**32)
-    a = _random_games(rng, *shape, near_zero=near_zero)
-    value = lp_margins(a)  # HiGHS, re-certified: a lower bound within its tolerance
-    lo, up = game_bounds(a)
-    assert np.all(lo <= value + 1e-9)  # tolerance: HiGHS feasibility
-    assert np.all(up >= value - 1e-9)
-    # every game is decided, and the same way as the LP outside a 1e-9 band
-    decided = (lo >= 0) | (up < 0)
-    clear = np.abs(value) > BAND
-    assert decided[clear].all()
-    assert np.all((lo >= 0)[clear] == (value >= 0)[clear])
-
-
-def test_game_bounds_single_extreme_is_exact():
-    rng = np.random.default_rng(3)
-    a = rng.normal(size=(50, 1, 20))
-    lo, up = game_bounds(a)
-    np.testing.assert_allclose(lo, a[:, 0].min(axis=1), rtol=0, atol=0)
-    assert np.all(up >= lo)
 
 
 def _reference(fam, n, y):
@@ -115,27 +79,6 @@ def test_random_examples_match_lp(seed=11):
             assert np.array_equal(got[check][clear], ref[clear])
 
 
-def test_screens_change_speed_not_decisions():
-    g = builtin_example("octahedron-8-hard")
-    fam = Family.build(g, ball_task(), "quality", 0.4)
-    o = place_object(builtin_object("octahedron"), fam)
-    pos, nor, _ = sample_surface(o, 4000, seed=2)
-    u, groups = fam.constraints(2)
-    y = fam.candidate_wrenches(2, pos, nor)
-    nrm, bnd = fam.hull.normals[u], fam.acceptance[u]
-    plain = decide_membership(y, nrm, bnd, groups, 0.0, screen=Screen(first=np.zeros(0, int)))
-    learned = Screen()
-    first = decide_membership(y[:2000], nrm, bnd, groups, 0.0, screen=learned)
-    assert learned.first is not None
-    second = decide_membership(y[2000:], nrm, bnd, groups, 0.0, screen=learned)
-    assert np.array_equal(np.concatenate([first, second]), plain)
-    # any facets at all are valid screening facets
-    rng = np.random.default_rng(0)
-    odd = rng.choice(len(u), size=12, replace=False)
-    assert np.array_equal(decide_membership(y, nrm, bnd, groups, 0.0, screen=odd), plain)
-    assert len(screening_facets(y, nrm, bnd)) > 0
-
-
 def test_cells_agree_with_their_points():
     """decide_cells: accepted cells hold only members, rejected ones none."""
     g = builtin_example("octahedron-8-hard")
@@ -172,7 +115,3 @@ def test_sampling_by_cells_equals_sample_by_sample():
     assert a["members"].any()
 
 
-def test_single_threaded_blas_is_reentrant():
-    with single_threaded_blas(), single_threaded_blas():
-        x = np.ones((3, 6)) @ np.ones((6, 2))
-    np.testing.assert_allclose(x, 6.0, rtol=0, atol=0)
