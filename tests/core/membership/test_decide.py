@@ -5,7 +5,7 @@ import pytest
 
 from exgrasp.core.contact import ContactModel
 from exgrasp.core.family import Family
-from exgrasp.core.membership.decide import MembershipStats, decide_cells
+from exgrasp.core.membership.decide import MembershipStats, decide_cells, decide_membership
 from exgrasp.core.task import ball_task, gravity_task
 from exgrasp.mesh.builtin import builtin_object
 from exgrasp.mesh.examples import builtin_example
@@ -115,3 +115,91 @@ def test_sampling_by_cells_equals_sample_by_sample():
     assert a["members"].any()
 
 
+
+
+# --------------------------------------------------------------------------- synthetic families
+
+
+def _lp_value(y, normals, bounds, groups):
+    """``min_g max_alpha min_{h in g} (Y alpha . n_h - b_h)`` of each candidate, one dense HiGHS LP
+    per candidate and group (shares no code with the engine)."""
+    from scipy.optimize import linprog
+
+    s, big_l, _ = y.shape
+    values = np.full(s, np.inf)
+    for i in range(s):
+        for g in groups:
+            a = y[i] @ normals[g].T - bounds[g]  # (L, R)
+            res = linprog(np.r_[np.zeros(big_l), -1.0],
+                          A_ub=np.hstack([-a.T, np.ones((len(g), 1))]), b_ub=np.zeros(len(g)),
+                          A_eq=np.r_[np.ones(big_l), 0.0][None], b_eq=[1.0],
+                          bounds=[(0, None)] * big_l + [(None, None)], method="highs")
+            assert res.status == 0, res.message
+            values[i] = min(values[i], -res.fun)
+    return values
+
+
+def _synthetic(seed, s, big_l, u=40, per_group=12, n_groups=3, bound=-0.8):
+    rng = np.random.default_rng(seed)
+    normals = rng.normal(size=(u, 6))
+    normals /= np.linalg.norm(normals, axis=1)[:, None]
+    y = 0.3 * rng.normal(size=(s, 1, 6)) + rng.normal(size=(s, big_l, 6))
+    groups = [rng.choice(u, size=per_group, replace=False) for _ in range(n_groups)]
+    for h in np.setdiff1d(np.arange(u), np.concatenate(groups)):  # normals: the groups' union
+        g = int(rng.integers(n_groups))
+        groups[g] = np.append(groups[g], h)
+    return y, normals, np.full(u, bound), [np.sort(g) for g in groups]
+
+
+@pytest.mark.parametrize(("seed", "big_l", "threshold"), [(0, 6, 0.0), (1, 4, 0.05), (2, 8, 0.0)])
+def test_decide_membership_equals_a_dense_lp_on_random_families(seed, big_l, threshold):
+    y, normals, bounds, groups = _synthetic(seed, 120, big_l)
+    st = MembershipStats()
+    got = decide_membership(y, normals, bounds, groups, threshold, st)
+    value = _lp_value(y, normals, bounds, groups)
+    clear = np.abs(value - threshold) > BAND
+    np.testing.assert_array_equal(got[clear], (value >= threshold)[clear])
+    assert st.candidates == 120 == st.rejected_fast + st.accepted_fast + st.lp
+    assert st.lp > 0 and got.any() and not got.all()  # the case exercises the games
+
+
+def test_frictionless_decisions_are_exact_without_an_lp():
+    """L = 1 (eq. 35): a member meets every facet of every group; no LP is needed."""
+    y, normals, bounds, groups = _synthetic(3, 2000, 1, bound=-1.2)
+    st = MembershipStats()
+    got = decide_membership(y, normals, bounds, groups, 0.0, st)
+    rows = np.concatenate(groups)
+    expected = (y[:, 0] @ normals[rows].T - bounds[rows] >= 0).all(axis=1)
+    np.testing.assert_array_equal(got, expected)
+    assert st.lp == 0 and got.any() and not got.all()
+
+
+def test_large_batches_with_a_learned_screen_decide_as_small_ones():
+    """Batches big enough to learn screens and guesses decide as the one-by-one LP does."""
+    y, normals, bounds, groups = _synthetic(4, 3000, 6, u=80, per_group=30)
+    big = decide_membership(y, normals, bounds, groups, 0.0)
+    small = np.concatenate([decide_membership(y[i : i + 50], normals, bounds, groups, 0.0)
+                            for i in range(0, 3000, 50)])
+    np.testing.assert_array_equal(big, small)
+    check = np.random.default_rng(5).choice(3000, size=60, replace=False)
+    value = _lp_value(y[check], normals, bounds, groups)
+    clear = np.abs(value) > BAND
+    np.testing.assert_array_equal(big[check][clear], (value >= 0)[clear])
+
+
+def test_no_groups_accepts_everything_and_no_candidates_decide_nothing():
+    y, normals, bounds, groups = _synthetic(6, 10, 3)
+    st = MembershipStats()
+    assert decide_membership(y, normals, bounds, [], 0.0, st).all()
+    assert st.candidates == st.accepted_fast == 10
+    out = decide_membership(np.zeros((0, 3, 6)), normals, bounds, groups, 0.0)
+    assert out.shape == (0,) and out.dtype == bool
+
+
+def test_membership_stats_add():
+    a = MembershipStats(candidates=5, rejected_fast=1, accepted_fast=2, lp=2, lp_accepted=1,
+                        highs=1, by_cells=3)
+    b = MembershipStats(candidates=1, lp=1)
+    a.add(b)
+    assert a == MembershipStats(candidates=6, rejected_fast=1, accepted_fast=2, lp=3,
+                                lp_accepted=1, highs=1, by_cells=3)
