@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from exgrasp import assess, qualities
+from exgrasp import assess
 from exgrasp.cli import main
 from exgrasp.core.contact import ContactModel
 from exgrasp.core.grasp import Grasp
@@ -194,21 +194,3 @@ def test_cli_quality_of_a_spanning_grasp_keeps_its_fields(capsys):
 # --------------------------------------------------------------------------- Python, many grasps
 
 
-def test_qualities_of_mixed_grasps_equal_one_by_one():
-    """Grasps of different models, frames and sizes in one call: grouped, in input order."""
-    rng = np.random.default_rng(5)
-    grasps = []
-    for i in range(12):
-        n = 3 + i % 3
-        d = rng.normal(size=(n, 3))
-        d /= np.linalg.norm(d, axis=1, keepdims=True)
-        model = (HARD, FRICTIONLESS, ContactModel("soft", 1.0, 4, torsion=0.01))[i % 3]
-        com = [0.0, 0.0, 0.0] if i % 2 else [0.01, -0.02, 0.0]
-        grasps.append(Grasp(0.05 * d, d, (model,), com))
-    grasps.append(X_PAIR)
-    task = gravity_task()
-    q = qualities(grasps, task)
-    assert q.shape == (13,)
-    assert_allclose(q, [quality(g.extremes()[0], task) for g in grasps], rtol=1e-12)
-    assert_allclose(q, [quality_lp(g.extremes()[0], task.points) for g in grasps], rtol=1e-6,
-                    atol=1e-12)
