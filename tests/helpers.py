@@ -84,3 +84,15 @@ TESTS_DIR = Path(__file__).resolve().parent
 """tests/: the data files and the fuzz corpus live here, whatever the test file's depth."""
 SHARED = TESTS_DIR.parent.parent / "shared"
 """The shared test inputs (meshes, hands) beside the repository: ``repo_root/../shared``."""
+
+
+def run_cli(args: list[str], capsys) -> tuple[int, str, str]:  # noqa: ANN001 - pytest's capsys
+    """``exgrasp ARGS`` in this process: (exit code, stdout, stderr)."""
+    import pytest
+
+    from exgrasp.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(args)
+    out, err = capsys.readouterr()
+    return exc.value.code, out, err

@@ -320,23 +320,6 @@ def test_space_refuses_a_closure_margin_that_is_not_positive(value, tmp_path, ca
     assert not (tmp_path / "o").exists()
 
 
-def test_internal_errors_are_one_line(capsys, monkeypatch):
-    import exgrasp.core.quality as quality
-
-    def broken(*a, **k):  # noqa: ANN002, ANN003, ARG001
-        raise ZeroDivisionError("a bug")
-
-    monkeypatch.setattr(quality, "quality_from_hull", broken)
-    monkeypatch.delenv("EXGRASP_DEBUG", raising=False)
-    code, _, err = run(["quality", "builtin:octahedron-8-hard"], capsys)
-    assert code == 70
-    assert err == ("exgrasp: internal error: ZeroDivisionError: a bug (this is a bug; "
-                   "EXGRASP_DEBUG=1 shows the traceback)\n")
-    monkeypatch.setenv("EXGRASP_DEBUG", "1")
-    with pytest.raises(ZeroDivisionError):
-        main(["quality", "builtin:octahedron-8-hard"])
-
-
 # --------------------------------------------------------------------------- degenerate examples
 
 HARD = ContactModel("hard", 0.5, 6)
