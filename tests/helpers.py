@@ -96,3 +96,11 @@ def run_cli(args: list[str], capsys) -> tuple[int, str, str]:  # noqa: ANN001 - 
         main(args)
     out, err = capsys.readouterr()
     return exc.value.code, out, err
+
+
+def grasp_doc() -> dict:
+    """The grasp file of the built-in ``octahedron-8-hard`` example, as a dict."""
+    from exgrasp.formats.grasp import grasp_to_dict
+    from exgrasp.mesh.examples import builtin_example
+
+    return grasp_to_dict(builtin_example("octahedron-8-hard"))

@@ -1,5 +1,6 @@
 """The family construction and its guarantee (Proposition 2, Lemma 1, eqs. 14-18, 27-28)."""
 
+
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
@@ -288,3 +289,53 @@ def test_rotation_task_family_beta_above_one():
     example = builtin_example("mug-5-hard")
     fam = Family.build(example, rotation_task(), "quality", 1.15)
     assert_allclose(fam.guaranteed_quality, 1.15 * fam.example_quality, rtol=1e-12)
+
+
+HARD = ContactModel("hard", 0.5, 6)
+
+
+def test_coplanar_hard_contacts_are_fine():
+    """Four hard contacts in one plane: friction gives every direction; the family is right."""
+    pos = np.array([[0.05, 0, 0], [-0.05, 0, 0], [0, 0.05, 0], [0, -0.05, 0]])
+    g = Grasp(pos, pos / 0.05, (ContactModel("hard", 0.8, 6),))
+    fam = Family.build(g, gravity_task(), "quality", 0.5)
+    assert_allclose(fam.example_quality, quality_lp(fam.hull.points, fam.task.points), rtol=1e-7)
+
+
+def test_duplicate_contacts_change_nothing():
+    g = builtin_example("octahedron-8-hard")
+    twice = Grasp(np.vstack([g.positions, g.positions]), np.vstack([g.normals, g.normals]), (HARD,))
+    a = Family.build(g, gravity_task(), "quality", 0.8)
+    b = Family.build(twice, gravity_task(), "quality", 0.8)
+    assert_allclose(b.example_quality, a.example_quality, rtol=1e-9)
+    assert b.hull.n_facets == a.hull.n_facets
+    pos = g.positions + 1e-3 * np.random.default_rng(0).normal(size=g.positions.shape)
+    for n in range(8):  # the two copies of a contact have the same region
+        assert np.array_equal(b.contains(n, pos, g.normals), b.contains(n + 8, pos, g.normals))
+
+
+def test_identical_normals_are_refused_with_a_reason():
+    """Every finger pushing down (normals +z): no force-closure, and gravity (pushing up) is
+    impossible: refused by eq. 28, naming the facets."""
+    g = builtin_example("octahedron-8-hard")
+    same = Grasp(g.positions, np.tile([0.0, 0.0, 1.0], (8, 1)), (HARD,))
+    with pytest.raises(DegenerateExampleError, match=r"cannot perform the task \(eq\. 28\)"):
+        Family.build(same, gravity_task(), "quality", 0.8)
+
+
+@pytest.mark.parametrize("factor", [1e-6, 1e-3, 1e3, 1e6])
+def test_units_with_torque_scale_give_the_same_family(factor):
+    g = builtin_example("mug-5-hard")
+    scaled = Grasp(g.positions * factor, g.normals, g.models, g.center_of_mass * factor,
+                   g.torque_scale * factor)
+    a = Family.build(g, gravity_task(), "quality", 0.8)
+    b = Family.build(scaled, gravity_task(), "quality", 0.8)
+    assert_allclose(b.example_quality, a.example_quality, rtol=1e-9)
+
+
+def test_mm_without_torque_scale_is_still_right():
+    """Lengths in mm, torque_scale 1: torques dominate, the family differs, the guarantee holds."""
+    g = builtin_example("octahedron-8-hard")
+    mm = Grasp(g.positions * 1000, g.normals, g.models, g.center_of_mass * 1000, 1.0)
+    fam = Family.build(mm, gravity_task(), "quality", 0.8)
+    assert_allclose(fam.example_quality, quality_lp(fam.hull.points, fam.task.points), rtol=1e-7)

@@ -3,12 +3,17 @@
 from __future__ import annotations
 
 import itertools
+import json
 
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 from scipy.optimize import linprog
 
+import exgrasp.core.hull as hull_module
+from exgrasp.core.contact import ContactModel
+from exgrasp.core.family import Family
+from exgrasp.core.grasp import Grasp
 from exgrasp.core.hull import (
     Hull,
     describe_missing,
@@ -18,7 +23,11 @@ from exgrasp.core.hull import (
     support,
     wrench_scale,
 )
-from exgrasp.errors import DegenerateExampleError
+from exgrasp.core.task import ball_task
+from exgrasp.errors import DegenerateExampleError, ExgraspWarning
+from exgrasp.mesh.examples import builtin_example
+
+from ..helpers import run_cli
 
 CUBE = np.array(list(itertools.product((-1.0, 1.0), repeat=3)))
 
@@ -100,3 +109,117 @@ def test_hull_force_closure_is_the_origin_inside() -> None:
 def test_wrench_scale_is_the_largest_norm_or_one() -> None:
     assert wrench_scale([[3.0, 4.0], [1.0, 0.0]]) == pytest.approx(5.0, rel=1e-15)
     assert wrench_scale(np.zeros((2, 3))) == 1.0
+
+
+def test_single_frictionless_contact_names_the_missing_directions(tmp_path, capsys):
+    """``regions`` needs a family, so it refuses (``quality`` evaluates it: issue 10)."""
+    doc = {"format": "exgrasp.grasp/1", "contact_model": {"type": "frictionless"},
+           "contacts": [{"position": [0.05, 0, 0], "normal": [1, 0, 0]}]}
+    (tmp_path / "one.json").write_text(json.dumps(doc))
+    code, _, err = run_cli(["regions", str(tmp_path / "one.json"), "--object", "builtin:box",
+                        "--out", str(tmp_path / "o")], capsys)
+    assert code == 2
+    assert err == ("exgrasp: error: the example's wrenches do not span R^6: missing direction(s) "
+                   "[+1*fy]; [+1*fz]; [+1*tx]; [+1*ty]; [+1*tz] (add contacts or friction that can "
+                   "push or twist that way)\n")
+
+
+FRICTIONLESS = ContactModel("frictionless", 0.0, 1)
+
+
+def test_coplanar_frictionless_contacts_cannot_twist_out_of_plane():
+    """Contacts in the plane z = 0 pushing within it (not through the centre): no fz, tx, ty."""
+    angles = np.linspace(0, 2 * np.pi, 7)[:-1]
+    radial = np.stack([np.cos(angles), np.sin(angles), 0 * angles], axis=1)
+    nor = np.stack([np.cos(angles + 0.3), np.sin(angles + 0.3), 0 * angles], axis=1)
+    g = Grasp(0.05 * radial, nor, (FRICTIONLESS,))
+    with pytest.raises(DegenerateExampleError) as info:
+        Hull.of(g.extremes()[0])
+    message = str(info.value)
+    assert "missing direction(s)" in message
+    for name in ("fz", "tx", "ty"):
+        assert f"1*{name}" in message
+    assert "fx" not in message and "tz" not in message and "torque_scale" not in message
+
+
+def test_symmetric_grasp_merges_non_simplicial_facets():
+    """The mirror-symmetric octahedron grasp: Qhull triangulates its facets; each merged facet
+    is one plane, so no two facets share a normal."""
+    fam = Family.build(builtin_example("octahedron-8-frictionless"), ball_task(), "quality", 0.5)
+    n = fam.hull.normals
+    gram = n @ n.T - np.eye(len(n))
+    assert gram.max() < 1 - 1e-6
+    assert_allclose(np.linalg.norm(n, axis=1), 1.0, rtol=1e-12)
+    support = (fam.hull.points @ n.T).max(axis=0)
+    assert_allclose(support, fam.hull.offsets, rtol=1e-12, atol=1e-15)
+
+
+def test_badly_scaled_torques_get_a_hint():
+    g = builtin_example("octahedron-8-hard")
+    tiny = Grasp(g.positions * 1e-11, g.normals, g.models, g.center_of_mass, 1.0)
+    with pytest.raises(DegenerateExampleError, match="torques are .* times the forces: set "
+                                                     "torque_scale"):
+        Hull.of(tiny.extremes()[0])
+
+
+def test_non_finite_and_too_many_wrenches_are_refused():
+    w = builtin_example("octahedron-8-hard").extremes()[0].copy()
+    w[3, 4] = np.inf
+    with pytest.raises(DegenerateExampleError, match="not finite"):
+        Hull.of(w)
+    with pytest.raises(DegenerateExampleError, match="limited to 1000"):
+        Hull.of(np.random.default_rng(0).normal(size=(1001, 6)))
+
+
+class _FailingHull:
+    """Stands in for scipy's ConvexHull: fails when asked without joggle (or always)."""
+
+    def __init__(self, always: bool = False, perturb: float = 0.0) -> None:
+        self.always = always
+        self.perturb = perturb
+        self.calls: list[str] = []
+
+    def __call__(self, points, qhull_options=""):  # noqa: ANN001
+        from scipy.spatial import ConvexHull, QhullError
+
+        self.calls.append(qhull_options)
+        if self.always or "QJ" not in qhull_options:
+            raise QhullError("QH6154 Qhull precision error: initial simplex is flat")
+        rng = np.random.default_rng(0)
+        return ConvexHull(points + self.perturb * rng.normal(size=points.shape),
+                          qhull_options=qhull_options)
+
+
+def test_qhull_failure_is_retried_with_joggle_and_certified(monkeypatch):
+    w = builtin_example("octahedron-8-frictionless").extremes()[0]
+    exact = Hull.of(w)
+    fake = _FailingHull()
+    monkeypatch.setattr(hull_module, "ConvexHull", fake)
+    with pytest.warns(ExgraspWarning, match=r"used Qhull with joggle \(QJ\).*certified"):
+        joggled = Hull.of(w)
+    assert fake.calls == ["Q0", "Qx", "QJ"]  # the fast attempt, the exact one, joggle
+    # the same facets, up to the joggle's size (it only triangulates symmetric facets differently)
+    a = np.column_stack([exact.normals, exact.offsets])
+    b = np.column_stack([joggled.normals, joggled.offsets])
+    assert len(a) == len(b)
+    distance = np.linalg.norm(a[:, None, :] - b[None, :, :], axis=2)
+    assert distance.min(axis=1).max() < 1e-8 and distance.min(axis=0).max() < 1e-8
+
+
+def test_uncertifiable_joggle_is_refused(monkeypatch):
+    """A hull of points moved by 1e-6 does not pass through the exact wrenches: refused."""
+    w = builtin_example("octahedron-8-hard").extremes()[0]
+    monkeypatch.setattr(hull_module, "ConvexHull", _FailingHull(perturb=1e-6))
+    with pytest.raises(DegenerateExampleError) as info:
+        Hull.of(w)
+    message = str(info.value)
+    assert "exact Qhull: Qhull failed: QH6154" in message
+    assert "with joggle (QJ): a facet vertex lies" in message
+    assert "the guarantee would not hold" in message
+
+
+def test_qhull_failing_twice_is_refused(monkeypatch, capsys):
+    monkeypatch.setattr(hull_module, "ConvexHull", _FailingHull(always=True))
+    code, _, err = run_cli(["quality", "builtin:octahedron-8-hard"], capsys)
+    assert code == 2 and err.count("\n") == 1
+    assert "no certified 6-D hull" in err and "QH6154" in err

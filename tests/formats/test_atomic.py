@@ -1,4 +1,4 @@
-"""Issue 11 item 13: atomic writes give files the mode the umask asks for (mkstemp alone: 0600)."""
+"""exgrasp.formats.atomic: atomic output files with the umask's mode (issue 11 item 13)."""
 
 from __future__ import annotations
 
@@ -114,3 +114,25 @@ def test_item13_batch_workers_use_the_drivers_umask(tmp_path: Path,
         assert {"job.json", "regions.json", "summary.csv"} <= {p.name for p in files}
         assert {p.name: oct(_mode(p)) for p in files if _mode(p) != 0o666 & ~mask} == {}
     capsys.readouterr()
+
+
+def test_write_atomic_leaves_no_temporary(tmp_path):
+    target = tmp_path / "sub" / "a.json"
+    write_atomic(target, "one")
+    write_atomic(target, b"two")
+    assert target.read_text() == "two"
+    assert sorted(p.name for p in target.parent.iterdir()) == ["a.json"]
+
+
+def test_write_atomic_cleans_up_when_interrupted(tmp_path, monkeypatch):
+    target = tmp_path / "a.json"
+    target.write_text("old")
+
+    def boom(fd):  # noqa: ANN001, ARG001
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(os, "fsync", boom)
+    with pytest.raises(KeyboardInterrupt):
+        write_atomic(target, "new")
+    assert target.read_text() == "old"
+    assert [p.name for p in tmp_path.iterdir()] == ["a.json"]
