@@ -104,3 +104,17 @@ def grasp_doc() -> dict:
     from exgrasp.mesh.examples import builtin_example
 
     return grasp_to_dict(builtin_example("octahedron-8-hard"))
+
+
+def snap(vertices) -> np.ndarray:  # noqa: ANN001 - array-like
+    """Coordinates rounded to a 2^-16 m grid: exact in float32 and in 17 decimals."""
+    return np.round(np.asarray(vertices) * 2**16) / 2**16
+
+
+def snapped_builtin(name: str):  # noqa: ANN201 - a trimesh.Trimesh (trimesh imported lazily)
+    """A built-in with vertices on a 2^-16 m grid: exact in float32 and in 17 decimals,
+    so that every format stores it without rounding (STL and glTF hold float32)."""
+    import trimesh
+
+    mesh = builtin_object(name)
+    return trimesh.Trimesh(snap(mesh.vertices), mesh.faces, process=False)

@@ -3,13 +3,18 @@
 from __future__ import annotations
 
 import json
+import warnings
 from pathlib import Path
 
+import numpy as np
 import pytest
+import trimesh
 
+from exgrasp.errors import ExgraspWarning
 from exgrasp.mesh.builtin import builtin_object
+from exgrasp.mesh.load import load_object
 
-from ..helpers import run_cli
+from ..helpers import run_cli, snap, snapped_builtin
 
 
 def _mesh_case(tmp_path: Path, case: str) -> Path:
@@ -58,3 +63,79 @@ def test_repairable_meshes_through_the_cli(case, warning, tmp_path, capsys):
     else:
         assert any(warning in line and str(path) in line for line in warned), err
     assert "Traceback" not in err
+
+
+@pytest.mark.parametrize("name", ["mug", "bowl"])
+def test_inverted_mesh_is_fixed_with_warning(tmp_path, name):
+    src = snapped_builtin(name)
+    inverted = trimesh.Trimesh(src.vertices, np.asarray(src.faces)[:, ::-1], process=False)
+    assert inverted.volume < 0.0
+    path = tmp_path / f"inverted_{name}.ply"
+    inverted.export(path)
+    with pytest.warns(ExgraspWarning, match="inverted") as record:
+        mesh = load_object(str(path))
+    assert any(str(path) in str(w.message) for w in record)
+    assert mesh.watertight
+    assert mesh.to_trimesh().volume > 0.0
+    # vertex and face order are kept, so the normals match face by face (atol 1e-12)
+    np.testing.assert_allclose(mesh.face_normals, src.face_normals, atol=1e-12)
+
+
+def test_partly_flipped_faces_are_made_consistent(tmp_path):
+    src = snapped_builtin("sphere")
+    faces = np.array(src.faces)
+    faces[::7] = faces[::7, ::-1]
+    path = tmp_path / "messy.ply"
+    trimesh.Trimesh(src.vertices, faces, process=False).export(path)
+    with pytest.warns(ExgraspWarning, match="inconsistent"):
+        mesh = load_object(str(path))
+    assert mesh.watertight
+    np.testing.assert_allclose(mesh.face_normals, src.face_normals, atol=1e-12)
+
+
+def test_several_bodies_kept_with_warning(tmp_path):
+    a = builtin_object("box").to_trimesh()
+    b = builtin_object("box").translated([0.3, 0.0, 0.0]).to_trimesh()
+    path = tmp_path / "two.glb"
+    trimesh.Scene([a, b]).export(path)
+    with pytest.warns(ExgraspWarning, match="2 separate bodies"):
+        mesh = load_object(str(path))
+    assert mesh.watertight and len(mesh.faces) == 24
+    # volume-weighted centroid of two equal boxes: the midpoint (atol 1e-6 m: glTF
+    # stores float32)
+    np.testing.assert_allclose(mesh.center_of_mass, [0.15, 0.0, 0.0], atol=1e-6)
+
+
+@pytest.mark.parametrize("inner_inverted", [True, False])
+def test_nested_shell_is_a_cavity(tmp_path, inner_inverted):
+    sphere = builtin_object("sphere")
+    outer = trimesh.Trimesh(snap(sphere.vertices), sphere.faces, process=False)
+    inner_faces = sphere.faces[:, ::-1] if inner_inverted else sphere.faces  # a correct
+    # hollow-shell file has the inner shell facing inward
+    inner = trimesh.Trimesh(
+        snap(0.5 * sphere.vertices + [0.01, 0.0, 0.0]), inner_faces, process=False
+    )
+    path = tmp_path / "hollow.ply"
+    trimesh.util.concatenate([outer, inner]).export(path)
+    with warnings.catch_warnings(record=True) as record:
+        warnings.simplefilter("always")
+        mesh = load_object(str(path))
+    messages = " ".join(str(w.message) for w in record)
+    assert "cavit" in messages
+    assert ("inverted" in messages) == (not inner_inverted)
+    expected_volume = outer.volume - abs(inner.volume)
+    np.testing.assert_allclose(mesh.to_trimesh().volume, expected_volume, rtol=1e-12)
+    expected_com = (
+        outer.volume * outer.center_mass - abs(inner.volume) * inner.center_mass
+    ) / expected_volume
+    np.testing.assert_allclose(mesh.center_of_mass, expected_com, atol=1e-12)
+
+
+def test_degenerate_and_duplicate_faces_removed(tmp_path):
+    tm = builtin_object("box").to_trimesh()
+    faces = np.vstack([tm.faces, tm.faces[:2], [[0, 0, 1]]])
+    path = tmp_path / "dirty.off"
+    trimesh.Trimesh(tm.vertices, faces, process=False).export(path, digits=17)
+    with pytest.warns(ExgraspWarning, match="removed 1 zero-area and 2 duplicate"):
+        mesh = load_object(str(path))
+    assert len(mesh.faces) == 12 and mesh.watertight
