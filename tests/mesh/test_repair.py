@@ -9,10 +9,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trimesh
+from numpy.testing import assert_allclose, assert_array_equal
 
 from exgrasp.errors import ExgraspWarning
 from exgrasp.mesh.builtin import builtin_object
 from exgrasp.mesh.load import load_object
+from exgrasp.mesh.repair import closed_and_consistent, compact, count_bodies, orient, weld
 
 from ..helpers import run_cli, snap, snapped_builtin
 
@@ -139,3 +141,88 @@ def test_degenerate_and_duplicate_faces_removed(tmp_path):
     with pytest.warns(ExgraspWarning, match="removed 1 zero-area and 2 duplicate"):
         mesh = load_object(str(path))
     assert len(mesh.faces) == 12 and mesh.watertight
+
+
+# --------------------------------------------------------------------------------------
+# The array functions directly
+# --------------------------------------------------------------------------------------
+
+
+def _signed_volume(vertices, faces) -> float:
+    a, b, c = (vertices[faces[:, k]] for k in range(3))
+    return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
+
+
+def test_weld_joins_a_triangle_soup_and_compact_drops_unused_vertices():
+    box = builtin_object("box")
+    soup_v = box.vertices[box.faces].reshape(-1, 3)  # every triangle its own 3 vertices
+    soup_f = np.arange(len(soup_v)).reshape(-1, 3)
+    welded = weld(soup_v, soup_f)
+    assert len(np.unique(welded)) == 8  # the box's 8 corners
+    assert_allclose(soup_v[welded], soup_v[soup_f], rtol=0, atol=0)  # same coordinates
+    v, f = compact(soup_v, welded)
+    assert v.shape == (8, 3) and f.dtype == np.int64 and f.max() == 7
+    assert_allclose(v[f], box.vertices[box.faces], rtol=0, atol=0)
+    assert closed_and_consistent(f, len(v))
+    # vertices 1e-12 apart on a 0.1 m mesh are one; 1e-6 apart are two
+    near = np.array([[0.0, 0, 0], [1e-12, 0, 0], [0.1, 0, 0], [0, 0.1, 0], [1e-6, 0, 0]])
+    assert_array_equal(weld(near, np.array([[0, 2, 3], [1, 2, 3], [4, 2, 3]]))[:, 0], [0, 0, 4])
+
+
+def test_closed_and_consistent():
+    box = builtin_object("box")
+    f = np.array(box.faces)
+    assert closed_and_consistent(f, len(box.vertices))
+    flipped = f.copy()
+    flipped[3] = flipped[3, ::-1]
+    assert not closed_and_consistent(flipped, len(box.vertices))
+    assert not closed_and_consistent(f[1:], len(box.vertices))  # open: a hole
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_orient_undoes_random_flips(seed):
+    sphere = builtin_object("sphere")
+    rng = np.random.default_rng(seed)
+    flip = rng.random(len(sphere.faces)) < 0.3
+    faces = np.array(sphere.faces)
+    faces[flip] = faces[flip, ::-1]
+    out, n_flipped, n_cavities = orient(sphere.vertices, faces)
+    assert_array_equal(out, sphere.faces)  # every face back to its outward winding
+    assert n_flipped == int(flip.sum()) and n_cavities == 0
+    assert closed_and_consistent(out, len(sphere.vertices))
+
+
+def test_orient_turns_an_inverted_closed_mesh_and_keeps_a_good_one():
+    mug = builtin_object("mug")
+    out, n, _ = orient(mug.vertices, np.array(mug.faces)[:, ::-1])
+    assert n == len(mug.faces) and _signed_volume(mug.vertices, out) > 0
+    same, n0, c0 = orient(mug.vertices, np.array(mug.faces))
+    assert_array_equal(same, mug.faces) and n0 == 0 and c0 == 0
+
+
+def test_orient_makes_a_nested_shell_a_cavity():
+    sphere = builtin_object("sphere")
+    v = np.vstack([sphere.vertices, 0.5 * sphere.vertices])
+    faces = np.vstack([sphere.faces, sphere.faces + len(sphere.vertices)])  # both outward
+    out, n_flipped, n_cavities = orient(v, faces)
+    assert n_cavities == 1 and n_flipped == len(sphere.faces)  # the inner shell turned inward
+    assert_allclose(_signed_volume(v, out), (1 - 0.125) * _signed_volume(v, sphere.faces),
+                    rtol=1e-12)
+
+
+def test_orient_an_open_patch_changes_the_least_area():
+    box = builtin_object("box")
+    open_faces = np.array(box.faces[2:])  # one side missing: no inside
+    mostly = open_faces.copy()
+    mostly[0] = mostly[0, ::-1]  # one face disagrees with the rest
+    out, n, cav = orient(box.vertices, mostly)
+    assert n == 1 and cav == 0
+    assert_array_equal(out, open_faces)
+
+
+def test_count_bodies():
+    box = builtin_object("box")
+    two = np.vstack([box.faces, box.faces + len(box.vertices)])
+    assert count_bodies(np.array(box.faces), len(box.vertices)) == 1
+    assert count_bodies(two, 2 * len(box.vertices)) == 2
+    assert count_bodies(two, 2 * len(box.vertices) + 1) == 3  # an unused vertex counts alone
