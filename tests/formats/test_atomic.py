@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from exgrasp.cli import main
-from exgrasp.formats.atomic import current_umask, write_atomic
+from exgrasp.formats.atomic import current_umask, remove_stale_temporaries, write_atomic
 
 UMASKS = [0o022, 0o077, 0o002]
 
@@ -136,3 +136,69 @@ def test_write_atomic_cleans_up_when_interrupted(tmp_path, monkeypatch):
         write_atomic(target, "new")
     assert target.read_text() == "old"
     assert [p.name for p in tmp_path.iterdir()] == ["a.json"]
+
+
+def _dead_pid() -> int:
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True, check=True)
+    return int(proc.stdout)
+
+
+def test_stale_temporaries_of_dead_writers_are_removed_and_others_kept(tmp_path: Path) -> None:
+    target = tmp_path / "regions.json"
+    dead = _dead_pid()
+    stale = tmp_path / f".regions.json.{dead}.abc123.tmp"
+    live = tmp_path / f".regions.json.{os.getpid()}.def456.tmp"  # a writer still running
+    other = tmp_path / f".other.json.{dead}.abc123.tmp"  # another file's temporary
+    unrelated = tmp_path / ".regions.json.notapid.tmp"
+    for p in (stale, live, other, unrelated):
+        p.write_text("partial")
+    assert remove_stale_temporaries(target) == [str(stale)]
+    assert not stale.exists() and live.exists() and other.exists() and unrelated.exists()
+    assert remove_stale_temporaries(tmp_path / "missing" / "x.json") == []
+    # write_atomic cleans up the same way before it writes
+    stale.write_text("partial")
+    write_atomic(target, "{}")
+    assert not stale.exists() and live.exists() and target.read_text() == "{}"
+
+
+def test_write_atomic_keeps_the_old_file_when_the_write_fails(tmp_path: Path, monkeypatch) -> None:
+    """An exception while writing (a full disk) leaves the old content and no temporary."""
+    target = tmp_path / "a.json"
+    target.write_bytes(b"old")
+
+    real_fdopen = os.fdopen
+
+    class Failing:
+        def __init__(self, fh) -> None:  # noqa: ANN001
+            self.fh = fh
+
+        def __enter__(self):  # noqa: ANN204
+            return self
+
+        def __exit__(self, *exc) -> None:  # noqa: ANN002
+            self.fh.close()
+
+        def fileno(self) -> int:
+            return self.fh.fileno()
+
+        def write(self, data: bytes) -> None:
+            self.fh.write(data[: len(data) // 2])
+            raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(os, "fdopen", lambda fd, mode: Failing(real_fdopen(fd, mode)))
+    with pytest.raises(OSError, match="No space left"):
+        write_atomic(target, "new content")
+    assert target.read_bytes() == b"old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.json"]
+
+
+def test_write_atomic_writes_text_as_utf8_and_bytes_as_given(tmp_path: Path) -> None:
+    target = tmp_path / "deep" / "er" / "t.txt"  # parents are created
+    write_atomic(target, "Ünïcode ✓\n")
+    assert target.read_bytes() == "Ünïcode ✓\n".encode()
+    write_atomic(target, b"\x00\xff")
+    assert target.read_bytes() == b"\x00\xff"
