@@ -15,6 +15,7 @@ from exgrasp.formats.planar import (
     planar_task,
     planar_task_from_dict,
 )
+from exgrasp.formats.task import task_from_dict
 from exgrasp.planar.model import PlanarGrasp, planar_example
 
 
@@ -62,3 +63,57 @@ def test_planar_grasp_files_round_trip_through_load_grasp(tmp_path) -> None:
     assert isinstance(back, PlanarGrasp)
     assert planar_grasp_to_dict(back) == planar_grasp_to_dict(g)
     assert isinstance(load_grasp("builtin:disk-3-frictionless"), PlanarGrasp)
+
+
+# --------------------------------------------------------------------------- drift from the 3-D limits
+
+
+@pytest.mark.parametrize(("spec", "message"), [
+    ({"type": "ball", "radius": 1e-300}, "t.json: radius: expected a finite number >= 1e-12, "
+                                         "got 1e-300"),
+    ({"type": "gravity", "magnitude": 1e-300}, "t.json: magnitude: expected a finite number >= "
+                                               "1e-12, got 1e-300"),
+])
+def test_planar_task_sizes_below_1e_12_are_refused_as_in_3d(spec, message) -> None:
+    with pytest.raises(InputError) as info:
+        planar_task_from_dict(spec, 3, "t.json")
+    assert str(info.value) == message
+    with pytest.raises(InputError, match="expected a finite number >= 1e-12"):  # the 3-D rule
+        task_from_dict(spec, "t.json")
+
+
+def test_planar_torque_scale_1e_300_is_refused_as_in_3d() -> None:
+    doc = _square_hard()
+    doc["torque_scale"] = 1e-300
+    with pytest.raises(InputError) as info:
+        planar_grasp_from_dict(doc, "g.json")
+    assert str(info.value) == "g.json: torque_scale: expected a finite number >= 1e-12, got 1e-300"
+
+
+@pytest.mark.parametrize(("spec", "message"), [
+    ({"type": "gravity", "cone_deg": 120}, "t.json: cone_deg: expected a finite number >= 0 and "
+                                           "< 90, got 120"),
+    ({"type": "rotation", "sweep_deg": 500}, "t.json: sweep_deg: expected a finite number >= 0 and "
+                                             "<= 180, got 500"),
+    ({"type": "gravity", "up": [0, 0]}, "t.json: up: expected a direction: 2 finite numbers, not "
+                                        "both zero, got [0, 0]"),
+    ({"type": "rotation", "toward": [0.0, -0.0]}, "t.json: toward: expected a direction: 2 finite "
+                                                  "numbers, not both zero, got [0.0, -0.0]"),
+])
+def test_planar_task_errors_name_the_field_and_the_json_value(spec, message) -> None:
+    """As the 3-D task files: ``FILE: field: expected ..., got <the JSON value>`` (not a numpy
+    repr, not a ``task.`` prefix)."""
+    with pytest.raises(InputError) as info:
+        planar_task_from_dict(spec, 3, "t.json")
+    assert str(info.value) == message
+
+
+@pytest.mark.parametrize(("spec", "message"), [
+    ({"type": "gravity", "colour": 1}, 't.json: colour: unknown field "colour"; expected one of '),
+    ({"type": "rotation", "steps": 0}, "t.json: steps: expected an integer >= 1 and <= 360, got 0"),
+])
+def test_planar_task_field_errors_name_the_file_once(spec, message) -> None:
+    """Once these read ``t.json: t.json: colour: ...`` (a field error re-wrapped with the file)."""
+    with pytest.raises(InputError) as info:
+        planar_task_from_dict(spec, 3, "t.json")
+    assert str(info.value).startswith(message) and str(info.value).count("t.json") == 1

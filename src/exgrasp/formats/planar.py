@@ -35,6 +35,7 @@ from ..tol import TOL
 from .fields import (
     MAX_CONTACTS,
     MAX_FRICTION,
+    MAX_MAGNITUDE,
     MAX_TASK_SAMPLES,
     MAX_TASK_STEPS,
     MAX_TASK_WRENCHES,
@@ -67,7 +68,7 @@ def planar_task_from_dict(data: Any, dim: int, source: str = "<task>") -> Task:
     common = {"type", "format", "name", "description", "dim"}
     if kind == "ball":
         check_keys(ctx, obj, common | {"radius"})
-        r = as_number(ctx.at("radius"), obj.get("radius", 1.0), minimum=0.0, exclusive=True)
+        r = as_number(ctx.at("radius"), obj.get("radius", 1.0), minimum=1.0 / MAX_MAGNITUDE)
         return planar_ball_task(r, dim)
     if kind == "polytope":
         check_keys(ctx, obj, common | {"wrenches"})
@@ -81,23 +82,35 @@ def planar_task_from_dict(data: Any, dim: int, source: str = "<task>") -> Task:
         task = polytope_task(rows)
         return Task("polytope", dim, points=task.points, spec={**(task.spec or {}), "dim": dim})
     grav = {"up", "cone_deg", "magnitude", "samples"}
-    up = as_vector(ctx.at("up"), obj.get("up", [0.0, 1.0]), 2)
-    cone = as_number(ctx.at("cone_deg"), obj.get("cone_deg", 20.0), minimum=0.0)
-    mag = as_number(ctx.at("magnitude"), obj.get("magnitude", 1.0), minimum=0.0, exclusive=True)
+    up = _direction2(ctx.at("up"), obj.get("up", [0.0, 1.0]))
+    cone = as_number(ctx.at("cone_deg"), obj.get("cone_deg", 20.0), minimum=0.0, maximum=90.0,
+                     exclusive_max=True)
+    mag = as_number(ctx.at("magnitude"), obj.get("magnitude", 1.0), minimum=1.0 / MAX_MAGNITUDE)
     samples = as_number(ctx.at("samples"), obj.get("samples", 2), minimum=1,
                         maximum=MAX_TASK_SAMPLES, integer=True)
-    try:
-        if kind == "gravity":
-            check_keys(ctx, obj, common | grav)
-            return planar_gravity_task(up, cone, mag, int(samples), dim)
+    if kind == "gravity":
+        check_keys(ctx, obj, common | grav)
+    else:
         check_keys(ctx, obj, common | grav | {"toward", "sweep_deg", "steps"})
-        toward = as_vector(ctx.at("toward"), obj.get("toward", [1.0, 0.0]), 2)
-        sweep = as_number(ctx.at("sweep_deg"), obj.get("sweep_deg", 90.0), minimum=0.0)
+        toward = _direction2(ctx.at("toward"), obj.get("toward", [1.0, 0.0]))
+        sweep = as_number(ctx.at("sweep_deg"), obj.get("sweep_deg", 90.0), minimum=0.0,
+                          maximum=180.0)
         steps = as_number(ctx.at("steps"), obj.get("steps", 4), minimum=1,
                           maximum=MAX_TASK_STEPS, integer=True)
+    try:
+        if kind == "gravity":
+            return planar_gravity_task(up, cone, mag, int(samples), dim)
         return planar_rotation_task(up, toward, sweep, int(steps), cone, mag, int(samples), dim)
     except InputError as exc:
         raise InputError(f"{source}: {exc}") from None
+
+
+def _direction2(ctx: Ctx, value: Any) -> NDArray[np.float64]:
+    """A 2-D direction as the file gives it (2 finite numbers, not both zero), shape (2,)."""
+    v = as_vector(ctx, value, 2)
+    if not np.any(v != 0.0):
+        raise ctx.fail("a direction: 2 finite numbers, not both zero", value)
+    return v
 
 
 def planar_task(spec: str | dict, dim: int) -> Task:
@@ -155,7 +168,7 @@ def planar_grasp_from_dict(data: Any, source: str = "<grasp2d>") -> PlanarGrasp:
     if dim not in PLANAR_DIMS or isinstance(dim, bool):
         raise ctx.at("dim").fail("3 (fx, fy, tau) or 2 (fx, fy: forces only)", dim)
     com = as_vector(ctx.at("center_of_mass"), obj.get("center_of_mass", [0.0, 0.0]), 2)
-    ts = as_number(ctx.at("torque_scale"), obj.get("torque_scale", 1.0), minimum=0.0, exclusive=True)
+    ts = as_number(ctx.at("torque_scale"), obj.get("torque_scale", 1.0), minimum=1.0 / MAX_MAGNITUDE)
     default = None
     if "contact_model" in obj:
         default = planar_contact_model_from_dict(obj["contact_model"], ctx.at("contact_model"))
