@@ -117,7 +117,7 @@ def test_single_frictionless_contact_names_the_missing_directions(tmp_path, caps
            "contacts": [{"position": [0.05, 0, 0], "normal": [1, 0, 0]}]}
     (tmp_path / "one.json").write_text(json.dumps(doc))
     code, _, err = run_cli(["regions", str(tmp_path / "one.json"), "--object", "builtin:box",
-                        "--out", str(tmp_path / "o")], capsys)
+                            "--out", str(tmp_path / "o")], capsys)
     assert code == 2
     assert err == ("exgrasp: error: the example's wrenches do not span R^6: missing direction(s) "
                    "[+1*fy]; [+1*fz]; [+1*tx]; [+1*ty]; [+1*tz] (add contacts or friction that can "

@@ -66,7 +66,7 @@ def test_force_is_needed_to_overwrite(tmp_path, capsys, small_run):
     assert code == 2 and "summary.json already exists; pass --force" in err
     (tmp_path / "file").write_text("")
     code, _, err = run_cli(["regions", "builtin:octahedron-8-hard", "--object", "builtin:octahedron",
-                        "--out", str(tmp_path / "file")], capsys)
+                            "--out", str(tmp_path / "file")], capsys)
     assert code == 2 and "exists and is not a directory" in err
 
 
@@ -81,7 +81,7 @@ def test_force_is_needed_to_overwrite(tmp_path, capsys, small_run):
 ])
 def test_bad_arguments_exit_2(args, message, tmp_path, capsys):
     code, _, err = run_cli(["regions", "builtin:octahedron-8-hard", "--object", "builtin:octahedron",
-                        "--out", str(tmp_path / "o"), *args], capsys)
+                            "--out", str(tmp_path / "o"), *args], capsys)
     assert code == 2 and err.count("\n") == 1 and message in err
     assert not (tmp_path / "o").exists()
 
@@ -101,6 +101,6 @@ def test_a_task_of_the_wrong_dimension_is_bad_input(task, tmp_path, capsys):
 @pytest.mark.parametrize("value", ["-1", "0", "nan", "inf"])
 def test_space_refuses_a_closure_margin_that_is_not_positive(value, tmp_path, capsys):
     code, _, err = run_cli(["space", "builtin:octahedron-8-hard", "--goal", "closure", "--epsilon", value,
-                        "--normal", "0,0,1", "--out", str(tmp_path / "o")], capsys)
+                            "--normal", "0,0,1", "--out", str(tmp_path / "o")], capsys)
     assert code == 2 and "'--epsilon': expected a finite number > 0" in err
     assert not (tmp_path / "o").exists()

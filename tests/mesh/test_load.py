@@ -67,7 +67,7 @@ def test_bad_meshes_exit_2_through_the_cli(content, name, message, tmp_path, cap
     if content is not None:
         path.write_text(content)
     code, out, err = run_cli(["regions", "builtin:octahedron-8-hard", "--object", str(path),
-                          "--out", str(tmp_path / "out")], capsys)
+                              "--out", str(tmp_path / "out")], capsys)
     assert code == 2 and out == ""
     assert err.startswith(f"exgrasp: error: {path}: ") and err.count("\n") == 1
     assert message in err

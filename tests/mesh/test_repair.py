@@ -56,7 +56,7 @@ def _mesh_case(tmp_path: Path, case: str) -> Path:
 def test_repairable_meshes_through_the_cli(case, warning, tmp_path, capsys):
     path = _mesh_case(tmp_path, case)
     code, out, err = run_cli(["regions", "builtin:octahedron-8-hard", "--object", str(path),
-                          "--samples", "300", "--out", str(tmp_path / "out")], capsys)
+                              "--samples", "300", "--out", str(tmp_path / "out")], capsys)
     assert code == 0, err
     assert json.loads(out)["out"] == str(tmp_path / "out" / "regions.json")
     warned = [line for line in err.splitlines() if line.startswith("exgrasp: warning: ")]
