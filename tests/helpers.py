@@ -84,3 +84,37 @@ TESTS_DIR = Path(__file__).resolve().parent
 """tests/: the data files and the fuzz corpus live here, whatever the test file's depth."""
 SHARED = TESTS_DIR.parent.parent / "shared"
 """The shared test inputs (meshes, hands) beside the repository: ``repo_root/../shared``."""
+
+
+def run_cli(args: list[str], capsys) -> tuple[int, str, str]:  # noqa: ANN001 - pytest's capsys
+    """``exgrasp ARGS`` in this process: (exit code, stdout, stderr)."""
+    import pytest
+
+    from exgrasp.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(args)
+    out, err = capsys.readouterr()
+    return exc.value.code, out, err
+
+
+def grasp_doc() -> dict:
+    """The grasp file of the built-in ``octahedron-8-hard`` example, as a dict."""
+    from exgrasp.formats.grasp import grasp_to_dict
+    from exgrasp.mesh.examples import builtin_example
+
+    return grasp_to_dict(builtin_example("octahedron-8-hard"))
+
+
+def snap(vertices) -> np.ndarray:  # noqa: ANN001 - array-like
+    """Coordinates rounded to a 2^-16 m grid: exact in float32 and in 17 decimals."""
+    return np.round(np.asarray(vertices) * 2**16) / 2**16
+
+
+def snapped_builtin(name: str):  # noqa: ANN201 - a trimesh.Trimesh (trimesh imported lazily)
+    """A built-in with vertices on a 2^-16 m grid: exact in float32 and in 17 decimals,
+    so that every format stores it without rounding (STL and glTF hold float32)."""
+    import trimesh
+
+    mesh = builtin_object(name)
+    return trimesh.Trimesh(snap(mesh.vertices), mesh.faces, process=False)

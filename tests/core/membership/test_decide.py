@@ -1,14 +1,11 @@
-"""The membership engine: exact decisions, whatever path decides them (eqs. 30-35)."""
+"""Deciding membership for many candidates: exact decisions, whatever path decides them (eqs. 30-35)."""
 
 import numpy as np
 import pytest
 
 from exgrasp.core.contact import ContactModel
 from exgrasp.core.family import Family
-from exgrasp.core.membership.blas import single_threaded_blas
 from exgrasp.core.membership.decide import MembershipStats, decide_cells, decide_membership
-from exgrasp.core.membership.game import game_bounds, lp_margins
-from exgrasp.core.membership.screen import Screen, screening_facets
 from exgrasp.core.task import ball_task, gravity_task
 from exgrasp.mesh.builtin import builtin_object
 from exgrasp.mesh.examples import builtin_example
@@ -16,42 +13,9 @@ from exgrasp.mesh.objects import sample_surface
 from exgrasp.regions import place_object
 from exgrasp.regions.sample import sample_regions
 
-from ..helpers import random_example
+from ...helpers import random_example
 
 BAND = 1e-9  # decisions are compared with HiGHS outside this band around the threshold
-
-
-def _random_games(rng, b, big_l, r, near_zero=False):
-    a = rng.normal(size=(b, big_l, r)) + 0.3
-    if near_zero:  # shift each game so its value sits just off zero
-        a -= lp_margins(a)[:, None, None]
-        a += rng.choice([-1.0, 1.0], size=b)[:, None, None] * 10 ** rng.uniform(-8, -3, size=b)[
-            :, None, None]
-    return a
-
-
-@pytest.mark.parametrize("shape", [(300, 6, 40), (200, 4, 120), (100, 8, 30), (50, 6, 300)])
-@pytest.mark.parametrize("near_zero", [False, True])
-def test_game_bounds_bracket_the_lp_value(shape, near_zero):
-    rng = np.random.default_rng(hash((shape, near_zero)) % 2**32)
-    a = _random_games(rng, *shape, near_zero=near_zero)
-    value = lp_margins(a)  # HiGHS, re-certified: a lower bound within its tolerance
-    lo, up = game_bounds(a)
-    assert np.all(lo <= value + 1e-9)  # tolerance: HiGHS feasibility
-    assert np.all(up >= value - 1e-9)
-    # every game is decided, and the same way as the LP outside a 1e-9 band
-    decided = (lo >= 0) | (up < 0)
-    clear = np.abs(value) > BAND
-    assert decided[clear].all()
-    assert np.all((lo >= 0)[clear] == (value >= 0)[clear])
-
-
-def test_game_bounds_single_extreme_is_exact():
-    rng = np.random.default_rng(3)
-    a = rng.normal(size=(50, 1, 20))
-    lo, up = game_bounds(a)
-    np.testing.assert_allclose(lo, a[:, 0].min(axis=1), rtol=0, atol=0)
-    assert np.all(up >= lo)
 
 
 def _reference(fam, n, y):
@@ -115,27 +79,6 @@ def test_random_examples_match_lp(seed=11):
             assert np.array_equal(got[check][clear], ref[clear])
 
 
-def test_screens_change_speed_not_decisions():
-    g = builtin_example("octahedron-8-hard")
-    fam = Family.build(g, ball_task(), "quality", 0.4)
-    o = place_object(builtin_object("octahedron"), fam)
-    pos, nor, _ = sample_surface(o, 4000, seed=2)
-    u, groups = fam.constraints(2)
-    y = fam.candidate_wrenches(2, pos, nor)
-    nrm, bnd = fam.hull.normals[u], fam.acceptance[u]
-    plain = decide_membership(y, nrm, bnd, groups, 0.0, screen=Screen(first=np.zeros(0, int)))
-    learned = Screen()
-    first = decide_membership(y[:2000], nrm, bnd, groups, 0.0, screen=learned)
-    assert learned.first is not None
-    second = decide_membership(y[2000:], nrm, bnd, groups, 0.0, screen=learned)
-    assert np.array_equal(np.concatenate([first, second]), plain)
-    # any facets at all are valid screening facets
-    rng = np.random.default_rng(0)
-    odd = rng.choice(len(u), size=12, replace=False)
-    assert np.array_equal(decide_membership(y, nrm, bnd, groups, 0.0, screen=odd), plain)
-    assert len(screening_facets(y, nrm, bnd)) > 0
-
-
 def test_cells_agree_with_their_points():
     """decide_cells: accepted cells hold only members, rejected ones none."""
     g = builtin_example("octahedron-8-hard")
@@ -172,7 +115,91 @@ def test_sampling_by_cells_equals_sample_by_sample():
     assert a["members"].any()
 
 
-def test_single_threaded_blas_is_reentrant():
-    with single_threaded_blas(), single_threaded_blas():
-        x = np.ones((3, 6)) @ np.ones((6, 2))
-    np.testing.assert_allclose(x, 6.0, rtol=0, atol=0)
+
+
+# --------------------------------------------------------------------------- synthetic families
+
+
+def _lp_value(y, normals, bounds, groups):
+    """``min_g max_alpha min_{h in g} (Y alpha . n_h - b_h)`` of each candidate, one dense HiGHS LP
+    per candidate and group (shares no code with the engine)."""
+    from scipy.optimize import linprog
+
+    s, big_l, _ = y.shape
+    values = np.full(s, np.inf)
+    for i in range(s):
+        for g in groups:
+            a = y[i] @ normals[g].T - bounds[g]  # (L, R)
+            res = linprog(np.r_[np.zeros(big_l), -1.0],
+                          A_ub=np.hstack([-a.T, np.ones((len(g), 1))]), b_ub=np.zeros(len(g)),
+                          A_eq=np.r_[np.ones(big_l), 0.0][None], b_eq=[1.0],
+                          bounds=[(0, None)] * big_l + [(None, None)], method="highs")
+            assert res.status == 0, res.message
+            values[i] = min(values[i], -res.fun)
+    return values
+
+
+def _synthetic(seed, s, big_l, u=40, per_group=12, n_groups=3, bound=-0.8):
+    rng = np.random.default_rng(seed)
+    normals = rng.normal(size=(u, 6))
+    normals /= np.linalg.norm(normals, axis=1)[:, None]
+    y = 0.3 * rng.normal(size=(s, 1, 6)) + rng.normal(size=(s, big_l, 6))
+    groups = [rng.choice(u, size=per_group, replace=False) for _ in range(n_groups)]
+    for h in np.setdiff1d(np.arange(u), np.concatenate(groups)):  # normals: the groups' union
+        g = int(rng.integers(n_groups))
+        groups[g] = np.append(groups[g], h)
+    return y, normals, np.full(u, bound), [np.sort(g) for g in groups]
+
+
+@pytest.mark.parametrize(("seed", "big_l", "threshold"), [(0, 6, 0.0), (1, 4, 0.05), (2, 8, 0.0)])
+def test_decide_membership_equals_a_dense_lp_on_random_families(seed, big_l, threshold):
+    y, normals, bounds, groups = _synthetic(seed, 120, big_l)
+    st = MembershipStats()
+    got = decide_membership(y, normals, bounds, groups, threshold, st)
+    value = _lp_value(y, normals, bounds, groups)
+    clear = np.abs(value - threshold) > BAND
+    np.testing.assert_array_equal(got[clear], (value >= threshold)[clear])
+    assert st.candidates == 120 == st.rejected_fast + st.accepted_fast + st.lp
+    assert st.lp > 0 and got.any() and not got.all()  # the case exercises the games
+
+
+def test_frictionless_decisions_are_exact_without_an_lp():
+    """L = 1 (eq. 35): a member meets every facet of every group; no LP is needed."""
+    y, normals, bounds, groups = _synthetic(3, 2000, 1, bound=-1.2)
+    st = MembershipStats()
+    got = decide_membership(y, normals, bounds, groups, 0.0, st)
+    rows = np.concatenate(groups)
+    expected = (y[:, 0] @ normals[rows].T - bounds[rows] >= 0).all(axis=1)
+    np.testing.assert_array_equal(got, expected)
+    assert st.lp == 0 and got.any() and not got.all()
+
+
+def test_large_batches_with_a_learned_screen_decide_as_small_ones():
+    """Batches big enough to learn screens and guesses decide as the one-by-one LP does."""
+    y, normals, bounds, groups = _synthetic(4, 3000, 6, u=80, per_group=30)
+    big = decide_membership(y, normals, bounds, groups, 0.0)
+    small = np.concatenate([decide_membership(y[i : i + 50], normals, bounds, groups, 0.0)
+                            for i in range(0, 3000, 50)])
+    np.testing.assert_array_equal(big, small)
+    check = np.random.default_rng(5).choice(3000, size=60, replace=False)
+    value = _lp_value(y[check], normals, bounds, groups)
+    clear = np.abs(value) > BAND
+    np.testing.assert_array_equal(big[check][clear], (value >= 0)[clear])
+
+
+def test_no_groups_accepts_everything_and_no_candidates_decide_nothing():
+    y, normals, bounds, groups = _synthetic(6, 10, 3)
+    st = MembershipStats()
+    assert decide_membership(y, normals, bounds, [], 0.0, st).all()
+    assert st.candidates == st.accepted_fast == 10
+    out = decide_membership(np.zeros((0, 3, 6)), normals, bounds, groups, 0.0)
+    assert out.shape == (0,) and out.dtype == bool
+
+
+def test_membership_stats_add():
+    a = MembershipStats(candidates=5, rejected_fast=1, accepted_fast=2, lp=2, lp_accepted=1,
+                        highs=1, by_cells=3)
+    b = MembershipStats(candidates=1, lp=1)
+    a.add(b)
+    assert a == MembershipStats(candidates=6, rejected_fast=1, accepted_fast=2, lp=3,
+                                lp_accepted=1, highs=1, by_cells=3)
