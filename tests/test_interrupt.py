@@ -233,3 +233,24 @@ def test_signal_swallowed_by_a_library_is_still_reported(sig, code, word):
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == code, proc.stderr
     assert proc.stderr.strip().splitlines()[-1] == f"exgrasp: error: {word}"
+
+
+def test_resource_warnings_of_libraries_are_not_printed(monkeypatch: pytest.MonkeyPatch,
+                                                        capsys: pytest.CaptureFixture[str]) -> None:
+    """The cause of a flaky ``fresh-SIGTERM`` case: a SIGTERM landing while threadpoolctl
+    read ``/proc/self/maps`` left that file to the garbage collector, whose ResourceWarning
+    the CLI printed before ``terminated``. User-facing warnings still print."""
+    import warnings
+
+    from exgrasp import cli
+
+    def fake_main(argv: object, error_type: object) -> None:
+        warnings.warn("unclosed file <_io.BufferedReader name='/proc/self/maps'>", ResourceWarning)
+        warnings.warn("a user-facing warning", UserWarning)
+
+    monkeypatch.setattr(cli, "_main", fake_main)
+    with warnings.catch_warnings():
+        cli.main([])
+    err = capsys.readouterr().err
+    assert "unclosed file" not in err
+    assert "exgrasp: warning: a user-facing warning" in err

@@ -850,6 +850,9 @@ def main(argv: list[str] | None = None) -> None:
 
     warnings.showwarning = _warn_line
     warnings.simplefilter("default")
+    # An unclosed file in a library (threadpoolctl reading /proc/self/maps when a
+    # SIGTERM lands) is the library's business, not the user's: Python hides these too.
+    warnings.filterwarnings("ignore", category=ResourceWarning)
     old_term = old_int = None
     _State.interrupted = False
     _State.terminated = False
