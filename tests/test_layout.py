@@ -5,7 +5,9 @@
 * no import cycle, counting every import wherever it stands (function-level
   imports included);
 * data flows one way: a module imports only from its own layer or the layers
-  below it (:data:`LAYERS`).
+  below it (:data:`LAYERS`);
+* tests mirror the tree: every module ``exgrasp/a/b.py`` has its own
+  ``tests/a/test_b.py``.
 """
 
 from __future__ import annotations
@@ -268,3 +270,37 @@ def test_layer_checker_names_unknown_packages(fake_src: Path) -> None:
     root = _package(fake_src, {"gadgets/a.py": "from ..core import b\n", "core/b.py": ""})
     assert layer_violations(import_graph(root)) == [
         "exgrasp.gadgets.a -> exgrasp.core.b: add 'gadgets' to LAYERS"]
+
+
+# --------------------------------------------------------------------------- tests mirror the tree
+
+TESTS = Path(__file__).resolve().parent
+
+
+def expected_test_file(module: str, tests: Path = TESTS) -> Path:
+    """``exgrasp.a.b`` -> ``tests/a/test_b.py``; ``exgrasp.errors`` -> ``tests/test_errors.py``."""
+    parts = module.split(".")[1:]
+    return tests.joinpath(*parts[:-1], f"test_{parts[-1]}.py")
+
+
+def modules_without_test_file(root: Path = PACKAGE, tests: Path = TESTS) -> list[str]:
+    """Modules (``__init__`` and ``__main__`` aside) with no ``tests/<subpackage>/test_<module>.py``."""
+    out = []
+    for name, path in all_modules(root).items():
+        if path.stem in ("__init__", "__main__"):
+            continue
+        if not expected_test_file(name, tests).is_file():
+            out.append(f"{name}: no {expected_test_file(name, tests).relative_to(tests.parent)}")
+    return out
+
+
+def test_every_module_has_its_own_test_file() -> None:
+    assert modules_without_test_file() == []
+
+
+def test_test_file_checker_names_the_missing_file(fake_src: Path) -> None:
+    root = _package(fake_src, {"core/hull.py": "", "tol.py": ""})
+    tests = fake_src / "tests"
+    (tests / "core").mkdir(parents=True)
+    (tests / "core" / "test_hull.py").write_text("")
+    assert modules_without_test_file(root, tests) == ["exgrasp.tol: no tests/test_tol.py"]
