@@ -245,7 +245,8 @@ def test_resource_warnings_of_libraries_are_not_printed(monkeypatch: pytest.Monk
     from exgrasp import cli
 
     def fake_main(argv: object, error_type: object) -> None:
-        warnings.warn("unclosed file <_io.BufferedReader name='/proc/self/maps'>", ResourceWarning, stacklevel=1)
+        message = "unclosed file <_io.BufferedReader name='/proc/self/maps'>"
+        warnings.warn(message, ResourceWarning, stacklevel=1)
         warnings.warn("a user-facing warning", UserWarning, stacklevel=1)
 
     monkeypatch.setattr(cli, "_main", fake_main)
