@@ -900,7 +900,9 @@ def _main(argv: list[str] | None, ExgraspError: type) -> None:  # noqa: N803
         sys.stderr.write(f"exgrasp: error: {msg}\n")
         sys.exit(EXIT_BAD_INPUT)
     except ExgraspError as exc:
-        msg = " ".join(str(exc).split())
+        from .errors import ArgumentError
+
+        msg = " ".join((exc.cli_message() if isinstance(exc, ArgumentError) else str(exc)).split())
         sys.stderr.write(f"exgrasp: error: {msg}\n")
         sys.exit(EXIT_BAD_INPUT)
     except _Terminated:

@@ -31,8 +31,39 @@ class InputError(ExgraspError, ValueError):
     """A file, field or argument is malformed, out of range or over a size limit.
 
     The message has the form ``FILE: json.path: expected ..., got VALUE`` for
-    files, ``--option: ...`` for arguments.
+    files, ``--option: ...`` for command-line options (the command line's own
+    checks), ``parameter: ...`` for a function's arguments
+    (:class:`ArgumentError`).
     """
+
+
+class ArgumentError(InputError):
+    """A function's argument is malformed or out of range.
+
+    The message names the parameter, as a library error should
+    (``count: expected an integer >= 1, got 0``); the command line shows the
+    same error under its option (:meth:`cli_message`: ``--count: ...``).
+
+    Parameters
+    ----------
+    parameter : str
+        The Python parameter's name.
+    message : str
+        What was expected and what was given.
+    option : str, optional
+        The command-line option that sets it [default: ``--`` and the
+        parameter with ``_`` as ``-``].
+    """
+
+    def __init__(self, parameter: str, message: str, option: str | None = None) -> None:
+        self.parameter = parameter
+        self.detail = message
+        self.option = option if option is not None else "--" + parameter.replace("_", "-")
+        super().__init__(f"{parameter}: {message}")
+
+    def cli_message(self) -> str:
+        """The message under the command-line option: ``--option: ...``."""
+        return f"{self.option}: {self.detail}"
 
 
 class DegenerateExampleError(ExgraspError):

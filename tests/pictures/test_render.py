@@ -24,11 +24,11 @@ def test_parse_views_and_size():
     np.testing.assert_allclose(vs[0].direction @ vs[1].direction, -1.0, atol=1e-12)  # antipodal
     np.testing.assert_allclose(vs[2].direction[2], np.sin(np.radians(-10)), atol=1e-12)
     assert parse_size("64x48") == (64, 48)
-    with pytest.raises(InputError, match="--views.*'sideways'"):
+    with pytest.raises(InputError, match="^views: .*'sideways'"):  # the parameter, not the CLI flag
         parse_views("front,sideways")
-    with pytest.raises(InputError, match="--size"):
+    with pytest.raises(InputError, match="^size: "):
         parse_size("12")
-    with pytest.raises(InputError, match="--size"):
+    with pytest.raises(InputError, match="^size: "):
         parse_size("4x4")
 
 

@@ -52,8 +52,8 @@ def test_bad_arguments_exit_2(octa_regions, tmp_path, capsys, args):
 def test_bad_arguments_from_python(octa_regions):
     from exgrasp.sim.run import simulate
 
-    for kwargs, field in [({"count": 0}, "--count"), ({"seed": -1}, "--seed"), ({"count": True}, "--count"),
-                          ({"compare": "x"}, "--compare")]:
+    for kwargs, field in [({"count": 0}, "^count: "), ({"seed": -1}, "^seed: "), ({"count": True}, "^count: "),
+                          ({"compare": "x"}, "^compare: ")]:  # parameter names, not CLI flags
         with pytest.raises(InputError, match=field):
             simulate(octa_regions, **kwargs)
 

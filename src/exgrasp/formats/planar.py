@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..core.task import Task, polytope_task
-from ..errors import InputError
+from ..errors import ArgumentError, InputError
 from ..planar.model import (
     PLANAR_CONTACT_TYPES,
     PLANAR_DIMS,
@@ -120,8 +120,9 @@ def planar_task(spec: str | dict, dim: int) -> Task:
     if spec in ("ball", "gravity", "rotation"):
         return planar_task_from_dict({"type": spec}, dim, spec)
     if not os.path.exists(spec) and not spec.endswith(".json"):
-        raise InputError(
-            f"--task: unknown task {spec!r}; expected ball, gravity, rotation or a task JSON file"
+        raise ArgumentError(
+            "task", f"unknown task {spec!r}; expected ball, gravity, rotation or a task JSON file",
+            option="--task",
         )
 
     return planar_task_from_dict(read_json(spec), dim, spec)

@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..core.task import Task, ball_task, gravity_task, polytope_task, rotation_task
-from ..errors import InputError
+from ..errors import ArgumentError, InputError
 from .fields import (
     MAX_MAGNITUDE,
     MAX_TASK_SAMPLES,
@@ -110,8 +110,9 @@ def load_task(spec: str) -> Task:
     if spec.startswith("builtin:"):
         return load_task(spec[len("builtin:"):])
     if not os.path.exists(spec) and not spec.endswith(".json"):
-        raise InputError(
-            f"--task: unknown task {spec!r}; expected ball, gravity, rotation or a task JSON file"
+        raise ArgumentError(
+            "task", f"unknown task {spec!r}; expected ball, gravity, rotation or a task JSON file",
+            option="--task",
         )
     return task_from_dict(read_json(spec), spec)
 

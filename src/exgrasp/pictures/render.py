@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..errors import InputError
+from ..errors import ArgumentError, InputError
 from .palette import BACKGROUND, OBJECT_COLOR
 
 # --------------------------------------------------------------------------- views
@@ -96,13 +96,13 @@ def parse_views(spec: str | Sequence[str | View]) -> tuple[View, ...]:
             if not (math.isfinite(az) and math.isfinite(el)) or abs(el) > 90:
                 raise ValueError
         except ValueError:
-            raise InputError(
-                f"--views: expected names from {', '.join(NAMED_VIEWS)} or AZ:EL in degrees "
+            raise ArgumentError(
+                "views", f"expected names from {', '.join(NAMED_VIEWS)} or AZ:EL in degrees "
                 f"(|EL| <= 90), got {name!r}"
             ) from None
         out.append(View(name, az, el))
     if not out:
-        raise InputError(f"--views: expected at least one view, got {spec!r}")
+        raise ArgumentError("views", f"expected at least one view, got {spec!r}")
     return tuple(out)
 
 
@@ -114,9 +114,9 @@ def parse_size(spec: str | Sequence[int]) -> tuple[int, int]:
         else:
             w, h = (int(p) for p in spec)
     except (ValueError, TypeError):
-        raise InputError(f"--size: expected WxH in pixels (for example 512x512), got {spec!r}") from None
+        raise ArgumentError("size", f"expected WxH in pixels (for example 512x512), got {spec!r}") from None
     if not (16 <= w <= 8192 and 16 <= h <= 8192):
-        raise InputError(f"--size: expected each side within [16, 8192] pixels, got {spec!r}")
+        raise ArgumentError("size", f"expected each side within [16, 8192] pixels, got {spec!r}")
     return w, h
 
 

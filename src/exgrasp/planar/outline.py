@@ -33,7 +33,7 @@ from dataclasses import InitVar, dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..errors import InputError
+from ..errors import ArgumentError, InputError
 
 POLYGON_FORMAT = "exgrasp.polygon/1"
 
@@ -286,7 +286,7 @@ def sample_outline(
         Arc lengths.
     """
     if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
-        raise InputError(f"--samples: expected an integer >= 1, got {count!r}")
+        raise ArgumentError("count", f"expected an integer >= 1, got {count!r}", option="--samples")
     s = (np.arange(count) + 0.5) * (outline.perimeter / count)
     pos, nor = outline.point_at(s)
     return pos, nor, s

@@ -47,7 +47,7 @@ from ..core.family import Family
 from ..core.grasp import Grasp
 from ..core.membership.blas import single_threaded_blas
 from ..core.membership.decide import decide_cells
-from ..errors import ExgraspWarning, InputError
+from ..errors import ArgumentError, ExgraspWarning, InputError
 from ..tol import TOL
 from .project import wrench_samples
 
@@ -399,14 +399,15 @@ def space_regions(
     per_contact = normals is None
     f = (ex.normals if per_contact else np.asarray(normals, dtype=np.float64)).reshape(-1, 3)
     if not len(f) or not np.all(np.isfinite(f)) or np.any(np.linalg.norm(f, axis=1) == 0):
-        raise InputError(f"--normal: expected nonzero finite nx,ny,nz, got {f.tolist()!r}")
+        raise ArgumentError("normals", f"expected nonzero finite nx,ny,nz, got {f.tolist()!r}",
+                            option="--normal")
     f = f / np.linalg.norm(f, axis=1, keepdims=True)
     box = default_bounds(ex) if bounds is None else np.asarray(bounds, dtype=np.float64)
     if box.shape != (2, 3) or not np.all(np.isfinite(box)) or np.any(box[1] <= box[0]):
-        raise InputError(f"--bounds: expected xmin,ymin,zmin,xmax,ymax,zmax with min < max, got "
-                         f"{np.asarray(bounds).tolist()!r}")
+        raise ArgumentError("bounds", "expected xmin,ymin,zmin,xmax,ymax,zmax with min < max, got "
+                            f"{np.asarray(bounds).tolist()!r}")
     if isinstance(depth, bool) or not isinstance(depth, (int, np.integer)) or depth < 0:
-        raise InputError(f"depth: expected an integer >= 0, got {depth!r}")
+        raise ArgumentError("depth", f"expected an integer >= 0, got {depth!r}")
     scale = float(np.linalg.norm(box[1] - box[0]))
     margin = TOL.membership * family.hull.scale
     bounds_h = family.acceptance + 2.0 * margin

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from exgrasp.core.grasp import Grasp
 from exgrasp.core.quality import quality_lp
-from exgrasp.errors import ExgraspWarning, InputError
+from exgrasp.errors import ArgumentError, ExgraspWarning, InputError
 from exgrasp.mesh.load import load_object
 from exgrasp.mesh.objects import ObjectMesh, sample_surface
 from exgrasp.regions.draw import draw_contacts, grasp_quality
@@ -107,13 +107,13 @@ def random_contacts(obj: ObjectMesh, count: int, n_contacts: int, seed: int
 
 def _check_count(count: Any) -> int:
     if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
-        raise InputError(f"--count: expected an integer >= 1, got {count!r}")
+        raise ArgumentError("count", f"expected an integer >= 1, got {count!r}")
     return int(count)
 
 
 def _check_seed(seed: Any) -> int:
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2**63:
-        raise InputError(f"--seed: expected an integer in [0, 2^63), got {seed!r}")
+        raise ArgumentError("seed", f"expected an integer in [0, 2^63), got {seed!r}")
     return int(seed)
 
 
@@ -165,7 +165,7 @@ def simulate(
     count = _check_count(count)
     seed = _check_seed(seed)
     if compare not in (None, "random"):
-        raise InputError(f"--compare: expected 'random', got {compare!r}")
+        raise ArgumentError("compare", f"expected 'random', got {compare!r}")
     require_mujoco()
     t0 = time.perf_counter()
     path = os.fspath(regions)

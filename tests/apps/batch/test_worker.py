@@ -86,7 +86,7 @@ def test_run_job_fault_hook_ignores_other_ids_and_used_markers(tmp_path: Path) -
 
 @pytest.mark.parametrize(("bad", "error"), [
     ({"beta": -1.0}, "beta: expected a number > 0, got -1.0"),
-    ({"task": "nope"}, "--task: unknown task 'nope'; expected ball, gravity, rotation or a task JSON file"),
+    ({"task": "nope"}, "task: unknown task 'nope'; expected ball, gravity, rotation or a task JSON file"),
 ])
 def test_run_job_bad_parameters_give_one_line_errors(tmp_path: Path, bad: dict, error: str) -> None:
     record = run_job(_payload(tmp_path, **bad))
