@@ -12,7 +12,6 @@ from exgrasp.pictures.render import parse_size, parse_views
 from exgrasp.planar.outline import disk_outline, sample_outline
 
 
-
 def test_library_error_names_the_parameter_and_the_cli_its_option(tmp_path, capsys) -> None:
     with pytest.raises(ArgumentError) as info:
         load_task("nope")

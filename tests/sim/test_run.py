@@ -52,8 +52,9 @@ def test_bad_arguments_exit_2(octa_regions, tmp_path, capsys, args):
 def test_bad_arguments_from_python(octa_regions):
     from exgrasp.sim.run import simulate
 
-    for kwargs, field in [({"count": 0}, "^count: "), ({"seed": -1}, "^seed: "), ({"count": True}, "^count: "),
-                          ({"compare": "x"}, "^compare: ")]:  # parameter names, not CLI flags
+    # parameter names, not CLI flags
+    for kwargs, field in [({"count": 0}, "^count: "), ({"seed": -1}, "^seed: "),
+                          ({"count": True}, "^count: "), ({"compare": "x"}, "^compare: ")]:
         with pytest.raises(InputError, match=field):
             simulate(octa_regions, **kwargs)
 
