@@ -7,10 +7,12 @@ centre of mass is the origin, the two frames are one; for a user's mesh whose ce
 of mass is ``c``, a point picked in the mesh's own coordinates is in the example's
 frame only when the example's ``center_of_mass`` is ``c`` too.
 
-:func:`fit_contacts` measures each contact against the placed surface;
+:func:`nearest_on_surface` measures points against the placed surface;
 :func:`example_problems` turns that into one sentence per contact that is wrong
-(and says when the positions fit the mesh's own frame instead); :func:`snap_points`
-moves rough points onto the surface with the outward normal there.
+(and says when the positions fit the mesh's own frame instead), and
+:func:`check_example_on_object` / :func:`report_example_problems` decide whether to
+refuse, warn or stay silent; :func:`check_units` warns on a scale mismatch;
+:func:`snap_points` moves rough points onto the surface with the outward normal there.
 """
 
 from __future__ import annotations
