@@ -49,6 +49,7 @@ from numpy.typing import NDArray
 
 from .blas import single_threaded_blas
 from .game import GAME_ITER, GAME_MERGE, game_bounds, lp_margins, simplex_game
+from .kernel import certify, kernel_enabled
 from .screen import (
     GUESS_VOTES,
     SCREEN_MAX,
@@ -169,6 +170,10 @@ def decide_prepared(
             pick = rng.choice(s, size=min(s, TRAIN), replace=False)
             best = products(cs.normals, yt[:, :, pick]).max(axis=1) - cs.bounds[:, None]
             screen.first = greedy_cover((best < threshold).T)
+        if kernel_enabled():
+            lp_cand = _decide_compiled(yt, cs, threshold, result, st, screen)
+            _count(st, result, lp_cand, s)
+            return result
         survivors = np.arange(s)
         if screen.first is not None and len(screen.first):
             survivors = cascade(yt, cs.normals, cs.bounds, threshold, screen.first)
@@ -190,14 +195,51 @@ def decide_prepared(
                                                screen))
             survivors = survivors[~first]
         lp_parts.append(_decide_candidates(yt, survivors, cs, threshold, result, st, screen))
-    lp_cand = np.concatenate(lp_parts)
+    _count(st, result, np.concatenate(lp_parts), s)
+    return result
+
+
+def _count(st: MembershipStats, result: NDArray[np.bool_], lp_cand: NDArray[np.int64],
+           s: int) -> None:
     accepted = int(result.sum())
     lp_acc = int(result[lp_cand].sum())
     st.lp += len(lp_cand)
     st.lp_accepted += lp_acc
     st.accepted_fast += accepted - lp_acc
     st.rejected_fast += s - accepted - (len(lp_cand) - lp_acc)
-    return result
+
+
+def _decide_compiled(
+    yt: NDArray[np.float64],
+    cs: ConstraintSet,
+    threshold: float,
+    result: NDArray[np.bool_],
+    st: MembershipStats,
+    screen: Screen,
+) -> NDArray[np.int64]:
+    """Stages 1-2 by the compiled kernel (:mod:`.kernel`), then the games; as the numpy path."""
+    big_l = yt.shape[1]
+    first = screen.first if screen.first is not None else np.zeros(0, dtype=np.int64)
+    picked = np.concatenate([first, screen.second]) if screen.second is not None else first
+    if screen.guess is None or len(screen.guess) != len(cs.groups):
+        screen.guess = np.zeros(len(cs.groups), dtype=np.int64)
+    hint = np.ascontiguousarray(screen.guess, dtype=np.int64)
+    bnd = cs.ordered_bounds + threshold
+    ends = cs.starts + np.array([len(g) for g in cs.groups], dtype=np.int64)
+    status, need = certify(yt, np.arange(yt.shape[2]), cs.normals[picked],
+                           cs.bounds[picked] + threshold, cs.ordered_normals, bnd, cs.starts,
+                           ends, hint)
+    screen.guess = hint
+    result[status == 1] = True
+    pending: list[list[tuple[NDArray[np.int64], NDArray[np.float64]]]] = [[] for _ in cs.groups]
+    for g in range(len(cs.groups)):
+        und = np.flatnonzero(need[:, g])
+        if len(und):
+            blk = cs.block(g)
+            p = products(cs.ordered_normals[blk], yt[:, :, und])  # (R_g, L, u)
+            p -= bnd[blk, None, None]
+            pending[g].append((und, np.transpose(p, (2, 1, 0))))
+    return _resolve_games(pending, result, st, big_l)
 
 
 def _decide_candidates(
@@ -266,6 +308,20 @@ def _decide_candidates(
                 pending[g].append((rows[und], np.transpose(p[cs.block(g)][:, :, und], (2, 1, 0))))
     if screen.guess is None and big_l > 1 and votes.sum(axis=1).min() >= GUESS_VOTES:
         screen.guess = votes.argmax(axis=1)
+    return _resolve_games(pending, result, st, big_l)
+
+
+def _resolve_games(
+    pending: list[list[tuple[NDArray[np.int64], NDArray[np.float64]]]],
+    result: NDArray[np.bool_],
+    st: MembershipStats,
+    big_l: int,
+) -> NDArray[np.int64]:
+    """Stages 3-4: the games of the candidates no vertex certifies; returns those candidates.
+
+    ``pending[g]`` holds pairs ``(rows, blocks)``: candidates and their games
+    ``(u, L, R_g)`` for group ``g`` (bounds and threshold already subtracted).
+    """
     lp_sets = [np.concatenate([i for i, _ in parts]) for parts in pending if parts]
     if not lp_sets:
         return np.zeros(0, dtype=np.int64)

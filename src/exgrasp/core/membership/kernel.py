@@ -1,0 +1,195 @@
+"""A compiled kernel (numba) for the screening and vertex certificates of membership.
+
+The numpy path of :func:`~exgrasp.core.membership.decide.decide_prepared` computes
+every product ``n_h . Y_j(c)`` of a surviving candidate (all ``R`` facets x ``L``
+extremes) before it reduces them. A loop can stop early: a screening facet stops
+at the first extreme that meets it, a group's vertex test stops at the first
+facet an extreme fails, and the next extreme is tried only then. The decisions
+are the same certificates as the numpy path's (see ``decide.py``):
+
+* reject when one facet ``h`` has ``max_j n_h . Y_j(c) < b_h + threshold``;
+* a group is certified when one extreme ``j`` meets all its facets;
+* the candidate is accepted when every group is, and otherwise its uncertified
+  groups go to the games (the caller builds them), unless a facet rejects it.
+
+Products are summed in component order without ``fastmath`` (no reassociation),
+so they differ from the BLAS products of the numpy path by the rounding of one
+6-term dot product, far below the positive acceptance tolerance that every bound
+``b_h`` carries (``Family.acceptance``); the tests check that both paths decide
+seeded random families identically.
+
+numba is optional (the ``fast`` extra). Without it, or with the environment
+variable ``EXGRASP_KERNEL=numpy``, :func:`kernel_enabled` is false and the numpy
+path runs. The first call compiles the kernel (cached on disk, ``cache=True``).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+from collections.abc import Iterator
+
+import numpy as np
+from numpy.typing import NDArray
+
+try:  # optional speed-up: the ``fast`` extra
+    import numba
+except ImportError:  # pragma: no cover - exercised on machines without numba
+    numba = None
+
+HAVE_NUMBA = numba is not None
+_state = {"enabled": HAVE_NUMBA and os.environ.get("EXGRASP_KERNEL", "") != "numpy"}
+
+
+def kernel_enabled() -> bool:
+    """Whether membership decisions use the compiled kernel."""
+    return _state["enabled"]
+
+
+@contextlib.contextmanager
+def use_kernel(enabled: bool) -> Iterator[None]:
+    """Turn the compiled kernel on or off inside the block (for tests and benchmarks).
+
+    Turning it on without numba installed raises :class:`RuntimeError`.
+    """
+    if enabled and not HAVE_NUMBA:
+        raise RuntimeError("use_kernel(True): numba is not installed (pip install 'exgrasp[fast]')")
+    old = _state["enabled"]
+    _state["enabled"] = enabled
+    try:
+        yield
+    finally:
+        _state["enabled"] = old
+
+
+def _certify_py(yt, rows, snorm, sbnd, norm, bnd, starts, ends, hint, status, need):  # noqa: PLR0912
+    """The loop (plain Python source; compiled by numba below).
+
+    ``status[i]``: 1 accepted (every group by a vertex), -1 rejected, 0 games needed
+    for the groups ``g`` with ``need[i, g]``. ``hint[g]``: the extreme tried first
+    for group ``g`` (the last that certified it; only the order of the tries).
+    """
+    dim, big_l, _ = yt.shape
+    n_groups = len(starts)
+    y = np.empty((big_l, dim))
+    for i in range(len(rows)):
+        s = rows[i]
+        for j in range(big_l):
+            for k in range(dim):
+                y[j, k] = yt[k, j, s]
+        dead = False
+        for h in range(len(sbnd)):
+            alive = False
+            for j in range(big_l):
+                v = 0.0
+                for k in range(dim):
+                    v += snorm[h, k] * y[j, k]
+                if v >= sbnd[h]:
+                    alive = True
+                    break
+            if not alive:
+                dead = True
+                break
+        if dead:
+            status[i] = -1
+            continue
+        games = False
+        for g in range(n_groups):
+            found = False
+            for t in range(big_l):
+                j = (hint[g] + t) % big_l
+                ok = True
+                for h in range(starts[g], ends[g]):
+                    v = 0.0
+                    for k in range(dim):
+                        v += norm[h, k] * y[j, k]
+                    if v < bnd[h]:
+                        ok = False
+                        break
+                if ok:
+                    found = True
+                    hint[g] = j
+                    break
+            if found:
+                continue
+            # no vertex certifies the group: a facet of it that every extreme fails rejects
+            for h in range(starts[g], ends[g]):
+                alive = False
+                for j in range(big_l):
+                    v = 0.0
+                    for k in range(dim):
+                        v += norm[h, k] * y[j, k]
+                    if v >= bnd[h]:
+                        alive = True
+                        break
+                if not alive:
+                    dead = True
+                    break
+            if dead:
+                break
+            need[i, g] = True
+            games = True
+        if dead:
+            status[i] = -1
+            for g in range(n_groups):
+                need[i, g] = False
+        elif games:
+            status[i] = 0
+        else:
+            status[i] = 1
+
+
+_certify = numba.njit(cache=True, nogil=True)(_certify_py) if HAVE_NUMBA else None
+
+
+def certify(
+    yt: NDArray[np.float64],
+    rows: NDArray[np.int64],
+    screen_normals: NDArray[np.float64],
+    screen_bounds: NDArray[np.float64],
+    normals: NDArray[np.float64],
+    bounds: NDArray[np.float64],
+    starts: NDArray[np.int64],
+    ends: NDArray[np.int64],
+    hint: NDArray[np.int64],
+) -> tuple[NDArray[np.int8], NDArray[np.bool_]]:
+    """Screening and vertex certificates of candidates ``rows``, compiled.
+
+    Parameters
+    ----------
+    yt : ndarray, shape (D, L, S)
+        Component-major wrenches of all candidates.
+    rows : ndarray of int, shape (n,)
+        The candidates to decide (columns of ``yt``).
+    screen_normals : ndarray, shape (k, D)
+        Screening facets, tried first, in order.
+    screen_bounds : ndarray, shape (k,)
+        Their bounds ``b_h + threshold``.
+    normals : ndarray, shape (R, D)
+        Every group's facets, one group after another.
+    bounds : ndarray, shape (R,)
+        Their bounds ``b_h + threshold``.
+    starts, ends : ndarray of int, shape (G,)
+        Rows ``starts[g]:ends[g]`` of ``normals`` form group ``g``.
+    hint : ndarray of int, shape (G,)
+        Extreme tried first per group; updated in place (speed only).
+
+    Returns
+    -------
+    status : ndarray of int8, shape (n,)
+        1 accepted, -1 rejected, 0 undecided (games needed).
+    need : ndarray of bool, shape (n, G)
+        For the undecided, the groups no vertex certifies.
+    """
+    if _certify is None:
+        raise RuntimeError("certify: numba is not installed (pip install 'exgrasp[fast]')")
+    status = np.zeros(len(rows), dtype=np.int8)
+    need = np.zeros((len(rows), len(starts)), dtype=np.bool_)
+    _certify(np.ascontiguousarray(yt, dtype=np.float64), np.ascontiguousarray(rows, dtype=np.int64),
+             np.ascontiguousarray(screen_normals, dtype=np.float64),
+             np.ascontiguousarray(screen_bounds, dtype=np.float64),
+             np.ascontiguousarray(normals, dtype=np.float64),
+             np.ascontiguousarray(bounds, dtype=np.float64),
+             np.ascontiguousarray(starts, dtype=np.int64), np.ascontiguousarray(ends, dtype=np.int64),
+             hint, status, need)
+    return status, need
