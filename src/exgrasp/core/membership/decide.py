@@ -49,7 +49,7 @@ from numpy.typing import NDArray
 
 from .blas import single_threaded_blas
 from .game import GAME_ITER, GAME_MERGE, game_bounds, lp_margins, simplex_game
-from .kernel import certify, kernel_enabled
+from .kernel import certify, kernel_enabled, solve_games
 from .screen import (
     GUESS_VOTES,
     SCREEN_MAX,
@@ -231,6 +231,16 @@ def _decide_compiled(
                            ends, hint)
     screen.guess = hint
     result[status == 1] = True
+    lp_cand = np.flatnonzero(status == 0)
+    cand, grp = np.nonzero(need)
+    dec = solve_games(yt, cand, grp, cs.ordered_normals, bnd, cs.starts, ends)
+    rejected = np.zeros(len(status), dtype=bool)
+    rejected[cand[dec < 0]] = True
+    open_ = (dec == 0) & ~rejected[cand]
+    result[lp_cand] = True
+    result[rejected] = False
+    need = np.zeros_like(need)
+    need[cand[open_], grp[open_]] = True
     pending: list[list[tuple[NDArray[np.int64], NDArray[np.float64]]]] = [[] for _ in cs.groups]
     for g in range(len(cs.groups)):
         und = np.flatnonzero(need[:, g])
@@ -239,7 +249,9 @@ def _decide_compiled(
             p = products(cs.ordered_normals[blk], yt[:, :, und])  # (R_g, L, u)
             p -= bnd[blk, None, None]
             pending[g].append((und, np.transpose(p, (2, 1, 0))))
-    return _resolve_games(pending, result, st, big_l)
+    if any(pending):
+        _resolve_games(pending, result, st, big_l)
+    return lp_cand
 
 
 def _decide_candidates(

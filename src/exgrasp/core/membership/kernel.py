@@ -139,7 +139,157 @@ def _certify_py(yt, rows, snorm, sbnd, norm, bnd, starts, ends, hint, status, ne
             status[i] = 1
 
 
+def _games_py(yt, rows, gidx, normals, bnd, starts, ends, max_pivots, out):  # noqa: PLR0912, PLR0915
+    """Matrix games of (candidate ``rows[q]``, group ``gidx[q]``) pairs (plain Python source).
+
+    ``out[q]``: 1 when a simplex point ``alpha`` meets every facet of the group
+    (``min_h (alpha A)_h >= 0``), -1 when a facet mixture ``lambda`` has
+    ``max_j (A lambda)_j < 0``, 0 when neither was found (the caller decides it
+    another way). ``A[j, h] = n_h . Y_j(c) - bnd_h``; both certificates are
+    evaluated from ``A`` itself. The search: the midpoints of neighbouring
+    extremes and the centre, then a dense tableau simplex on the game's LP,
+    ``max 1.y : (A + shift) y <= 1, y >= 0`` (``L`` rows), whose basic
+    ``y`` gives ``lambda`` and whose simplex multipliers give ``alpha``.
+    """
+    dim, big_l, _ = yt.shape
+    width = 0
+    for g in range(len(starts)):
+        width = max(width, ends[g] - starts[g])
+    y = np.empty((big_l, dim))
+    a = np.empty((big_l, width))
+    tab = np.empty((big_l, width + big_l))
+    rhs = np.empty(big_l)
+    obj = np.empty(width + big_l)
+    basis = np.empty(big_l, dtype=np.int64)
+    alpha = np.empty(big_l)
+    for q in range(len(rows)):
+        s = rows[q]
+        h0 = starts[gidx[q]]
+        r = ends[gidx[q]] - h0
+        for j in range(big_l):
+            for k in range(dim):
+                y[j, k] = yt[k, j, s]
+        amin = np.inf
+        amax = 0.0
+        for j in range(big_l):
+            for c in range(r):
+                v = 0.0
+                for k in range(dim):
+                    v += normals[h0 + c, k] * y[j, k]
+                v -= bnd[h0 + c]
+                a[j, c] = v
+                amin = min(amin, v)
+                amax = max(amax, abs(v))
+        dec = 0
+        # cheap accepts: midpoints of neighbouring extremes, then the centre
+        for t in range(big_l + 1):
+            for j in range(big_l):
+                alpha[j] = 0.0
+            if t < big_l:
+                alpha[t] = 0.5
+                alpha[(t + 1) % big_l] += 0.5
+            else:
+                for j in range(big_l):
+                    alpha[j] = 1.0 / big_l
+            ok = True
+            for c in range(r):
+                v = 0.0
+                for j in range(big_l):
+                    v += alpha[j] * a[j, c]
+                if v < 0.0:
+                    ok = False
+                    break
+            if ok:
+                dec = 1
+                break
+        if dec != 0 or big_l == 1:
+            out[q] = dec
+            continue
+        shift = max(-amin, 0.0) + max(amax, 1e-300)
+        for j in range(big_l):
+            for c in range(r):
+                tab[j, c] = (a[j, c] + shift) / shift
+            for c in range(big_l):
+                tab[j, r + c] = 1.0 if c == j else 0.0
+            rhs[j] = 1.0
+            basis[j] = r + j
+        for c in range(r):
+            obj[c] = -1.0
+        for c in range(big_l):
+            obj[r + c] = 0.0
+        for _ in range(max_pivots):
+            kin = 0
+            for c in range(1, r + big_l):
+                if obj[c] < obj[kin]:
+                    kin = c
+            optimal = obj[kin] >= -1e-12
+            if not optimal:
+                row = -1
+                best = np.inf
+                for j in range(big_l):
+                    if tab[j, kin] > 1e-12:
+                        ratio = rhs[j] / tab[j, kin]
+                        if ratio < best:
+                            best = ratio
+                            row = j
+                if row < 0:
+                    break
+                piv = tab[row, kin]
+                for c in range(r + big_l):
+                    tab[row, c] /= piv
+                rhs[row] /= piv
+                for j in range(big_l):
+                    if j != row:
+                        f = tab[j, kin]
+                        if f != 0.0:
+                            for c in range(r + big_l):
+                                tab[j, c] -= f * tab[row, c]
+                            rhs[j] -= f * rhs[row]
+                f = obj[kin]
+                for c in range(r + big_l):
+                    obj[c] -= f * tab[row, c]
+                basis[row] = kin
+            # dual certificate: lambda from the basic y (a reject)
+            total = 0.0
+            for j in range(big_l):
+                if basis[j] < r and rhs[j] > 0.0:
+                    total += rhs[j]
+            if total > 0.0:
+                worst = -np.inf
+                for i in range(big_l):
+                    v = 0.0
+                    for j in range(big_l):
+                        if basis[j] < r and rhs[j] > 0.0:
+                            v += a[i, basis[j]] * (rhs[j] / total)
+                    worst = max(worst, v)
+                if worst < 0.0:
+                    dec = -1
+                    break
+            # primal certificate: alpha from the simplex multipliers (an accept)
+            total = 0.0
+            for j in range(big_l):
+                alpha[j] = max(obj[r + j], 0.0)
+                total += alpha[j]
+            if total > 0.0:
+                ok = True
+                for c in range(r):
+                    v = 0.0
+                    for j in range(big_l):
+                        v += (alpha[j] / total) * a[j, c]
+                    if v < 0.0:
+                        ok = False
+                        break
+                if ok:
+                    dec = 1
+                    break
+            if optimal:
+                break
+        out[q] = dec
+
+
 _certify = numba.njit(cache=True, nogil=True)(_certify_py) if HAVE_NUMBA else None
+_games = numba.njit(cache=True, nogil=True)(_games_py) if HAVE_NUMBA else None
+GAME_PIVOTS = 60
 
 
 def certify(
@@ -193,3 +343,32 @@ def certify(
              np.ascontiguousarray(starts, dtype=np.int64), np.ascontiguousarray(ends, dtype=np.int64),
              hint, status, need)
     return status, need
+
+
+def solve_games(
+    yt: NDArray[np.float64],
+    rows: NDArray[np.int64],
+    groups: NDArray[np.int64],
+    normals: NDArray[np.float64],
+    bounds: NDArray[np.float64],
+    starts: NDArray[np.int64],
+    ends: NDArray[np.int64],
+    max_pivots: int = GAME_PIVOTS,
+) -> NDArray[np.int8]:
+    """The game of each (candidate ``rows[q]``, group ``groups[q]``) pair, compiled.
+
+    Arguments as for :func:`certify`. Returns, shape (n,), 1 where a checked
+    ``alpha`` certifies the group (value >= 0), -1 where a checked facet
+    mixture rejects the candidate (value < 0), 0 where neither was found within
+    ``max_pivots`` pivots (an optimum within rounding of 0, or a stall).
+    """
+    if _games is None:
+        raise RuntimeError("solve_games: numba is not installed (pip install 'exgrasp[fast]')")
+    out = np.zeros(len(rows), dtype=np.int8)
+    _games(np.ascontiguousarray(yt, dtype=np.float64), np.ascontiguousarray(rows, dtype=np.int64),
+           np.ascontiguousarray(groups, dtype=np.int64),
+           np.ascontiguousarray(normals, dtype=np.float64),
+           np.ascontiguousarray(bounds, dtype=np.float64),
+           np.ascontiguousarray(starts, dtype=np.int64), np.ascontiguousarray(ends, dtype=np.int64),
+           int(max_pivots), out)
+    return out
