@@ -75,7 +75,7 @@ def land(contacts: NDArray[np.float64], obj: ObjectMesh) -> Landing:
     contacts = np.asarray(contacts, dtype=np.float64)
     lo, hi = obj.bounds
     diagonal = float(np.linalg.norm(hi - lo))
-    points, distance, _ = closest_points(obj.vertices, obj.faces, contacts)
+    points, distance = _closest(obj, contacts)
     far = distance > TOL.landing_far * diagonal
     if np.any(far):
         n = int(np.flatnonzero(far)[0])
@@ -84,6 +84,31 @@ def land(contacts: NDArray[np.float64], obj: ObjectMesh) -> Landing:
             f"object's surface, more than {TOL.landing_far:g} x its bounding-box diagonal "
             f"({TOL.landing_far * diagonal:.6g} m); place the object or the example so they meet")
     return Landing(points, distance, distance <= TOL.landing_on * diagonal, diagonal)
+
+
+def _closest(obj: ObjectMesh, contacts: NDArray[np.float64]
+             ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """:func:`closest_points` of ``contacts`` on ``obj``, testing only the triangles that can win.
+
+    A triangle whose bounding sphere (centroid, farthest corner) lies farther
+    from the contact than the nearest vertex cannot hold a closer point, so
+    the exact test runs on the others only (same answer, in the same order).
+    """
+    v, f = obj.vertices, obj.faces
+    tri = v[f]
+    centre = tri.mean(axis=1)
+    radius = np.linalg.norm(tri - centre[:, None, :], axis=2).max(axis=1)
+    points = np.zeros_like(contacts)
+    distance = np.zeros(len(contacts))
+    for n, c in enumerate(contacts):
+        upper = float(np.sqrt(((v - c) ** 2).sum(axis=1).min()))
+        lower = np.linalg.norm(centre - c, axis=1) - radius
+        # the bounds' own rounding (a few ulps of the coordinates), not a tolerance
+        slack = 16 * np.finfo(np.float64).eps * (upper + float(np.abs(c).max()) + radius.max())
+        maybe = np.flatnonzero(lower <= upper + slack)
+        pt, d, _ = closest_points(v, f[maybe], c[None, :])
+        points[n], distance[n] = pt[0], d[0]
+    return points, distance
 
 
 def nearest(positions: NDArray[np.float64], point: NDArray[np.float64]) -> int:

@@ -28,6 +28,7 @@ from ..core.family import Family, MembershipStats
 from ..core.grasp import Grasp
 from ..core.membership.blas import single_threaded_blas
 from ..core.membership.decide import decide_cells, decide_prepared
+from ..core.membership.kernel import kernel_enabled
 from ..core.membership.screen import ConstraintSet, Screen, component_major, greedy_cover
 from ..errors import InputError
 from ..mesh.objects import ObjectMesh, sample_surface, vertex_candidates
@@ -88,6 +89,8 @@ class _Constraints:
     def train(self, contacts: list[int], positions: NDArray[np.float64],
               normals: NDArray[np.float64], seed: int) -> None:
         """Screening facets for ``contacts`` (one class) from one shared subset of candidates."""
+        if kernel_enabled():  # the compiled kernel needs no screening facets
+            return
         todo = [n for n in contacts if n not in self.screen and len(self.union[n])]
         if not todo or not len(positions):
             return

@@ -52,6 +52,7 @@ from .game import GAME_ITER, GAME_MERGE, game_bounds, lp_margins, simplex_game
 from .kernel import certify, kernel_enabled, solve_games
 from .screen import (
     GUESS_VOTES,
+    RECENT,
     SCREEN_MAX,
     SCREEN_MIN_CANDIDATES,
     TRAIN,
@@ -164,16 +165,16 @@ def decide_prepared(
     if screen is None:
         screen = Screen()
     st.candidates += s
+    if kernel_enabled():  # no screen training: the kernel's own early exits are cheaper
+        lp_cand = _decide_compiled(yt, cs, threshold, result, st, screen)
+        _count(st, result, lp_cand, s)
+        return result
     with single_threaded_blas():
         if screen.first is None and s >= SCREEN_MIN_CANDIDATES and len(cs.bounds) > SCREEN_MAX:
             rng = np.random.default_rng(0)
             pick = rng.choice(s, size=min(s, TRAIN), replace=False)
             best = products(cs.normals, yt[:, :, pick]).max(axis=1) - cs.bounds[:, None]
             screen.first = greedy_cover((best < threshold).T)
-        if kernel_enabled():
-            lp_cand = _decide_compiled(yt, cs, threshold, result, st, screen)
-            _count(st, result, lp_cand, s)
-            return result
         survivors = np.arange(s)
         if screen.first is not None and len(screen.first):
             survivors = cascade(yt, cs.normals, cs.bounds, threshold, screen.first)
@@ -226,9 +227,11 @@ def _decide_compiled(
     hint = np.ascontiguousarray(screen.guess, dtype=np.int64)
     bnd = cs.ordered_bounds + threshold
     ends = cs.starts + np.array([len(g) for g in cs.groups], dtype=np.int64)
+    if screen.recent is None:
+        screen.recent = np.full(RECENT, -1, dtype=np.int64)
     status, need = certify(yt, np.arange(yt.shape[2]), cs.normals[picked],
                            cs.bounds[picked] + threshold, cs.ordered_normals, bnd, cs.starts,
-                           ends, hint)
+                           ends, hint, screen.recent)
     screen.guess = hint
     result[status == 1] = True
     lp_cand = np.flatnonzero(status == 0)

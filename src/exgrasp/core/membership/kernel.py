@@ -62,7 +62,7 @@ def use_kernel(enabled: bool) -> Iterator[None]:
         _state["enabled"] = old
 
 
-def _certify_py(yt, rows, snorm, sbnd, norm, bnd, starts, ends, hint, status, need):  # noqa: PLR0912
+def _certify_py(yt, rows, snorm, sbnd, norm, bnd, starts, ends, hint, recent, status, need):  # noqa: PLR0912
     """The loop (plain Python source; compiled by numba below).
 
     ``status[i]``: 1 accepted (every group by a vertex), -1 rejected, 0 games needed
@@ -90,6 +90,26 @@ def _certify_py(yt, rows, snorm, sbnd, norm, bnd, starts, ends, hint, status, ne
             if not alive:
                 dead = True
                 break
+        if not dead:
+            # the facets that rejected the last candidates (neighbours often share one)
+            for m in range(len(recent)):
+                h = recent[m]
+                if h < 0:
+                    break
+                alive = False
+                for j in range(big_l):
+                    v = 0.0
+                    for k in range(dim):
+                        v += norm[h, k] * y[j, k]
+                    if v >= bnd[h]:
+                        alive = True
+                        break
+                if not alive:
+                    dead = True
+                    for t in range(m, 0, -1):
+                        recent[t] = recent[t - 1]
+                    recent[0] = h
+                    break
         if dead:
             status[i] = -1
             continue
@@ -124,6 +144,9 @@ def _certify_py(yt, rows, snorm, sbnd, norm, bnd, starts, ends, hint, status, ne
                         break
                 if not alive:
                     dead = True
+                    for t in range(len(recent) - 1, 0, -1):
+                        recent[t] = recent[t - 1]
+                    recent[0] = h
                     break
             if dead:
                 break
@@ -302,6 +325,7 @@ def certify(
     starts: NDArray[np.int64],
     ends: NDArray[np.int64],
     hint: NDArray[np.int64],
+    recent: NDArray[np.int64],
 ) -> tuple[NDArray[np.int8], NDArray[np.bool_]]:
     """Screening and vertex certificates of candidates ``rows``, compiled.
 
@@ -323,6 +347,10 @@ def certify(
         Rows ``starts[g]:ends[g]`` of ``normals`` form group ``g``.
     hint : ndarray of int, shape (G,)
         Extreme tried first per group; updated in place (speed only).
+    recent : ndarray of int, shape (m,)
+        Rows of ``normals`` that rejected the latest candidates, most recent
+        first, ``-1`` for none; tried after the screening facets and updated in
+        place (speed only).
 
     Returns
     -------
@@ -341,7 +369,7 @@ def certify(
              np.ascontiguousarray(normals, dtype=np.float64),
              np.ascontiguousarray(bounds, dtype=np.float64),
              np.ascontiguousarray(starts, dtype=np.int64), np.ascontiguousarray(ends, dtype=np.int64),
-             hint, status, need)
+             hint, recent, status, need)
     return status, need
 
 

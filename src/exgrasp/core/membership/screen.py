@@ -20,6 +20,7 @@ GUESS_VOTES = 16
 SCREEN_MAX = 32
 SCREEN_COVER = 0.998
 SCREEN_MIN_CANDIDATES = 256
+RECENT = 8
 
 
 @dataclass
@@ -38,11 +39,15 @@ class Screen:
         Facets that reject most of the candidates ``first`` lets through.
     guess : ndarray of int or None
         Per group, the extreme ``j`` that most often certifies it alone.
+    recent : ndarray of int or None
+        The compiled kernel's latest rejecting facets (rows of the ordered
+        facets, ``-1`` for none), most recent first.
     """
 
     first: NDArray[np.int64] | None = None
     second: NDArray[np.int64] | None = None
     guess: NDArray[np.int64] | None = None
+    recent: NDArray[np.int64] | None = None
 
 
 # --------------------------------------------------------------------------- constraints
