@@ -16,7 +16,7 @@ $(STAMP): $(BIN)/python pyproject.toml
 	touch $@
 
 $(TEST_STAMP): $(BIN)/python pyproject.toml
-	$(BIN)/pip install -q -e '.[test,plot,dask,sim]'
+	$(BIN)/pip install -q -e '.[test,plot,dask,sim,fast]'
 	touch $@ $(STAMP)
 
 demo: $(STAMP)
