@@ -26,18 +26,15 @@ path runs. The first call compiles the kernel (cached on disk, ``cache=True``).
 from __future__ import annotations
 
 import contextlib
+import importlib.util
 import os
 from collections.abc import Iterator
 
 import numpy as np
 from numpy.typing import NDArray
 
-try:  # optional speed-up: the ``fast`` extra
-    import numba
-except ImportError:  # pragma: no cover - exercised on machines without numba
-    numba = None
-
-HAVE_NUMBA = numba is not None
+HAVE_NUMBA = importlib.util.find_spec("numba") is not None
+"""Whether numba is installed (the ``fast`` extra); it is imported on first use only."""
 _state = {"enabled": HAVE_NUMBA and os.environ.get("EXGRASP_KERNEL", "") != "numpy"}
 
 
@@ -310,9 +307,21 @@ def _games_py(yt, rows, gidx, normals, bnd, starts, ends, max_pivots, out):  # n
         out[q] = dec
 
 
-_certify = numba.njit(cache=True, nogil=True)(_certify_py) if HAVE_NUMBA else None
-_games = numba.njit(cache=True, nogil=True)(_games_py) if HAVE_NUMBA else None
 GAME_PIVOTS = 60
+_compiled: dict = {}
+
+
+def _jit(py_function):  # noqa: ANN001, ANN202
+    """``py_function`` compiled by numba (imported here, on first use; cached on disk)."""
+    fn = _compiled.get(py_function.__name__)
+    if fn is None:
+        if not HAVE_NUMBA:
+            raise RuntimeError("the compiled kernel needs numba (pip install 'exgrasp[fast]')")
+        import numba
+
+        fn = numba.njit(cache=True, nogil=True)(py_function)
+        _compiled[py_function.__name__] = fn
+    return fn
 
 
 def certify(
@@ -359,11 +368,9 @@ def certify(
     need : ndarray of bool, shape (n, G)
         For the undecided, the groups no vertex certifies.
     """
-    if _certify is None:
-        raise RuntimeError("certify: numba is not installed (pip install 'exgrasp[fast]')")
     status = np.zeros(len(rows), dtype=np.int8)
     need = np.zeros((len(rows), len(starts)), dtype=np.bool_)
-    _certify(np.ascontiguousarray(yt, dtype=np.float64), np.ascontiguousarray(rows, dtype=np.int64),
+    _jit(_certify_py)(np.ascontiguousarray(yt, dtype=np.float64), np.ascontiguousarray(rows, dtype=np.int64),
              np.ascontiguousarray(screen_normals, dtype=np.float64),
              np.ascontiguousarray(screen_bounds, dtype=np.float64),
              np.ascontiguousarray(normals, dtype=np.float64),
@@ -390,10 +397,8 @@ def solve_games(
     mixture rejects the candidate (value < 0), 0 where neither was found within
     ``max_pivots`` pivots (an optimum within rounding of 0, or a stall).
     """
-    if _games is None:
-        raise RuntimeError("solve_games: numba is not installed (pip install 'exgrasp[fast]')")
     out = np.zeros(len(rows), dtype=np.int8)
-    _games(np.ascontiguousarray(yt, dtype=np.float64), np.ascontiguousarray(rows, dtype=np.int64),
+    _jit(_games_py)(np.ascontiguousarray(yt, dtype=np.float64), np.ascontiguousarray(rows, dtype=np.int64),
            np.ascontiguousarray(groups, dtype=np.int64),
            np.ascontiguousarray(normals, dtype=np.float64),
            np.ascontiguousarray(bounds, dtype=np.float64),
