@@ -8,6 +8,7 @@ from exgrasp.core.family import Family
 from exgrasp.core.membership.blas import single_threaded_blas
 from exgrasp.core.membership.decide import MembershipStats, decide_cells, decide_membership
 from exgrasp.core.membership.game import game_bounds, lp_margins
+from exgrasp.core.membership.kernel import use_kernel
 from exgrasp.core.membership.screen import Screen, screening_facets
 from exgrasp.core.task import ball_task, gravity_task
 from exgrasp.mesh.builtin import builtin_object
@@ -115,7 +116,14 @@ def test_random_examples_match_lp(seed=11):
             assert np.array_equal(got[check][clear], ref[clear])
 
 
-def test_screens_change_speed_not_decisions():
+@pytest.fixture
+def numpy_path():
+    """The numpy path (whose screens this checks; the compiled kernel learns none)."""
+    with use_kernel(False):
+        yield
+
+
+def test_screens_change_speed_not_decisions(numpy_path):
     g = builtin_example("octahedron-8-hard")
     fam = Family.build(g, ball_task(), "quality", 0.4)
     o = place_object(builtin_object("octahedron"), fam)
