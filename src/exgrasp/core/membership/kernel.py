@@ -69,6 +69,7 @@ def _certify_py(yt, rows, snorm, sbnd, norm, bnd, starts, ends, hint, recent, st
     dim, big_l, _ = yt.shape
     n_groups = len(starts)
     y = np.empty((big_l, dim))
+    failed = np.empty(big_l, dtype=np.int64)
     for i in range(len(rows)):
         s = rows[i]
         for j in range(big_l):
@@ -122,6 +123,7 @@ def _certify_py(yt, rows, snorm, sbnd, norm, bnd, starts, ends, hint, recent, st
                         v += norm[h, k] * y[j, k]
                     if v < bnd[h]:
                         ok = False
+                        failed[t] = h
                         break
                 if ok:
                     found = True
@@ -129,7 +131,26 @@ def _certify_py(yt, rows, snorm, sbnd, norm, bnd, starts, ends, hint, recent, st
                     break
             if found:
                 continue
-            # no vertex certifies the group: a facet of it that every extreme fails rejects
+            # no vertex certifies the group: a facet of it that every extreme fails rejects;
+            # first the facets that stopped the vertex tests, then all of them
+            for t in range(big_l):
+                h = failed[t]
+                alive = False
+                for j in range(big_l):
+                    v = 0.0
+                    for k in range(dim):
+                        v += norm[h, k] * y[j, k]
+                    if v >= bnd[h]:
+                        alive = True
+                        break
+                if not alive:
+                    dead = True
+                    for m in range(len(recent) - 1, 0, -1):
+                        recent[m] = recent[m - 1]
+                    recent[0] = h
+                    break
+            if dead:
+                break
             for h in range(starts[g], ends[g]):
                 alive = False
                 for j in range(big_l):
@@ -182,8 +203,12 @@ def _games_py(yt, rows, gidx, normals, bnd, starts, ends, max_pivots, out):  # n
     obj = np.empty(width + big_l)
     basis = np.empty(big_l, dtype=np.int64)
     alpha = np.empty(big_l)
+    rejected = -1
     for q in range(len(rows)):
         s = rows[q]
+        if s == rejected:  # an earlier game of this candidate rejected it
+            out[q] = -1
+            continue
         h0 = starts[gidx[q]]
         r = ends[gidx[q]] - h0
         for j in range(big_l):
@@ -305,6 +330,8 @@ def _games_py(yt, rows, gidx, normals, bnd, starts, ends, max_pivots, out):  # n
             if optimal:
                 break
         out[q] = dec
+        if dec < 0:
+            rejected = s
 
 
 GAME_PIVOTS = 60
@@ -392,10 +419,12 @@ def solve_games(
 ) -> NDArray[np.int8]:
     """The game of each (candidate ``rows[q]``, group ``groups[q]``) pair, compiled.
 
-    Arguments as for :func:`certify`. Returns, shape (n,), 1 where a checked
-    ``alpha`` certifies the group (value >= 0), -1 where a checked facet
-    mixture rejects the candidate (value < 0), 0 where neither was found within
-    ``max_pivots`` pivots (an optimum within rounding of 0, or a stall).
+    Arguments as for :func:`certify`; the pairs of one candidate must be
+    consecutive. Returns, shape (n,), 1 where a checked ``alpha`` certifies the
+    group (value >= 0), -1 where a checked facet mixture rejects the candidate
+    (value < 0; its later pairs are then skipped and get -1 too), 0 where
+    neither was found within ``max_pivots`` pivots (an optimum within rounding
+    of 0, or a stall).
     """
     out = np.zeros(len(rows), dtype=np.int8)
     _jit(_games_py)(np.ascontiguousarray(yt, dtype=np.float64), np.ascontiguousarray(rows, dtype=np.int64),
