@@ -188,7 +188,8 @@ def _games_py(yt, rows, gidx, normals, bnd, starts, ends, max_pivots, out):  # n
     ``max_j (A lambda)_j < 0``, 0 when neither was found (the caller decides it
     another way). ``A[j, h] = n_h . Y_j(c) - bnd_h``; both certificates are
     evaluated from ``A`` itself. The search: the midpoints of neighbouring
-    extremes and the centre, then a dense tableau simplex on the game's LP,
+    extremes and the centre (checked on ``Y(c) alpha`` directly, before ``A``
+    is built), then a dense tableau simplex on the game's LP,
     ``max 1.y : (A + shift) y <= 1, y >= 0`` (``L`` rows), whose basic
     ``y`` gives ``lambda`` and whose simplex multipliers give ``alpha``.
     """
@@ -203,6 +204,7 @@ def _games_py(yt, rows, gidx, normals, bnd, starts, ends, max_pivots, out):  # n
     obj = np.empty(width + big_l)
     basis = np.empty(big_l, dtype=np.int64)
     alpha = np.empty(big_l)
+    ym = np.empty(dim)
     rejected = -1
     for q in range(len(rows)):
         s = rows[q]
@@ -214,6 +216,32 @@ def _games_py(yt, rows, gidx, normals, bnd, starts, ends, max_pivots, out):  # n
         for j in range(big_l):
             for k in range(dim):
                 y[j, k] = yt[k, j, s]
+        # cheap accepts first, on the wrenches themselves (no game matrix): the midpoints
+        # of neighbouring extremes, then the centre, each facet checked until one fails
+        dec = 0
+        for t in range(big_l + 1 if big_l > 1 else 0):
+            for k in range(dim):
+                if t < big_l:
+                    ym[k] = 0.5 * (y[t, k] + y[(t + 1) % big_l, k])
+                else:
+                    ym[k] = 0.0
+                    for j in range(big_l):
+                        ym[k] += y[j, k]
+                    ym[k] /= big_l
+            ok = True
+            for c in range(r):
+                v = 0.0
+                for k in range(dim):
+                    v += normals[h0 + c, k] * ym[k]
+                if v < bnd[h0 + c]:
+                    ok = False
+                    break
+            if ok:
+                dec = 1
+                break
+        if dec != 0:
+            out[q] = dec
+            continue
         amin = np.inf
         amax = 0.0
         for j in range(big_l):
@@ -225,28 +253,6 @@ def _games_py(yt, rows, gidx, normals, bnd, starts, ends, max_pivots, out):  # n
                 a[j, c] = v
                 amin = min(amin, v)
                 amax = max(amax, abs(v))
-        dec = 0
-        # cheap accepts: midpoints of neighbouring extremes, then the centre
-        for t in range(big_l + 1):
-            for j in range(big_l):
-                alpha[j] = 0.0
-            if t < big_l:
-                alpha[t] = 0.5
-                alpha[(t + 1) % big_l] += 0.5
-            else:
-                for j in range(big_l):
-                    alpha[j] = 1.0 / big_l
-            ok = True
-            for c in range(r):
-                v = 0.0
-                for j in range(big_l):
-                    v += alpha[j] * a[j, c]
-                if v < 0.0:
-                    ok = False
-                    break
-            if ok:
-                dec = 1
-                break
         if dec != 0 or big_l == 1:
             out[q] = dec
             continue
