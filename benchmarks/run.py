@@ -41,6 +41,7 @@ from exgrasp.core.contact import ContactModel  # noqa: E402
 from exgrasp.core.family import Family  # noqa: E402
 from exgrasp.core.grasp import Grasp  # noqa: E402
 from exgrasp.core.membership.blas import single_threaded_blas  # noqa: E402
+from exgrasp.core.membership.kernel import kernel_enabled, use_kernel  # noqa: E402
 from exgrasp.core.task import ball_task, gravity_task  # noqa: E402
 from exgrasp.mesh.builtin import builtin_object  # noqa: E402
 from exgrasp.mesh.examples import builtin_example  # noqa: E402
@@ -210,7 +211,9 @@ def case_sampling(repeats: int) -> list[dict]:
             " r=compute_regions(fam,builtin_object('octahedron'),samples=1_000_000)\n"
             "print(time.perf_counter()-t, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss/1024)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         env={**os.environ, "PYTHONPATH": str(ROOT / "src")}, timeout=900)
+                         env={**os.environ, "PYTHONPATH": str(ROOT / "src"),
+                              **({} if kernel_enabled() else {"EXGRASP_KERNEL": "numpy"})},
+                         timeout=900)
     if out.returncode == 0:
         secs, rss = (float(x) for x in out.stdout.split())
         rows.append(_row("sampling octahedron 1e6 x 8", "peak RSS MB", {"runs": 1}, None, 1024.0,
@@ -410,7 +413,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--only", default=None, help="run only cases whose name contains this")
     ap.add_argument("--out", default=str(HERE / "results.json"))
     ap.add_argument("--no-modules", action="store_true", help="skip benchmarks/bench_*.py")
+    ap.add_argument("--kernel", choices=("auto", "numpy"), default="auto",
+                    help="membership decisions by the compiled kernel when numba is installed "
+                         "(auto) or by the numpy path")
     args = ap.parse_args(argv)
+    if args.kernel == "numpy":
+        with use_kernel(False):
+            return _main(args)
+    return _main(args)
+
+
+def _main(args: argparse.Namespace) -> int:
     repeats = 3 if args.quick else 5
     load = list(os.getloadavg())
     cases = {
@@ -429,7 +442,9 @@ def main(argv: list[str] | None = None) -> int:
         rows += fn()
     modules = {} if (args.no_modules or args.only) else run_modules()
     print_table(rows, modules)
+    print(f"\nmembership decisions: {'compiled kernel (numba)' if kernel_enabled() else 'numpy'}")
     doc = {"machine": {"platform": platform.platform(), "python": platform.python_version(),
+                       "membership_kernel": "numba" if kernel_enabled() else "numpy",
                        "cpus": os.cpu_count(), "load_average_at_start": load,
                        "load_average_at_end": list(os.getloadavg())},
            "command": "make bench  (python benchmarks/run.py" + (" --quick" if args.quick else "")
