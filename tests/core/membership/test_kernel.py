@@ -173,7 +173,7 @@ def test_certify_gives_the_numpy_certificates():
                            bounds, starts, ends, hint, recent)
     p = np.einsum("hd,djs->hjs", normals, yt) - bounds[:, None, None]  # (R, L, S)
     dead = (p.max(axis=1) < 0).any(axis=0)
-    vert = np.stack([p[a:b].min(axis=0).max(axis=0) >= 0 for a, b in zip(starts, ends)])
+    vert = np.stack([p[a:b].min(axis=0).max(axis=0) >= 0 for a, b in zip(starts, ends, strict=True)])
     assert np.array_equal(status == -1, dead)
     assert np.array_equal(status == 1, ~dead & vert.all(axis=0))
     assert np.array_equal(need, (~vert & ~dead).T)
