@@ -33,6 +33,8 @@ from collections.abc import Iterator
 import numpy as np
 from numpy.typing import NDArray
 
+from ...errors import install_hint
+
 HAVE_NUMBA = importlib.util.find_spec("numba") is not None
 """Whether numba is installed (the ``fast`` extra); it is imported on first use only."""
 _state = {"enabled": HAVE_NUMBA and os.environ.get("EXGRASP_KERNEL", "") != "numpy"}
@@ -50,7 +52,7 @@ def use_kernel(enabled: bool) -> Iterator[None]:
     Turning it on without numba installed raises :class:`RuntimeError`.
     """
     if enabled and not HAVE_NUMBA:
-        raise RuntimeError("use_kernel(True): numba is not installed (pip install 'exgrasp[fast]')")
+        raise RuntimeError(f"use_kernel(True): numba is not installed; {install_hint('fast')}")
     old = _state["enabled"]
     _state["enabled"] = enabled
     try:
@@ -349,7 +351,7 @@ def _jit(py_function):  # noqa: ANN001, ANN202
     fn = _compiled.get(py_function.__name__)
     if fn is None:
         if not HAVE_NUMBA:
-            raise RuntimeError("the compiled kernel needs numba (pip install 'exgrasp[fast]')")
+            raise RuntimeError(f"the compiled kernel needs numba; {install_hint('fast')}")
         import numba
 
         fn = numba.njit(cache=True, nogil=True)(py_function)
