@@ -227,7 +227,7 @@ def _decide_compiled(
     hint = np.ascontiguousarray(screen.guess, dtype=np.int64)
     bnd = cs.ordered_bounds + threshold
     ends = cs.starts + np.array([len(g) for g in cs.groups], dtype=np.int64)
-    if screen.recent is None:
+    if screen.recent is None or int(screen.recent.max()) >= len(bnd):  # e.g. another contact's
         screen.recent = np.full(RECENT, -1, dtype=np.int64)
     status, need = certify(yt, np.arange(yt.shape[2]), cs.normals[picked],
                            cs.bounds[picked] + threshold, cs.ordered_normals, bnd, cs.starts,
