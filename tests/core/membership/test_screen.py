@@ -7,6 +7,7 @@ from hypothesis import strategies as st
 
 from exgrasp.core.family import Family
 from exgrasp.core.membership.decide import decide_membership
+from exgrasp.core.membership.kernel import use_kernel
 from exgrasp.core.membership.screen import (
     SCREEN_COVER,
     SCREEN_MAX,
@@ -26,7 +27,14 @@ from exgrasp.mesh.objects import sample_surface
 from exgrasp.regions import place_object
 
 
-def test_screens_change_speed_not_decisions():
+@pytest.fixture
+def numpy_path():
+    """The numpy path (whose screens this checks; the compiled kernel learns none)."""
+    with use_kernel(False):
+        yield
+
+
+def test_screens_change_speed_not_decisions(numpy_path):
     g = builtin_example("octahedron-8-hard")
     fam = Family.build(g, ball_task(), "quality", 0.4)
     o = place_object(builtin_object("octahedron"), fam)
