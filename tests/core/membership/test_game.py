@@ -115,3 +115,18 @@ def test_a_dominating_column_mixture_is_found():
 def test_game_bounds_of_no_games():
     lo, up = game_bounds(np.zeros((0, 3, 4)))
     assert lo.shape == up.shape == (0,)
+
+
+def test_lp_margins_solver_failure_is_an_error_not_a_rejection(monkeypatch):
+    """No sentinels: a HiGHS failure used to come back as margins of -inf (every
+    candidate rejected, and ``Family.margin`` reporting -inf)."""
+    from types import SimpleNamespace
+
+    import exgrasp.core.membership.game as game
+    from exgrasp.errors import SolverError
+
+    monkeypatch.setattr(game, "linprog", lambda *a, **k: SimpleNamespace(
+        x=None, status=4, message="Numerical difficulties encountered"))
+    blocks = np.random.default_rng(0).normal(size=(3, 4, 5))
+    with pytest.raises(SolverError, match=r"lp_margins: HiGHS failed .*status 4"):
+        lp_margins(blocks)

@@ -12,6 +12,8 @@ from numpy.typing import NDArray
 from scipy import sparse
 from scipy.optimize import linprog
 
+from ...errors import SolverError
+
 GAME_ITER = 60
 GAME_REFRESH = 12
 GAME_DIRECT = 24
@@ -36,6 +38,12 @@ def lp_margins(blocks: NDArray[np.float64]) -> NDArray[np.float64]:
     ndarray, shape (B,)
         ``min_h (alpha* A)_h`` re-evaluated in numpy at the LP's ``alpha*``
         projected onto the simplex: a value any accept can rely on.
+
+    Raises
+    ------
+    SolverError
+        HiGHS stopped without a solution (the LP is feasible and bounded, so
+        this is a solver failure, never an answer).
     """
     b, big_l, r = blocks.shape
     nv = big_l + 1
@@ -59,8 +67,11 @@ def lp_margins(blocks: NDArray[np.float64]) -> NDArray[np.float64]:
     bounds[big_l::nv] = (-2 * span, 2 * span)
     res = linprog(c, A_ub=a_ub, b_ub=np.zeros(b * r), A_eq=a_eq, b_eq=np.ones(b),
                   bounds=bounds, method="highs")
-    if res.x is None:  # pragma: no cover - HiGHS failed: decide nothing, reject all
-        return np.full(b, -np.inf)
+    if res.x is None:  # feasible and bounded by construction: only a solver failure gets here
+        raise SolverError(
+            f"lp_margins: HiGHS failed on {b} games of {big_l} x {r} (status {res.status}: "
+            f"{' '.join(str(res.message).split())[:160]})"
+        )
     alpha = np.clip(res.x.reshape(b, nv)[:, :big_l], 0.0, None)
     total = alpha.sum(axis=1, keepdims=True)
     alpha = np.where(total > 0, alpha / np.where(total > 0, total, 1.0), 1.0 / big_l)
