@@ -203,3 +203,17 @@ def test_membership_stats_add():
     a.add(b)
     assert a == MembershipStats(candidates=6, rejected_fast=1, accepted_fast=2, lp=3,
                                 lp_accepted=1, highs=1, by_cells=3)
+
+
+def test_a_row_in_no_group_is_refused_not_used_to_screen():
+    """decide_membership's precondition, checked: screening may reject a candidate by
+    any row of ``normals``, so a row that bounds no group would reject members."""
+    from exgrasp.errors import InputError
+
+    rng = np.random.default_rng(1)
+    normals, bounds = rng.normal(size=(6, 6)), np.zeros(6)
+    y = rng.normal(size=(10, 3, 6))
+    with pytest.raises(InputError, match=r"groups: rows \[5\] of normals are in no group"):
+        decide_membership(y, normals, bounds, [np.array([0, 1, 2]), np.array([3, 4])], 0.0)
+    with pytest.raises(InputError, match="groups: row indices"):
+        decide_membership(y, normals, bounds, [np.array([0, 1, 2, 3, 4, 9])], 0.0)

@@ -150,3 +150,4 @@ def test_screening_facets_each_reject_some_candidate_exactly():
     pick = np.random.default_rng(3).choice(len(y), size=min(len(y), TRAIN), replace=False)
     counts = [_rejected_by(y[pick], normals, bounds, 0.0, [h]).sum() for h in range(len(normals))]
     assert counts[facets[0]] == max(counts)
+

@@ -47,6 +47,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ...errors import InputError
 from .blas import single_threaded_blas
 from .game import GAME_ITER, GAME_MERGE, game_bounds, lp_margins, simplex_game
 from .kernel import certify, kernel_enabled, solve_games
@@ -133,11 +134,32 @@ def decide_membership(
     """
     wrenches = np.asarray(wrenches, dtype=np.float64)
     st = stats if stats is not None else MembershipStats()
+    if groups:
+        check_groups_cover(len(normals), groups)
     cs = ConstraintSet.of(normals, epsilon, groups)
     if screen is not None and not isinstance(screen, Screen):
         screen = Screen(first=np.asarray(screen, dtype=np.int64))
     with single_threaded_blas():
         return decide_prepared(component_major(wrenches), cs, threshold, st, screen)
+
+
+def check_groups_cover(rows: int, groups: list[NDArray[np.int64]]) -> None:
+    """:func:`decide_membership`'s precondition: the groups index all ``rows`` facets.
+
+    Screening may reject a candidate by any row of ``normals``, so a row that bounds
+    no group would reject members. Raises :class:`~exgrasp.errors.InputError` naming
+    the rows.
+    """
+    order = np.concatenate(groups)
+    if order.size and (order.min() < 0 or order.max() >= rows):
+        raise InputError(f"groups: row indices must lie in [0, {rows}), got "
+                         f"{int(order.min())}..{int(order.max())}")
+    covered = np.zeros(rows, dtype=bool)
+    covered[order] = True
+    if not covered.all():
+        missing = np.flatnonzero(~covered)
+        raise InputError(f"groups: rows {missing[:5].tolist()} of normals are in no group; pass "
+                         "the union of the groups' facets (Family.constraints does)")
 
 
 def decide_prepared(
