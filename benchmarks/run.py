@@ -202,14 +202,23 @@ def case_sampling(repeats: int) -> list[dict]:
                          note=f"median {seconds['median']:.3f} s; target >= 2e6 / s (issue 14)") | {
             "target": 2e6, "met": bool(rate >= 2e6), "ratio": None})
     # peak memory for 10^6 samples, in a child process (peak RSS of the whole process)
+    # Peak RSS of this process's own memory: /proc/self/status VmHWM. ru_maxrss is not it
+    # on Linux: it keeps the high-water mark of the parent at fork across exec, so it
+    # reported the bench's own size (289 MB or 549 MB, depending on what ran before).
     code = ("import resource,time;from exgrasp.core.membership.blas import single_threaded_blas;"
+            "\ndef peak_rss_mb():\n"
+            " try:\n"
+            "  for line in open('/proc/self/status'):\n"
+            "   if line.startswith('VmHWM:'): return int(line.split()[1])/1024\n"
+            " except OSError: pass\n"
+            " return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss/1024\n"
             "from exgrasp.mesh.examples import builtin_example;from exgrasp.core.family import Family;"
             "from exgrasp.core.task import gravity_task;from exgrasp.mesh.builtin import builtin_object;"
             "from exgrasp.regions import compute_regions;"
             "fam=Family.build(builtin_example('octahedron-8-hard'),gravity_task(),'quality',0.8);"
             "t=time.perf_counter()\nwith single_threaded_blas():\n"
             " r=compute_regions(fam,builtin_object('octahedron'),samples=1_000_000)\n"
-            "print(time.perf_counter()-t, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss/1024)")
+            "print(time.perf_counter()-t, peak_rss_mb())")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          env={**os.environ, "PYTHONPATH": str(ROOT / "src"),
                               **({} if kernel_enabled() else {"EXGRASP_KERNEL": "numpy"})},
