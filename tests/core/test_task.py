@@ -65,3 +65,19 @@ def test_a_task_without_spec_describes_itself() -> None:
     assert Task("ball", 6, radius=0.5).to_dict() == {"type": "ball", "radius": 0.5}
     pts = np.eye(6)[:2]
     assert Task("polytope", 6, points=pts).to_dict() == {"type": "polytope", "wrenches": pts.tolist()}
+
+
+def test_direction_errors_show_plain_lists_not_numpy_reprs():
+    """3-D and planar tasks share one direction check; the value shows as a list."""
+    from exgrasp.core.task import gravity_task
+    from exgrasp.errors import InputError
+    from exgrasp.planar.model import planar_gravity_task
+
+    three = r"^task\.up: expected 3 finite numbers, not all zero, got \[0\.0, 0\.0, 0\.0\]$"
+    two = r"^task\.up: expected 2 finite numbers, not both zero, got \[0\.0, 0\.0\]$"
+    with pytest.raises(InputError, match=three):
+        gravity_task(np.zeros(3))
+    with pytest.raises(InputError, match=two):
+        planar_gravity_task(np.array([0.0, 0.0]))
+    with pytest.raises(InputError, match=r"task\.up: .*got 'up'"):
+        gravity_task("up")

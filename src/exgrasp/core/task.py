@@ -71,10 +71,21 @@ class Task:
         return {"type": "polytope", "wrenches": self.points.tolist()}
 
 
-def _unit(v: ArrayLike, field: str) -> NDArray[np.float64]:
-    a = np.asarray(v, dtype=np.float64)
-    if a.shape != (3,) or not np.all(np.isfinite(a)) or np.linalg.norm(a) == 0:
-        raise InputError(f"{field}: expected 3 finite numbers, not all zero, got {v!r}")
+def unit_direction(v: ArrayLike, field: str, dim: int = 3) -> NDArray[np.float64]:
+    """``v`` normalised, shape ``(dim,)``; :class:`InputError` naming ``field`` and the
+    value (as a plain list, not a numpy repr) when it is not ``dim`` finite numbers, not
+    all zero. Shared by the 3-D tasks and the planar ones (``dim=2``)."""
+    try:
+        a = np.asarray(v, dtype=np.float64)
+    except (TypeError, ValueError):
+        a = np.full(0, np.nan)
+    if a.shape != (dim,) or not np.all(np.isfinite(a)) or np.linalg.norm(a) == 0:
+        try:
+            shown = repr(np.asarray(v).tolist())
+        except (TypeError, ValueError):  # pragma: no cover - ragged input
+            shown = repr(v)
+        what = "not both zero" if dim == 2 else "not all zero"
+        raise InputError(f"{field}: expected {dim} finite numbers, {what}, got {shown}")
     return a / np.linalg.norm(a)
 
 
@@ -121,7 +132,7 @@ def gravity_task(
     The cone is represented by ``samples`` force vectors on its boundary (zero
     torque), the paper's ``K = 4`` by default. The grasp APPLIES these forces.
     """
-    axis = _unit(up, "task.up")
+    axis = unit_direction(up, "task.up")
     _check_gravity(cone_deg, magnitude, samples)
     forces = _cone_forces(axis, cone_deg, magnitude, int(samples))
     points = np.concatenate([forces, np.zeros_like(forces)], axis=1)
@@ -145,8 +156,8 @@ def rotation_task(
     axis positions, both ends included); at each, the gravity cone's
     ``samples`` vectors.
     """
-    axis = _unit(up, "task.up")
-    tow = _unit(toward, "task.toward")
+    axis = unit_direction(up, "task.up")
+    tow = unit_direction(toward, "task.toward")
     _check_gravity(cone_deg, magnitude, samples)
     if not np.isfinite(sweep_deg) or not 0 <= sweep_deg <= 180:
         raise InputError(f"task.sweep_deg: expected a number in [0, 180], got {sweep_deg!r}")

@@ -38,7 +38,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..core.contact import friction_forces, point_wrenches, tangent_frame
 from ..core.grasp import frozen, stack_extremes
 from ..core.grasplike import classes_by_model
-from ..core.task import Task, ball_task
+from ..core.task import Task, ball_task, unit_direction
 from ..errors import InputError
 
 PLANAR_GRASP_FORMAT = "exgrasp.grasp2d/1"
@@ -262,13 +262,6 @@ def planar_ball_task(radius: float = 1.0, dim: int = 3) -> Task:
     return Task("ball", int(dim), radius=task.radius, spec=spec)
 
 
-def _unit2(v: ArrayLike, name: str) -> NDArray[np.float64]:
-    a = np.asarray(v, dtype=np.float64)
-    if a.shape != (2,) or not np.all(np.isfinite(a)) or np.linalg.norm(a) == 0:
-        raise InputError(f"{name}: expected 2 finite numbers, not both zero, got {v!r}")
-    return a / np.linalg.norm(a)
-
-
 def _turn(v: NDArray[np.float64], angle: float) -> NDArray[np.float64]:
     c, s = math.cos(angle), math.sin(angle)
     return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
@@ -307,7 +300,7 @@ def planar_gravity_task(
     ``-cone_deg`` to ``+cone_deg`` (by default its two edges), with zero torque.
     The grasp APPLIES these forces to the object.
     """
-    axis = _unit2(up, "task.up")
+    axis = unit_direction(up, "task.up", 2)
     _check_cone(cone_deg, magnitude, samples)
     forces = _cone2(axis, cone_deg, magnitude, int(samples))
     spec = {"type": "gravity", "dim": int(dim), "up": axis.tolist(), "cone_deg": float(cone_deg),
@@ -324,8 +317,8 @@ def planar_rotation_task(
     ``steps + 1`` axis positions, both ends included; at each, the gravity set
     of :func:`planar_gravity_task`.
     """
-    axis = _unit2(up, "task.up")
-    tow = _unit2(toward, "task.toward")
+    axis = unit_direction(up, "task.up", 2)
+    tow = unit_direction(toward, "task.toward", 2)
     _check_cone(cone_deg, magnitude, samples)
     if not math.isfinite(sweep_deg) or not 0 <= sweep_deg <= 180:
         raise InputError(f"task.sweep_deg: expected a number in [0, 180], got {sweep_deg!r}")
