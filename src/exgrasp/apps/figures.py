@@ -38,6 +38,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InputError
+from ..tol import TOL
 
 FIGURE_IDS: tuple[str, ...] = ("5", "6", "7", "8", "9", "10", "11", "12", "13", "14", "2", "3")
 """Figure numbers of the paper made by the gallery, in gallery order."""
@@ -482,7 +483,7 @@ def patch_agreement(sampled: Any, projected: Any) -> tuple[NDArray[np.float64], 
             e1 = e1 / np.linalg.norm(e1)
             e2 = np.cross(f, e1)
             rel = pos - poly[0]
-            near = (np.abs(rel @ f) <= 1e-6 * scale) & (nor @ f > 0.999)
+            near = (np.abs(rel @ f) <= TOL.face_plane * scale) & (nor @ f > 0.999)
             if not near.any():
                 continue
             uv = np.stack([rel[near] @ e1, rel[near] @ e2], axis=1)

@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
+from ..tol import TOL
 from .contact import tangent_basis
 
 
@@ -153,7 +154,7 @@ def rotation_task(
     if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
         raise InputError(f"task.steps: expected an integer >= 1, got {steps!r}")
     rot_axis = np.cross(axis, tow)
-    if np.linalg.norm(rot_axis) < 1e-9:
+    if np.linalg.norm(rot_axis) < TOL.parallel:
         raise InputError(f"task.toward: must not be parallel to up, got {list(toward)!r}")
     rot_axis /= np.linalg.norm(rot_axis)
     forces = []

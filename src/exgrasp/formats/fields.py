@@ -9,9 +9,9 @@ one-line message ``FILE: json.path: expected ..., got VALUE``, for example::
 functions check one value and return it converted, or raise.
 
 Safety: files are JSON only (no pickle, no YAML, nothing in them is executed or
-imported); a file over :data:`MAX_INPUT_BYTES`, a number beyond
-:data:`MAX_MAGNITUDE`, more than :data:`MAX_CONTACTS` contacts or
-:data:`MAX_EDGES` pyramid edges is refused with the limit stated.
+imported); a file over ``LIMITS.input_bytes``, a number beyond
+``LIMITS.magnitude``, more than ``LIMITS.contacts`` contacts or
+``LIMITS.edges`` pyramid edges is refused with the limit stated.
 """
 
 from __future__ import annotations
@@ -26,27 +26,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ExgraspWarning, InputError
-from ..tol import TOL
+from ..tol import LIMITS, TOL
 
-MAX_INPUT_BYTES = 64 * 2**20
-"""Largest JSON input file, in bytes (64 MiB)."""
-MAX_MAGNITUDE = 1e12
-"""Largest absolute value of a coordinate, wrench component or parameter (beyond it,
-products of coordinates overflow the double-precision range the method needs)."""
-MAX_REAL = 1e300
-"""Largest value of an informative result field (areas, qualities) of a regions file."""
-MAX_CONTACTS = 1000
-"""Most contacts in one grasp."""
-MAX_EDGES = 64
-"""Most edges of a friction pyramid."""
-MAX_FRICTION = 100.0
-"""Largest Coulomb coefficient accepted."""
-MAX_TASK_WRENCHES = 10_000
-"""Most wrenches of a polytope task."""
-MAX_TASK_SAMPLES = 1024
-"""Most cone samples of a gravity or rotation task."""
-MAX_TASK_STEPS = 360
-"""Most sweep steps of a rotation task."""
 TASK_DIMS = (2, 3, 4, 5, 6)
 """Wrench dimensions a task may have (6 for spatial grasps, 3 for planar ones)."""
 
@@ -121,13 +102,13 @@ def as_number(ctx: Ctx, value: Any, *, minimum: float | None = None, exclusive: 
             exclusive_max: bool = False) -> float:
     """A finite number (an integer if ``integer``) within the given bounds.
 
-    Also refuses magnitudes over :data:`MAX_MAGNITUDE`.
+    Also refuses magnitudes over ``LIMITS.magnitude``.
     """
     ok = is_number(value)
     if ok and isinstance(value, float):
         ok = math.isfinite(value) and (not integer or value.is_integer())
     if ok:
-        ok = abs(value) <= MAX_MAGNITUDE
+        ok = abs(value) <= LIMITS.magnitude
     if ok and minimum is not None:
         ok = value > minimum if exclusive else value >= minimum
     if ok and maximum is not None:
@@ -141,19 +122,19 @@ def as_number(ctx: Ctx, value: Any, *, minimum: float | None = None, exclusive: 
             hi = f"{'<' if exclusive_max else '<='} {maximum:g}"
         bounds = " and ".join(b for b in (lo, hi) if b)
         if not bounds:
-            bounds = f"of magnitude <= {MAX_MAGNITUDE:g}"
+            bounds = f"of magnitude <= {LIMITS.magnitude:g}"
         raise ctx.fail(f"{kind} {bounds}", value)
     return int(value) if integer else float(value)
 
 
 def bounded(v: Any) -> bool:
-    """A JSON number (not a bool) of magnitude at most :data:`MAX_MAGNITUDE` (ints of any size
+    """A JSON number (not a bool) of magnitude at most ``LIMITS.magnitude`` (ints of any size
     are compared exactly, never converted to float first)."""
-    return is_number(v) and abs(v) <= MAX_MAGNITUDE
+    return is_number(v) and abs(v) <= LIMITS.magnitude
 
 
 def as_vector(ctx: Ctx, value: Any, n: int = 3) -> NDArray[np.float64]:
-    """A list of ``n`` finite numbers of magnitude at most :data:`MAX_MAGNITUDE`."""
+    """A list of ``n`` finite numbers of magnitude at most ``LIMITS.magnitude``."""
     if not isinstance(value, list) or len(value) != n or not all(bounded(v) for v in value):
         raise ctx.fail(f"{n} finite numbers", value)
     return np.array(value, dtype=np.float64)

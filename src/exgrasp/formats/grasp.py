@@ -8,12 +8,8 @@ import numpy as np
 
 from ..core.contact import CONTACT_TYPES, ContactModel
 from ..core.grasp import Grasp
-from ..tol import TOL
+from ..tol import LIMITS, TOL
 from .fields import (
-    MAX_CONTACTS,
-    MAX_EDGES,
-    MAX_FRICTION,
-    MAX_MAGNITUDE,
     MISSING,
     Ctx,
     as_list,
@@ -39,8 +35,8 @@ def contact_model_from_dict(data: Any, ctx: Ctx) -> ContactModel:
     """A :class:`ContactModel` from ``{"type": ..., "friction": ..., "edges": ..., "torsion": ...}``.
 
     ``frictionless`` takes no other field, ``hard`` takes ``friction`` (default
-    0.5, at most :data:`MAX_FRICTION`) and ``edges`` (default 6, 3 to
-    :data:`MAX_EDGES`), ``soft`` also ``torsion`` (a length >= 0, default 0).
+    0.5, at most ``LIMITS.friction``) and ``edges`` (default 6, 3 to
+    ``LIMITS.edges``), ``soft`` also ``torsion`` (a length >= 0, default 0).
     """
     obj = as_object(ctx, data)
     kind = obj.get("type", MISSING)
@@ -51,8 +47,8 @@ def contact_model_from_dict(data: Any, ctx: Ctx) -> ContactModel:
         return ContactModel("frictionless", 0.0, 1)
     check_keys(ctx, obj, {"type", "friction", "edges"} | ({"torsion"} if kind == "soft" else set()))
     friction = as_number(ctx.at("friction"), obj.get("friction", 0.5), minimum=0.0,
-                       maximum=MAX_FRICTION)
-    edges = as_number(ctx.at("edges"), obj.get("edges", 6), minimum=3, maximum=MAX_EDGES,
+                       maximum=LIMITS.friction)
+    edges = as_number(ctx.at("edges"), obj.get("edges", 6), minimum=3, maximum=LIMITS.edges,
                     integer=True)
     torsion = 0.0
     if kind == "soft":
@@ -63,8 +59,6 @@ def contact_model_from_dict(data: Any, ctx: Ctx) -> ContactModel:
 _GRASP_KEYS = {"format", "center_of_mass", "torque_scale", "contact_model", "contacts", "name",
                "description", "object", "hand"}
 
-MAX_JOINTS = 1000
-"""Most joints of a hand posture."""
 
 
 def parse_posture(ctx: Ctx, value: Any) -> dict[str, Any]:
@@ -87,8 +81,8 @@ def parse_posture(ctx: Ctx, value: Any) -> dict[str, Any]:
     out["wrist"] = {"position": position.tolist(), "quaternion": (quat / norm).tolist()}
     jctx = ctx.at("joints")
     joints = as_object(jctx, obj.get("joints", MISSING))
-    if len(joints) > MAX_JOINTS:
-        raise jctx.fail(f"at most {MAX_JOINTS} joints", f"{len(joints)} joints")
+    if len(joints) > LIMITS.joints:
+        raise jctx.fail(f"at most {LIMITS.joints} joints", f"{len(joints)} joints")
     out["joints"] = {as_string(jctx, k, 200): as_number(jctx.at(k), v) for k, v in joints.items()}
     return out
 
@@ -118,13 +112,13 @@ def parse_grasp(obj_in: Any, ctx: Ctx) -> Grasp:
     if isinstance(ts_in, str) and ts_in != TORQUE_SCALE_AUTO:
         raise ctx.at("torque_scale").fail(f'a length > 0 or "{TORQUE_SCALE_AUTO}"', ts_in)
     ts = (ts_in if ts_in == TORQUE_SCALE_AUTO else
-          as_number(ctx.at("torque_scale"), ts_in, minimum=1.0 / MAX_MAGNITUDE))
+          as_number(ctx.at("torque_scale"), ts_in, minimum=1.0 / LIMITS.magnitude))
     default_model = None
     if "contact_model" in obj:
         default_model = contact_model_from_dict(obj["contact_model"], ctx.at("contact_model"))
     contacts = obj.get("contacts", MISSING)
     cctx = ctx.at("contacts")
-    as_list(cctx, contacts, "contacts", MAX_CONTACTS)
+    as_list(cctx, contacts, "contacts", LIMITS.contacts)
     positions, normals, models, links = [], [], [], []
     for i, c in enumerate(contacts):
         ci = cctx.at(i)
@@ -146,7 +140,7 @@ def parse_grasp(obj_in: Any, ctx: Ctx) -> Grasp:
             )
     if ts == TORQUE_SCALE_AUTO:
         ts = auto_torque_scale(np.array(positions), com)
-        if not ts >= 1.0 / MAX_MAGNITUDE:
+        if not ts >= 1.0 / LIMITS.magnitude:
             raise ctx.at("torque_scale").error(
                 '"auto" needs a contact away from the center_of_mass; every contact is at it')
     if links and len(links) != len(contacts):

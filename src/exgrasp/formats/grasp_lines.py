@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
-from .fields import MAX_INPUT_BYTES
+from ..tol import LIMITS
 from .grasp import grasp_from_dict
 from .jsonfile import parse_json
 
@@ -50,7 +50,7 @@ def is_grasp_lines(spec: str) -> bool:
     if name.endswith(".json"):
         return False
     with _open(spec) as fh:
-        first = fh.readline(MAX_INPUT_BYTES + 1)
+        first = fh.readline(LIMITS.input_bytes + 1)
         rest = fh.read(4096)
     if not rest.strip():
         return False
@@ -81,7 +81,7 @@ def iter_grasp_lines(path: str | os.PathLike) -> Iterator[tuple[int, Any]]:
     ------
     InputError
         ``FILE: line N: ...`` for a line that is blank, over
-        :data:`~exgrasp.io.MAX_INPUT_BYTES`, not UTF-8, not JSON, or not a
+        ``LIMITS.input_bytes``, not UTF-8, not JSON, or not a
         valid grasp (the field is named); ``FILE: ...`` for an empty file.
     """
     from ..planar.model import PLANAR_GRASP_FORMAT
@@ -92,13 +92,13 @@ def iter_grasp_lines(path: str | os.PathLike) -> Iterator[tuple[int, Any]]:
     with _open(path) as fh:
         number = 0
         while True:
-            raw = fh.readline(MAX_INPUT_BYTES + 1)
+            raw = fh.readline(LIMITS.input_bytes + 1)
             if not raw:
                 break
             number += 1
             where = f"{name}: line {number}"
-            if len(raw) > MAX_INPUT_BYTES:
-                raise InputError(f"{where}: over {MAX_INPUT_BYTES} bytes, the limit for one grasp")
+            if len(raw) > LIMITS.input_bytes:
+                raise InputError(f"{where}: over {LIMITS.input_bytes} bytes, the limit for one grasp")
             try:
                 text = raw.decode("utf-8-sig" if number == 1 else "utf-8")
             except UnicodeDecodeError as exc:

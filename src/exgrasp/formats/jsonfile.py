@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
-from .fields import MAX_INPUT_BYTES
+from ..tol import LIMITS
 
 
 def _reject_constant(name: str) -> Any:
@@ -71,7 +71,7 @@ def json_format(path: str | os.PathLike) -> str | None:
 def read_json(path: str | os.PathLike) -> Any:
     """Parse a JSON file, with one-line errors for missing, huge or broken files.
 
-    At most :data:`MAX_INPUT_BYTES` are read; a UTF-8 byte-order mark is
+    At most ``LIMITS.input_bytes`` are read; a UTF-8 byte-order mark is
     accepted.
     """
     p = Path(path)
@@ -84,13 +84,13 @@ def read_json(path: str | os.PathLike) -> Any:
         raise InputError(f"{name}: not a regular file")
     try:
         with p.open("rb") as fh:
-            data = fh.read(MAX_INPUT_BYTES + 1)
+            data = fh.read(LIMITS.input_bytes + 1)
     except OSError as exc:
         raise InputError(f"{name}: cannot read: {exc.strerror or exc}") from None
-    if len(data) > MAX_INPUT_BYTES:
+    if len(data) > LIMITS.input_bytes:
         raise InputError(
-            f"{name}: file is over {MAX_INPUT_BYTES} bytes, the limit for JSON input "
-            f"({MAX_INPUT_BYTES // 2**20} MiB)"
+            f"{name}: file is over {LIMITS.input_bytes} bytes, the limit for JSON input "
+            f"({LIMITS.input_bytes // 2**20} MiB)"
         )
     try:
         text = data.decode("utf-8-sig")

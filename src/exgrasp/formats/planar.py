@@ -1,11 +1,11 @@
 """The planar formats: grasps ``exgrasp.grasp2d/1`` and planar tasks, with the 3-D field validators.
 
 The same validators and limits as the 3-D formats (:mod:`exgrasp.formats.fields`):
-at most :data:`~exgrasp.formats.fields.MAX_CONTACTS` contacts, friction at most
-:data:`~exgrasp.formats.fields.MAX_FRICTION`, at most
-:data:`~exgrasp.formats.fields.MAX_TASK_SAMPLES` cone samples and
-:data:`~exgrasp.formats.fields.MAX_TASK_STEPS` sweep steps, at most
-:data:`~exgrasp.formats.fields.MAX_TASK_WRENCHES` polytope wrenches.
+at most ``LIMITS.contacts`` contacts, friction at most
+``LIMITS.friction``, at most
+``LIMITS.task_samples`` cone samples and
+``LIMITS.task_steps`` sweep steps, at most
+``LIMITS.task_wrenches`` polytope wrenches.
 """
 
 from __future__ import annotations
@@ -31,21 +31,8 @@ from ..planar.model import (
     planar_gravity_task,
     planar_rotation_task,
 )
-from ..tol import TOL
-from .fields import (
-    MAX_CONTACTS,
-    MAX_FRICTION,
-    MAX_MAGNITUDE,
-    MAX_TASK_SAMPLES,
-    MAX_TASK_STEPS,
-    MAX_TASK_WRENCHES,
-    Ctx,
-    as_list,
-    as_number,
-    as_object,
-    as_vector,
-    check_keys,
-)
+from ..tol import LIMITS, TOL
+from .fields import Ctx, as_list, as_number, as_object, as_vector, check_keys
 from .jsonfile import json_format, read_json
 
 PLANAR_TASK_TYPES = ("ball", "gravity", "rotation", "polytope")
@@ -69,13 +56,13 @@ def planar_task_from_dict(data: Any, dim: int, source: str = "<task>") -> Task:
     common = {"type", "format", "name", "description", "dim"}
     if kind == "ball":
         check_keys(ctx, obj, common | {"radius"})
-        r = as_number(ctx.at("radius"), obj.get("radius", 1.0), minimum=1.0 / MAX_MAGNITUDE)
+        r = as_number(ctx.at("radius"), obj.get("radius", 1.0), minimum=1.0 / LIMITS.magnitude)
         return planar_ball_task(r, dim)
     if kind == "polytope":
         check_keys(ctx, obj, common | {"wrenches"})
         w = obj.get("wrenches")
         wctx = ctx.at("wrenches")
-        as_list(wctx, w, "wrenches", MAX_TASK_WRENCHES)
+        as_list(wctx, w, "wrenches", LIMITS.task_wrenches)
         rows = np.array([as_vector(wctx.at(i), row, dim) for i, row in enumerate(w)])
         task = polytope_task(rows)
         return Task("polytope", dim, points=task.points, spec={**(task.spec or {}), "dim": dim})
@@ -83,9 +70,9 @@ def planar_task_from_dict(data: Any, dim: int, source: str = "<task>") -> Task:
     up = _direction2(ctx.at("up"), obj.get("up", [0.0, 1.0]))
     cone = as_number(ctx.at("cone_deg"), obj.get("cone_deg", 20.0), minimum=0.0, maximum=90.0,
                      exclusive_max=True)
-    mag = as_number(ctx.at("magnitude"), obj.get("magnitude", 1.0), minimum=1.0 / MAX_MAGNITUDE)
+    mag = as_number(ctx.at("magnitude"), obj.get("magnitude", 1.0), minimum=1.0 / LIMITS.magnitude)
     samples = as_number(ctx.at("samples"), obj.get("samples", 2), minimum=1,
-                        maximum=MAX_TASK_SAMPLES, integer=True)
+                        maximum=LIMITS.task_samples, integer=True)
     if kind == "gravity":
         check_keys(ctx, obj, common | grav)
     else:
@@ -94,7 +81,7 @@ def planar_task_from_dict(data: Any, dim: int, source: str = "<task>") -> Task:
         sweep = as_number(ctx.at("sweep_deg"), obj.get("sweep_deg", 90.0), minimum=0.0,
                           maximum=180.0)
         steps = as_number(ctx.at("steps"), obj.get("steps", 4), minimum=1,
-                          maximum=MAX_TASK_STEPS, integer=True)
+                          maximum=LIMITS.task_steps, integer=True)
     try:
         if kind == "gravity":
             return planar_gravity_task(up, cone, mag, int(samples), dim)
@@ -152,7 +139,7 @@ def planar_contact_model_from_dict(data: Any, ctx: Any) -> PlanarContactModel:
     if kind == "frictionless":
         return PLANAR_FRICTIONLESS
     return PlanarContactModel("hard", as_number(ctx.at("friction"), obj.get("friction", 0.5), minimum=0.0,
-                                                maximum=MAX_FRICTION))
+                                                maximum=LIMITS.friction))
 
 
 def planar_grasp_from_dict(data: Any, source: str = "<grasp2d>") -> PlanarGrasp:
@@ -167,13 +154,13 @@ def planar_grasp_from_dict(data: Any, source: str = "<grasp2d>") -> PlanarGrasp:
     if dim not in PLANAR_DIMS or isinstance(dim, bool):
         raise ctx.at("dim").fail("3 (fx, fy, tau) or 2 (fx, fy: forces only)", dim)
     com = as_vector(ctx.at("center_of_mass"), obj.get("center_of_mass", [0.0, 0.0]), 2)
-    ts = as_number(ctx.at("torque_scale"), obj.get("torque_scale", 1.0), minimum=1.0 / MAX_MAGNITUDE)
+    ts = as_number(ctx.at("torque_scale"), obj.get("torque_scale", 1.0), minimum=1.0 / LIMITS.magnitude)
     default = None
     if "contact_model" in obj:
         default = planar_contact_model_from_dict(obj["contact_model"], ctx.at("contact_model"))
     contacts = obj.get("contacts")
     cctx = ctx.at("contacts")
-    as_list(cctx, contacts, "contacts", MAX_CONTACTS)
+    as_list(cctx, contacts, "contacts", LIMITS.contacts)
     positions, normals, models = [], [], []
     for i, c in enumerate(contacts):
         ci = cctx.at(i)

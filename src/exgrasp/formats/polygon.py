@@ -16,10 +16,10 @@ from numpy.typing import NDArray
 
 from ..errors import ExgraspWarning, InputError
 from ..planar.outline import BUILTIN_OUTLINES, POLYGON_FORMAT, Outline, builtin_outline
+from ..tol import LIMITS
 from .fields import Ctx, as_object, as_vector, check_keys
 from .jsonfile import json_format, read_json
 
-MAX_OUTLINE_BYTES = 16 * 2**20
 CURVE_SEGMENTS = 16
 
 
@@ -220,9 +220,9 @@ def load_outline(spec: str, scale: float = 1.0) -> Outline:
         raise InputError(f"{spec}: no such file")
     if spec.lower().endswith(".svg"):
         size = path.stat().st_size
-        if size > MAX_OUTLINE_BYTES:
+        if size > LIMITS.outline_bytes:
             raise InputError(f"{spec}: file is {size} bytes; the limit for SVG input is "
-                             f"{MAX_OUTLINE_BYTES} bytes")
+                             f"{LIMITS.outline_bytes} bytes")
         try:
             text = path.read_text(encoding="utf-8")
         except UnicodeDecodeError as exc:

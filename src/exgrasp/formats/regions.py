@@ -17,7 +17,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .fields import MAX_REAL, MISSING, Ctx, as_number, as_object, bounded, is_number, norms
+from ..tol import LIMITS
+from .fields import MISSING, Ctx, as_number, as_object, bounded, is_number, norms
 from .grasp import parse_grasp
 from .task import parse_task
 
@@ -93,10 +94,10 @@ def _typed(ctx: Ctx, value: Any, kind: str) -> Any:
     elif kind == "string|null":
         ok = value is None or isinstance(value, str)
     elif kind == "real>=0":
-        ok = is_number(value) and 0 <= value <= MAX_REAL
+        ok = is_number(value) and 0 <= value <= LIMITS.real
     else:  # real3
         ok = (isinstance(value, list) and len(value) == 3
-              and all(is_number(v) and abs(v) <= MAX_REAL for v in value))
+              and all(is_number(v) and abs(v) <= LIMITS.real for v in value))
     if not ok:
         raise ctx.fail(_KINDS[kind], value)
     return float(value) if kind == "real>=0" else value

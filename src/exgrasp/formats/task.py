@@ -10,11 +10,8 @@ from numpy.typing import NDArray
 
 from ..core.task import Task, ball_task, gravity_task, polytope_task, rotation_task
 from ..errors import ArgumentError, InputError
+from ..tol import LIMITS, TOL
 from .fields import (
-    MAX_MAGNITUDE,
-    MAX_TASK_SAMPLES,
-    MAX_TASK_STEPS,
-    MAX_TASK_WRENCHES,
     MISSING,
     TASK_DIMS,
     Ctx,
@@ -58,7 +55,7 @@ def parse_task(obj_in: Any, ctx: Ctx) -> Task:
     common = {"type", "format", "name", "description"}
     if kind == "ball":
         check_keys(ctx, obj, common | {"radius", "dim"})
-        r = as_number(ctx.at("radius"), obj.get("radius", 1.0), minimum=1.0 / MAX_MAGNITUDE)
+        r = as_number(ctx.at("radius"), obj.get("radius", 1.0), minimum=1.0 / LIMITS.magnitude)
         dim = as_number(ctx.at("dim"), obj.get("dim", 6), minimum=min(TASK_DIMS),
                       maximum=max(TASK_DIMS), integer=True)
         return ball_task(r, int(dim))
@@ -66,7 +63,7 @@ def parse_task(obj_in: Any, ctx: Ctx) -> Task:
         check_keys(ctx, obj, common | {"wrenches"})
         w = obj.get("wrenches", MISSING)
         wctx = ctx.at("wrenches")
-        as_list(wctx, w, "wrenches", MAX_TASK_WRENCHES)
+        as_list(wctx, w, "wrenches", LIMITS.task_wrenches)
         first = w[0]
         if not isinstance(first, list) or len(first) not in TASK_DIMS:
             raise wctx.at(0).fail(
@@ -81,16 +78,16 @@ def parse_task(obj_in: Any, ctx: Ctx) -> Task:
     up = _direction(ctx.at("up"), obj.get("up", [0.0, 0.0, 1.0]))
     cone = as_number(ctx.at("cone_deg"), obj.get("cone_deg", 20.0), minimum=0.0, maximum=90.0,
                    exclusive_max=True)
-    mag = as_number(ctx.at("magnitude"), obj.get("magnitude", 1.0), minimum=1.0 / MAX_MAGNITUDE)
+    mag = as_number(ctx.at("magnitude"), obj.get("magnitude", 1.0), minimum=1.0 / LIMITS.magnitude)
     samples = as_number(ctx.at("samples"), obj.get("samples", 4), minimum=1,
-                      maximum=MAX_TASK_SAMPLES, integer=True)
+                      maximum=LIMITS.task_samples, integer=True)
     if kind == "gravity":
         return gravity_task(up, cone, mag, int(samples))
     toward = _direction(ctx.at("toward"), obj.get("toward", [1.0, 0.0, 0.0]))
     sweep = as_number(ctx.at("sweep_deg"), obj.get("sweep_deg", 90.0), minimum=0.0, maximum=180.0)
-    steps = as_number(ctx.at("steps"), obj.get("steps", 4), minimum=1, maximum=MAX_TASK_STEPS,
+    steps = as_number(ctx.at("steps"), obj.get("steps", 4), minimum=1, maximum=LIMITS.task_steps,
                     integer=True)
-    if float(np.linalg.norm(np.cross(up, toward))) < 1e-9:
+    if float(np.linalg.norm(np.cross(up, toward))) < TOL.parallel:
         raise ctx.at("toward").fail("a direction not parallel to up", obj.get("toward"))
     try:
         return rotation_task(up, toward, sweep, int(steps), cone, mag, int(samples))

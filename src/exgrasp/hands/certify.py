@@ -1,7 +1,7 @@
 """Certifying a hand grasp from the contacts MuJoCo reports.
 
 For every example contact ``n`` (of link ``L_n``), the actual contacts of
-``L_n`` that touch (signed distance at most :data:`~exgrasp.hands.kinematics.TOUCH`)
+``L_n`` that touch (signed distance at most ``PHYSICS.touch``)
 are tested with the family's exact membership test (``Family.contains``, run on
 facet tables prepared once per fit, :func:`contact_tables`); one
 member is enough: one member is reported for region ``n`` (see below), with
@@ -21,7 +21,7 @@ the touching contacts (each with the contact model of its link's example
 contact, or of contact 0 for links the example does not use) is reported too,
 on a subset (:func:`quality_subset`): the certified contacts, then every other
 contact unless one already kept on the same link lies within
-:data:`QUALITY_MERGE` of it with a normal within :data:`QUALITY_MERGE_COS`.
+``PHYSICS.quality_merge`` of it with a normal within :data:`QUALITY_MERGE_COS`.
 The dropped ones are near-duplicates (MuJoCo's several points of one geom
 pair); since the hull only grows, the reported ``quality`` is a lower bound on
 Q of all touching contacts and still at least ``beta Q(G)``. It only speeds up
@@ -39,13 +39,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import DegenerateExampleError
-from .kinematics import TOUCH
+from ..tol import PHYSICS
 from .quality import quality_block_lp
 from .scene import Contacts
 from .upstream import Family, decide_membership, quality
 
-QUALITY_MERGE = 3e-3
-"""Contacts of one link closer than this (m) to a kept one may be left out of the reported Q."""
 QUALITY_MERGE_COS = 0.95
 """... if their outward normals also agree to this cosine (about 18 degrees)."""
 SIMPLEX_TRIES = 8
@@ -98,7 +96,7 @@ def contact_wrench_set(family: Family, links: tuple[str, ...], contacts: Contact
 
 def quality_subset(contacts: Contacts, first: NDArray[np.int64]) -> NDArray[np.int64]:
     """Indices (sorted) of the contacts kept for the reported Q: ``first``, then greedily every
-    contact with no kept contact of its link within :data:`QUALITY_MERGE` and
+    contact with no kept contact of its link within ``PHYSICS.quality_merge`` and
     :data:`QUALITY_MERGE_COS` (see the module docstring). A subset: Q on it is a lower bound."""
     kept = [int(i) for i in dict.fromkeys(np.asarray(first, dtype=np.int64).tolist())]
     order = np.argsort(contacts.distances, kind="stable")  # deepest first
@@ -108,7 +106,7 @@ def quality_subset(contacts: Contacts, first: NDArray[np.int64]) -> NDArray[np.i
             continue
         same = [k for k in kept if contacts.links[k] == contacts.links[i]]
         if same:
-            near = np.linalg.norm(contacts.points[same] - contacts.points[i], axis=1) < QUALITY_MERGE
+            near = np.linalg.norm(contacts.points[same] - contacts.points[i], axis=1) < PHYSICS.quality_merge
             alike = contacts.normals[same] @ contacts.normals[i] > QUALITY_MERGE_COS
             if np.any(near & alike):
                 continue
@@ -224,7 +222,7 @@ def certify(family: Family, links: tuple[str, ...], contacts: Contacts,
         acceptance = family.acceptance
     if tables is None:
         tables = contact_tables(family, acceptance)
-    touching = contacts.select(contacts.distances <= TOUCH)
+    touching = contacts.select(contacts.distances <= PHYSICS.touch)
     candidates = []
     for link in links:
         idx = np.flatnonzero(np.array([lk == link for lk in touching.links], dtype=bool))

@@ -27,7 +27,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ExgraspWarning, InputError
-from .kinematics import TOUCH, approach_until_touch, close_fingers, leaf_bodies, tip_point
+from ..tol import PHYSICS
+from .kinematics import approach_until_touch, close_fingers, leaf_bodies, tip_point
 from .model import Hand, hand_size, import_mujoco
 from .pose import matrix_to_quat
 from .scene import Contacts, Pose, Scene, build_scene, read_contacts, rest_self_pairs
@@ -37,10 +38,6 @@ MERGE_RADIUS = 0.005
 """Contacts of one link closer than this (m) are merged (the deepest is kept)."""
 PREGRASP_STANDOFF = 0.02
 """Gap (m) between the default pre-grasp's palm and the object's bounding box."""
-MAX_PENETRATION = 1e-3
-"""Deepest hand-object penetration (m) of an accepted hand grasp."""
-DETECT_MARGIN = 2e-3
-"""Contact detection margin (m) of the hand geoms when reading contacts."""
 SCALE_RANGE = (0.2, 5.0)
 """Object size over hand size outside this range gets a scale warning."""
 
@@ -181,7 +178,7 @@ def hand_example(
     text = scale_warning(obj, hand_size(hand), obj.source)
     if text:
         warnings.warn(text, ExgraspWarning, stacklevel=2)
-    scene = build_scene(hand, obj, margin=DETECT_MARGIN, excludes=rest_self_pairs(hand))
+    scene = build_scene(hand, obj, margin=PHYSICS.detect_margin, excludes=rest_self_pairs(hand))
     if wrist is None:
         wrist = default_pregrasp(scene, obj)
     scene.set_configuration(wrist, scene.joint_vector(joints or {}))
@@ -194,15 +191,15 @@ def hand_example(
         close_fingers(scene, obj.center_of_mass)
     mujoco.mj_forward(scene.model, scene.data)
     contacts, self_pen = read_contacts(scene)
-    touching = merge_contacts(contacts.select(contacts.distances <= TOUCH))
+    touching = merge_contacts(contacts.select(contacts.distances <= PHYSICS.touch))
     if len(touching) == 0:
         raise InputError(f"hand example: the hand does not touch {obj.source} at this pose "
                          "(no contact within 0.1 mm); move the wrist closer or pass --close")
     penetration = max(0.0, -float(contacts.distances.min())) if len(contacts) else 0.0
-    if penetration > MAX_PENETRATION:
+    if penetration > PHYSICS.penetration:
         warnings.warn(f"hand example: the hand penetrates the object by {penetration * 1e3:.2f} mm "
-                      f"(more than {MAX_PENETRATION * 1e3:g} mm)", ExgraspWarning, stacklevel=2)
-    if self_pen > 1e-4:
+                      f"(more than {PHYSICS.penetration * 1e3:g} mm)", ExgraspWarning, stacklevel=2)
+    if self_pen > PHYSICS.self_penetration:
         warnings.warn(f"hand example: two links of the hand collide ({self_pen * 1e3:.2f} mm deep) "
                       "at this pose", ExgraspWarning, stacklevel=2)
     final = scene.wrist()

@@ -16,8 +16,8 @@ For each try (seeded):
 3. *Checks, on MuJoCo's collision of the final configuration* (whatever the IK
    reached: its own errors are only reported, the contacts decide): joints within
    limits (clipped by construction, checked again), hand-object penetration at
-   most :data:`~exgrasp.hands.example.MAX_PENETRATION`, no self-collision
-   (hand-hand penetration beyond :data:`SELF_TOLERANCE`; body pairs touching
+   most ``PHYSICS.penetration``, no self-collision
+   (hand-hand penetration beyond ``PHYSICS.self_penetration``; body pairs touching
    at rest excluded), and the certificate (:mod:`exgrasp.hands.certify`).
 
 A configuration that fails any check is not returned; it is counted under the
@@ -36,8 +36,9 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
 from ..errors import InputError
+from ..tol import PHYSICS
 from .certify import Certificate, ContactTable, certify, contact_tables, simplex_margins
-from .example import DETECT_MARGIN, MAX_PENETRATION, scale_warning
+from .example import scale_warning
 from .ik import IKResult, Target, solve_ik
 from .model import Hand, hand_size, import_mujoco
 from .pose import check_posture, compose
@@ -55,8 +56,6 @@ DEEPER = 2
 margin bound, :func:`sample_depth`): a contact that slides a little stays inside
 (``DEEPER = NEAREST``: any of the nearest). On the benchmark's five cases, seeds 0-2: 285
 tries for 150 grasps against 385 with any of the 8 nearest."""
-SELF_TOLERANCE = 1e-4
-"""Hand-hand penetration (m) counted as a self-collision."""
 REASONS = ("penetration over 1 mm",
            "self-collision", "joint out of limits", "a labelled link does not touch",
            "a contact lies outside its region")
@@ -188,7 +187,7 @@ def _fit(family: Family, regions: tuple[Any, ...], hand: Hand, obj: ObjectMesh, 
     if empty:
         return FitResult((), count, 0, {}, {}, empty)
     t0 = time.perf_counter()
-    scene = build_scene(hand, obj, margin=DETECT_MARGIN, excludes=rest_self_pairs(hand))
+    scene = build_scene(hand, obj, margin=PHYSICS.detect_margin, excludes=rest_self_pairs(hand))
     acceptance = family.acceptance
     q_ref = scene.joint_vector(joints0)
     scene.set_configuration(wrist0, q_ref)
@@ -229,10 +228,10 @@ def _fit(family: Family, regions: tuple[Any, ...], hand: Hand, obj: ObjectMesh, 
         timings["collision"] += t3 - t2
         q = scene.data.qpos[scene.qadr]
         penetration = max(0.0, -float(contacts.distances.min())) if len(contacts) else 0.0
-        if penetration > MAX_PENETRATION:
+        if penetration > PHYSICS.penetration:
             rejected[REASONS[0]] += 1
             continue
-        if self_pen > SELF_TOLERANCE:
+        if self_pen > PHYSICS.self_penetration:
             rejected[REASONS[1]] += 1
             continue
         if np.any(q < hand.lower) or np.any(q > hand.upper):  # pragma: no cover - clipped in IK

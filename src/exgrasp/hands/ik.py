@@ -14,7 +14,7 @@ joints. Residuals, stacked into one least-squares problem per iteration:
   (read from MuJoCo's collision every iteration): its distance, along the
   contact normal (1 row, weighted by :data:`PENETRATION_WEIGHT`); likewise per
   colliding pair of hand links, their relative motion along the contact normal,
-  aiming at :data:`SELF_CLEARANCE` apart;
+  aiming at ``PHYSICS.self_clearance`` apart;
 * per target link whose deepest actual contact (within the detection margin) is
   shallower than :data:`TARGET_DEPTH`: that contact's distance, pulled to
   ``-TARGET_DEPTH`` (1 row, weighted by :data:`TOUCH_WEIGHT`): the target row aims one
@@ -38,6 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ..tol import PHYSICS
 from .model import import_mujoco
 from .scene import Scene
 
@@ -56,17 +57,10 @@ PENETRATION_WEIGHT = 3.0
 TOUCH_WEIGHT = 1.0
 """Weight of the row that pulls a target link's nearest contact onto the surface
 (:func:`contact_rows`); 0 leaves it out."""
-STEP_TOL = 1e-4
-"""Iterations stop when a step is shorter than this (m or rad)."""
-SELF_CLEARANCE = 2e-4
-"""Gap (m) aimed at between two hand links that collide."""
 TANGENT_WEIGHT = 0.1
 """Weight of the error along the surface against the error along the normal: a link
 may touch anywhere near its target (the certificate decides whether that is inside
 its region), but it must touch."""
-DEPTH_TOL = 3e-4
-"""A target counts as reached when its link point is within this (m) of the aimed depth
-(how far it slid along the surface is reported; the certificate decides)."""
 
 
 @dataclass(frozen=True)
@@ -130,7 +124,7 @@ def contact_rows(scene: Scene, touch_bodies: NDArray[np.int64] | None = None
     One row per hand-object contact deeper than :data:`TARGET_DEPTH` + 0.2 mm (the hand
     point's motion along the object's outward normal, residual ``dist + TARGET_DEPTH``)
     and per hand-hand contact with ``dist < 0`` (the relative motion of the two bodies
-    along the contact normal, residual ``dist - SELF_CLEARANCE``), each weighted by
+    along the contact normal, residual ``dist - PHYSICS.self_clearance``), each weighted by
     :data:`PENETRATION_WEIGHT`. Reads MuJoCo's contact arrays once (what
     :func:`~exgrasp.hands.scene.read_contacts` and ``self_contacts`` give, without their
     per-contact Python objects).
@@ -149,7 +143,7 @@ def contact_rows(scene: Scene, touch_bodies: NDArray[np.int64] | None = None
     o1, o2 = scene.is_object[g[:, 0]], scene.is_object[g[:, 1]]
     h1, h2 = scene.is_hand[g[:, 0]], scene.is_hand[g[:, 1]]
     hand_object = (o1 & h2) | (o2 & h1)
-    deep = hand_object & (dist < -(TARGET_DEPTH + 2e-4))
+    deep = hand_object & (dist < -(TARGET_DEPTH + PHYSICS.ik_deep))
     clash = h1 & h2 & (dist < 0.0)
     weight = np.where(deep, PENETRATION_WEIGHT, 0.0)
     if touch_bodies is not None and len(touch_bodies):
@@ -185,7 +179,7 @@ def contact_rows(scene: Scene, touch_bodies: NDArray[np.int64] | None = None
             mj_jac(m, d, jp, None, pos[i], int(body[g[i, 0]]))
             mj_jac(m, d, jq, None, pos[i], int(body[g[i, 1]]))
             jac[r] = normal[i] @ (jq - jp)
-            res[r] = dist[i] - SELF_CLEARANCE
+            res[r] = dist[i] - PHYSICS.self_clearance
     return weight[sel, None] * jac, weight[sel] * res
 
 
@@ -248,11 +242,11 @@ def solve_ik(scene: Scene, targets: list[Target], q_ref: NDArray[np.float64], *,
             dq *= MAX_STEP / norm
         mujoco.mj_integratePos(m, d.qpos, dq, 1.0)
         d.qpos[scene.qadr] = np.clip(d.qpos[scene.qadr], lo, hi)
-        if norm < STEP_TOL:
+        if norm < PHYSICS.ik_step:
             break
     mujoco.mj_forward(m, d)
     depth, slide, ang = target_errors(scene, targets)
     de = float(depth.max()) if len(depth) else 0.0
     se = float(slide.max()) if len(slide) else 0.0
     ne = float(ang.max()) if len(ang) else 0.0
-    return IKResult(de <= DEPTH_TOL, de, se, ne, done)
+    return IKResult(de <= PHYSICS.ik_depth, de, se, ne, done)

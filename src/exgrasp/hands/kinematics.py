@@ -3,8 +3,8 @@
 Closing (``close_fingers``) is kinematic, on MuJoCo's collision: joints step
 toward closing, the contacts are read back after every step, and a joint stops
 when a body downstream of it touches the object (or at its limit). A step that
-would press a link deeper than :data:`CLOSE_PENETRATION`, or make two hand links
-collide (beyond :data:`SELF_PENETRATION`, pairs touching at rest excluded), is
+would press a link deeper than ``PHYSICS.close_penetration``, or make two hand links
+collide (beyond ``PHYSICS.self_penetration``, pairs touching at rest excluded), is
 undone for the joints above them, which stop.
 """
 
@@ -13,15 +13,10 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from ..tol import PHYSICS
 from .model import import_mujoco
 from .scene import Scene, read_contacts, self_contacts
 
-TOUCH = 1e-4
-"""A link touches the object when MuJoCo's signed distance is at most this (m)."""
-CLOSE_PENETRATION = 5e-4
-"""Deepest penetration (m) a closing step may leave."""
-SELF_PENETRATION = 1e-4
-"""Hand-hand penetration (m) that stops the joints above both links while closing."""
 CLOSE_STEP = 0.004
 """Joint step of closing (rad, or m for slide joints)."""
 CLOSE_ITERATIONS = 600
@@ -130,14 +125,14 @@ def close_fingers(scene: Scene, center: NDArray[np.float64], *,
         stop = np.zeros(len(jb), dtype=bool)
         undo = np.zeros(len(jb), dtype=bool)
         for _link, dist, g in zip(contacts.links, contacts.distances, contacts.geoms, strict=True):
-            if dist > TOUCH:
+            if dist > PHYSICS.touch:
                 continue
             up = ancestors(scene, int(m.geom_bodyid[g]))
             hit = np.array([b in up for b in jb])
             stop |= hit
-            if dist < -CLOSE_PENETRATION:
+            if dist < -PHYSICS.close_penetration:
                 undo |= hit
-        for b1, b2, _, _, _ in self_contacts(scene, SELF_PENETRATION):
+        for b1, b2, _, _, _ in self_contacts(scene, PHYSICS.self_penetration):
             hit = np.array([b in ancestors(scene, b1) | ancestors(scene, b2) for b in jb])
             undo |= hit & moving
             stop |= hit
@@ -153,7 +148,7 @@ def approach_until_touch(scene: Scene, direction: NDArray[np.float64], *, step: 
     """Move the free wrist along ``direction`` (unit, object frame) until the hand touches.
 
     Stops at the last position before a penetration deeper than
-    :data:`CLOSE_PENETRATION`; returns whether it touched within ``limit`` metres.
+    ``PHYSICS.close_penetration``; returns whether it touched within ``limit`` metres.
     """
     mujoco = import_mujoco()
     m, d = scene.model, scene.data
@@ -167,8 +162,8 @@ def approach_until_touch(scene: Scene, direction: NDArray[np.float64], *, step: 
         moved += step
         mujoco.mj_forward(m, d)
         contacts, _ = read_contacts(scene)
-        if len(contacts) and contacts.distances.min() <= TOUCH:
-            if contacts.distances.min() < -CLOSE_PENETRATION:
+        if len(contacts) and contacts.distances.min() <= PHYSICS.touch:
+            if contacts.distances.min() < -PHYSICS.close_penetration:
                 d.qpos[a : a + 3] -= step * u
                 mujoco.mj_forward(m, d)
             return True

@@ -4,7 +4,7 @@ What real files need, and what is done about it:
 
 * URDF links without ``<inertial>``: MuJoCo computes their inertia from the
   collision geometry (density 1000 kg/m^3); masses are bounded below by
-  :data:`MIN_LINK_MASS` and inertias by :data:`MIN_LINK_INERTIA`, and a warning
+  ``LIMITS.link_mass`` and inertias by ``LIMITS.link_inertia``, and a warning
   says how many links had none.
 * Missing visual meshes: MuJoCo's URDF import discards visuals; in MJCF files,
   geoms that do not collide (``contype = conaffinity = 0``) whose mesh file is
@@ -29,12 +29,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ExgraspWarning, InputError, install_hint
+from ..tol import LIMITS
 from .builtin import BUILTIN_HANDS, builtin_hand_xml
-
-MIN_LINK_MASS = 1e-3
-"""Smallest mass of a link (kg) when inertia comes from geometry."""
-MIN_LINK_INERTIA = 1e-9
-"""Smallest principal inertia of a link (kg m^2) when inertia comes from geometry."""
 
 
 def import_mujoco() -> Any:
@@ -110,8 +106,8 @@ def _read_spec(source: str, xml: str | None, path: str | None) -> tuple[Any, lis
     except Exception as exc:  # mujoco raises ValueError with a multi-line message
         raise InputError(f"{source}: cannot read the hand: {_first_line(exc)}") from None
     spec.compiler.fusestatic = False
-    spec.compiler.boundmass = MIN_LINK_MASS
-    spec.compiler.boundinertia = MIN_LINK_INERTIA
+    spec.compiler.boundmass = LIMITS.link_mass
+    spec.compiler.boundinertia = LIMITS.link_inertia
     base = os.path.dirname(path) if path else ""
     missing = []
     for geom in list(spec.geoms):
@@ -179,7 +175,7 @@ def load_hand(spec: str) -> Hand:
             if without:
                 notes.append(
                     f"{without} of {total} URDF links have no <inertial>: inertia from the "
-                    f"collision geometry (density 1000 kg/m^3), masses at least {MIN_LINK_MASS:g} kg"
+                    f"collision geometry (density 1000 kg/m^3), masses at least {LIMITS.link_mass:g} kg"
                 )
     mj_spec, more = _read_spec(spec, xml, path)
     notes.extend(more)

@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ExgraspWarning, InputError
+from ..tol import LIMITS, TOL
 from .builtin import BUILTIN_PREFIX, builtin_object
 from .geometry import face_geometry, surface_centroid, volume_centroid
 from .objects import ObjectMesh
@@ -24,17 +25,7 @@ if TYPE_CHECKING:
     pass
 
 
-MAX_FILE_BYTES: int = 512 * 2**20
-"""Largest mesh file :func:`load_object` accepts, in bytes (512 MiB)."""
 
-MAX_FACES: int = 2_000_000
-"""Most triangles :func:`load_object` accepts.
-
-Loading and repairing takes about 1.1 kB of memory per triangle at its peak
-(measured: 1.3 million triangles, 1.0-1.6 GB and 11-20 s depending on the
-format), so the limit keeps a load under about 2.5 GB. Binary STL, PLY and OFF
-files are refused from their header before anything is read; other formats
-after parsing."""
 
 
 # --------------------------------------------------------------------------------------
@@ -88,7 +79,7 @@ def _check_stl(path: Path, size: int, spec: str) -> None:
 
 def _too_many_faces(spec: str, count: int) -> InputError:
     return InputError(
-        f"{spec}: mesh has {count} triangles, over the limit of {MAX_FACES} (about 1.1 kB of "
+        f"{spec}: mesh has {count} triangles, over the limit of {LIMITS.faces} (about 1.1 kB of "
         f"memory per triangle while loading); simplify it first (for example with a "
         f"quadric-decimation tool)"
     )
@@ -156,10 +147,10 @@ def _load_file(spec: str) -> tuple[ObjectMesh, list[str]]:
     if not path.is_file():
         raise InputError(f"{spec}: not a regular file")
     size = path.stat().st_size
-    if size > MAX_FILE_BYTES:
+    if size > LIMITS.mesh_bytes:
         raise InputError(
             f"{spec}: file is {size / 2**20:.1f} MiB, over the limit of "
-            f"{MAX_FILE_BYTES / 2**20:g} MiB for mesh files"
+            f"{LIMITS.mesh_bytes / 2**20:g} MiB for mesh files"
         )
     ext = path.suffix.lower().lstrip(".")
     formats = _mesh_formats()
@@ -173,11 +164,11 @@ def _load_file(spec: str) -> tuple[ObjectMesh, list[str]]:
     if ext == "stl":
         _check_stl(path, size, spec)
     announced = _header_face_count(path, ext, size)
-    if announced is not None and announced > MAX_FACES:
+    if announced is not None and announced > LIMITS.faces:
         raise _too_many_faces(spec, announced)
 
     vertices, faces = _read_arrays(path, ext, spec)
-    if len(faces) > MAX_FACES:
+    if len(faces) > LIMITS.faces:
         raise _too_many_faces(spec, len(faces))
     bad = ~np.isfinite(vertices).all(axis=1)
     if bad.any():
@@ -200,7 +191,7 @@ def _load_file(spec: str) -> tuple[ObjectMesh, list[str]]:
     repeated = (
         (faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2]) | (faces[:, 0] == faces[:, 2])
     )
-    degenerate = repeated | (areas <= 1e-14 * extent**2)
+    degenerate = repeated | (areas <= TOL.degenerate_area * extent**2)
     faces = faces[~degenerate]
     n_degenerate = int(degenerate.sum())
     if len(faces) == 0:
@@ -269,8 +260,8 @@ def load_object(spec: str | os.PathLike[str]) -> ObjectMesh:
     Raises
     ------
     InputError
-        One line naming the file: missing file, file over :data:`MAX_FILE_BYTES`,
-        more than :data:`MAX_FACES` triangles, unknown extension, empty or unparseable
+        One line naming the file: missing file, file over ``LIMITS.mesh_bytes``,
+        more than ``LIMITS.faces`` triangles, unknown extension, empty or unparseable
         file, no triangles, NaN or inf vertex coordinates, face indices out of range,
         unknown built-in.
 

@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from ..tol import TOL
 from .geometry import face_geometry, signed_volumes6
 
 if TYPE_CHECKING:
@@ -19,9 +20,9 @@ if TYPE_CHECKING:
 
 
 def weld(vertices: NDArray[np.float64], faces: NDArray[np.int64]) -> NDArray[np.int64]:
-    """Faces re-indexed so that vertices closer than 1e-10 of the mesh size are one."""
+    """Faces re-indexed so that vertices closer than ``TOL.weld`` (1e-10) of the mesh size are one."""
     extent = float(np.ptp(vertices, axis=0).max()) if len(vertices) else 0.0
-    step = extent * 1e-10 if extent > 0.0 else 1.0
+    step = extent * TOL.weld if extent > 0.0 else 1.0
     keys = np.round((vertices - vertices.min(axis=0)) / step).astype(np.int64)
     _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
     # every vertex is replaced by the first vertex of its group

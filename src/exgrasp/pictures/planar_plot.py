@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError, install_hint
+from ..tol import TOL
 
 OKABE_ITO = ("#E69F00", "#56B4E9", "#009E73", "#F0E442", "#0072B2", "#D55E00", "#CC79A7")
 GREY = "#BBBBBB"
@@ -188,7 +189,7 @@ def draw_construction(
             # unit wrenches inside the region: an arc of the unit circle
             t = np.linspace(0, 2 * np.pi, 3601)
             u = np.stack([np.cos(t), np.sin(t)], axis=1)
-            ok = np.all(u @ hull.normals[union].T >= eps[union] - 1e-12, axis=1)
+            ok = np.all(u @ hull.normals[union].T >= eps[union] - TOL.arc_inside, axis=1)
             for run in _mask_runs(ok):
                 ax.plot(u[run, 0], u[run, 1], color=col[n], lw=4, solid_capstyle="butt", zorder=4)
         note = "light: CH_orig, dark: CH_eps\ncoloured: exterior half-spaces"

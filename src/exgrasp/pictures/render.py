@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ArgumentError, InputError
+from ..tol import TOL
 from .palette import BACKGROUND, OBJECT_COLOR
 
 # --------------------------------------------------------------------------- views
@@ -389,7 +390,7 @@ def rasterize(screen: NDArray[np.float64], depth: NDArray[np.float64], width: in
     x1, y1 = s[:, 1, 0], s[:, 1, 1]
     x2, y2 = s[:, 2, 0], s[:, 2, 1]
     area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
-    ok = np.abs(area) > 1e-12
+    ok = np.abs(area) > TOL.raster_area
     inv = np.where(ok, 1.0 / np.where(ok, area, 1.0), 0.0)
     coef = np.empty((len(s), 3, 3))
     # lambda_0 from edge (1, 2), lambda_1 from edge (2, 0), lambda_2 from edge (0, 1)
@@ -405,7 +406,7 @@ def rasterize(screen: NDArray[np.float64], depth: NDArray[np.float64], width: in
     todo = np.flatnonzero(ok & (hi_x >= lo_x) & (hi_y >= lo_y))
     zbuf = np.full((height, width), np.inf, dtype=np.float32)
     ids = np.full((height, width), -1, dtype=np.int32)
-    tol = -1e-9
+    tol = -TOL.raster_inside
     # Small triangles are the bulk of a fine mesh (82k faces: 9 s one box at a time, issue
     # 11): those whose bounding box is at most _SMALL_BOX pixels a side go in vectorised
     # passes, one per box size, every covered pixel a candidate; the nearest candidate of
@@ -726,7 +727,7 @@ def _locate_spheres(r: Rendered, spheres: Spheres, view: View, frame: Frame, wid
     visible = np.ones(len(x), dtype=bool)
     if len(obj):
         origin = front + toward * (4 * frame.radius)
-        visible = ~_segments_hit(origin, front + toward * 1e-9 * frame.radius, obj)
+        visible = ~_segments_hit(origin, front + toward * TOL.ray_offset * frame.radius, obj)
     return Rendered(r.image, np.stack([x, y], -1), visible, spheres.radii * scale)
 
 
@@ -740,7 +741,7 @@ def _segments_hit(a: NDArray[np.float64], b: NDArray[np.float64],
     for i in range(len(a)):
         p = np.cross(d[i], e2)
         det = np.einsum("ij,ij->i", e1, p)
-        good = np.abs(det) > 1e-18
+        good = np.abs(det) > TOL.ray_det
         inv = np.where(good, 1.0 / np.where(good, det, 1.0), 0.0)
         s = a[i] - tris[:, 0]
         u = np.einsum("ij,ij->i", s, p) * inv

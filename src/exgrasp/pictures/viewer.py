@@ -19,13 +19,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..tol import LIMITS
 from .palette import OBJECT_COLOR, to_hex
 from .render import NAMED_VIEWS, Frame, crease_normals
 from .scene import RegionScene, fmt_area, fmt_pct, region_scene
 
 #: Most samples per region sent to the page (beyond, an evenly spaced subset with
 #: proportionally larger discs keeps the page small and quick).
-MAX_DISCS = 40000
 
 
 def _b64(a: NDArray[Any]) -> str:
@@ -56,9 +56,9 @@ def viewer_data(scene: RegionScene) -> dict[str, Any]:
         if sp is not None and sp.membership[:, n].any():
             idx = np.flatnonzero(sp.membership[:, n])
             radii = sp.radii[idx]
-            if len(idx) > MAX_DISCS:
-                keep = np.linspace(0, len(idx) - 1, MAX_DISCS).round().astype(np.int64)
-                radii = radii[keep] * np.sqrt(len(idx) / MAX_DISCS)
+            if len(idx) > LIMITS.discs:
+                keep = np.linspace(0, len(idx) - 1, LIMITS.discs).round().astype(np.int64)
+                radii = radii[keep] * np.sqrt(len(idx) / LIMITS.discs)
                 idx = idx[keep]
             entry["discs"] = _b64(np.hstack([sp.positions[idx], sp.normals[idx], radii[:, None]]))
         if len(scene.patches[n]):
@@ -167,4 +167,4 @@ def write_viewer(regions: str | os.PathLike[str] | dict | RegionScene,
     return os.fspath(out)
 
 
-__all__ = ["MAX_DISCS", "viewer_data", "viewer_html", "viewer_page", "viewer_script", "write_viewer"]
+__all__ = ["viewer_data", "viewer_html", "viewer_page", "viewer_script", "write_viewer"]

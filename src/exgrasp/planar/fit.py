@@ -64,7 +64,7 @@ def nearest_on_outline(outline: Outline, points: ArrayLike,
         e = np.argmin(dist, axis=1)
     else:
         nq = np.asarray(normals, dtype=np.float64).reshape(-1, 2)
-        near = dist <= best[:, None] + TOL.surface_distance * outline.size * 1e-3
+        near = dist <= best[:, None] + TOL.edge_tie * outline.size
         score = np.where(near, nq @ outline.edge_normals.T, -np.inf)
         e = np.argmax(score, axis=1)
     rows = np.arange(len(p))

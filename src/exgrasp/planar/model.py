@@ -40,6 +40,7 @@ from ..core.grasp import frozen, stack_extremes
 from ..core.grasplike import classes_by_model
 from ..core.task import Task, ball_task
 from ..errors import InputError
+from ..tol import TOL
 
 PLANAR_GRASP_FORMAT = "exgrasp.grasp2d/1"
 PLANAR_CONTACT_TYPES: tuple[str, ...] = ("frictionless", "hard")
@@ -332,7 +333,7 @@ def planar_rotation_task(
     if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
         raise InputError(f"task.steps: expected an integer >= 1, got {steps!r}")
     cross = axis[0] * tow[1] - axis[1] * tow[0]
-    if abs(cross) < 1e-12 and float(axis @ tow) > 0:
+    if abs(cross) < TOL.parallel and float(axis @ tow) > 0:
         raise InputError(f"task.toward: must not point along up, got {list(np.asarray(toward))!r}")
     sign = 1.0 if cross >= 0 else -1.0
     forces = [_cone2(_turn(axis, sign * math.radians(sweep_deg) * i / steps), cone_deg, magnitude,

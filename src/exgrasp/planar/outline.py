@@ -34,6 +34,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ArgumentError, InputError
+from ..tol import TOL
 
 POLYGON_FORMAT = "exgrasp.polygon/1"
 
@@ -127,12 +128,12 @@ def clean_vertices(vertices: ArrayLike, source: str = "polygon") -> NDArray[np.f
     keep = np.ones(len(v), dtype=bool)
     if len(v) > 1:
         step = np.linalg.norm(v - np.roll(v, 1, axis=0), axis=1)
-        keep = step > 1e-12 * max(scale, 1e-300)
+        keep = step > TOL.outline_zero * max(scale, 1e-300)
     v = v[keep]
     if len(v) < 3:
         raise InputError(f"{source}: vertices: expected at least 3 distinct points, got {len(v)}")
     a = signed_area(v)
-    if abs(a) <= 1e-12 * max(scale, 1e-300) ** 2:
+    if abs(a) <= TOL.outline_zero * max(scale, 1e-300) ** 2:
         raise InputError(f"{source}: vertices: the polygon has zero area")
     if a < 0:  # clockwise: reverse, keeping the first vertex first
         v = np.roll(v[::-1], 1, axis=0)

@@ -19,10 +19,8 @@ from ..core.grasplike import GraspLike
 from ..core.quality import quality
 from ..core.task import Task
 from ..errors import DegenerateExampleError, InputError
+from ..tol import TOL
 from .base import MemberSets
-
-VERIFY_RTOL = 1e-9
-"""A drawn grasp passes when ``Q(C) >= guarantee * (1 - VERIFY_RTOL)``."""
 
 
 @dataclass(frozen=True)
@@ -119,7 +117,7 @@ class VerifyReport:
 
     @property
     def failures(self) -> int:
-        return int(np.sum(self.qualities < self.guarantee * (1 - VERIFY_RTOL)))
+        return int(np.sum(self.qualities < self.guarantee * (1 - TOL.verify)))
 
     @property
     def all_pass(self) -> bool:

@@ -29,6 +29,7 @@ from ..core.membership.decide import MembershipStats
 from ..errors import InputError
 from ..planar.model import PlanarGrasp
 from ..planar.outline import Outline, sample_outline
+from ..tol import TOL
 from . import draw
 from .base import MemberSets
 from .draw import RegionPoints
@@ -36,7 +37,6 @@ from .file import PLANAR_MEMBERSHIP_FIELDS, contact_head, family_fields, input_p
 
 PLANAR_REGIONS_FORMAT = "exgrasp.regions2d/1"
 _BATCH = 50_000
-_REFINE_REL = 1e-12
 
 
 def place_outline(outline: Outline, family: Family) -> Outline:
@@ -218,7 +218,7 @@ def compute_planar_regions(
             done += stop - start
             if progress is not None:
                 progress(done)
-    tol = _REFINE_REL * placed.perimeter
+    tol = TOL.refine * placed.perimeter
     arcs = []
     for n in range(n_contacts):
         rs = runs(members[n])

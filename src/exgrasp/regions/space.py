@@ -218,7 +218,7 @@ class _Failed(Exception):
 
 def _polytope(halfspaces: NDArray[np.float64], scale: float) -> NDArray[np.float64]:
     """Vertices of ``{x : A x <= d}`` (bounded), or an empty (0, 3) array when it is empty or
-    flat (the LP proved it infeasible, or its inscribed ball has radius <= 1e-9 * scale).
+    flat (the LP proved it infeasible, or its inscribed ball has radius <= ``TOL.flat_polyhedron * scale``).
 
     Raises ``_Failed`` when the LP or Qhull fails.
     """
@@ -234,7 +234,7 @@ def _polytope(halfspaces: NDArray[np.float64], scale: float) -> NDArray[np.float
         return np.zeros((0, 3))
     if res.status != 0:
         raise _Failed(f"Chebyshev-centre LP: {res.message}")
-    if res.x[3] <= 1e-9 * scale:
+    if res.x[3] <= TOL.flat_polyhedron * scale:
         return np.zeros((0, 3))
     try:
         hs = HalfspaceIntersection(np.hstack([a, -d[:, None]]), res.x[:3])

@@ -30,6 +30,8 @@ from typing import TYPE_CHECKING, Any, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from exgrasp.tol import TOL
+
 if TYPE_CHECKING:
     import mujoco
 
@@ -68,7 +70,7 @@ def quat_z_to(direction: ArrayLike) -> NDArray[np.float64]:
     d = d / np.linalg.norm(d)
     z = np.array([0.0, 0.0, 1.0])
     c = float(np.dot(z, d))
-    if c < -1 + 1e-12:
+    if c < -1 + TOL.antiparallel:
         return np.array([0.0, 1.0, 0.0, 0.0])
     axis = np.cross(z, d)
     q = np.array([1.0 + c, *axis])

@@ -56,11 +56,10 @@ from scipy.optimize import linprog
 
 from exgrasp.core.contact import tangent_basis
 from exgrasp.errors import InputError
+from exgrasp.tol import TOL
 
 __all__ = ["ForceSolution", "budgeted_forces", "pyramid_edges"]
 
-LP_TOL: float = 1e-9
-"""Feasibility tolerance asked of HiGHS (relative to the load's size)."""
 
 
 @dataclass(frozen=True)
@@ -180,13 +179,13 @@ def _solve(positions: ArrayLike, normals: ArrayLike, center_of_mass: ArrayLike, 
         return ForceSolution(True, "ok", zeros, np.zeros((n, 3)), 0.0, allowed, shrink)
     scale = float(np.abs(b_eq).max())
     res = linprog(np.ones(n * big_l), A_eq=a_eq, b_eq=b_eq / scale, bounds=(0, None), method="highs",
-                  options={"primal_feasibility_tolerance": LP_TOL, "dual_feasibility_tolerance": LP_TOL})
+                  options={"primal_feasibility_tolerance": TOL.lp, "dual_feasibility_tolerance": TOL.lp})
     if res.status != 0:
         return ForceSolution(False, "infeasible", zeros, np.zeros((n, 3)), float("inf"), allowed, shrink)
     alpha = np.maximum(res.x, 0.0).reshape(n, big_l) * scale
     total = float(alpha.sum())
     forces = np.einsum("nl,nlk->nk", alpha, e)
-    if total > allowed * (1 + LP_TOL):
+    if total > allowed * (1 + TOL.lp):
         return ForceSolution(False, "over budget", zeros, forces, total, allowed, shrink)
     if spread and total < allowed and n > 1:
         better = _spread(a_eq, b_eq / scale, n, big_l, allowed / scale)
@@ -212,7 +211,7 @@ def _spread(a_eq: NDArray[np.float64], b_eq: NDArray[np.float64], n: int, big_l:
         rows.append(row)
     b_ub = np.r_[allowed, np.zeros(n)]
     res = linprog(c, A_ub=np.array(rows), b_ub=b_ub, A_eq=a_eq2, b_eq=b_eq, bounds=(0, None), method="highs",
-                  options={"primal_feasibility_tolerance": LP_TOL, "dual_feasibility_tolerance": LP_TOL})
+                  options={"primal_feasibility_tolerance": TOL.lp, "dual_feasibility_tolerance": TOL.lp})
     if res.status != 0:
         return None
     return np.maximum(res.x[:m], 0.0)

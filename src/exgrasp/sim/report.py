@@ -54,25 +54,19 @@ import numpy as np
 
 from exgrasp.sim.protocol import GraspResult
 from exgrasp.sim.run import SimulationResult
+from exgrasp.tol import PHYSICS, TOL
 
 __all__ = ["SIMULATE_FORMAT", "plot_results", "result_to_dict", "summary_line", "write_results"]
 
 SIMULATE_FORMAT = "exgrasp.simulate/1"
 
-GUARANTEE_RTOL = 1e-9
-"""A grasp is ``guaranteed`` when ``Q(C) >= guaranteed_quality * (1 - GUARANTEE_RTOL)``."""
 
 
 def _num(x: float | None) -> float | None:
     return None if x is None or not np.isfinite(x) else float(x)
 
 
-FIT_TOL = 1e-4
-"""A finger whose clearance is below ``-FIT_TOL`` (m) overlaps the object away from its contact."""
 
-PENETRATION_LIMIT = 1e-3
-"""A grasp whose fingers sank deeper than this (m) into the object falls with the cause
-``moved; penetration over 1 mm`` (a contact too soft for its force)."""
 
 
 def _cause(g: GraspResult) -> str | None:
@@ -82,15 +76,15 @@ def _cause(g: GraspResult) -> str | None:
     for s in ("infeasible", "over budget"):
         if s in statuses:
             return s
-    if g.clearance < -FIT_TOL:
+    if g.clearance < -PHYSICS.finger_overlap:
         return "moved; a finger does not fit"
-    if g.penetration > PENETRATION_LIMIT:
+    if g.penetration > PHYSICS.penetration:
         return "moved; penetration over 1 mm"
     return "moved"
 
 
 def _guaranteed(g: GraspResult, guarantee: float) -> bool:
-    return bool(g.quality >= guarantee * (1 - GUARANTEE_RTOL))
+    return bool(g.quality >= guarantee * (1 - TOL.verify))
 
 
 def result_to_dict(res: SimulationResult) -> dict[str, Any]:
@@ -103,7 +97,8 @@ def result_to_dict(res: SimulationResult) -> dict[str, Any]:
         summary[name]["guaranteed"] = int(sum(guaranteed))
         fell = [g for q, g in zip(guaranteed, results, strict=True) if q and not g.held]
         summary[name]["guaranteed_fell"] = len(fell)
-        summary[name]["guaranteed_fell_fingers_fit"] = sum(g.clearance >= -FIT_TOL for g in fell)
+        summary[name]["guaranteed_fell_fingers_fit"] = sum(g.clearance >= -PHYSICS.finger_overlap
+                                                           for g in fell)
         summary[name]["guaranteed_fell_unexplained"] = sum(_cause(g) == "moved" for g in fell)
         for g, q in zip(results, guaranteed, strict=True):
             grasps.append({

@@ -25,6 +25,7 @@ from exgrasp.regions.draw import draw_contacts, grasp_quality
 from exgrasp.regions.file import RegionsFile, load_regions
 from exgrasp.sim.protocol import GraspResult, PointFingerSim, SimParams, task_directions
 from exgrasp.sim.scene import finger_clearance
+from exgrasp.tol import PHYSICS
 
 __all__ = ["SimulationResult", "load_regions_object", "random_contacts", "simulate"]
 
@@ -225,9 +226,7 @@ def simulate(
 
 
 def _deviation_tol() -> float:
-    from exgrasp.sim.scene import DEVIATION_TOL
-
-    return DEVIATION_TOL
+    return PHYSICS.deviation
 
 
 def _deviation(sim: PointFingerSim, pos: NDArray[np.float64], nor: NDArray[np.float64]

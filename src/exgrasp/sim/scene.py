@@ -13,7 +13,7 @@ whose union follows the mesh:
   used (method ``"hull"``) with an :class:`~exgrasp.errors.ExgraspWarning`
   that names the risk: the collision surface then bridges every concavity.
 
-Where the collision surface is more than :data:`DEVIATION_TOL` from the mesh at
+Where the collision surface is more than ``PHYSICS.deviation`` from the mesh at
 a point that matters (a finger contact), :func:`add_object` warns. The distance
 at a point ``p`` of the mesh surface (:func:`surface_deviation`) is its depth
 inside the union of the pieces when it lies inside one (the collision surface
@@ -55,6 +55,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from exgrasp.errors import ExgraspWarning, InputError
 from exgrasp.mesh.objects import ObjectMesh
+from exgrasp.tol import PHYSICS, TOL
 
 if TYPE_CHECKING:
     import mujoco
@@ -62,7 +63,6 @@ if TYPE_CHECKING:
 __all__ = [
     "COACD_THRESHOLD",
     "DEFAULT_MASS",
-    "DEVIATION_TOL",
     "Decomposition",
     "ObjectInfo",
     "add_object",
@@ -78,8 +78,6 @@ __all__ = [
 DEFAULT_MASS: float = 0.1
 """Mass of the object when none is given, kg."""
 
-DEVIATION_TOL: float = 1e-3
-"""A contact where the collision surface is further than this from the mesh is warned about, m."""
 
 COACD_THRESHOLD: float = 0.03
 """CoACD's concavity threshold (a fraction of the mesh's size; CoACD's default is 0.05)."""
@@ -87,11 +85,7 @@ COACD_THRESHOLD: float = 0.03
 COACD_SEED: int = 0
 """Seed of CoACD's tree search, so that a decomposition is reproducible."""
 
-CONVEX_RTOL: float = 1e-6
-"""A watertight mesh whose volume is within this fraction of its hull's is convex."""
 
-MIN_PIECE_VOLUME_FRACTION: float = 1e-9
-"""Pieces smaller than this fraction of the hull's volume are dropped (flat slivers)."""
 
 
 def default_cache_dir() -> Path:
@@ -211,7 +205,7 @@ def _is_convex(obj: ObjectMesh) -> bool:
 
     volume, _ = volume_centroid(obj.vertices, obj.faces)
     hull = _hull_volume(obj.vertices)
-    return hull > 0 and abs(hull - volume) <= CONVEX_RTOL * hull
+    return hull > 0 and abs(hull - volume) <= TOL.convex_volume * hull
 
 
 def _mesh_key(obj: ObjectMesh, params: dict[str, Any]) -> str:
@@ -283,7 +277,7 @@ def decompose(
     except Exception as exc:  # noqa: BLE001 - CoACD raises bare RuntimeErrors and worse
         return _hull_fallback(obj, f"CoACD could not decompose the mesh ({type(exc).__name__}: {exc})")
     total = _hull_volume(np.asarray(obj.vertices, dtype=np.float64))
-    pieces = tuple(p for p in raw if len(p) >= 4 and _hull_volume(p) > MIN_PIECE_VOLUME_FRACTION * total)
+    pieces = tuple(p for p in raw if len(p) >= 4 and _hull_volume(p) > TOL.piece_volume * total)
     if not pieces:
         return _hull_fallback(obj, "CoACD returned no solid piece")
     buf = io.BytesIO()
@@ -387,7 +381,7 @@ def surface_deviation(
         return euclid
     size = float(np.ptp(np.concatenate(verts), axis=0).max())
     lo_all, hi_all = np.array(los).T, np.array(his).T  # (P, pieces)
-    along = np.array([_along_normal(lo_all[i], hi_all[i], 1e-9 * size) for i in range(len(p))])
+    along = np.array([_along_normal(lo_all[i], hi_all[i], TOL.ray_interval * size) for i in range(len(p))])
     return np.where(np.isfinite(along), along, euclid)
 
 
@@ -483,7 +477,7 @@ def add_object(
     check_normals: ArrayLike | None = None,
     method: str = "auto",
     cache_dir: str | os.PathLike[str] | None = None,
-    deviation_tol: float = DEVIATION_TOL,
+    deviation_tol: float = PHYSICS.deviation,
 ) -> ObjectInfo:
     """Add ``obj`` to ``spec`` as a body whose collision geoms are convex pieces.
 

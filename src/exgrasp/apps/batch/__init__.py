@@ -15,7 +15,6 @@ from .manifest import (
     BATCH_FORMAT,
     DEFAULTS,
     ENGINES,
-    MAX_ATTEMPTS,
     SUMMARY_COLUMNS,
     Job,
     Manifest,
@@ -26,6 +25,6 @@ from .summary import check_result, read_summary
 from .worker import run_job
 
 __all__ = [
-    "BATCH_FORMAT", "DEFAULTS", "ENGINES", "MAX_ATTEMPTS", "SUMMARY_COLUMNS", "BatchReport", "Job",
+    "BATCH_FORMAT", "DEFAULTS", "ENGINES", "SUMMARY_COLUMNS", "BatchReport", "Job",
     "Manifest", "check_result", "job_identity", "load_manifest", "read_summary", "run_batch", "run_job",
 ]

@@ -15,13 +15,13 @@ give the same regions.
 
 Engines: ``local`` (a :class:`concurrent.futures.ProcessPoolExecutor`; a worker
 that dies breaks the pool, the finished jobs are kept and the unfinished ones are
-resubmitted on a fresh pool, at most :data:`MAX_ATTEMPTS` times each) and
+resubmitted on a fresh pool, at most ``LIMITS.attempts`` times each) and
 ``dask`` (``dask.distributed``: a loopback ``LocalCluster`` or ``Client(ADDRESS)``;
 the scheduler retries a job whose worker died).
 
 A worker that dies while running a job charges that job and every job running
 beside it; the local engine then reruns each charged job alone, so a job that
-kills its worker fails after :data:`MAX_ATTEMPTS` lone runs and the jobs that only
+kills its worker fails after ``LIMITS.attempts`` lone runs and the jobs that only
 happened to share the pool with it are not failed.
 
 Fault injection for tests: when the environment variable ``EXGRASP_BATCH_FAULT``
@@ -42,8 +42,9 @@ from typing import Any
 from ...errors import ExgraspWarning, InputError
 from ...formats.atomic import current_umask, write_atomic
 from ...formats.jsonfile import dumps
+from ...tol import LIMITS
 from .engines import BatchReport, lock_out, run_dask, run_local
-from .manifest import ENGINES, FAULT_ENV, MAX_ATTEMPTS, PLAN_FORMAT, Job, Manifest, load_manifest
+from .manifest import ENGINES, FAULT_ENV, PLAN_FORMAT, Job, Manifest, load_manifest
 from .summary import SummaryFile, check_result, summary_row
 from .worker import clean_tmp, jsonable
 
@@ -60,7 +61,7 @@ def run_batch(
     resume: bool = False,
     force: bool = False,
     progress: Callable[[int, int, int], None] | None = None,
-    max_attempts: int = MAX_ATTEMPTS,
+    max_attempts: int = LIMITS.attempts,
     flush_interval: float = 1.0,
 ) -> BatchReport:
     """Run every job of a manifest and write ``out/jobs/*/regions.json`` and ``out/summary.csv``.

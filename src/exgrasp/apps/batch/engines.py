@@ -2,7 +2,7 @@
 
 A worker that dies while running a job charges that job and every job running
 beside it; the local engine then reruns each charged job alone, so a job that
-kills its worker fails after :data:`~exgrasp.apps.batch.manifest.MAX_ATTEMPTS` lone
+kills its worker fails after ``LIMITS.attempts`` lone
 runs and the jobs that only happened to share the pool with it are not failed.
 """
 

@@ -22,16 +22,13 @@ from typing import Any
 from ...errors import InputError
 from ...formats.fields import Ctx, as_number, as_object
 from ...formats.jsonfile import read_json
+from ...tol import LIMITS
 from . import handjob
 
 BATCH_FORMAT = "exgrasp.batch/1"
 JOB_FORMAT = "exgrasp.batch-job/1"
 PLAN_FORMAT = "exgrasp.batch-plan/1"
 ENGINES: tuple[str, ...] = ("local", "dask")
-MAX_ATTEMPTS = 3
-"""Times a job may be running when its worker dies before that counts as the job's failure."""
-MAX_JOBS = 1_000_000
-"""Most jobs one manifest may expand to."""
 
 SUMMARY_COLUMNS: tuple[str, ...] = (
     "job", "object", "example", "task", "goal", "beta", "method", "samples", "at", "seed",
@@ -379,8 +376,8 @@ def load_manifest(path: str | os.PathLike[str]) -> Manifest:
         items = top["jobs"]
         if not isinstance(items, list):
             raise jctx.fail("a list of jobs", items)
-        if len(items) > MAX_JOBS:
-            raise jctx.fail(f"at most {MAX_JOBS} jobs", f"{len(items)} jobs")
+        if len(items) > LIMITS.jobs:
+            raise jctx.fail(f"at most {LIMITS.jobs} jobs", f"{len(items)} jobs")
         for i, item in enumerate(items):
             ictx = jctx.at(i)
             item = as_object(ictx, item)
@@ -432,8 +429,8 @@ def load_manifest(path: str | os.PathLike[str]) -> Manifest:
                         axis.append(v)
             axes[single] = axis
         size = math.prod(len(a) for a in axes.values())
-        if size + len(jobs) > MAX_JOBS:
-            raise pctx.fail(f"at most {MAX_JOBS} jobs in all", f"{size} combinations")
+        if size + len(jobs) > LIMITS.jobs:
+            raise pctx.fail(f"at most {LIMITS.jobs} jobs in all", f"{size} combinations")
         fixed = {k: defaults[k] for k in ("samples", "at", "epsilon", "options")}
         for o, e, t, g, b, m, h in itertools.product(*(axes[k] for k in _PRODUCT_KEYS.values())):
             where = f"product (object {o[0]}, example {e[0]}, task {t[0]}, goal {g}, beta {b:g}, method {m})"
