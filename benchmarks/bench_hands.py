@@ -30,6 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
+from exgrasp.tol import PHYSICS
+
 ROOT = Path(__file__).resolve().parents[1]
 ALLEGRO = ROOT.parent / "shared" / "hands" / "allegro" / "allegro_right.urdf"
 OBJECTS = ("cylinder", "box", "mug")
@@ -58,17 +60,15 @@ def _random_targets(hand, family, obj, tries: int, seed: int = 1) -> list:
     import mujoco
     from scipy.spatial.transform import Rotation
 
-    from exgrasp.hands.example import DETECT_MARGIN, MAX_PENETRATION
-    from exgrasp.hands.fit import MAX_SHIFT, MAX_TURN, NEAREST, SELF_TOLERANCE, kabsch, link_targets
+    from exgrasp.hands.fit import MAX_SHIFT, MAX_TURN, NEAREST, kabsch, link_targets
     from exgrasp.hands.ik import Target, solve_ik
-    from exgrasp.hands.kinematics import TOUCH
     from exgrasp.hands.pose import check_posture, compose
     from exgrasp.hands.scene import build_scene, read_contacts, rest_self_pairs
     from exgrasp.mesh.objects import sample_surface
 
     ex = family.example
     wrist0, joints0 = check_posture(dict(ex.hand), hand, "example")
-    scene = build_scene(hand, obj, margin=DETECT_MARGIN, excludes=rest_self_pairs(hand))
+    scene = build_scene(hand, obj, margin=PHYSICS.detect_margin, excludes=rest_self_pairs(hand))
     q_ref = scene.joint_vector(joints0)
     scene.set_configuration(wrist0, q_ref)
     per = link_targets(scene, ex, ex.links)
@@ -90,9 +90,11 @@ def _random_targets(hand, family, obj, tries: int, seed: int = 1) -> list:
         solve_ik(scene, targets, q_ref)
         mujoco.mj_forward(scene.model, scene.data)
         contacts, self_pen = read_contacts(scene)
-        if not len(contacts) or -contacts.distances.min() > MAX_PENETRATION or self_pen > SELF_TOLERANCE:
+        if (not len(contacts) or -contacts.distances.min() > PHYSICS.penetration
+                or self_pen > PHYSICS.self_penetration):
             continue
-        touching = {lk for lk, d in zip(contacts.links, contacts.distances, strict=True) if d <= TOUCH}
+        touching = {lk for lk, d in zip(contacts.links, contacts.distances, strict=True)
+                    if d <= PHYSICS.touch}
         if set(ex.links) <= touching:
             out.append((scene.wrist(), scene.joints()))
     return out

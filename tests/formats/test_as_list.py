@@ -5,9 +5,10 @@ from __future__ import annotations
 import pytest
 
 from exgrasp.errors import InputError
-from exgrasp.formats.fields import MAX_CONTACTS, Ctx, as_list
+from exgrasp.formats.fields import Ctx, as_list
 from exgrasp.formats.grasp import grasp_from_dict
 from exgrasp.formats.planar import planar_grasp_from_dict
+from exgrasp.tol import LIMITS
 
 
 def test_as_list_accepts_and_refuses():
@@ -20,7 +21,7 @@ def test_as_list_accepts_and_refuses():
         as_list(Ctx("f.json", "w"), [1, 2, 3], "wrenches", 2)
 
 
-@pytest.mark.parametrize("count", [0, MAX_CONTACTS + 1])
+@pytest.mark.parametrize("count", [0, LIMITS.contacts + 1])
 def test_3d_and_planar_grasps_refuse_the_same_contact_lists_the_same_way(count):
     contact3 = {"position": [0.0, 0.0, 0.0], "normal": [1.0, 0.0, 0.0]}
     contact2 = {"position": [0.0, 0.0], "normal": [1.0, 0.0]}

@@ -12,7 +12,6 @@ from numpy.testing import assert_allclose
 
 from exgrasp.errors import ExgraspWarning, InputError
 from exgrasp.formats.fields import (
-    MAX_MAGNITUDE,
     MISSING,
     Ctx,
     as_number,
@@ -26,6 +25,7 @@ from exgrasp.formats.fields import (
     norms,
     short,
 )
+from exgrasp.tol import LIMITS
 
 CTX = Ctx("f.json").at("contacts").at(2).at("normal")
 
@@ -78,7 +78,7 @@ def test_as_number_refuses(value, kwargs, message):
     assert message in str(info.value) and "\n" not in str(info.value)
 
 
-@given(st.floats(-MAX_MAGNITUDE, MAX_MAGNITUDE, allow_nan=False) | st.integers(-10**12, 10**12))
+@given(st.floats(-LIMITS.magnitude, LIMITS.magnitude, allow_nan=False) | st.integers(-10**12, 10**12))
 def test_as_number_accepts_every_finite_number_within_the_limit(x):
     got = as_number(CTX, x)
     assert isinstance(got, float) and got == float(x)

@@ -15,7 +15,7 @@ from exgrasp.core.grasp import Grasp
 from exgrasp.core.quality import quality
 from exgrasp.core.task import ball_task
 from exgrasp.errors import ExgraspWarning, InputError
-from exgrasp.formats.fields import MAX_CONTACTS, MAX_EDGES, MAX_FRICTION, Ctx
+from exgrasp.formats.fields import Ctx
 from exgrasp.formats.grasp import (
     auto_torque_scale,
     contact_model_from_dict,
@@ -26,6 +26,7 @@ from exgrasp.formats.grasp import (
 )
 from exgrasp.formats.jsonfile import dumps
 from exgrasp.mesh.examples import BUILTIN_EXAMPLES, builtin_example
+from exgrasp.tol import LIMITS
 
 from ..helpers import grasp_doc, run_cli
 
@@ -97,10 +98,10 @@ def test_contact_models_defaults_and_limits():
                              'got "sticky"'),
         ({"type": "frictionless", "friction": 0.5}, 'g.json: contact_model.friction: unknown field'),
         ({"type": "hard", "torsion": 0.1}, 'g.json: contact_model.torsion: unknown field'),
-        ({"type": "hard", "friction": MAX_FRICTION * 50}, "g.json: contact_model.friction: expected "
+        ({"type": "hard", "friction": LIMITS.friction * 50}, "g.json: contact_model.friction: expected "
                                                           "a finite number >= 0 and <= 100"),
         ({"type": "hard", "edges": 2}, "g.json: contact_model.edges: expected an integer >= 3 and "
-                                       f"<= {MAX_EDGES}, got 2"),
+                                       f"<= {LIMITS.edges}, got 2"),
         ({"type": "soft", "torsion": -1}, "g.json: contact_model.torsion: expected a finite number "
                                           ">= 0, got -1"),
     ]:
@@ -161,8 +162,8 @@ def test_torque_scale_auto_is_the_largest_contact_distance_and_unit_free():
     ({"format": "exgrasp.grasp/2"}, 'g.json: format: expected "exgrasp.grasp/1", got '
                                     '"exgrasp.grasp/2"'),
     ({"contacts": []}, "g.json: contacts: expected a non-empty list of contacts, got []"),
-    ({"contacts": [{"position": [0, 0, 0], "normal": [0, 0, 1]}] * (MAX_CONTACTS + 1)},
-     f'g.json: contacts: expected at most {MAX_CONTACTS} contacts, got "{MAX_CONTACTS + 1} contacts"'),
+    ({"contacts": [{"position": [0, 0, 0], "normal": [0, 0, 1]}] * (LIMITS.contacts + 1)},
+     f'g.json: contacts: expected at most {LIMITS.contacts} contacts, got "{LIMITS.contacts + 1} contacts"'),
     ({"center_of_mass": [0, 0]}, "g.json: center_of_mass: expected 3 finite numbers, got [0, 0]"),
     ({"torque_scale": 0}, "g.json: torque_scale: expected a finite number >= 1e-12, got 0"),
     ({"name": ["x"]}, 'g.json: name: expected a string of at most 10000 characters, got ["x"]'),

@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 import exgrasp.io as io
 from exgrasp.errors import InputError
 from exgrasp.formats.jsonfile import dumps, json_format, parse_json, read_json
+from exgrasp.tol import LIMITS
 
 from ..helpers import run_cli
 
@@ -39,10 +40,10 @@ def test_file_errors(tmp_path):
 def test_size_limit_on_json_input(tmp_path, capsys):
     big = tmp_path / "big.json"
     with open(big, "wb") as fh:  # a sparse file just over the limit
-        fh.truncate(io.MAX_INPUT_BYTES + 1)
+        fh.truncate(LIMITS.input_bytes + 1)
     code, _, err = run_cli(["quality", str(big)], capsys)
     assert code == 2
-    assert err == (f"exgrasp: error: {big}: file is over {io.MAX_INPUT_BYTES} bytes, the limit "
+    assert err == (f"exgrasp: error: {big}: file is over {LIMITS.input_bytes} bytes, the limit "
                    "for JSON input (64 MiB)\n")
 
 

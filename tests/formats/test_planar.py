@@ -7,7 +7,6 @@ import json
 import pytest
 
 from exgrasp.errors import InputError
-from exgrasp.formats.fields import MAX_CONTACTS, MAX_FRICTION, MAX_TASK_SAMPLES
 from exgrasp.formats.grasp import load_grasp
 from exgrasp.formats.planar import (
     planar_grasp_from_dict,
@@ -17,6 +16,7 @@ from exgrasp.formats.planar import (
 )
 from exgrasp.formats.task import task_from_dict
 from exgrasp.planar.model import PlanarGrasp, planar_example
+from exgrasp.tol import LIMITS
 
 
 def _square_hard() -> dict:
@@ -26,23 +26,23 @@ def _square_hard() -> dict:
 def test_planar_grasp_file_refuses_friction_5000() -> None:
     doc = _square_hard()
     doc["contact_model"]["friction"] = 5000
-    expected = rf"g\.json: contact_model\.friction: expected .*<= {MAX_FRICTION:g}"
+    expected = rf"g\.json: contact_model\.friction: expected .*<= {LIMITS.friction:g}"
     with pytest.raises(InputError, match=expected):
         planar_grasp_from_dict(doc, "g.json")
-    doc["contact_model"]["friction"] = MAX_FRICTION  # the limit itself is accepted, as in 3-D
-    assert planar_grasp_from_dict(doc, "g.json").models[0].friction == MAX_FRICTION
+    doc["contact_model"]["friction"] = LIMITS.friction  # the limit itself is accepted, as in 3-D
+    assert planar_grasp_from_dict(doc, "g.json").models[0].friction == LIMITS.friction
 
 
 def test_planar_grasp_file_refuses_1500_contacts() -> None:
     doc = _square_hard()
     doc["contacts"] = doc["contacts"][:1] * 1500
-    with pytest.raises(InputError, match=rf"g\.json: contacts: expected at most {MAX_CONTACTS} contacts, "
+    with pytest.raises(InputError, match=rf"g\.json: contacts: expected at most {LIMITS.contacts} contacts, "
                                          "got \"1500 contacts\""):
         planar_grasp_from_dict(doc, "g.json")
 
 
 def test_planar_gravity_task_refuses_samples_10_7(tmp_path) -> None:
-    expected = rf"t\.json: samples: expected an integer >= 1 and <= {MAX_TASK_SAMPLES}"
+    expected = rf"t\.json: samples: expected an integer >= 1 and <= {LIMITS.task_samples}"
     with pytest.raises(InputError, match=expected):
         planar_task_from_dict({"type": "gravity", "samples": 10**7}, 3, "t.json")
     path = tmp_path / "task.json"
@@ -51,8 +51,8 @@ def test_planar_gravity_task_refuses_samples_10_7(tmp_path) -> None:
         planar_task(str(path), 3)
     with pytest.raises(InputError, match="steps"):
         planar_task_from_dict({"type": "rotation", "steps": 10**6}, 3, "t.json")
-    assert len(planar_task_from_dict({"type": "gravity", "samples": MAX_TASK_SAMPLES}, 3).points) == \
-        MAX_TASK_SAMPLES
+    assert len(planar_task_from_dict({"type": "gravity", "samples": LIMITS.task_samples}, 3).points) == \
+        LIMITS.task_samples
 
 
 def test_planar_grasp_files_round_trip_through_load_grasp(tmp_path) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import warnings
@@ -20,6 +21,7 @@ from exgrasp.formats.polygon import (
     outline_from_svg,
     parse_svg_path,
 )
+from exgrasp.tol import LIMITS
 
 SQUARE_SVG = '<svg xmlns="http://www.w3.org/2000/svg"><path d="M 0 0 L 10 0 L 10 10 L 0 10 Z"/></svg>'
 
@@ -163,7 +165,7 @@ def test_load_outline_files_scale_and_errors(tmp_path, monkeypatch):
     with pytest.raises(InputError, match=r"latin1.svg: not UTF-8 text \(invalid continuation byte "
                                          r"at byte 5\)"):
         load_outline(str(bad))
-    monkeypatch.setattr(polygon, "MAX_OUTLINE_BYTES", 10)
+    monkeypatch.setattr(polygon, "LIMITS", dataclasses.replace(LIMITS, outline_bytes=10))
     with pytest.raises(InputError, match=r"s.svg: file is \d+ bytes; the limit for SVG input is 10"):
         load_outline(str(svg))
     with warnings.catch_warnings():

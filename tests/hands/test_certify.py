@@ -17,7 +17,6 @@ from exgrasp.core.family import Family  # noqa: E402
 from exgrasp.core.quality import quality_lp  # noqa: E402
 from exgrasp.core.task import gravity_task  # noqa: E402
 from exgrasp.hands.certify import (  # noqa: E402
-    QUALITY_MERGE,
     QUALITY_MERGE_COS,
     Certificate,
     certify,
@@ -25,8 +24,8 @@ from exgrasp.hands.certify import (  # noqa: E402
     quality_subset,
     vertex_margin,
 )
-from exgrasp.hands.kinematics import TOUCH  # noqa: E402
 from exgrasp.hands.scene import Contacts  # noqa: E402
+from exgrasp.tol import PHYSICS  # noqa: E402
 
 
 def _contacts(rng: np.random.Generator, n: int) -> Contacts:
@@ -48,7 +47,7 @@ def test_subset_keeps_the_certified_and_drops_only_near_duplicates(seed):
     assert np.all(np.diff(kept) > 0) and kept.min() >= 0 and kept.max() < len(c)
     for i in sorted(set(range(len(c))) - set(kept.tolist())):
         same = [k for k in kept if c.links[k] == c.links[i]]
-        near = np.linalg.norm(c.points[same] - c.points[i], axis=1) < QUALITY_MERGE
+        near = np.linalg.norm(c.points[same] - c.points[i], axis=1) < PHYSICS.quality_merge
         alike = c.normals[same] @ c.normals[i] > QUALITY_MERGE_COS
         assert np.any(near & alike), f"contact {i} dropped with no kept near-duplicate"
 
@@ -120,7 +119,7 @@ def test_extra_touching_contacts_only_add_wrenches(power) -> None:
 def test_no_certificate_says_why(power) -> None:
     fam, links, c = power
     far = c.distances.copy()
-    far[1] = 2 * TOUCH  # not touching
+    far[1] = 2 * PHYSICS.touch  # not touching
     assert certify(fam, links, _with(c, distances=far)) == "a labelled link does not touch"
     flipped = c.normals.copy()
     flipped[2] = -flipped[2]  # pulls instead of pushing

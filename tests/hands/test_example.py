@@ -12,6 +12,7 @@ from exgrasp.core.hull import Hull
 from exgrasp.errors import ExgraspWarning, InputError
 from exgrasp.io import grasp_from_dict, grasp_to_dict, schema_errors
 from exgrasp.mesh.builtin import builtin_object
+from exgrasp.tol import PHYSICS
 
 from .conftest import ALLEGRO
 
@@ -56,14 +57,13 @@ def test_no_contact_at_the_pose_is_refused(exhand):
                                        ("exhand-box-fingertip", False)])
 def test_builtin_examples_are_force_closure_with_the_expected_links(name, palm):
     from exgrasp.hands.app import builtin_hand_example
-    from exgrasp.hands.example import MAX_PENETRATION
 
     ex, _ = _quiet(builtin_hand_example, name)
     links = set(ex.contacts.links)
     assert ("palm" in links) == palm
     for finger in ("index", "middle", "ring", "thumb"):  # every finger touches with a phalanx
         assert any(link.startswith(finger + "_") and not link.endswith("_base") for link in links)
-    assert ex.penetration <= MAX_PENETRATION
+    assert ex.penetration <= PHYSICS.penetration
     assert ex.self_penetration == 0.0
     w, _, _ = ex.grasp.extremes()
     hull = Hull.of(w)  # spans R^6, else DegenerateExampleError
@@ -92,14 +92,14 @@ def test_grasp_file_with_links_on_some_contacts_only_is_refused(cylinder_example
 
 def test_allegro_closes_on_the_mug_without_self_collision():
     """Regression: closing once swung two Allegro fingers 10 mm into each other."""
-    from exgrasp.hands.example import MAX_PENETRATION, hand_example
+    from exgrasp.hands.example import hand_example
     from exgrasp.hands.model import load_hand
 
     hand = _quiet(load_hand, str(ALLEGRO))
     ex = _quiet(hand_example, hand, builtin_object("mug"), close=True)
     assert len(set(ex.contacts.links)) >= 3
     assert set(ex.contacts.links) <= set(hand.links)
-    assert ex.penetration <= MAX_PENETRATION
+    assert ex.penetration <= PHYSICS.penetration
     assert ex.self_penetration <= 1e-4
     moved = [k for k, v in ex.joints.items() if abs(v) > 0.05]
     assert moved  # the fingers closed

@@ -18,6 +18,7 @@ import pytest
 from exgrasp.core.family import Family
 from exgrasp.mesh.builtin import builtin_object
 from exgrasp.regions.file import load_regions
+from exgrasp.tol import PHYSICS
 
 
 @pytest.fixture(scope="module")
@@ -87,14 +88,13 @@ def _scene_in_contact(exhand, cylinder_example):
     """The power example's configuration pushed 2 mm toward the cylinder: penetrating contacts."""
     import mujoco
 
-    from exgrasp.hands.example import DETECT_MARGIN
     from exgrasp.hands.pose import check_posture
     from exgrasp.hands.scene import build_scene, rest_self_pairs
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         obj = builtin_object("cylinder")
-        scene = build_scene(exhand, obj, margin=DETECT_MARGIN, excludes=rest_self_pairs(exhand))
+        scene = build_scene(exhand, obj, margin=PHYSICS.detect_margin, excludes=rest_self_pairs(exhand))
     wrist, joints = check_posture(dict(cylinder_example.grasp.hand), exhand, "example")
     q = scene.joint_vector(joints)
     scene.set_configuration(wrist, q + 0.15 * (exhand.upper > 0))  # fingers closed further
@@ -103,7 +103,7 @@ def _scene_in_contact(exhand, cylinder_example):
 
 
 def test_contact_rows_match_the_rows_from_read_contacts(exhand, cylinder_example):
-    from exgrasp.hands.ik import PENETRATION_WEIGHT, SELF_CLEARANCE, TARGET_DEPTH, contact_rows
+    from exgrasp.hands.ik import PENETRATION_WEIGHT, TARGET_DEPTH, contact_rows
     from exgrasp.hands.kinematics import point_jacobian
     from exgrasp.hands.scene import read_contacts, self_contacts
 
@@ -117,7 +117,7 @@ def test_contact_rows_match_the_rows_from_read_contacts(exhand, cylinder_example
         res.append(contacts.distances[k] + TARGET_DEPTH)
     for b1, b2, pos, normal, dist in self_contacts(scene):
         rows.append(normal @ (point_jacobian(scene, pos, b2) - point_jacobian(scene, pos, b1)))
-        res.append(dist - SELF_CLEARANCE)
+        res.append(dist - PHYSICS.self_clearance)
     assert len(res) >= 2  # the case has penetrating contacts
     jac, r = contact_rows(scene)
     old = np.array(rows) * PENETRATION_WEIGHT

@@ -8,16 +8,17 @@ import numpy as np
 import pytest
 
 from exgrasp.mesh.builtin import builtin_object
+from exgrasp.tol import PHYSICS
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_ik_reaches_fingertip_targets_of_a_known_configuration(exhand, seed):
     """Targets: the distal tips of all four digits (point and surface normal) at a random
     configuration q*; IK starts 0.15 rad and 1 cm away and must put every tip within
-    DEPTH_TOL of its aimed depth and 1 mm of the target along the surface, joints in limits."""
+    PHYSICS.ik_depth of its aimed depth and 1 mm of the target along the surface, joints in limits."""
     import mujoco
 
-    from exgrasp.hands.ik import DEPTH_TOL, Target, solve_ik, target_errors
+    from exgrasp.hands.ik import Target, solve_ik, target_errors
     from exgrasp.hands.scene import build_scene
 
     rng = np.random.default_rng(seed)
@@ -48,7 +49,7 @@ def test_ik_reaches_fingertip_targets_of_a_known_configuration(exhand, seed):
     result = solve_ik(scene, targets, q_star, iterations=150, avoid_penetration=False)
     depth, slide, angle = target_errors(scene, targets)
     assert result.reached
-    assert depth.max() <= DEPTH_TOL
+    assert depth.max() <= PHYSICS.ik_depth
     assert slide.max() <= 1e-3
     assert angle.max() <= 0.05
     q = d.qpos[scene.qadr]

@@ -9,12 +9,11 @@ import pytest
 from numpy.testing import assert_allclose
 
 from exgrasp.mesh.builtin import builtin_object
+from exgrasp.tol import PHYSICS
 
 mujoco = pytest.importorskip("mujoco", reason="the hands package needs the sim extra (mujoco)")
 
 from exgrasp.hands.kinematics import (  # noqa: E402
-    CLOSE_PENETRATION,
-    TOUCH,
     ancestors,
     approach_until_touch,
     body_jacobians,
@@ -87,7 +86,7 @@ def test_closing_directions_close_the_flexion_joints_and_skip_abduction(exhand) 
 
 def test_close_fingers_stops_on_the_object_without_deep_penetration(exhand) -> None:
     """The hand over the cylinder, palm toward it; closing ends with links touching, none deeper
-    than CLOSE_PENETRATION, joints within their limits."""
+    than PHYSICS.close_penetration, joints within their limits."""
     wrist = Pose((0.0, 0.0, 0.07), (0.0, 1.0, 0.0, 0.0))  # palm faces -z, over the cylinder's top
     s = _scene(exhand, wrist, obj="cylinder")
     mujoco.mj_forward(s.model, s.data)
@@ -95,8 +94,8 @@ def test_close_fingers_stops_on_the_object_without_deep_penetration(exhand) -> N
     q = np.array([joints[j.name] for j in exhand.joints])
     assert np.all(q >= exhand.lower - 1e-12) and np.all(q <= exhand.upper + 1e-12)
     c, _ = read_contacts(s)
-    assert len(c) and c.distances.min() >= -CLOSE_PENETRATION - 1e-9
-    assert (c.distances <= TOUCH).any()
+    assert len(c) and c.distances.min() >= -PHYSICS.close_penetration - 1e-9
+    assert (c.distances <= PHYSICS.touch).any()
     assert q.any()  # something closed
 
 
@@ -109,7 +108,7 @@ def test_approach_needs_a_free_wrist_and_stops_at_the_touch(exhand) -> None:
     mujoco.mj_forward(s.model, s.data)
     assert approach_until_touch(s, np.array([0, 0, -1.0]))
     c, _ = read_contacts(s)
-    assert c.distances.min() <= TOUCH and c.distances.min() >= -CLOSE_PENETRATION - 1e-9
+    assert c.distances.min() <= PHYSICS.touch and c.distances.min() >= -PHYSICS.close_penetration - 1e-9
     s.set_configuration(Pose((0.0, 0.0, 0.06), (0.0, 1.0, 0.0, 0.0)), np.zeros(len(exhand.joints)))
     mujoco.mj_forward(s.model, s.data)
     assert not approach_until_touch(s, np.array([0, 0, 1.0]), limit=0.02)  # moving away

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from exgrasp.errors import ExgraspWarning, InputError
-from exgrasp.hands.model import MIN_LINK_MASS, hand_info, load_hand
+from exgrasp.hands.model import hand_info, load_hand
+from exgrasp.tol import LIMITS
 
 from .conftest import ALLEGRO
 
@@ -34,7 +35,7 @@ def test_allegro_urdf_without_inertials_warns_and_bounds_masses():
     assert hand.root == "base_link"
     assert "link_3.0_tip" in hand.links  # the fingertip spheres stay their own links
     model = hand.spec().compile()
-    assert model.body_mass[1:].min() >= MIN_LINK_MASS * (1 - 1e-9)
+    assert model.body_mass[1:].min() >= LIMITS.link_mass * (1 - 1e-9)
     assert isinstance(model, mujoco.MjModel)
     lo, hi = hand.joints[1].range  # joint_1.0 of the URDF: -0.196 .. 1.61
     np.testing.assert_allclose([lo, hi], [-0.196, 1.61], atol=1e-9)

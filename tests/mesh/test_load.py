@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import struct
 import warnings
 from pathlib import Path
@@ -16,6 +17,7 @@ from exgrasp.mesh import load as mesh_load
 from exgrasp.mesh.builtin import builtin_object
 from exgrasp.mesh.load import load_object
 from exgrasp.mesh.objects import ObjectMesh
+from exgrasp.tol import LIMITS
 
 from ..helpers import SHARED, run_cli, snapped_builtin
 
@@ -32,7 +34,7 @@ def test_huge_meshes_are_refused_from_the_header(tmp_path):
     with pytest.raises(InputError) as info:
         load_object(str(stl))
     assert str(info.value).startswith(f"{stl}: mesh has 3000000 triangles, over the limit of "
-                                      f"{mesh_load.MAX_FACES}")
+                                      f"{LIMITS.faces}")
     ply = tmp_path / "big.ply"
     ply.write_text("ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
                    "property float y\nproperty float z\nelement face 2500000\n"
@@ -48,7 +50,7 @@ def test_huge_meshes_are_refused_from_the_header(tmp_path):
 def test_face_limit_after_parsing(tmp_path, monkeypatch):
     path = tmp_path / "sphere.obj"
     builtin_object("sphere").to_trimesh().export(path)
-    monkeypatch.setattr(mesh_load, "MAX_FACES", 1000)
+    monkeypatch.setattr(mesh_load, "LIMITS", dataclasses.replace(LIMITS, faces=1000))
     with pytest.raises(InputError, match="1280 triangles, over the limit of 1000"):
         load_object(str(path))
 
@@ -89,7 +91,7 @@ def test_million_face_mesh_loads_within_the_bound(tmp_path):
     assert len(mesh.faces) == 1_310_720 and mesh.watertight
     assert_allclose(mesh.center_of_mass, 0.0, atol=1e-9)
     peak_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    assert peak_kib * 1024 < 1100 * mesh_load.MAX_FACES + 2**30  # the documented 1.1 kB a triangle
+    assert peak_kib * 1024 < 1100 * LIMITS.faces + 2**30  # the documented 1.1 kB a triangle
 
 
 MESH_DIR = SHARED / "meshes"
@@ -264,10 +266,10 @@ def test_unparseable_files_raise_input_error(tmp_path, ext, content):
 
 
 def test_file_size_limit(tmp_path, monkeypatch):
-    assert mesh_load.MAX_FILE_BYTES == 512 * 2**20
+    assert LIMITS.mesh_bytes == 512 * 2**20
     path = tmp_path / "big.stl"
     builtin_object("box").to_trimesh().export(path)
-    monkeypatch.setattr(mesh_load, "MAX_FILE_BYTES", 100)
+    monkeypatch.setattr(mesh_load, "LIMITS", dataclasses.replace(LIMITS, mesh_bytes=100))
     with pytest.raises(InputError, match="limit") as info:
         load_object(str(path))
     assert str(path) in str(info.value)

@@ -10,6 +10,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from exgrasp.tol import PHYSICS, TOL
+
 mujoco = pytest.importorskip("mujoco", reason="the [sim] extra (MuJoCo) is not installed")
 
 
@@ -50,7 +52,7 @@ def octa_python(octa_regions):
 
 def test_result_to_dict_counts_agree_with_its_grasps(octa_python):
     """Every summary count recomputed from the grasp list, by the documented rules."""
-    from exgrasp.sim.report import FIT_TOL, GUARANTEE_RTOL, SIMULATE_FORMAT, result_to_dict
+    from exgrasp.sim.report import SIMULATE_FORMAT, result_to_dict
 
     data = result_to_dict(octa_python)
     assert data["format"] == SIMULATE_FORMAT == "exgrasp.simulate/1"
@@ -63,12 +65,13 @@ def test_result_to_dict_counts_agree_with_its_grasps(octa_python):
         assert len(grasps) == s["count"] == 2
         assert s["held"] == sum(g["held"] for g in grasps)
         assert s["held_loose"] == sum(g["held_loose"] for g in grasps)
-        flags = [g["quality"] is not None and g["quality"] >= gq * (1 - GUARANTEE_RTOL) for g in grasps]
+        flags = [g["quality"] is not None and g["quality"] >= gq * (1 - TOL.verify) for g in grasps]
         assert [g["guaranteed"] for g in grasps] == flags
         assert s["guaranteed"] == sum(flags)
         fell = [g for g, f in zip(grasps, flags, strict=True) if f and not g["held"]]
         assert s["guaranteed_fell"] == len(fell)
-        assert s["guaranteed_fell_fingers_fit"] == sum(g["finger_clearance"] >= -FIT_TOL for g in fell)
+        assert s["guaranteed_fell_fingers_fit"] == sum(g["finger_clearance"] >= -PHYSICS.finger_overlap
+                                                       for g in fell)
         for g in grasps:
             assert (g["cause"] is None) == g["held"]
             assert g["cause"] in (None, "over budget", "infeasible", "moved",
