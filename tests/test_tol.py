@@ -137,16 +137,6 @@ def test_contact_lengths_are_ordered():
     assert PHYSICS.self_clearance > PHYSICS.self_penetration  # the IK aims clear of a collision
 
 
-def test_io_keeps_the_documented_limit_names():
-    import exgrasp.io as io
-
-    for old, new in (("MAX_CONTACTS", "contacts"), ("MAX_EDGES", "edges"), ("MAX_FRICTION", "friction"),
-                     ("MAX_INPUT_BYTES", "input_bytes"), ("MAX_MAGNITUDE", "magnitude"), ("MAX_REAL", "real"),
-                     ("MAX_TASK_SAMPLES", "task_samples"), ("MAX_TASK_STEPS", "task_steps"),
-                     ("MAX_TASK_WRENCHES", "task_wrenches")):
-        assert getattr(io, old) == getattr(LIMITS, new), old
-
-
 # --------------------------------------------------------------------------------------
 # Same check in 3-D and in the plane: "toward parallel to up"
 # --------------------------------------------------------------------------------------

@@ -21,23 +21,9 @@ from .formats.jsonfile import dumps, json_format, parse_json, read_json
 from .formats.regions import GOAL_NAMES, REGIONS_FORMAT, parse_regions
 from .formats.schemas import SCHEMA_DIR, load_schema, schema_errors, schema_names, schema_text
 from .formats.task import TASK_FORMAT, TASK_TYPES, load_task, task_from_dict
-from .tol import LIMITS
-
-# The documented ``exgrasp.io.MAX_*`` names, kept as aliases of :data:`exgrasp.tol.LIMITS`.
-MAX_CONTACTS = LIMITS.contacts
-MAX_EDGES = LIMITS.edges
-MAX_FRICTION = LIMITS.friction
-MAX_INPUT_BYTES = LIMITS.input_bytes
-MAX_MAGNITUDE = LIMITS.magnitude
-MAX_REAL = LIMITS.real
-MAX_TASK_SAMPLES = LIMITS.task_samples
-MAX_TASK_STEPS = LIMITS.task_steps
-MAX_TASK_WRENCHES = LIMITS.task_wrenches
 
 __all__ = [
-    "GOAL_NAMES", "GRASP_FORMAT", "MAX_CONTACTS", "MAX_EDGES", "MAX_FRICTION", "MAX_INPUT_BYTES",
-    "MAX_MAGNITUDE", "MAX_REAL", "MAX_TASK_SAMPLES", "MAX_TASK_STEPS", "MAX_TASK_WRENCHES",
-    "REGIONS_FORMAT", "SCHEMA_DIR", "TASK_DIMS", "TASK_FORMAT", "TASK_TYPES",
+    "GOAL_NAMES", "GRASP_FORMAT", "REGIONS_FORMAT", "SCHEMA_DIR", "TASK_DIMS", "TASK_FORMAT", "TASK_TYPES",
     "contact_model_from_dict", "dumps", "grasp_from_dict", "grasp_to_dict", "json_format",
     "load_grasp", "load_schema", "posture_from_dict", "load_task", "parse_json", "parse_regions", "read_json",
     "remove_stale_temporaries", "schema_errors", "schema_names", "schema_text", "task_from_dict",
