@@ -39,10 +39,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import DegenerateExampleError
-from ..tol import PHYSICS
 from .quality import quality_block_lp
 from .scene import Contacts
-from .upstream import Family, decide_membership, quality
+from .upstream import PHYSICS, Family, decide_membership, quality
 
 QUALITY_MERGE_COS = 0.95
 """... if their outward normals also agree to this cosine (about 18 degrees)."""

@@ -27,12 +27,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ExgraspWarning, InputError
-from ..tol import PHYSICS
 from .kinematics import approach_until_touch, close_fingers, leaf_bodies, tip_point
 from .model import Hand, hand_size, import_mujoco
 from .pose import matrix_to_quat
 from .scene import Contacts, Pose, Scene, build_scene, read_contacts, rest_self_pairs
-from .upstream import ContactModel, Grasp, ObjectMesh
+from .upstream import PHYSICS, ContactModel, Grasp, ObjectMesh
 
 MERGE_RADIUS = 0.005
 """Contacts of one link closer than this (m) are merged (the deepest is kept)."""

@@ -36,14 +36,13 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
 from ..errors import InputError
-from ..tol import PHYSICS
 from .certify import Certificate, ContactTable, certify, contact_tables, simplex_margins
 from .example import scale_warning
 from .ik import IKResult, Target, solve_ik
 from .model import Hand, hand_size, import_mujoco
 from .pose import check_posture, compose
 from .scene import Pose, Scene, build_scene, read_contacts, rest_self_pairs
-from .upstream import Family, Grasp, ObjectMesh, single_threaded_blas
+from .upstream import PHYSICS, Family, Grasp, ObjectMesh, single_threaded_blas
 
 MAX_TURN = 0.25
 """Largest random turn (rad) of the example's wrist about the centre of mass."""

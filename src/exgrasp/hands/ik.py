@@ -38,9 +38,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ..tol import PHYSICS
 from .model import import_mujoco
 from .scene import Scene
+from .upstream import PHYSICS
 
 TARGET_DEPTH = 3e-4
 """How far (m) a link point is aimed inside the object, so that it touches."""

@@ -13,9 +13,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ..tol import PHYSICS
 from .model import import_mujoco
 from .scene import Scene, read_contacts, self_contacts
+from .upstream import PHYSICS
 
 CLOSE_STEP = 0.004
 """Joint step of closing (rad, or m for slide joints)."""

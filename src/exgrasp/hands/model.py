@@ -29,8 +29,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ExgraspWarning, InputError, install_hint
-from ..tol import LIMITS
 from .builtin import BUILTIN_HANDS, builtin_hand_xml
+from .upstream import LIMITS
 
 
 def import_mujoco() -> Any:

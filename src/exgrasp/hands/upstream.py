@@ -22,7 +22,7 @@ from ..formats.jsonfile import dumps, read_json
 from ..mesh.builtin import builtin_object
 from ..mesh.load import load_object
 from ..mesh.objects import ObjectMesh
-from ..tol import TOL
+from ..tol import LIMITS, PHYSICS, TOL
 
 
 def quality(wrenches: Any, task: Any) -> float:
@@ -75,4 +75,5 @@ def sim_scene() -> Any:
 
 __all__ = ["ContactModel", "decide_membership", "Family", "Grasp", "ObjectMesh", "builtin_object", "dumps",
            "grasp_to_dict", "load_object", "load_regions", "pictures3d", "posture_from_dict", "quality",
-           "read_json", "renderer", "sim_scene", "single_threaded_blas", "TOL", "write_atomic"]
+           "read_json", "renderer", "sim_scene", "single_threaded_blas", "LIMITS", "PHYSICS", "TOL",
+           "write_atomic"]
