@@ -8,18 +8,7 @@ inside exgrasp import from :mod:`exgrasp.formats` directly.
 from __future__ import annotations
 
 from .formats.atomic import remove_stale_temporaries, write_atomic
-from .formats.fields import (
-    MAX_CONTACTS,
-    MAX_EDGES,
-    MAX_FRICTION,
-    MAX_INPUT_BYTES,
-    MAX_MAGNITUDE,
-    MAX_REAL,
-    MAX_TASK_SAMPLES,
-    MAX_TASK_STEPS,
-    MAX_TASK_WRENCHES,
-    TASK_DIMS,
-)
+from .formats.fields import TASK_DIMS
 from .formats.grasp import (
     GRASP_FORMAT,
     contact_model_from_dict,
@@ -34,9 +23,7 @@ from .formats.schemas import SCHEMA_DIR, load_schema, schema_errors, schema_name
 from .formats.task import TASK_FORMAT, TASK_TYPES, load_task, task_from_dict
 
 __all__ = [
-    "GOAL_NAMES", "GRASP_FORMAT", "MAX_CONTACTS", "MAX_EDGES", "MAX_FRICTION", "MAX_INPUT_BYTES",
-    "MAX_MAGNITUDE", "MAX_REAL", "MAX_TASK_SAMPLES", "MAX_TASK_STEPS", "MAX_TASK_WRENCHES",
-    "REGIONS_FORMAT", "SCHEMA_DIR", "TASK_DIMS", "TASK_FORMAT", "TASK_TYPES",
+    "GOAL_NAMES", "GRASP_FORMAT", "REGIONS_FORMAT", "SCHEMA_DIR", "TASK_DIMS", "TASK_FORMAT", "TASK_TYPES",
     "contact_model_from_dict", "dumps", "grasp_from_dict", "grasp_to_dict", "json_format",
     "load_grasp", "load_schema", "posture_from_dict", "load_task", "parse_json", "parse_regions", "read_json",
     "remove_stale_temporaries", "schema_errors", "schema_names", "schema_text", "task_from_dict",
