@@ -27,6 +27,9 @@ from numpy.typing import NDArray
 from scipy.sparse.csgraph import breadth_first_order
 from scipy.spatial import cKDTree
 
+from .grow_kernel import flood as compiled_flood
+from .grow_kernel import growth_compiled, next_batch
+
 MIN_BATCH = 256
 """Candidates decided together while growing: the frontier, widened by further
 rings of undecided neighbours until it holds at least this many."""
@@ -153,27 +156,53 @@ def grow_component(
     if status[seed] != 1:
         return comp, decided
     comp[seed] = True
-    added = _flood(adjacency, first, status, comp)
+    if growth_compiled():  # the same sets, by the loops of grow_kernel
+        ptr, ind = adjacency.indptr, adjacency.indices
+        mark = np.zeros(s, dtype=np.int64)
+
+        def flood(layer: NDArray[np.int64]) -> NDArray[np.int64]:
+            return compiled_flood(ptr, ind, status, comp, layer)
+
+        def batch_of(added: NDArray[np.int64], stamp: int
+                     ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+            return next_batch(ptr, ind, status, added, min_batch, mark, stamp)
+    else:
+        def flood(layer: NDArray[np.int64]) -> NDArray[np.int64]:
+            return _flood(adjacency, layer, status, comp)
+
+        def batch_of(added: NDArray[np.int64], stamp: int
+                     ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+            return _batch(adjacency, added, status, min_batch)
+    added = flood(first)
+    stamp = 0
     while True:
-        frontier = neighbours(adjacency, added)
-        frontier = frontier[status[frontier] == -1]
+        stamp += 1
+        frontier, batch = batch_of(added, stamp)
         if not len(frontier):
             break
-        batch, ring = frontier, frontier
-        while len(batch) < min_batch:
-            ring = neighbours(adjacency, ring)
-            ring = ring[status[ring] == -1]
-            ring = np.setdiff1d(ring, batch, assume_unique=True)
-            if not len(ring):
-                break
-            batch = np.union1d(batch, ring)
         status[batch] = decide(batch).astype(np.int8)
         decided += len(batch)
         # members joined to the component: the frontier's members, then members next to them
         layer = frontier[status[frontier] == 1]
         comp[layer] = True
-        added = _flood(adjacency, layer, status, comp)
+        added = flood(layer)
     return comp, decided
+
+
+def _batch(adjacency: sp.csr_matrix, added: NDArray[np.int64], status: NDArray[np.int8],
+           min_batch: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """The frontier of ``added`` (undecided neighbours) and the batch it widens to (numpy)."""
+    frontier = neighbours(adjacency, added)
+    frontier = frontier[status[frontier] == -1]
+    batch, ring = frontier, frontier
+    while len(batch) < min_batch and len(ring):
+        ring = neighbours(adjacency, ring)
+        ring = ring[status[ring] == -1]
+        ring = np.setdiff1d(ring, batch, assume_unique=True)
+        if not len(ring):
+            break
+        batch = np.union1d(batch, ring)
+    return frontier, batch
 
 
 def _flood(adjacency: sp.csr_matrix, layer: NDArray[np.int64], status: NDArray[np.int8],

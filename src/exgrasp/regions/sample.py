@@ -35,6 +35,9 @@ from ..tol import TOL
 
 _BATCH = 100_000
 _TRAIN = 256
+_GROW_WRENCHES_AT_ONCE = 20_000
+"""Growing regions over at most this many candidates, their wrenches are computed once per
+contact class (not per batch): cheaper even where a region covers a small part."""
 _SPLIT_MIN = 12
 _MAX_DEPTH = 12
 
@@ -243,12 +246,19 @@ def _grow_all(family, con, positions, normals, adjacency, landing, members, stat
     reasons: list[str | None] = []
     for contacts in contact_classes(family):
         con.train(contacts, positions, normals, seed)
+        # few candidates: their wrenches once for the class (one call beats one per batch)
+        yt_all = (component_major(family.candidate_wrenches(contacts[0], positions, normals))
+                  if len(positions) <= _GROW_WRENCHES_AT_ONCE else None)
         for n in contacts:
             screen = con.screen.setdefault(n, Screen())
 
-            def decide(rows, n=n, screen=screen):
-                y = family.candidate_wrenches(n, positions[rows], normals[rows])
-                return decide_prepared(component_major(y), con.sets[n], 0.0, stats, screen)
+            def decide(rows, n=n, screen=screen, yt_all=yt_all):
+                if yt_all is not None:
+                    yt = np.ascontiguousarray(yt_all[:, :, rows])
+                else:
+                    yt = component_major(family.candidate_wrenches(n, positions[rows],
+                                                                   normals[rows]))
+                return decide_prepared(yt, con.sets[n], 0.0, stats, screen)
 
             known = None
             if landing.on_object[n]:
