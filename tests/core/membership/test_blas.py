@@ -43,3 +43,21 @@ def test_single_threaded_blas_restores_the_thread_count_after_an_exception():
             assert _blas_threads() == [1] * len(before)
         assert _blas_threads() == before
 
+
+
+def test_the_library_scan_is_kept_until_modules_are_imported(monkeypatch):
+    import sys
+    import types
+
+    from exgrasp.core.membership import blas
+
+    first = blas._controller()
+    assert blas._controller() is first  # no import in between: the same scan
+    monkeypatch.setitem(sys.modules, "exgrasp_test_fake_extension", types.ModuleType("fake"))
+    second = blas._controller()
+    assert second is not first  # a new module may bring a BLAS: scanned again
+    if _blas_threads():
+        with threadpool_limits(2, user_api="blas"):
+            with single_threaded_blas():
+                assert _blas_threads() == [1] * len(_blas_threads())
+            assert set(_blas_threads()) == {2}
