@@ -33,11 +33,13 @@ from numpy.typing import NDArray
 from scipy.sparse.csgraph import connected_components
 
 from ..errors import InputError
-from ..mesh.closest import closest_points
+from ..mesh.closest import closest_on_triangles
 from ..mesh.objects import ObjectMesh
 from ..tol import TOL
 from .grow import component_of
 
+_LAND_BLOCK = 2**20
+"""(contact x triangle) and (contact x vertex) pairs bounded at once while landing."""
 SEED_OUTSIDE = "seed outside W_n"
 EMPTY = "W_n is empty"
 
@@ -88,26 +90,47 @@ def land(contacts: NDArray[np.float64], obj: ObjectMesh) -> Landing:
 
 def _closest(obj: ObjectMesh, contacts: NDArray[np.float64]
              ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """:func:`closest_points` of ``contacts`` on ``obj``, testing only the triangles that can win.
+    """:func:`~exgrasp.mesh.closest.closest_points` of ``contacts`` on ``obj``, testing only
+    the triangles that can win.
 
     A triangle whose bounding sphere (centroid, farthest corner) lies farther
     from the contact than the nearest vertex cannot hold a closer point, so
     the exact test runs on the others only (same answer, in the same order).
+    The squared distances of both bounds come from one product each,
+    ``|a|^2 - 2 a.c + |c|^2``, widened by a bound on its rounding
+    (``16 eps (|a| + |c|)^2``), so the kept triangles include every one that
+    can win.
     """
     v, f = obj.vertices, obj.faces
     tri = v[f]
     centre = tri.mean(axis=1)
-    radius = np.linalg.norm(tri - centre[:, None, :], axis=2).max(axis=1)
+    arm = tri - centre[:, None, :]
+    radius = np.sqrt(np.einsum("fki,fki->fk", arm, arm).max(axis=1))
+    eps = np.finfo(np.float64).eps
+    v_len, c_len = np.sqrt(np.einsum("vi,vi->v", v, v)), np.sqrt(np.einsum("fi,fi->f", centre, centre))
     points = np.zeros_like(contacts)
     distance = np.zeros(len(contacts))
-    for n, c in enumerate(contacts):
-        upper = float(np.sqrt(((v - c) ** 2).sum(axis=1).min()))
-        lower = np.linalg.norm(centre - c, axis=1) - radius
-        # the bounds' own rounding (a few ulps of the coordinates), not a tolerance
-        slack = 16 * np.finfo(np.float64).eps * (upper + float(np.abs(c).max()) + radius.max())
-        maybe = np.flatnonzero(lower <= upper + slack)
-        pt, d, _ = closest_points(v, f[maybe], c[None, :])
-        points[n], distance[n] = pt[0], d[0]
+    step = max(1, _LAND_BLOCK // max(1, len(f) + len(v)))
+    for a in range(0, len(contacts), step):
+        c = contacts[a : a + step]  # (k, 3): the bounds of k contacts at once
+        k_len = np.sqrt(np.einsum("ki,ki->k", c, c))
+        sq_v = v_len[None, :] ** 2 - 2.0 * (c @ v.T) + k_len[:, None] ** 2  # (k, V)
+        sq_v += 16 * eps * (v_len[None, :] + k_len[:, None]) ** 2
+        upper = np.sqrt(sq_v.min(axis=1))  # >= the distance to the nearest vertex
+        sq_c = c_len[None, :] ** 2 - 2.0 * (c @ centre.T) + k_len[:, None] ** 2  # (k, F)
+        sq_c -= 16 * eps * (c_len[None, :] + k_len[:, None]) ** 2
+        lower = np.sqrt(np.maximum(sq_c, 0.0)) - radius  # <= the distance to the triangle
+        # the radius's own rounding: a few ulps of the coordinates
+        lower -= 16 * eps * (c_len[None, :] + radius[None, :])
+        who, maybe = np.nonzero(lower <= upper[:, None])  # pairs, faces ascending
+        # the exact test on every (contact, triangle) pair left, in one call
+        t = tri[maybe]
+        q = closest_on_triangles(c[who], t[:, 0], t[:, 1], t[:, 2])
+        d = np.linalg.norm(q - c[who], axis=1)
+        for k in range(len(c)):
+            lo, hi = np.searchsorted(who, [k, k + 1])
+            best = lo + int(np.argmin(d[lo:hi]))  # the first of equal distance, as closest_points
+            points[a + k], distance[a + k] = q[best], d[best]
     return points, distance
 
 
