@@ -82,7 +82,8 @@ def _merge_facets(equations: NDArray[np.float64], tol: float,
         g = neighbors.reshape(-1)
         keep = (g > f)
         f, g = f[keep], g[keep]
-        close = np.linalg.norm(equations[f] - equations[g], axis=1) <= tol
+        diff = equations[f] - equations[g]
+        close = np.einsum("ij,ij->i", diff, diff) <= tol * tol
         pairs = np.stack([f[close], g[close]], axis=1)
     else:
         tree = cKDTree(equations)
@@ -165,18 +166,24 @@ def _certified_facets(
     dim = p.shape[1]
     eq = hull.equations
     labels = _merge_facets(eq, TOL.facet_merge, np.asarray(hull.neighbors, dtype=np.int64))
-    n_groups = int(labels.max()) + 1
-    summed = np.zeros((n_groups, dim))
-    np.add.at(summed, labels, eq[:, :dim])
-    normals = summed / np.linalg.norm(summed, axis=1, keepdims=True)
-    offsets = support(p, normals)
+    order = np.argsort(labels, kind="stable")
+    first = np.flatnonzero(np.diff(labels[order], prepend=-1))
+    summed = np.add.reduceat(eq[order, :dim], first, axis=0)  # (groups, D), labels 0, 1, ...
+    normals = summed / np.sqrt(np.einsum("gd,gd->g", summed, summed))[:, None]
     simplices = np.asarray(hull.simplices, dtype=np.int64)
-    gap = np.empty(simplices.shape)
-    step = max(1, _BLOCK // (dim * dim))
-    for a in range(0, len(simplices), step):
-        f = slice(a, a + step)
-        gap[f] = (np.einsum("fkd,fd->fk", p[simplices[f]], normals[labels[f]])
-                  - offsets[labels[f]][:, None])
+    if len(p) * len(normals) <= _BLOCK:
+        # one product gives both the offsets (its column maxima) and every vertex's gap
+        prod = p @ normals.T  # (M, groups)
+        offsets = prod.max(axis=0)
+        gap = prod[simplices, labels[:, None]] - offsets[labels][:, None]
+    else:
+        offsets = support(p, normals)
+        gap = np.empty(simplices.shape)
+        step = max(1, _BLOCK // (dim * dim))
+        for a in range(0, len(simplices), step):
+            f = slice(a, a + step)
+            gap[f] = (np.einsum("fkd,fd->fk", p[simplices[f]], normals[labels[f]])
+                      - offsets[labels[f]][:, None])
     worst = float(-gap.min()) if gap.size else 0.0
     # half the incidence tolerance: rounding in incidence() must not undo the check
     if worst > 0.5 * TOL.incidence:
@@ -343,8 +350,8 @@ def incidence(
     chunk = max(1, int(4_000_000 // max(1, len(d))))
     for start in range(0, len(p), chunk):
         gap = p[start : start + chunk] @ n.T - d[None, :]
-        for row in gap:
-            out.append(np.flatnonzero(row >= -TOL.incidence * scale).astype(np.int64))
+        rows, cols = np.nonzero(gap >= -TOL.incidence * scale)  # row-major: facets ascending
+        out.extend(np.split(cols.astype(np.int64), np.searchsorted(rows, np.arange(1, len(gap)))))
     return out
 
 
