@@ -171,10 +171,7 @@ SPEED = "to be moved when the speed branch lands"
 ALLOWED = {
     # (file under src/exgrasp, text of the source line that holds the literal): reason
     ("core/hull.py", "if abs(c) > 1e-6]"): "display rounding: terms of a printed facet equation",
-    ("core/hull.py", "torque > 1e-14 * force and not 1e-6 <= torque / force <= 1e6"): SPEED,
-    ("core/membership/game.py", "rc_tol = 1e-12 * scale"): SPEED,
-    ("core/membership/game.py", "piv_tol = 1e-11 * scale"): SPEED,
-    ("core/membership/game.py", "claim = xb[:, 0] < 1e-9 * scale"): SPEED,
+    ("core/hull.py", "not 1e-6 <= torque / force <= 1e6"): "a units hint's range (mm vs m), not a tolerance",
     ("regions/project.py", "if abs(_area(hull) - total) <= 1e-9 * total:"): SPEED,
 }
 KEYWORDS = {"atol", "rtol", "tol"}

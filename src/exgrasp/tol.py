@@ -67,6 +67,22 @@ class Tolerances:
     """Relative singular value below which a wrench direction counts as missing."""
     lp: float = 1e-9
     """Feasibility tolerance asked of HiGHS; answers are re-certified exactly."""
+    game_reduced_cost: float = 1e-12
+    """Batched simplex of the membership games (``core.membership.game``, and the compiled
+    ``kernel`` on its normalised tableau): a reduced cost above ``-this`` (times the game
+    matrix's scale) counts as optimal. It only decides when to stop pivoting: every answer
+    is re-certified from the game matrix, so it costs games, never soundness."""
+    game_pivot: float = 1e-11
+    """Batched simplex: smallest pivot (times the game matrix's scale) the ratio test takes."""
+    kernel_pivot: float = 1e-12
+    """Compiled game simplex (``core.membership.kernel``): smallest pivot of its ratio test,
+    on the normalised tableau."""
+    game_claim: float = 1e-9
+    """Batched simplex: an objective below ``-this`` (times the scale) is checked as a reject
+    certificate (the facet mixture is re-evaluated exactly)."""
+    torque_rounding: float = 1e-14
+    """Torques below this fraction of the forces are rounding, not a unit mismatch (the
+    hint in a rank error; contacts pushing through the centre of mass have none)."""
     zero_facet_slack: float = 1e-9
     """Largest relaxation of a bound on a facet through the origin that the task
     does not face (quality goal only; see ``Family.acceptance``)."""

@@ -320,7 +320,7 @@ def describe_missing(missing: NDArray[np.float64], points: ArrayLike | None = No
         torque = float(np.linalg.norm(p[:, 3:], axis=1).max())
         # torques below 1e-14 of the forces are rounding (contacts pushing through the
         # centre of mass), not a choice of units
-        if force > 0 and torque > 1e-14 * force and not 1e-6 <= torque / force <= 1e6:
+        if force > 0 and torque > TOL.torque_rounding * force and not 1e-6 <= torque / force <= 1e6:
             hint = (f" (torques are {torque / force:.2g} times the forces: set torque_scale to a "
                     "length of the object's size so that both count)")
     return (

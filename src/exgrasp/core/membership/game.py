@@ -13,6 +13,7 @@ from scipy import sparse
 from scipy.optimize import linprog
 
 from ...errors import SolverError
+from ...tol import TOL
 
 GAME_ITER = 60
 GAME_REFRESH = 12
@@ -125,8 +126,8 @@ def simplex_game(
     basis[:, 1] = h0[act]
     basis[:, 2:] = r + slack_rows[jstar]
     scale = float(np.abs(aa).max()) + 1.0
-    rc_tol = 1e-12 * scale
-    piv_tol = 1e-11 * scale
+    rc_tol = TOL.game_reduced_cost * scale
+    piv_tol = TOL.game_pivot * scale
 
     def columns(sub: NDArray[np.float64], cols: NDArray[np.int64]) -> NDArray[np.float64]:
         """Constraint-matrix columns ``cols`` (k, c) of each game: (k, m, c)."""
@@ -181,7 +182,7 @@ def simplex_game(
             lo = np.where(better, lo_new, lo)
             al = np.where(better[:, None], alpha_raw / safe[:, None], al)
         # dual certificate, where the basis claims an objective s below zero
-        claim = xb[:, 0] < 1e-9 * scale
+        claim = xb[:, 0] < TOL.game_claim * scale
         if claim.any():
             c_idx = np.flatnonzero(claim)
             bas = basis[c_idx]

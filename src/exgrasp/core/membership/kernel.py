@@ -34,6 +34,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ...errors import install_hint
+from ...tol import TOL
+
+# module constants: numba freezes globals at compile time (it cannot read a dataclass)
+_REDUCED_COST = TOL.game_reduced_cost
+_PIVOT = TOL.kernel_pivot
 
 HAVE_NUMBA = importlib.util.find_spec("numba") is not None
 """Whether numba is installed (the ``fast`` extra); it is imported on first use only."""
@@ -275,12 +280,12 @@ def _games_py(yt, rows, gidx, normals, bnd, starts, ends, max_pivots, out):  # n
             for c in range(1, r + big_l):
                 if obj[c] < obj[kin]:
                     kin = c
-            optimal = obj[kin] >= -1e-12
+            optimal = obj[kin] >= -_REDUCED_COST
             if not optimal:
                 row = -1
                 best = np.inf
                 for j in range(big_l):
-                    if tab[j, kin] > 1e-12:
+                    if tab[j, kin] > _PIVOT:
                         ratio = rhs[j] / tab[j, kin]
                         if ratio < best:
                             best = ratio
