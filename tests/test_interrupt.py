@@ -255,3 +255,23 @@ def test_resource_warnings_of_libraries_are_not_printed(monkeypatch: pytest.Monk
     err = capsys.readouterr().err
     assert "unclosed file" not in err
     assert "exgrasp: warning: a user-facing warning" in err
+
+
+def test_quiet_of_an_earlier_call_does_not_leak_into_the_next(monkeypatch: pytest.MonkeyPatch,
+                                                              capsys: pytest.CaptureFixture[str]) -> None:
+    """``main(["-q", ...])`` then ``main([...])`` in one process: the second one warns
+    (the order dependence that made the test above fail under ``-n 2``)."""
+    import warnings
+
+    from exgrasp import cli
+
+    with warnings.catch_warnings():
+        with pytest.raises(SystemExit):
+            cli.main(["-q", "objects", "--no-such-option"])
+
+        def fake_main(argv: object, error_type: object) -> None:
+            warnings.warn("a user-facing warning", UserWarning, stacklevel=1)
+
+        monkeypatch.setattr(cli, "_main", fake_main)
+        cli.main([])
+    assert "exgrasp: warning: a user-facing warning" in capsys.readouterr().err

@@ -856,6 +856,7 @@ def main(argv: list[str] | None = None) -> None:
     old_term = old_int = None
     _State.interrupted = False
     _State.terminated = False
+    _State.quiet = _State.verbose = False  # -q / -v of an earlier in-process call must not leak
     if threading.current_thread() is threading.main_thread():
         old_term = signal.signal(signal.SIGTERM, _on_sigterm)
         old_int = signal.signal(signal.SIGINT, _on_sigint)
