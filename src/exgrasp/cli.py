@@ -719,15 +719,29 @@ def hand_info_cmd(hand_spec: str) -> None:
 @click.option("--close", is_flag=True,
               help="Move the wrist toward the object until it touches, then close the fingers "
                    "until their links touch.")
+@click.option("--approach", default=None,
+              type=click.Choice(["shortest", "+x", "-x", "+y", "-y", "+z", "-z"]),
+              help="With --close and no --pose: close from this one pre-grasp (the side of the "
+                   "object; shortest: its shortest bounding-box axis) instead of trying 24 and "
+                   "keeping the best (docs/hands.md).")
 @click.option("--out", required=True, help="Grasp file to write (exgrasp.grasp/1 with links).")
 @click.option("--force", is_flag=True, help="Overwrite an existing --out file.")
 def hand_example_cmd(hand_spec: str, object_spec: str | None, pose: str | None, close: bool,
-                     out: str, force: bool) -> None:
+                     approach: str | None, out: str, force: bool) -> None:
     """An example grasp from HAND on an object: contacts with their links, posture kept."""
     from .hands.app import run_example
 
     _guard_file(out, force)
-    _emit(run_example(hand_spec, object_spec, pose, close, out))
+    summary = run_example(hand_spec, object_spec, pose, close, out, approach=approach)
+    pre = summary.get("pregrasp")
+    if pre is not None:
+        for c in pre["candidates"]:
+            _info(f"pre-grasp {c['candidate']}: " + (c["failure"] if "failure" in c else
+                  f"force closure {'yes' if c['force_closure'] else 'no'}, Q {c['quality']:.4g}, "
+                  f"{c['links']} links, {c['contacts']} contacts"))
+        _info(f"pre-grasp: chose {pre['chosen']} of {pre['tried']} tried "
+              f"({pre['force_closure_candidates']} force-closure)")
+    _emit(summary)
 
 
 @hand.command("fit")

@@ -70,9 +70,18 @@ def run_info(hand_spec: str) -> dict[str, Any]:
 
 
 def run_example(hand_spec: str, object_spec: str | None, pose: str | None, close: bool,
-                out: str) -> dict[str, Any]:
-    """``exgrasp hand example``: writes the grasp file ``out``; returns the summary."""
+                out: str, approach: str | None = None) -> dict[str, Any]:
+    """``exgrasp hand example``: writes the grasp file ``out``; returns the summary.
+
+    ``--close`` without ``--pose``: the pre-grasp search of :mod:`exgrasp.hands.pregrasp`
+    (``approach``: None for all candidates, ``"shortest"`` or an axis for one).
+    """
     from .pose import load_pose
+    from .pregrasp import pregrasp_example
+
+    if approach is not None and (pose is not None or not close):
+        raise InputError(f"--approach {approach}: only with --close and without --pose")
+    search = None
 
     if pose is not None and pose.startswith("builtin:"):
         name = pose[len("builtin:"):]
@@ -90,12 +99,16 @@ def run_example(hand_spec: str, object_spec: str | None, pose: str | None, close
         wrist = joints = None
         if pose is not None:
             wrist, joints = load_pose(pose, hand)
-        ex = hand_example(hand, obj, wrist=wrist, joints=joints, close=close)
+        if pose is None and close:
+            search = pregrasp_example(hand, obj, approach)
+            ex = search.example
+        else:
+            ex = hand_example(hand, obj, wrist=wrist, joints=joints, close=close)
     doc = grasp_to_dict(ex.grasp)
     doc["object"] = object_spec
     doc["description"] = f"hand example of {hand_spec} on {object_spec}"
     write_atomic(out, dumps(doc))
-    summary = example_summary(ex)
+    summary = example_summary(ex) if search is None else search.summary()
     summary["out"] = out
     return summary
 

@@ -109,15 +109,45 @@ def scale_warning(obj: ObjectMesh, hand_size: float, source: str) -> str | None:
             f"results of a mismatched scale are meaningless)")
 
 
-def default_pregrasp(scene: Scene, obj: ObjectMesh, standoff: float = PREGRASP_STANDOFF) -> Pose:
-    """The default pre-grasp wrist pose (see the module docstring)."""
+AXES = ("+x", "-x", "+y", "-y", "+z", "-z")
+"""Approach sides of a pre-grasp: ``"+x"`` puts the hand on the object's ``+x`` side, palm toward ``-x``."""
+
+
+def shortest_axis(obj: ObjectMesh) -> str:
+    """``"+"`` and the object's shortest bounding-box axis about its centre of mass (the default side)."""
+    com = obj.center_of_mass
+    lo, hi = obj.bounds
+    half = np.maximum(hi - com, com - lo)
+    return "+" + "xyz"[int(np.argsort(half, kind="stable")[0])]
+
+
+def pregrasp_pose(scene: Scene, obj: ObjectMesh, axis: str, roll: float = 0.0,
+                  standoff: float = PREGRASP_STANDOFF) -> Pose:
+    """A pre-grasp wrist pose: the hand on the ``axis`` side of the object (one of :data:`AXES`).
+
+    The palm faces the centre of mass along ``axis`` (object frame), ``standoff``
+    metres (m) beyond the bounding box (half extents about the centre of mass);
+    at ``roll = 0`` the fingers point along the shorter of the two other axes (its
+    ``+`` direction), turned by ``roll`` (rad) about the approach axis (right hand).
+    ``pregrasp_pose(scene, obj, shortest_axis(obj))`` is :func:`default_pregrasp`.
+
+    Raises
+    ------
+    InputError
+        ``axis`` not one of :data:`AXES`.
+    """
+    if axis not in AXES:
+        raise InputError(f"pre-grasp axis: expected one of {', '.join(AXES)}, got {axis!r}")
     normal, finger, _ = hand_frame(scene)
     com = obj.center_of_mass
     lo, hi = obj.bounds
     half = np.maximum(hi - com, com - lo)
-    order = np.argsort(half, kind="stable")
-    approach = np.eye(3)[order[0]]
-    middle = np.eye(3)[order[1]]
+    k = "xyz".index(axis[1])
+    order = [int(i) for i in np.argsort(half, kind="stable") if i != k]
+    approach = np.eye(3)[k] * (1.0 if axis[0] == "+" else -1.0)
+    middle = np.eye(3)[order[0]]
+    if roll != 0.0:
+        middle = np.cos(roll) * middle + np.sin(roll) * np.cross(approach, middle)
     # rotation taking the root frame's (normal, finger, normal x finger) to (-approach, middle, .)
     src = np.stack([normal, finger, np.cross(normal, finger)], axis=1)
     dst = np.stack([-approach, middle, np.cross(-approach, middle)], axis=1)
@@ -130,8 +160,13 @@ def default_pregrasp(scene: Scene, obj: ObjectMesh, standoff: float = PREGRASP_S
     mujoco.mj_forward(scene.model, d)
     geoms = np.flatnonzero(scene.is_hand)
     reach = max(float((d.geom_xpos[g] @ normal) + scene.model.geom_rbound[g]) for g in geoms)
-    position = com + approach * (half[order[0]] + standoff + reach)
+    position = com + approach * (half[k] + standoff + reach)
     return Pose(tuple(float(v) for v in position), tuple(float(v) for v in matrix_to_quat(rot)))
+
+
+def default_pregrasp(scene: Scene, obj: ObjectMesh, standoff: float = PREGRASP_STANDOFF) -> Pose:
+    """The default pre-grasp wrist pose (see the module docstring): one candidate, no search."""
+    return pregrasp_pose(scene, obj, shortest_axis(obj), 0.0, standoff)
 
 
 def merge_contacts(contacts: Contacts, radius: float = MERGE_RADIUS) -> Contacts:

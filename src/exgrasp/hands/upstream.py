@@ -32,6 +32,20 @@ def quality(wrenches: Any, task: Any) -> float:
     return q(wrenches, task)
 
 
+def assess(wrenches: Any, task: Any) -> Any:
+    """:func:`exgrasp.core.quality.assess`: ``Q`` and force closure (a ``QualityReport``)."""
+    from ..core.quality import assess as a
+
+    return a(wrenches, task)
+
+
+def ball_task(radius: float = 1.0) -> Any:
+    """:func:`exgrasp.core.task.ball_task`: the ball of ``radius`` in wrench space (6-D)."""
+    from ..core.task import ball_task as b
+
+    return b(radius)
+
+
 def load_regions(path: str) -> Any:
     """:func:`exgrasp.regions.file.load_regions` (a ``RegionsFile``)."""
     from ..regions.file import load_regions as load
@@ -73,6 +87,6 @@ def sim_scene() -> Any:
     return scene
 
 
-__all__ = ["ContactModel", "decide_membership", "Family", "Grasp", "ObjectMesh", "builtin_object", "dumps",
+__all__ = ["assess", "ball_task", "ContactModel", "decide_membership", "Family", "Grasp", "ObjectMesh", "builtin_object", "dumps",
            "grasp_to_dict", "load_object", "load_regions", "pictures3d", "posture_from_dict", "quality",
            "read_json", "renderer", "sim_scene", "single_threaded_blas", "TOL", "write_atomic"]

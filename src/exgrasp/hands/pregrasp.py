@@ -1,0 +1,206 @@
+"""A default example of any hand: close from a small set of pre-grasps, keep the best.
+
+``hand example --close`` without a pose tries every pre-grasp of
+:func:`pregrasp_candidates` (deterministic: the hand on each side ``+x, -x, +y,
+-y, +z, -z`` of the object's bounding box about its centre of mass, palm toward
+the centre of mass, at each wrist roll of :data:`ROLLS` about the approach axis,
+joints at rest), closes each in MuJoCo as :func:`~exgrasp.hands.example.hand_example`
+does (wrist along the palm normal until it touches, then the fingers), and keeps
+the best by this rule, in order:
+
+1. the candidate closed (it touched the object, its wrenches gave a hull);
+2. penetration at most :data:`~exgrasp.hands.example.MAX_PENETRATION` and no
+   self-collision (at most :data:`~exgrasp.hands.kinematics.SELF_PENETRATION`);
+3. force closure (Proposition 1, :func:`exgrasp.core.quality.assess` on the
+   grasp's wrench extremes);
+4. the highest ``Q(G)`` for the unit ball task (eq. 15);
+5. more links touching, then more contacts;
+6. the earlier candidate (the order of :func:`pregrasp_candidates`).
+
+The standoff is not varied: the approach moves the wrist until the hand touches,
+so the starting distance only sets where the approach starts.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+from typing import Any
+
+from ..errors import DegenerateExampleError, ExgraspWarning, InputError
+from .example import (
+    AXES,
+    MAX_PENETRATION,
+    PREGRASP_STANDOFF,
+    HandExample,
+    example_summary,
+    hand_example,
+    pregrasp_pose,
+    shortest_axis,
+)
+from .kinematics import SELF_PENETRATION
+from .model import Hand
+from .scene import Pose, build_scene
+from .upstream import ObjectMesh, assess, ball_task
+
+ROLLS = (0.0, 0.5 * math.pi, math.pi, 1.5 * math.pi)
+"""Wrist rolls (rad) about the approach axis tried for each side."""
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One pre-grasp: the side ``axis`` (one of ``AXES``), the ``roll`` (rad) and the wrist pose."""
+
+    index: int
+    axis: str
+    roll: float
+    wrist: Pose
+
+    @property
+    def label(self) -> str:
+        return f"{self.axis} roll {math.degrees(self.roll):.0f} deg"
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What closing from one candidate gave.
+
+    ``failure`` is None when it closed to an example; then ``force_closure``,
+    ``quality`` (``Q(G)``, unit ball task), ``contacts`` and ``links`` (counts)
+    are measured.
+    """
+
+    candidate: Candidate
+    failure: str | None
+    force_closure: bool = False
+    quality: float = 0.0
+    contacts: int = 0
+    links: int = 0
+    penetration: float = 0.0
+    self_penetration: float = 0.0
+
+    @property
+    def physical(self) -> bool:
+        return self.penetration <= MAX_PENETRATION and self.self_penetration <= SELF_PENETRATION
+
+    def rank(self) -> tuple[bool, bool, bool, float, int, int, int]:
+        """The sort key of the module docstring's rule (larger is better)."""
+        return (self.failure is None, self.physical, self.force_closure, self.quality,
+                self.links, self.contacts, -self.candidate.index)
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"candidate": self.candidate.label, "axis": self.candidate.axis,
+                               "roll": self.candidate.roll}
+        if self.failure is not None:
+            return out | {"failure": self.failure}
+        return out | {"force_closure": self.force_closure, "quality": self.quality,
+                      "contacts": self.contacts, "links": self.links,
+                      "penetration": self.penetration}
+
+
+@dataclass(frozen=True)
+class PregraspSearch:
+    """The chosen example, its outcome and every outcome, in candidate order."""
+
+    example: HandExample
+    chosen: Outcome
+    outcomes: tuple[Outcome, ...]
+
+    def summary(self) -> dict[str, Any]:
+        """:func:`~exgrasp.hands.example.example_summary` plus a ``pregrasp`` entry."""
+        c = self.chosen
+        return example_summary(self.example) | {"pregrasp": {
+            "chosen": c.candidate.label, "axis": c.candidate.axis, "roll": c.candidate.roll,
+            "tried": len(self.outcomes),
+            "force_closure_candidates": sum(o.force_closure and o.physical for o in self.outcomes),
+            "force_closure": c.force_closure, "quality": c.quality,
+            "candidates": [o.to_dict() for o in self.outcomes],
+            "rule": "force closure, then the highest Q(G) (unit ball task), then more links and "
+                    "contacts touching, among candidates within 1 mm penetration"}}
+
+
+def pregrasp_candidates(hand: Hand, obj: ObjectMesh, *, axes: tuple[str, ...] = AXES,
+                        rolls: tuple[float, ...] = ROLLS,
+                        standoff: float = PREGRASP_STANDOFF) -> tuple[Candidate, ...]:
+    """The pre-grasps tried, side by side then roll by roll (``len(axes) * len(rolls)``)."""
+    scene = build_scene(hand, obj)
+    out = []
+    for axis in axes:
+        for roll in rolls:
+            wrist = pregrasp_pose(scene, obj, axis, float(roll), standoff)
+            out.append(Candidate(len(out), axis, float(roll), wrist))
+    return tuple(out)
+
+
+def close_candidate(hand: Hand, obj: ObjectMesh, cand: Candidate, *, friction: float = 0.6,
+                    edges: int = 6) -> tuple[Outcome, HandExample | None, list[warnings.WarningMessage]]:
+    """Close ``hand`` from ``cand``; its outcome, example (None on failure) and warnings."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            ex = hand_example(hand, obj, wrist=cand.wrist, close=True, friction=friction,
+                              edges=edges)
+        except InputError as exc:  # the hand closed without touching
+            return Outcome(cand, str(exc)), None, list(caught)
+        try:
+            report = assess(ex.grasp.extremes()[0], ball_task())
+        except DegenerateExampleError as exc:
+            return Outcome(cand, f"no hull: {exc}"), None, list(caught)
+    outcome = Outcome(cand, None, bool(report.force_closure), float(report.quality),
+                      len(ex.contacts), len(set(ex.contacts.links)), ex.penetration,
+                      ex.self_penetration)
+    return outcome, ex, list(caught)
+
+
+def search_pregrasp(hand: Hand, obj: ObjectMesh, *, axes: tuple[str, ...] = AXES,
+                    rolls: tuple[float, ...] = ROLLS, friction: float = 0.6,
+                    edges: int = 6) -> PregraspSearch:
+    """Close from every candidate and keep the best (the rule of the module docstring).
+
+    The chosen candidate's warnings (scale, penetration) are re-issued; when no
+    candidate is force-closure an :class:`~exgrasp.errors.ExgraspWarning` says so.
+
+    Raises
+    ------
+    InputError
+        No candidate touches the object.
+    """
+    results = [close_candidate(hand, obj, c, friction=friction, edges=edges)
+               for c in pregrasp_candidates(hand, obj, axes=axes, rolls=rolls)]
+    outcomes = tuple(r[0] for r in results)
+    best = max(range(len(results)), key=lambda i: outcomes[i].rank())
+    chosen, ex, caught = results[best]
+    if ex is None:
+        raise InputError(f"hand example: no default pre-grasp of {hand.source} touches "
+                         f"{obj.source} ({len(outcomes)} tried: {chosen.failure}); pass --pose")
+    for w in caught:
+        warnings.warn(w.message, w.category, stacklevel=2)
+    if not (chosen.force_closure and chosen.physical):
+        warnings.warn(f"no default pre-grasp of {hand.source} on {obj.source} gives a "
+                      f"force-closure example ({len(outcomes)} tried, best {chosen.candidate.label}: "
+                      f"{chosen.links} links, Q = {chosen.quality:.3g}); pass --pose",
+                      ExgraspWarning, stacklevel=2)
+    return PregraspSearch(ex, chosen, outcomes)
+
+
+def pregrasp_example(hand: Hand, obj: ObjectMesh, approach: str | None = None, *,
+                     friction: float = 0.6, edges: int = 6) -> PregraspSearch:
+    """``hand example --close`` without a pose: the search, or one candidate.
+
+    ``approach`` None tries every candidate; ``"shortest"`` the single
+    :func:`~exgrasp.hands.example.default_pregrasp` (the shortest bounding-box axis,
+    ``+`` side, roll 0); an axis of ``AXES`` that side at roll 0.
+
+    Raises
+    ------
+    InputError
+        ``approach`` not None, ``"shortest"`` or one of ``AXES``; no candidate touches.
+    """
+    if approach is None:
+        return search_pregrasp(hand, obj, friction=friction, edges=edges)
+    if approach != "shortest" and approach not in AXES:
+        raise InputError(f"--approach: expected shortest or one of {', '.join(AXES)}, "
+                         f"got {approach!r}")
+    axis = shortest_axis(obj) if approach == "shortest" else approach
+    return search_pregrasp(hand, obj, axes=(axis,), rolls=(0.0,), friction=friction, edges=edges)
