@@ -27,6 +27,16 @@ def test_quality_is_the_core_quality() -> None:
         assert U.quality(w, task) == core_quality(w, task)
 
 
+def test_assess_and_ball_task_are_the_core_ones() -> None:
+    from exgrasp.core.quality import assess
+
+    w = builtin_example("mug-5-hard").extremes()[0]
+    t = U.ball_task(2.0)
+    assert (t.kind, t.dim, t.radius) == ("ball", 6, 2.0)
+    a, b = U.assess(w, U.ball_task()), assess(w, ball_task(1.0))
+    assert (a.quality, a.force_closure, a.rank, a.facets) == (b.quality, b.force_closure, b.rank, b.facets)
+
+
 def test_lazy_doors_give_the_real_functions() -> None:
     from exgrasp.pictures import compose, glb, palette, render, scene, viewer
 

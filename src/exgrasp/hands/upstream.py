@@ -87,6 +87,7 @@ def sim_scene() -> Any:
     return scene
 
 
-__all__ = ["assess", "ball_task", "ContactModel", "decide_membership", "Family", "Grasp", "ObjectMesh", "builtin_object", "dumps",
+__all__ = ["assess", "ball_task", "ContactModel", "decide_membership", "Family", "Grasp", "ObjectMesh",
+           "builtin_object", "dumps",
            "grasp_to_dict", "load_object", "load_regions", "pictures3d", "posture_from_dict", "quality",
            "read_json", "renderer", "sim_scene", "single_threaded_blas", "TOL", "write_atomic"]
