@@ -89,6 +89,19 @@ def test_pregrasp_pose_faces_the_centre_from_the_named_side(exhand, axis, roll):
                                0.0, atol=1e-12)
 
 
+def test_off_face_angles_on_the_box():
+    """The box's top face (z = 0.03) has the normal +z: a contact there with normal +z is 0 deg
+    off, one tilted by 45 deg about x is 45 deg off, one on the rim with a normal between the
+    top and the +y face is 45 deg off whichever of the two faces is the closest."""
+    from exgrasp.hands.pregrasp import off_face_angles
+
+    box = builtin_object("box")
+    s = math.sqrt(0.5)
+    points = np.array([[0.01, 0.0, 0.03], [0.01, 0.0, 0.03], [0.0, 0.04, 0.03]])
+    normals = np.array([[0.0, 0.0, 1.0], [0.0, s, s], [0.0, s, s]])
+    np.testing.assert_allclose(off_face_angles(box, points, normals), [0.0, 45.0, 45.0], atol=1e-6)
+
+
 def test_bad_axis_is_refused(exhand):
     from exgrasp.hands.example import pregrasp_pose
     from exgrasp.hands.pregrasp import pregrasp_example
@@ -113,8 +126,11 @@ def test_allegro_on_the_cylinder_gets_a_force_closure_example(allegro_cylinder):
     lp, q_hull = _independent_closure(s.example)
     assert lp > 1e-3  # the origin is interior: a cross-polytope of radius lp fits in the hull
     np.testing.assert_allclose(s.chosen.quality, q_hull, rtol=1e-6)
-    # the rule: the highest Q among the force-closure candidates
-    assert s.chosen.quality == max(o.quality for o in s.outcomes if o.force_closure and o.physical)
+    # the rule: among the force-closure candidates with the fewest off-face contacts, the highest Q
+    fc = [o for o in s.outcomes if o.force_closure and o.physical]
+    fewest = min(o.off_face for o in fc)
+    assert s.chosen.off_face == fewest
+    assert s.chosen.quality == max(o.quality for o in fc if o.off_face == fewest)
     assert len(set(s.example.contacts.links)) == s.chosen.links >= 4
     summary = s.summary()["pregrasp"]
     assert summary["tried"] == 3 and summary["chosen"] == s.chosen.candidate.label

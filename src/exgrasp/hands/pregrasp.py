@@ -13,9 +13,15 @@ the best by this rule, in order:
    self-collision (at most :data:`~exgrasp.hands.kinematics.SELF_PENETRATION`);
 3. force closure (Proposition 1, :func:`exgrasp.core.quality.assess` on the
    grasp's wrench extremes);
-4. the highest ``Q(G)`` for the unit ball task (eq. 15);
-5. more links touching, then more contacts;
-6. the earlier candidate (the order of :func:`pregrasp_candidates`).
+4. fewer *off-face* contacts: contacts whose outward normal (MuJoCo's) is more
+   than :data:`OFF_FACE_DEG` from the normal of the mesh triangle closest to the
+   contact point (contacts on an edge or a rim, with a normal between two faces).
+   The regions are made of surface samples carrying their face's normal, so such
+   a contact's region is often empty (no sample is a member) and ``hand fit``
+   then finds nothing (docs/hands.md, "Default pre-grasp");
+5. the highest ``Q(G)`` for the unit ball task (eq. 15);
+6. more links touching, then more contacts;
+7. the earlier candidate (the order of :func:`pregrasp_candidates`).
 
 The standoff is not varied: the approach moves the wrist until the hand touches,
 so the starting distance only sets where the approach starts.
@@ -27,6 +33,8 @@ import math
 import warnings
 from dataclasses import dataclass
 from typing import Any
+
+import numpy as np
 
 from ..errors import DegenerateExampleError, ExgraspWarning, InputError
 from .example import (
@@ -42,8 +50,10 @@ from .example import (
 from .kinematics import SELF_PENETRATION
 from .model import Hand
 from .scene import Pose, build_scene
-from .upstream import ObjectMesh, assess, ball_task
+from .upstream import ObjectMesh, assess, ball_task, closest_points
 
+OFF_FACE_DEG = 20.0
+"""A contact whose normal is farther than this (degrees) from its closest triangle's is off-face."""
 ROLLS = (0.0, 0.5 * math.pi, math.pi, 1.5 * math.pi)
 """Wrist rolls (rad) about the approach axis tried for each side."""
 
@@ -67,8 +77,8 @@ class Outcome:
     """What closing from one candidate gave.
 
     ``failure`` is None when it closed to an example; then ``force_closure``,
-    ``quality`` (``Q(G)``, unit ball task), ``contacts`` and ``links`` (counts)
-    are measured.
+    ``quality`` (``Q(G)``, unit ball task), ``contacts``, ``links`` and
+    ``off_face`` (counts, see the module docstring) are measured.
     """
 
     candidate: Candidate
@@ -77,6 +87,7 @@ class Outcome:
     quality: float = 0.0
     contacts: int = 0
     links: int = 0
+    off_face: int = 0
     penetration: float = 0.0
     self_penetration: float = 0.0
 
@@ -84,10 +95,10 @@ class Outcome:
     def physical(self) -> bool:
         return self.penetration <= MAX_PENETRATION and self.self_penetration <= SELF_PENETRATION
 
-    def rank(self) -> tuple[bool, bool, bool, float, int, int, int]:
+    def rank(self) -> tuple[bool, bool, bool, int, float, int, int, int]:
         """The sort key of the module docstring's rule (larger is better)."""
-        return (self.failure is None, self.physical, self.force_closure, self.quality,
-                self.links, self.contacts, -self.candidate.index)
+        return (self.failure is None, self.physical, self.force_closure, -self.off_face,
+                self.quality, self.links, self.contacts, -self.candidate.index)
 
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = {"candidate": self.candidate.label, "axis": self.candidate.axis,
@@ -95,7 +106,7 @@ class Outcome:
         if self.failure is not None:
             return out | {"failure": self.failure}
         return out | {"force_closure": self.force_closure, "quality": self.quality,
-                      "contacts": self.contacts, "links": self.links,
+                      "contacts": self.contacts, "links": self.links, "off_face": self.off_face,
                       "penetration": self.penetration}
 
 
@@ -116,8 +127,10 @@ class PregraspSearch:
             "force_closure_candidates": sum(o.force_closure and o.physical for o in self.outcomes),
             "force_closure": c.force_closure, "quality": c.quality,
             "candidates": [o.to_dict() for o in self.outcomes],
-            "rule": "force closure, then the highest Q(G) (unit ball task), then more links and "
-                    "contacts touching, among candidates within 1 mm penetration"}}
+            "off_face": c.off_face,
+            "rule": "force closure, then fewer off-face contacts, then the highest Q(G) (unit "
+                    "ball task), then more links and contacts touching, among candidates within "
+                    "1 mm penetration"}}
 
 
 def pregrasp_candidates(hand: Hand, obj: ObjectMesh, *, axes: tuple[str, ...] = AXES,
@@ -131,6 +144,20 @@ def pregrasp_candidates(hand: Hand, obj: ObjectMesh, *, axes: tuple[str, ...] = 
             wrist = pregrasp_pose(scene, obj, axis, float(roll), standoff)
             out.append(Candidate(len(out), axis, float(roll), wrist))
     return tuple(out)
+
+
+def off_face_angles(obj: ObjectMesh, points: Any, normals: Any) -> Any:
+    """Angle (degrees, shape (N,)) between each normal (N, 3) and the normal of the mesh
+    triangle closest to its point (N, 3, m)."""
+    _, _, face = closest_points(obj.vertices, obj.faces, points)
+    cos = np.einsum("ij,ij->i", obj.face_normals[face], np.asarray(normals, dtype=np.float64))
+    return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+
+
+def off_face_count(obj: ObjectMesh, ex: HandExample) -> int:
+    """Contacts of ``ex`` more than :data:`OFF_FACE_DEG` off their closest triangle's normal."""
+    return int(np.count_nonzero(off_face_angles(obj, ex.contacts.points, ex.contacts.normals)
+                                > OFF_FACE_DEG))
 
 
 def close_candidate(hand: Hand, obj: ObjectMesh, cand: Candidate, *, friction: float = 0.6,
@@ -148,8 +175,8 @@ def close_candidate(hand: Hand, obj: ObjectMesh, cand: Candidate, *, friction: f
         except DegenerateExampleError as exc:
             return Outcome(cand, f"no hull: {exc}"), None, list(caught)
     outcome = Outcome(cand, None, bool(report.force_closure), float(report.quality),
-                      len(ex.contacts), len(set(ex.contacts.links)), ex.penetration,
-                      ex.self_penetration)
+                      len(ex.contacts), len(set(ex.contacts.links)), off_face_count(obj, ex),
+                      ex.penetration, ex.self_penetration)
     return outcome, ex, list(caught)
 
 

@@ -20,6 +20,7 @@ from ..formats.atomic import write_atomic
 from ..formats.grasp import grasp_to_dict, posture_from_dict
 from ..formats.jsonfile import dumps, read_json
 from ..mesh.builtin import builtin_object
+from ..mesh.closest import closest_points
 from ..mesh.load import load_object
 from ..mesh.objects import ObjectMesh
 from ..tol import TOL
@@ -88,6 +89,6 @@ def sim_scene() -> Any:
 
 
 __all__ = ["assess", "ball_task", "ContactModel", "decide_membership", "Family", "Grasp", "ObjectMesh",
-           "builtin_object", "dumps",
+           "builtin_object", "closest_points", "dumps",
            "grasp_to_dict", "load_object", "load_regions", "pictures3d", "posture_from_dict", "quality",
            "read_json", "renderer", "sim_scene", "single_threaded_blas", "TOL", "write_atomic"]
