@@ -14,7 +14,9 @@ Default pre-grasp: the approach axis is the object's shortest bounding-box
 axis (about its centre of mass), the palm faces the centre of mass from the
 ``+`` side of that axis with the hand's palm :data:`PREGRASP_STANDOFF` metres
 beyond the bounding box, the fingers point along the middle axis, all joints
-at rest (0 clipped into range).
+at rest (0 clipped into range). :func:`pregrasp_pose` gives the other sides and
+wrist rolls; ``hand example --close`` without a pose tries 24 of them and keeps
+the best (:mod:`exgrasp.hands.pregrasp`).
 """
 
 from __future__ import annotations
