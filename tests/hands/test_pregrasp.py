@@ -180,3 +180,15 @@ def test_cli_approach_one_side_and_its_refusals(tmp_path, capsys):
               "--out", str(tmp_path / "b.json")])
     assert exc.value.code == 2
     assert "--approach +z: only with --close and without --pose" in capsys.readouterr().err
+
+
+def test_cli_verbose_says_which_candidate_won(tmp_path, capsys):
+    from exgrasp.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["-v", "hand", "example", "builtin:exhand", "--object", "builtin:box", "--close",
+              "--approach", "+z", "--out", str(tmp_path / "ex.json")])
+    assert exc.value.code == 0
+    err = capsys.readouterr().err
+    assert "exgrasp: pre-grasp +z roll 0 deg: force closure " in err
+    assert "exgrasp: pre-grasp: chose +z roll 0 deg of 1 tried" in err
