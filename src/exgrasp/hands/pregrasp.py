@@ -9,8 +9,8 @@ does (wrist along the palm normal until it touches, then the fingers), and keeps
 the best by this rule, in order:
 
 1. the candidate closed (it touched the object, its wrenches gave a hull);
-2. penetration at most :data:`~exgrasp.hands.example.MAX_PENETRATION` and no
-   self-collision (at most :data:`~exgrasp.hands.kinematics.SELF_PENETRATION`);
+2. penetration at most ``PHYSICS.penetration`` (1 mm, :mod:`exgrasp.tol`) and no
+   self-collision (at most ``PHYSICS.self_penetration``);
 3. force closure (Proposition 1, :func:`exgrasp.core.quality.assess` on the
    grasp's wrench extremes);
 4. fewer *off-face* contacts: contacts whose outward normal (MuJoCo's) is more
@@ -39,7 +39,6 @@ import numpy as np
 from ..errors import DegenerateExampleError, ExgraspWarning, InputError
 from .example import (
     AXES,
-    MAX_PENETRATION,
     PREGRASP_STANDOFF,
     HandExample,
     example_summary,
@@ -47,10 +46,9 @@ from .example import (
     pregrasp_pose,
     shortest_axis,
 )
-from .kinematics import SELF_PENETRATION
 from .model import Hand
 from .scene import Pose, build_scene
-from .upstream import ObjectMesh, assess, ball_task, closest_points
+from .upstream import PHYSICS, ObjectMesh, assess, ball_task, closest_points
 
 OFF_FACE_DEG = 20.0
 """A contact whose normal is farther than this (degrees) from its closest triangle's is off-face."""
@@ -93,7 +91,8 @@ class Outcome:
 
     @property
     def physical(self) -> bool:
-        return self.penetration <= MAX_PENETRATION and self.self_penetration <= SELF_PENETRATION
+        return (self.penetration <= PHYSICS.penetration
+                and self.self_penetration <= PHYSICS.self_penetration)
 
     def rank(self) -> tuple[bool, bool, bool, int, float, int, int, int]:
         """The sort key of the module docstring's rule (larger is better)."""
