@@ -51,9 +51,11 @@ from ..core.family import Family, MembershipStats
 from ..core.grasp import Grasp
 from ..core.membership.blas import single_threaded_blas
 from ..core.membership.decide import decide_cells
+from ..core.membership.kernel import kernel_enabled
 from ..errors import InputError
 from ..mesh.objects import ObjectMesh
 from ..tol import TOL
+from .clip_kernel import clip_polygons
 from .faces import planar_groups
 
 CONSTRUCTIONS: tuple[str, ...] = ("certified", "hull")
@@ -440,7 +442,11 @@ def _hull_patches(
     # batches of outlines of similar length: one cap of 2000 corners must not pad the
     # 4-corner sides of a fine cylinder to 2000 each
     order = np.argsort([len(o) for o in outlines], kind="stable")
-    start = 0
+    start = nb
+    if kernel_enabled():  # one compiled loop, no padding (:mod:`.clip_kernel`)
+        polys = clip_polygons(outlines, coefs)
+    else:
+        start = 0
     while start < nb:
         vmax = len(outlines[order[min(nb, start + 1) - 1]])
         step = max(1, _BATCH_BYTES // (8 * 3 * rmax * max(vmax, 8)))

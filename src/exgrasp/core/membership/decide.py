@@ -49,6 +49,7 @@ from numpy.typing import NDArray
 
 from ...errors import InputError
 from .blas import single_threaded_blas
+from .cells_kernel import certify_cells
 from .game import GAME_ITER, GAME_MERGE, game_bounds, lp_margins, simplex_game
 from .kernel import certify, kernel_enabled, solve_games
 from .screen import (
@@ -503,6 +504,26 @@ def decide_cells(
     cs = ConstraintSet.of(normals, epsilon, groups)
     low = threshold - margin
     high = threshold + margin
+    if kernel_enabled():
+        # vertex and reject certificates compiled, with early exits (:mod:`.cells_kernel`);
+        # the cells they leave go through the numpy path below (games)
+        ends = cs.starts + np.array([len(g) for g in cs.groups], dtype=np.int64)
+        status, _ = certify_cells(w, cs.ordered_normals, cs.ordered_bounds, cs.starts, ends,
+                                  low, high, np.zeros(len(cs.groups), dtype=np.int64))
+        open_ = np.flatnonzero(status == 0)
+        if len(open_):
+            status[open_] = _decide_cells_numpy(w[open_], cs, low, high, None)
+        return status
+    return _decide_cells_numpy(w, cs, low, high, screen)
+
+
+def _decide_cells_numpy(
+    w: NDArray[np.float64], cs: ConstraintSet, low: float, high: float,
+    screen: NDArray[np.int64] | None,
+) -> NDArray[np.int8]:
+    """:func:`decide_cells` in numpy: cells ``w`` (C, K, L, D), bounds ``low`` / ``high``."""
+    c, k, big_l, dim = w.shape
+    status = np.zeros(c, dtype=np.int8)
     with single_threaded_blas():
         y4 = np.ascontiguousarray(np.transpose(w, (3, 2, 1, 0)))  # (D, L, K, C)
         alive = np.arange(c)

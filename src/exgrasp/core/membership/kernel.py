@@ -442,3 +442,12 @@ def solve_games(
            np.ascontiguousarray(starts, dtype=np.int64), np.ascontiguousarray(ends, dtype=np.int64),
            int(max_pivots), out)
     return out
+
+
+def compiled(py_function):  # noqa: ANN001, ANN201
+    """``py_function`` compiled by numba like this module's loops (on first use, cached on disk).
+
+    For the compiled loops of other modules (e.g. :mod:`.cells_kernel`); raises
+    :class:`RuntimeError` without numba, so callers check :func:`kernel_enabled` first.
+    """
+    return _jit(py_function)
