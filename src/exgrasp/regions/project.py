@@ -174,7 +174,7 @@ def lift_batch(
 
 def _area3d(poly: NDArray[np.float64]) -> float:
     """Area of a planar polygon (k, 3) in 3-D."""
-    return 0.5 * float(np.linalg.norm(np.cross(poly, np.roll(poly, -1, axis=0)).sum(axis=0)))
+    return 0.5 * float(np.linalg.norm(_cross3(poly, np.roll(poly, -1, axis=0)).sum(axis=0)))
 
 
 # --------------------------------------------------------------------------- 2-D polygons
@@ -336,6 +336,29 @@ def _intersect(polys: list[NDArray[np.float64]]) -> list:
     return out
 
 
+def _edge_halfplanes(polys: list[NDArray[np.float64]]) -> NDArray[np.float64]:
+    """Rows ``(a, b, c)``, ``a u + b v + c >= 0`` left of each edge of counter-clockwise polygons.
+
+    The same half-planes, in the same order, as :func:`_intersect` clips by; shape (E, 3).
+    """
+    if not polys:
+        return np.zeros((0, 3))
+    rows = []
+    for q in polys:
+        p0, p1 = q, np.roll(q, -1, axis=0)
+        a = -(p1[:, 1] - p0[:, 1])
+        b = p1[:, 0] - p0[:, 0]
+        rows.append(np.stack([a, b, -(a * p0[:, 0] + b * p0[:, 1])], axis=1))
+    return np.concatenate(rows)
+
+
+def _cross3(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``np.cross`` of 3-vectors on the last axis, without its axis bookkeeping (broadcasts)."""
+    return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+                     a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
+
+
 def _fan(poly: NDArray[np.float64]) -> NDArray[np.float64]:
     """Triangles (k-2, 3, 2) of a convex polygon, fanned from its centroid when k > 3."""
     if len(poly) == 3:
@@ -421,9 +444,9 @@ def _hull_patches(
         fj = alphas[n] @ forces[0]  # (J, 3)
         mj = alphas[n] @ moments[0]
         r0 = face.origin - ex.center_of_mass
-        w0 = np.hstack([fj, (np.cross(r0, fj) + mj) / ts])  # (J, 6), eq. 36
-        wu = np.hstack([np.zeros_like(fj), np.cross(face.e1, fj) / ts])
-        wv = np.hstack([np.zeros_like(fj), np.cross(face.e2, fj) / ts])
+        w0 = np.hstack([fj, (_cross3(r0, fj) + mj) / ts])  # (J, 6), eq. 36
+        wu = np.hstack([np.zeros_like(fj), _cross3(face.e1, fj) / ts])
+        wv = np.hstack([np.zeros_like(fj), _cross3(face.e2, fj) / ts])
         groups = [rho for rho in family.rho[n] if len(rho)]
         for g, rho in enumerate(groups):
             nh = normals_h[rho]
@@ -490,10 +513,13 @@ def _hull_patches(
             continue
         per_piece.setdefault(key, []).append(hull)
     # eq. 39: intersection over the groups l
-    for (p, _o), hs in per_piece.items():
-        if not hs:
-            continue
-        poly = _intersect(hs)
+    items = [(key, hs) for key, hs in per_piece.items() if hs]
+    if kernel_enabled():  # all pairs in one compiled call: the first hull cut by the others' edges
+        cut = clip_polygons([hs[0] for _, hs in items],
+                            [_edge_halfplanes(hs[1:]) for _, hs in items])
+    else:
+        cut = [_intersect(hs) for _, hs in items]
+    for ((p, _o), _hs), poly in zip(items, cut, strict=True):
         if len(poly) < 3:
             continue
         poly = _convex_hull(np.array(poly))

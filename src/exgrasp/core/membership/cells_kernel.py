@@ -8,15 +8,20 @@ same two certificates, stopping early:
 * a group ``g`` is certified when one extreme ``j`` has ``n_h . Y_j(x_k) - b_h
   >= high`` for every facet ``h`` of the group at every corner ``k`` (the loop
   stops at the first facet and corner that fail; the extreme that certified the
-  group last is tried first); the cell is accepted when every group is;
-* otherwise the cell is rejected when one facet has ``max_{j, k} n_h . Y_j(x_k)
-  - b_h < low``.
+  group last is tried first);
+* otherwise the group may be certified by interpolating the corners' own best
+  ``alpha_k`` (each from a small dense simplex on that corner's game): every
+  coefficient ``Q_km`` of the quadratic form in the barycentric coordinates must
+  reach ``high`` (docs/projection.md; the same certificate as the numpy
+  ``decide._interpolated``, re-evaluated from the margins, so the simplex only
+  proposes the ``alpha_k``);
+* the cell is accepted when every group is certified, and otherwise rejected when
+  one facet has ``max_{j, k} n_h . Y_j(x_k) - b_h < low``.
 
-What neither decides (a group no single extreme certifies, in a cell no facet
-rejects) is left to the games of the numpy path, which the caller runs on those
-cells only. A cell accepted here is not one the numpy path could reject: every
-facet belongs to a group, and at the certifying extreme its margin is ``>= high >
-low`` at every corner.
+What none of these decides is left to the numpy path (its games on all corners'
+constraints together), which the caller runs on those cells only. A cell accepted
+here is not one the numpy path could reject: every facet belongs to a group, and
+each certificate gives it a margin ``>= high > low`` at every corner.
 
 Products are summed in component order without ``fastmath``, so they differ from
 the BLAS products of the numpy path by the rounding of one 6-term dot product;
@@ -30,8 +35,14 @@ from numpy.typing import NDArray
 
 from .kernel import compiled
 
+CELL_PIVOTS = 60
+"""Pivots of a corner's game before its ``alpha`` is taken as it stands (speed only)."""
+_PIVOT_TOL = 1e-12
+"""Reduced-cost and pivot tolerance of the corner games, on the shifted matrix scaled to 1.
+It only steers which ``alpha`` is proposed; the certificate is re-evaluated exactly."""
 
-def _cells_py(y, normals, bounds, starts, ends, low, high, hint, status, need):  # noqa: PLR0912
+
+def _cells_py(y, normals, bounds, starts, ends, low, high, hint, max_pivots, status, need):  # noqa: PLR0912, PLR0915
     """The loop (plain Python source; compiled by numba in :func:`certify_cells`).
 
     ``y`` (C, K, L, D); ``normals`` (R, D) and ``bounds`` (R,) ordered group
@@ -41,6 +52,15 @@ def _cells_py(y, normals, bounds, starts, ends, low, high, hint, status, need): 
     n_cells, n_corners, big_l, dim = y.shape
     n_groups = len(starts)
     n_rows = len(bounds)
+    r_max = 0
+    for g in range(n_groups):
+        r_max = max(r_max, ends[g] - starts[g])
+    p = np.empty((n_corners, big_l, r_max))  # margins of one group, n_h . Y_j(x_k) - b_h
+    alphas = np.empty((n_corners, big_l))
+    alpha = np.empty(big_l)
+    tab = np.empty((big_l, r_max + big_l))
+    rhs = np.empty(big_l)
+    obj = np.empty(r_max + big_l)
     for c in range(n_cells):
         all_ok = True
         for g in range(n_groups):
@@ -63,23 +83,132 @@ def _cells_py(y, normals, bounds, starts, ends, low, high, hint, status, need): 
                     hint[g] = j
                     break
             if not ok_g:
+                ok_g = _interp(y, c, normals, bounds, starts[g], ends[g], high, max_pivots,
+                                     p, alphas, alpha, tab, rhs, obj)
+            if not ok_g:
                 need[c, g] = True
                 all_ok = False
         if all_ok:
             status[c] = 1
             continue
         for h in range(n_rows):
-            best = -np.inf
+            meets = False  # some extreme at some corner reaches low: h cannot reject
             for k in range(n_corners):
                 for j in range(big_l):
                     s = 0.0
                     for d in range(dim):
                         s += normals[h, d] * y[c, k, j, d]
-                    if s > best:
-                        best = s
-            if best - bounds[h] < low:
+                    if not s - bounds[h] < low:
+                        meets = True
+                        break
+                if meets:
+                    break
+            if not meets:
                 status[c] = -1
                 break
+
+
+def _interpolated_py(y, c, normals, bounds, h0, h1, high, max_pivots, p, alphas, alpha, tab, rhs,  # noqa: PLR0912, PLR0913
+                  obj):
+    """The interpolated certificate of cell ``c`` for the group of rows ``h0:h1``.
+
+    Each corner ``k`` gets the ``alpha_k`` of its own game (``max_alpha min_h
+    alpha . p[k, :, h]``, a dense simplex on ``max 1.y : (A + shift) y <= 1``,
+    ``alpha`` its simplex multipliers); the certificate is that every
+    ``Q_km = (alpha_m . p[k, :, h] + alpha_k . p[m, :, h]) / 2 >= high``, evaluated
+    afresh (see ``decide._interpolated``: then ``alpha(x) = sum_k t_k alpha_k``
+    reaches ``high`` at every point ``x = sum_k t_k x_k`` of the cell). The simplex
+    only proposes the ``alpha_k``, so its tolerances cannot make a wrong certificate.
+    """
+    n_corners, big_l, dim = y.shape[1], y.shape[2], y.shape[3]
+    r = h1 - h0
+    for k in range(n_corners):
+        for j in range(big_l):
+            for i in range(r):
+                s = 0.0
+                for d in range(dim):
+                    s += normals[h0 + i, d] * y[c, k, j, d]
+                p[k, j, i] = s - bounds[h0 + i]
+    for k in range(n_corners):
+        amin = np.inf
+        amax = 0.0
+        for j in range(big_l):
+            for i in range(r):
+                v = p[k, j, i] - high
+                amin = min(amin, v)
+                amax = max(amax, abs(v))
+        shift = max(-amin, 0.0) + max(amax, 1e-300)
+        for j in range(big_l):
+            for i in range(r):
+                tab[j, i] = (p[k, j, i] - high + shift) / shift
+            for i in range(big_l):
+                tab[j, r + i] = 1.0 if i == j else 0.0
+            rhs[j] = 1.0
+        for i in range(r):
+            obj[i] = -1.0
+        for i in range(big_l):
+            obj[r + i] = 0.0
+        for _ in range(max_pivots):
+            kin = 0
+            for i in range(1, r + big_l):
+                if obj[i] < obj[kin]:
+                    kin = i
+            if obj[kin] >= -_PIVOT_TOL:
+                break
+            row = -1
+            best = np.inf
+            for j in range(big_l):
+                if tab[j, kin] > _PIVOT_TOL:
+                    ratio = rhs[j] / tab[j, kin]
+                    if ratio < best:
+                        best = ratio
+                        row = j
+            if row < 0:
+                break
+            piv = tab[row, kin]
+            for i in range(r + big_l):
+                tab[row, i] /= piv
+            rhs[row] /= piv
+            for j in range(big_l):
+                if j != row:
+                    f = tab[j, kin]
+                    if f != 0.0:
+                        for i in range(r + big_l):
+                            tab[j, i] -= f * tab[row, i]
+                        rhs[j] -= f * rhs[row]
+            f = obj[kin]
+            for i in range(r + big_l):
+                obj[i] -= f * tab[row, i]
+        total = 0.0
+        for j in range(big_l):
+            alpha[j] = max(obj[r + j], 0.0)
+            total += alpha[j]
+        for j in range(big_l):
+            alphas[k, j] = alpha[j] / total if total > 0.0 else 1.0 / big_l
+    for i in range(r):
+        for k in range(n_corners):
+            for m in range(k, n_corners):
+                a_km = 0.0
+                a_mk = 0.0
+                for j in range(big_l):
+                    a_km += alphas[m, j] * p[k, j, i]
+                    a_mk += alphas[k, j] * p[m, j, i]
+                if 0.5 * (a_km + a_mk) < high:
+                    return False
+    return True
+
+
+
+_interp = _interpolated_py
+"""What ``_cells_py`` calls: the plain function, or once compiled its numba dispatcher
+(numba resolves this global when it compiles ``_cells_py``)."""
+
+
+def _cells_loop():  # noqa: ANN202
+    """``_cells_py`` compiled, after the ``_interpolated_py`` it calls."""
+    global _interp  # noqa: PLW0603
+    _interp = compiled(_interpolated_py)
+    return compiled(_cells_py)
 
 
 def certify_cells(
@@ -91,8 +220,9 @@ def certify_cells(
     low: float,
     high: float,
     hint: NDArray[np.int64],
+    max_pivots: int = CELL_PIVOTS,
 ) -> tuple[NDArray[np.int8], NDArray[np.bool_]]:
-    """Vertex and reject certificates of planar cells from their corners, compiled.
+    """Vertex, interpolated and reject certificates of planar cells from their corners, compiled.
 
     Parameters
     ----------
@@ -109,20 +239,22 @@ def certify_cells(
         with every margin ``>= high`` certifies a group.
     hint : ndarray of int, shape (G,)
         Extreme tried first per group; updated in place (speed only).
+    max_pivots : int
+        Pivots per corner game of the interpolated certificate (speed only).
 
     Returns
     -------
     status : ndarray of int8, shape (C,)
         1 accepted, -1 rejected, 0 undecided.
     need : ndarray of bool, shape (C, G)
-        For the undecided, the groups no single extreme certifies.
+        For the undecided, the groups neither certificate certifies.
     """
     y = np.ascontiguousarray(corner_wrenches, dtype=np.float64)
     status = np.zeros(y.shape[0], dtype=np.int8)
     need = np.zeros((y.shape[0], len(starts)), dtype=np.bool_)
-    compiled(_cells_py)(y, np.ascontiguousarray(normals, dtype=np.float64),
-                        np.ascontiguousarray(bounds, dtype=np.float64),
-                        np.ascontiguousarray(starts, dtype=np.int64),
-                        np.ascontiguousarray(ends, dtype=np.int64), float(low), float(high),
-                        hint, status, need)
+    _cells_loop()(y, np.ascontiguousarray(normals, dtype=np.float64),
+                  np.ascontiguousarray(bounds, dtype=np.float64),
+                  np.ascontiguousarray(starts, dtype=np.int64),
+                  np.ascontiguousarray(ends, dtype=np.int64), float(low), float(high),
+                  hint, int(max_pivots), status, need)
     return status, need
