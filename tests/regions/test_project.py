@@ -9,6 +9,7 @@ from exgrasp.cli import main
 from exgrasp.core.contact import ContactModel
 from exgrasp.core.family import Family
 from exgrasp.core.grasp import Grasp
+from exgrasp.core.membership.kernel import HAVE_NUMBA, use_kernel
 from exgrasp.core.task import ball_task, gravity_task
 from exgrasp.errors import InputError
 from exgrasp.mesh.builtin import builtin_object
@@ -19,6 +20,7 @@ from exgrasp.regions.file import load_regions
 from exgrasp.regions.project import planar_faces, wrench_samples
 
 AREA_RTOL = 1e-9  # areas of the same polygons computed two ways
+LP_TOL = 1e-9  # HiGHS margins of points of certified patches must be >= -LP_TOL
 
 
 def _family(example, task, beta, goal="quality"):
@@ -225,3 +227,38 @@ def test_certified_patches_with_soft_and_coarse_contacts(model):
         assert patches
         pos, nor = _patch_points(patches, rng, per_patch=max(20, 3000 // len(patches)))
         assert fam.contains(n, pos, nor).all()
+
+
+KERNEL_CASES = [
+    ("octahedron-8-hard", "octahedron", "ball", 0.4, "quality"),     # fig. 9: interpolated cells
+    ("octahedron-8-hard", "octahedron", "gravity", 0.8, "quality"),  # footnote 3 (the bench)
+    ("mug-5-hard", "box", "gravity", 0.5, "any-task"),
+]
+
+
+@pytest.mark.skipif(not HAVE_NUMBA, reason="numba not installed (the 'fast' extra): only the "
+                    "numpy path exists, and the other tests cover it")
+@pytest.mark.parametrize("example,obj,task,beta,goal", KERNEL_CASES)
+def test_compiled_projection_gives_the_numpy_patches_and_only_members(example, obj, task, beta,
+                                                                      goal):
+    """Issue 14: the compiled clipping, hulls and cell certificates change neither the patches
+    (same areas, per contact, as the numpy path) nor soundness (LP margins of patch points)."""
+    fam = _family(example, task, beta, goal)
+    o = builtin_object(obj)
+    with use_kernel(False):
+        slow = compute_regions(fam, o, method="project", samples=100)
+    with use_kernel(True):
+        fast = compute_regions(fam, o, method="project", samples=100)
+    np.testing.assert_allclose(fast.extra["hull_areas"], slow.extra["hull_areas"], rtol=AREA_RTOL)
+    np.testing.assert_allclose(fast.extra["areas"], slow.extra["areas"], rtol=AREA_RTOL)
+    assert [len(p) for p in fast.extra["patches"]] == [len(p) for p in slow.extra["patches"]]
+    rng = np.random.default_rng(3)
+    checked = 0
+    for n, patches in enumerate(fast.extra["patches"]):
+        if not patches:
+            continue
+        pos, nor = _patch_points(patches, rng, per_patch=max(1, 40 // len(patches)))
+        margin = fam.margin(n, fam.candidate_wrenches(n, pos, nor))  # one LP per point, group
+        assert margin.min() >= -LP_TOL
+        checked += len(pos)
+    assert checked > 0

@@ -117,3 +117,85 @@ def clip_polygons(
     ocnt = np.zeros(len(outlines), dtype=np.int64)
     compiled(_clip_all_py)(pts, pstart, coef, cstart, out, ostart, ocnt)
     return [out[s : s + n].copy() for s, n in zip(ostart[:-1].tolist(), ocnt.tolist(), strict=True)]
+
+
+def _hulls_py(pts, starts, out, ocnt, lower, upper):  # noqa: PLR0912
+    """The loop of :func:`convex_hulls` (plain Python source; compiled by numba).
+
+    ``pts`` sorted by (group, u, v); group ``b`` is ``pts[starts[b]:starts[b + 1]]``.
+    Its hull goes to ``out[starts[b]:starts[b] + ocnt[b]]``.
+    """
+    for b in range(len(starts) - 1):
+        s0, s1 = starts[b], starts[b + 1]
+        # distinct points, in order (the sort put equal ones side by side)
+        m = 0
+        for i in range(s0, s1):
+            if m == 0 or pts[i, 0] != lower[m - 1, 0] or pts[i, 1] != lower[m - 1, 1]:
+                lower[m, 0] = pts[i, 0]
+                lower[m, 1] = pts[i, 1]
+                m += 1
+        for i in range(m):
+            upper[i, 0] = lower[i, 0]
+            upper[i, 1] = lower[i, 1]
+        if m <= 2:
+            for i in range(m):
+                out[s0 + i, 0] = upper[i, 0]
+                out[s0 + i, 1] = upper[i, 1]
+            ocnt[b] = m
+            continue
+        # monotone chain over the distinct points (kept in ``upper``)
+        n = 0
+        for i in range(m):
+            px, py = upper[i, 0], upper[i, 1]
+            while n >= 2 and ((lower[n - 1, 0] - lower[n - 2, 0]) * (py - lower[n - 2, 1])
+                              - (lower[n - 1, 1] - lower[n - 2, 1]) * (px - lower[n - 2, 0])) <= 0:
+                n -= 1
+            lower[n, 0] = px
+            lower[n, 1] = py
+            n += 1
+        k = 0
+        for i in range(n - 1):
+            out[s0 + k, 0] = lower[i, 0]
+            out[s0 + k, 1] = lower[i, 1]
+            k += 1
+        n = 0
+        for i in range(m - 1, -1, -1):
+            px, py = upper[i, 0], upper[i, 1]
+            while n >= 2 and ((lower[n - 1, 0] - lower[n - 2, 0]) * (py - lower[n - 2, 1])
+                              - (lower[n - 1, 1] - lower[n - 2, 1]) * (px - lower[n - 2, 0])) <= 0:
+                n -= 1
+            lower[n, 0] = px
+            lower[n, 1] = py
+            n += 1
+        for i in range(n - 1):
+            out[s0 + k, 0] = lower[i, 0]
+            out[s0 + k, 1] = lower[i, 1]
+            k += 1
+        ocnt[b] = k
+
+
+def convex_hulls(point_sets: list[NDArray[np.float64]]) -> list[NDArray[np.float64]]:
+    """Counter-clockwise convex hull of each set of 2-D points (monotone chain), compiled.
+
+    Parameters
+    ----------
+    point_sets : list of ndarray, shape (k_b, 2)
+
+    Returns
+    -------
+    list of ndarray, shape (h_b, 2)
+        Each hull from its lowest-leftmost corner, counter-clockwise, collinear
+        points dropped; with at most 2 distinct points, those points.
+    """
+    if not point_sets:
+        return []
+    sizes = np.array([len(p) for p in point_sets], dtype=np.int64)
+    starts = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+    pts = np.concatenate(point_sets).reshape(-1, 2).astype(np.float64)
+    owner = np.repeat(np.arange(len(point_sets)), sizes)
+    pts = np.ascontiguousarray(pts[np.lexsort((pts[:, 1], pts[:, 0], owner))])
+    out = np.empty_like(pts)
+    ocnt = np.zeros(len(point_sets), dtype=np.int64)
+    cap = int(sizes.max(initial=0)) + 1
+    compiled(_hulls_py)(pts, starts, out, ocnt, np.empty((cap, 2)), np.empty((cap, 2)))
+    return [out[s : s + n].copy() for s, n in zip(starts[:-1].tolist(), ocnt.tolist(), strict=True)]

@@ -50,12 +50,13 @@ from ..core.contact import ContactModel, contact_forces
 from ..core.family import Family, MembershipStats
 from ..core.grasp import Grasp
 from ..core.membership.blas import single_threaded_blas
+from ..core.membership.cells_kernel import rejected_whole
 from ..core.membership.decide import decide_cells
 from ..core.membership.kernel import kernel_enabled
 from ..errors import InputError
 from ..mesh.objects import ObjectMesh
 from ..tol import TOL
-from .clip_kernel import clip_polygons
+from .clip_kernel import clip_polygons, convex_hulls
 from .faces import planar_groups
 
 CONSTRUCTIONS: tuple[str, ...] = ("certified", "hull")
@@ -212,6 +213,13 @@ def _convex_hull(points: NDArray[np.float64]) -> NDArray[np.float64]:
             upper.pop()
         upper.append(p)
     return np.array(lower[:-1] + upper[:-1], dtype=np.float64)
+
+
+def _convex_hulls(point_sets: list[NDArray[np.float64]]) -> list[NDArray[np.float64]]:
+    """:func:`_convex_hull` of each set: compiled in one call when the kernel is on."""
+    if kernel_enabled():
+        return convex_hulls(point_sets)
+    return [_convex_hull(p) for p in point_sets]
 
 
 def _clip(poly: list, a: float, b: float, c: float) -> list:
@@ -499,15 +507,17 @@ def _hull_patches(
         hulls.setdefault((p, o, g), [])
         if cnt[b] >= 3:
             hulls[(p, o, g)].append(polys[b])
+    filled = [np.concatenate(polys) for polys in hulls.values() if polys]
+    hull_of = iter(_convex_hulls(filled))
     per_piece: dict[tuple[int, int], list[NDArray[np.float64]] | None] = {}
     for (p, o, _g), polys in hulls.items():
         key = (p, o)
+        hull = next(hull_of) if polys else None
         if per_piece.get(key, []) is None:
             continue
-        if not polys:
+        if hull is None:
             per_piece[key] = None
             continue
-        hull = _convex_hull(np.concatenate(polys))
         if len(hull) < 3:
             per_piece[key] = None
             continue
@@ -519,11 +529,9 @@ def _hull_patches(
                             [_edge_halfplanes(hs[1:]) for _, hs in items])
     else:
         cut = [_intersect(hs) for _, hs in items]
-    for ((p, _o), _hs), poly in zip(items, cut, strict=True):
-        if len(poly) < 3:
-            continue
-        poly = _convex_hull(np.array(poly))
-        n, fi = pairs[p]
+    keep = [i for i, poly in enumerate(cut) if len(poly) >= 3]
+    for i, poly in zip(keep, _convex_hulls([np.array(cut[i]) for i in keep]), strict=True):
+        n, fi = pairs[items[i][0][0]]
         if len(poly) >= 3 and _area(poly) > _AREA_REL * faces[fi].area:
             out.setdefault((n, fi), []).append(poly)
     return out
@@ -728,11 +736,16 @@ def _candidate_faces(family: Family, faces: list[PlanarFace], margin: float) -> 
     nor = np.concatenate([np.repeat(faces[fi].normal[None], len(o), axis=0) for fi, o in cells])
     starts = np.cumsum([0] + [len(o) for _, o in cells[:-1]])
     owner = np.array([fi for fi, _ in cells])
+    acceptance = family.acceptance
     for n in range(family.n_contacts):
         union, _ = family.constraints(n)
         y = family.candidate_wrenches(n, pos, nor)  # (P, L, D)
-        status = _reject_only(y, starts, family.hull.normals[union], family.acceptance[union],
-                              margin)
+        if kernel_enabled():
+            status = ~rejected_whole(y, starts, family.hull.normals[union], acceptance[union],
+                                     -margin)
+        else:
+            status = _reject_only(y, starts, family.hull.normals[union], acceptance[union],
+                                  margin)
         out.append(sorted(set(owner[status].tolist())))
     return out
 

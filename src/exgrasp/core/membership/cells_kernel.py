@@ -258,3 +258,59 @@ def certify_cells(
                   np.ascontiguousarray(ends, dtype=np.int64), float(low), float(high),
                   hint, int(max_pivots), status, need)
     return status, need
+
+
+def _rejected_py(w, starts, normals, bounds, low, out):
+    """The loop of :func:`rejected_whole` (plain Python source; compiled by numba)."""
+    n_points, big_l, dim = w.shape
+    for c in range(len(starts)):
+        stop = starts[c + 1] if c + 1 < len(starts) else n_points
+        for h in range(len(bounds)):
+            meets = False  # some extreme at some corner reaches low: h does not reject
+            for q in range(starts[c], stop):
+                for j in range(big_l):
+                    s = 0.0
+                    for d in range(dim):
+                        s += normals[h, d] * w[q, j, d]
+                    if not s - bounds[h] < low:
+                        meets = True
+                        break
+                if meets:
+                    break
+            if not meets:
+                out[c] = True
+                break
+
+
+def rejected_whole(
+    corner_wrenches: NDArray[np.float64],
+    starts: NDArray[np.int64],
+    normals: NDArray[np.float64],
+    bounds: NDArray[np.float64],
+    low: float,
+) -> NDArray[np.bool_]:
+    """Cells that one facet rejects at every corner, compiled (an exact reject of a convex cell).
+
+    Parameters
+    ----------
+    corner_wrenches : ndarray, shape (P, L, D)
+        ``Y`` at the corners of all cells, cell after cell.
+    starts : ndarray of int, shape (C,)
+        Cell ``c`` has corners ``starts[c]:starts[c + 1]`` (the last up to ``P``).
+    normals : ndarray, shape (U, D)
+    bounds : ndarray, shape (U,)
+        ``b_h``.
+    low : float
+        Facet ``h`` rejects when ``n_h . Y_j(x) - b_h < low`` for every extreme
+        ``j`` at every corner ``x``.
+
+    Returns
+    -------
+    ndarray of bool, shape (C,)
+    """
+    out = np.zeros(len(starts), dtype=np.bool_)
+    compiled(_rejected_py)(np.ascontiguousarray(corner_wrenches, dtype=np.float64),
+                           np.ascontiguousarray(starts, dtype=np.int64),
+                           np.ascontiguousarray(normals, dtype=np.float64),
+                           np.ascontiguousarray(bounds, dtype=np.float64), float(low), out)
+    return out
