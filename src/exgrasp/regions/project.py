@@ -50,10 +50,13 @@ from ..core.contact import ContactModel, contact_forces
 from ..core.family import Family, MembershipStats
 from ..core.grasp import Grasp
 from ..core.membership.blas import single_threaded_blas
+from ..core.membership.cells_kernel import rejected_whole
 from ..core.membership.decide import decide_cells
+from ..core.membership.kernel import kernel_enabled
 from ..errors import InputError
 from ..mesh.objects import ObjectMesh
 from ..tol import TOL
+from .clip_kernel import clip_polygons, convex_hulls
 from .faces import planar_groups
 
 CONSTRUCTIONS: tuple[str, ...] = ("certified", "hull")
@@ -172,7 +175,7 @@ def lift_batch(
 
 def _area3d(poly: NDArray[np.float64]) -> float:
     """Area of a planar polygon (k, 3) in 3-D."""
-    return 0.5 * float(np.linalg.norm(np.cross(poly, np.roll(poly, -1, axis=0)).sum(axis=0)))
+    return 0.5 * float(np.linalg.norm(_cross3(poly, np.roll(poly, -1, axis=0)).sum(axis=0)))
 
 
 # --------------------------------------------------------------------------- 2-D polygons
@@ -210,6 +213,13 @@ def _convex_hull(points: NDArray[np.float64]) -> NDArray[np.float64]:
             upper.pop()
         upper.append(p)
     return np.array(lower[:-1] + upper[:-1], dtype=np.float64)
+
+
+def _convex_hulls(point_sets: list[NDArray[np.float64]]) -> list[NDArray[np.float64]]:
+    """:func:`_convex_hull` of each set: compiled in one call when the kernel is on."""
+    if kernel_enabled():
+        return convex_hulls(point_sets)
+    return [_convex_hull(p) for p in point_sets]
 
 
 def _clip(poly: list, a: float, b: float, c: float) -> list:
@@ -334,6 +344,29 @@ def _intersect(polys: list[NDArray[np.float64]]) -> list:
     return out
 
 
+def _edge_halfplanes(polys: list[NDArray[np.float64]]) -> NDArray[np.float64]:
+    """Rows ``(a, b, c)``, ``a u + b v + c >= 0`` left of each edge of counter-clockwise polygons.
+
+    The same half-planes, in the same order, as :func:`_intersect` clips by; shape (E, 3).
+    """
+    if not polys:
+        return np.zeros((0, 3))
+    rows = []
+    for q in polys:
+        p0, p1 = q, np.roll(q, -1, axis=0)
+        a = -(p1[:, 1] - p0[:, 1])
+        b = p1[:, 0] - p0[:, 0]
+        rows.append(np.stack([a, b, -(a * p0[:, 0] + b * p0[:, 1])], axis=1))
+    return np.concatenate(rows)
+
+
+def _cross3(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``np.cross`` of 3-vectors on the last axis, without its axis bookkeeping (broadcasts)."""
+    return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+                     a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
+
+
 def _fan(poly: NDArray[np.float64]) -> NDArray[np.float64]:
     """Triangles (k-2, 3, 2) of a convex polygon, fanned from its centroid when k > 3."""
     if len(poly) == 3:
@@ -419,9 +452,9 @@ def _hull_patches(
         fj = alphas[n] @ forces[0]  # (J, 3)
         mj = alphas[n] @ moments[0]
         r0 = face.origin - ex.center_of_mass
-        w0 = np.hstack([fj, (np.cross(r0, fj) + mj) / ts])  # (J, 6), eq. 36
-        wu = np.hstack([np.zeros_like(fj), np.cross(face.e1, fj) / ts])
-        wv = np.hstack([np.zeros_like(fj), np.cross(face.e2, fj) / ts])
+        w0 = np.hstack([fj, (_cross3(r0, fj) + mj) / ts])  # (J, 6), eq. 36
+        wu = np.hstack([np.zeros_like(fj), _cross3(face.e1, fj) / ts])
+        wv = np.hstack([np.zeros_like(fj), _cross3(face.e2, fj) / ts])
         groups = [rho for rho in family.rho[n] if len(rho)]
         for g, rho in enumerate(groups):
             nh = normals_h[rho]
@@ -440,7 +473,11 @@ def _hull_patches(
     # batches of outlines of similar length: one cap of 2000 corners must not pad the
     # 4-corner sides of a fine cylinder to 2000 each
     order = np.argsort([len(o) for o in outlines], kind="stable")
-    start = 0
+    start = nb
+    if kernel_enabled():  # one compiled loop, no padding (:mod:`.clip_kernel`)
+        polys = clip_polygons(outlines, coefs)
+    else:
+        start = 0
     while start < nb:
         vmax = len(outlines[order[min(nb, start + 1) - 1]])
         step = max(1, _BATCH_BYTES // (8 * 3 * rmax * max(vmax, 8)))
@@ -470,28 +507,31 @@ def _hull_patches(
         hulls.setdefault((p, o, g), [])
         if cnt[b] >= 3:
             hulls[(p, o, g)].append(polys[b])
+    filled = [np.concatenate(polys) for polys in hulls.values() if polys]
+    hull_of = iter(_convex_hulls(filled))
     per_piece: dict[tuple[int, int], list[NDArray[np.float64]] | None] = {}
     for (p, o, _g), polys in hulls.items():
         key = (p, o)
+        hull = next(hull_of) if polys else None
         if per_piece.get(key, []) is None:
             continue
-        if not polys:
+        if hull is None:
             per_piece[key] = None
             continue
-        hull = _convex_hull(np.concatenate(polys))
         if len(hull) < 3:
             per_piece[key] = None
             continue
         per_piece.setdefault(key, []).append(hull)
     # eq. 39: intersection over the groups l
-    for (p, _o), hs in per_piece.items():
-        if not hs:
-            continue
-        poly = _intersect(hs)
-        if len(poly) < 3:
-            continue
-        poly = _convex_hull(np.array(poly))
-        n, fi = pairs[p]
+    items = [(key, hs) for key, hs in per_piece.items() if hs]
+    if kernel_enabled():  # all pairs in one compiled call: the first hull cut by the others' edges
+        cut = clip_polygons([hs[0] for _, hs in items],
+                            [_edge_halfplanes(hs[1:]) for _, hs in items])
+    else:
+        cut = [_intersect(hs) for _, hs in items]
+    keep = [i for i, poly in enumerate(cut) if len(poly) >= 3]
+    for i, poly in zip(keep, _convex_hulls([np.array(cut[i]) for i in keep]), strict=True):
+        n, fi = pairs[items[i][0][0]]
         if len(poly) >= 3 and _area(poly) > _AREA_REL * faces[fi].area:
             out.setdefault((n, fi), []).append(poly)
     return out
@@ -696,11 +736,16 @@ def _candidate_faces(family: Family, faces: list[PlanarFace], margin: float) -> 
     nor = np.concatenate([np.repeat(faces[fi].normal[None], len(o), axis=0) for fi, o in cells])
     starts = np.cumsum([0] + [len(o) for _, o in cells[:-1]])
     owner = np.array([fi for fi, _ in cells])
+    acceptance = family.acceptance
     for n in range(family.n_contacts):
         union, _ = family.constraints(n)
         y = family.candidate_wrenches(n, pos, nor)  # (P, L, D)
-        status = _reject_only(y, starts, family.hull.normals[union], family.acceptance[union],
-                              margin)
+        if kernel_enabled():
+            status = ~rejected_whole(y, starts, family.hull.normals[union], acceptance[union],
+                                     -margin)
+        else:
+            status = _reject_only(y, starts, family.hull.normals[union], acceptance[union],
+                                  margin)
         out.append(sorted(set(owner[status].tolist())))
     return out
 
