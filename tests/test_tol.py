@@ -172,7 +172,6 @@ ALLOWED = {
     # (file under src/exgrasp, text of the source line that holds the literal): reason
     ("core/hull.py", "if abs(c) > 1e-6]"): "display rounding: terms of a printed facet equation",
     ("core/hull.py", "not 1e-6 <= torque / force <= 1e6"): "a units hint's range (mm vs m), not a tolerance",
-    ("regions/project.py", "if abs(_area(hull) - total) <= 1e-9 * total:"): SPEED,
 }
 KEYWORDS = {"atol", "rtol", "tol"}
 GUARDS = {"max", "maximum"}  # max(x, 1e-300): a floor that keeps a divisor positive, not a tolerance

@@ -75,8 +75,19 @@ class Tolerances:
     game_pivot: float = 1e-11
     """Batched simplex: smallest pivot (times the game matrix's scale) the ratio test takes."""
     kernel_pivot: float = 1e-12
-    """Compiled game simplex (``core.membership.kernel``): smallest pivot of its ratio test,
-    on the normalised tableau."""
+    """Compiled game simplex (``core.membership.kernel``, and the corner games of
+    ``cells_kernel``): smallest pivot of its ratio test and its optimality test, on the
+    normalised tableau. It only steers which ``alpha`` is proposed: every certificate is
+    re-evaluated exactly."""
+    patch_area: float = 1e-12
+    """Projection: a clipped patch smaller than this fraction of its face's area is dropped
+    (rounding slivers; dropping area is always sound)."""
+    convex_face: float = 1e-9
+    """Projection: a planar face whose triangles cover its convex hull to this fraction of
+    their area is one convex piece."""
+    index_rounding: float = 1e-12
+    """Added before ``floor`` when spacing samples evenly along friction-pyramid edges, so
+    that ``i * edges / j`` landing on a whole number by rounding picks that edge."""
     game_claim: float = 1e-9
     """Batched simplex: an objective below ``-this`` (times the scale) is checked as a reject
     certificate (the facet mixture is re-evaluated exactly)."""

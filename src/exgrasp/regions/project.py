@@ -53,7 +53,7 @@ from ..core.membership.blas import single_threaded_blas
 from ..core.membership.cells_kernel import rejected_whole
 from ..core.membership.decide import decide_cells
 from ..core.membership.kernel import kernel_enabled
-from ..errors import InputError
+from ..errors import ArgumentError, InputError
 from ..mesh.objects import ObjectMesh
 from ..tol import TOL
 from .clip_kernel import clip_polygons, convex_hulls
@@ -61,7 +61,6 @@ from .faces import planar_groups
 
 CONSTRUCTIONS: tuple[str, ...] = ("certified", "hull")
 DEFAULT_DEPTH = 3
-_AREA_REL = 1e-12
 _BATCH_BYTES = 64 * 2**20
 
 
@@ -137,7 +136,7 @@ def planar_faces_split(obj: ObjectMesh) -> tuple[list[PlanarFace], int]:
         total = float(w.sum())
         if len(tris) > 1:
             hull = _convex_hull(uv.reshape(-1, 2))
-            if abs(_area(hull) - total) <= 1e-9 * total:
+            if abs(_area(hull) - total) <= TOL.convex_face * total:
                 pieces = [hull]
         out.append(PlanarFace(len(out), tris, normal, origin, e1, e2, pieces, total,
                               uv))
@@ -393,11 +392,11 @@ def wrench_samples(model: ContactModel, count: int | None = None) -> NDArray[np.
     edges = int(model.edges)
     j = edges if count is None else int(count)
     if j < 1:
-        raise InputError(f"--wrench-samples: expected an integer >= 1, got {count!r}")
+        raise ArgumentError("count", f"expected an integer >= 1, got {count!r}", option="--wrench-samples")
     rows = []
     for i in range(j):
         s = i * edges / j
-        k = int(np.floor(s + 1e-12))
+        k = int(np.floor(s + TOL.index_rounding))
         t = s - k
         a = np.zeros(big_l)
         a[k % edges] += 1.0 - t
@@ -532,7 +531,7 @@ def _hull_patches(
     keep = [i for i, poly in enumerate(cut) if len(poly) >= 3]
     for i, poly in zip(keep, _convex_hulls([np.array(cut[i]) for i in keep]), strict=True):
         n, fi = pairs[items[i][0][0]]
-        if len(poly) >= 3 and _area(poly) > _AREA_REL * faces[fi].area:
+        if len(poly) >= 3 and _area(poly) > TOL.patch_area * faces[fi].area:
             out.setdefault((n, fi), []).append(poly)
     return out
 
@@ -599,7 +598,7 @@ def _on_triangles(
             if len(q) < 3:
                 continue
             q = _convex_hull(np.array(q))
-            if len(q) >= 3 and _area(q) > _AREA_REL * face.area:
+            if len(q) >= 3 and _area(q) > TOL.patch_area * face.area:
                 out.append((fi, k, q))
     return out
 

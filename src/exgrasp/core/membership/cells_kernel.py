@@ -33,13 +33,15 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from ...tol import TOL
 from .kernel import compiled
 
 CELL_PIVOTS = 60
 """Pivots of a corner's game before its ``alpha`` is taken as it stands (speed only)."""
-_PIVOT_TOL = 1e-12
-"""Reduced-cost and pivot tolerance of the corner games, on the shifted matrix scaled to 1.
-It only steers which ``alpha`` is proposed; the certificate is re-evaluated exactly."""
+_PIVOT_TOL = TOL.kernel_pivot
+"""Reduced-cost and pivot tolerance of the corner games, on the shifted matrix scaled to 1
+(a module constant: numba freezes globals). It only steers which ``alpha`` is proposed; the
+certificate is re-evaluated exactly."""
 
 
 def _cells_py(y, normals, bounds, starts, ends, low, high, hint, max_pivots, status, need):  # noqa: PLR0912, PLR0915
