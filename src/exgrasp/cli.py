@@ -741,10 +741,15 @@ def hand_example_cmd(hand_spec: str, object_spec: str | None, pose: str | None, 
               help="The mesh, when regions.json's object.source is not readable from here.")
 @click.option("--simulate/--no-simulate", default=True, show_default=True,
               help="Check every returned grasp in simulation (docs/hands.md).")
+@click.option("--workers", type=click.IntRange(1, 64), default=1, show_default=True,
+              help="Worker processes sharing the tries. The grasps found depend on the seed "
+                   "and on whether N is 1 (one stream) or more (a stream per try, the same "
+                   "for every N >= 2); docs/hands.md.")
 @click.option("--out", required=True, help="Output directory (handgrasps.json goes there).")
 @click.option("--force", is_flag=True, help="Overwrite an existing handgrasps.json.")
 def hand_fit_cmd(regions_file: str, hand_spec: str, count: int, tries: int | None, seed: int,
-                 object_spec: str | None, simulate: bool, out: str, force: bool) -> None:
+                 object_spec: str | None, simulate: bool, workers: int, out: str,
+                 force: bool) -> None:
     """Certified hand grasps from REGIONS (whose example came from `hand example`).
 
     Every returned grasp's actual contacts, read back from MuJoCo, lie in their
@@ -754,8 +759,14 @@ def hand_fit_cmd(regions_file: str, hand_spec: str, count: int, tries: int | Non
     from .hands.app import run_fit
 
     _guard_out(out, force, "handgrasps.json")
-    _emit(run_fit(regions_file, hand_spec, count, out, seed=seed, tries=tries, simulate=simulate,
-                  object_spec=object_spec))
+    update, close = _progress(count, "hand fit")
+    try:
+        summary = run_fit(regions_file, hand_spec, count, out, seed=seed, tries=tries,
+                          simulate=simulate, object_spec=object_spec, workers=workers,
+                          progress=update)
+    finally:
+        close()
+    _emit(summary)
 
 
 @hand.command("view")

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import os
 import warnings
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -138,11 +139,13 @@ def run_view(handgrasps: str, grasp: int, out: str | None, glb: str | None,
 
 
 def run_fit(regions_path: str, hand_spec: str, count: int, out: str, *, seed: int = 0,
-            tries: int | None = None, simulate: bool = True, object_spec: str | None = None
-            ) -> dict[str, Any]:
+            tries: int | None = None, simulate: bool = True, object_spec: str | None = None,
+            workers: int = 1, progress: Callable[[int], None] | None = None) -> dict[str, Any]:
     """``exgrasp hand fit``: writes ``out/handgrasps.json`` (and ``out/hand.png`` of the first
-    grasp); returns the summary."""
-    from .fit import example_links, fit_hand_grasps, fit_message
+    grasp); returns the summary. ``workers`` > 1 splits the tries across that many processes
+    (:mod:`exgrasp.hands.parallel`); ``progress`` gets the number of grasps found so far."""
+    from .fit import example_links, fit_message
+    from .parallel import fit_with_workers
     from .report import handgrasps_to_dict
     from .simulate import simulate_grasp
 
@@ -158,8 +161,8 @@ def run_fit(regions_path: str, hand_spec: str, count: int, out: str, *, seed: in
     to_regions = com - obj.center_of_mass
     placed = obj.translated(to_regions)
     family = Family.build(rf.example, rf.task, rf.goal, rf.beta)
-    result = fit_hand_grasps(family, rf.regions, hand, placed, count, source=rf.source, seed=seed,
-                             max_tries=tries)
+    result = fit_with_workers(family, rf.regions, hand, placed, count, source=rf.source, seed=seed,
+                              max_tries=tries, workers=workers, progress=progress)
     pieces = None
     if simulate and result.grasps:
         pieces = sim_scene().convex_pieces(placed)

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import time
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -150,6 +151,7 @@ def fit_hand_grasps(
     seed: int = 0,
     max_tries: int | None = None,
     iterations: int = 12,
+    progress: Callable[[int], None] | None = None,
 ) -> FitResult:
     """Up to ``count`` certified hand grasps of ``obj`` (in the regions' frame).
 
@@ -165,87 +167,144 @@ def fit_hand_grasps(
         IK iterations per try (12: with the targets drawn deep in the regions, as many
         grasps per try as 20 on the benchmark's five cases, seeds 0-5: 150 grasps in 575
         tries against 577, 8 % less CPU).
+    progress : callable or None
+        Called with the number of grasps found so far, after each one.
+
+    In one process; :func:`exgrasp.hands.parallel.fit_with_workers` splits the tries
+    across worker processes.
     """
     with single_threaded_blas():  # small products: BLAS threads only cost here
-        return _fit(family, regions, hand, obj, count, source, seed, max_tries, iterations)
+        return _fit(family, regions, hand, obj, count, source, seed, max_tries, iterations,
+                    progress)
 
 
 def _fit(family: Family, regions: tuple[Any, ...], hand: Hand, obj: ObjectMesh, count: int,
-         source: str, seed: int, max_tries: int | None, iterations: int) -> FitResult:
-    import warnings
-
-    from ..errors import ExgraspWarning
-
-    mujoco = import_mujoco()
-    example = family.example
-    links, posture = example_links(example, source)
-    wrist0, joints0 = check_posture(posture, hand, f"{source}: example.hand")
+         source: str, seed: int, max_tries: int | None, iterations: int,
+         progress: Callable[[int], None] | None) -> FitResult:
     tries = max_tries if max_tries is not None else 20 * count
-    text = scale_warning(obj, hand_size(hand), obj.source)
-    if text:
-        warnings.warn(text, ExgraspWarning, stacklevel=2)
-    empty = tuple(n for n, r in enumerate(regions) if len(r.positions) == 0)
+    empty = check_fit_inputs(family, regions, hand, obj, source)
     if empty:
         return FitResult((), count, 0, {}, {}, empty)
     t0 = time.perf_counter()
-    scene = build_scene(hand, obj, margin=DETECT_MARGIN, excludes=rest_self_pairs(hand))
-    acceptance = family.acceptance
-    q_ref = scene.joint_vector(joints0)
-    scene.set_configuration(wrist0, q_ref)
-    per_contact = link_targets(scene, example, links)
-    tables = contact_tables(family, acceptance)
-    depth = [np.full(len(r.positions), np.nan) for r in regions]  # filled as samples come near
+    setup = prepare_fit(family, regions, hand, obj, source, iterations)
     timings = {"setup": time.perf_counter() - t0, "ik": 0.0, "collision": 0.0, "certify": 0.0}
     rng = np.random.default_rng(seed)
-    com = obj.center_of_mass
     found: list[HandGrasp] = []
     rejected: Counter[str] = Counter()
     tried = 0
     while tried < tries and len(found) < count:
         tried += 1
-        t1 = time.perf_counter()
-        turn = Rotation.from_rotvec(_random_rotvec(rng, MAX_TURN)).as_matrix()
-        shift = rng.uniform(-MAX_SHIFT, MAX_SHIFT, 3)
-        moved = (example.positions - com) @ turn.T + com + shift
-        targets, tpts = [], []
-        for n, (b, a, u) in enumerate(per_contact):
-            pts, nrm = regions[n].positions, regions[n].normals
-            near = np.argsort(np.linalg.norm(pts - moved[n], axis=1))[:NEAREST]
-            todo = near[np.isnan(depth[n][near])]
-            if len(todo):
-                depth[n][todo] = sample_depth(family, n, regions[n], acceptance, tables[n], todo)
-            near = near[np.argsort(-depth[n][near], kind="stable")[:DEEPER]]
-            k = int(rng.choice(near))
-            targets.append(Target(b, a, u, pts[k], nrm[k]))
-            tpts.append(pts[k])
-        r, t = kabsch(example.positions, np.array(tpts))
-        scene.set_configuration(compose(r, t, wrist0), q_ref)
-        ik = solve_ik(scene, targets, q_ref, iterations=iterations)
-        t2 = time.perf_counter()
-        timings["ik"] += t2 - t1
-        mujoco.mj_forward(scene.model, scene.data)
-        contacts, self_pen = read_contacts(scene)
-        t3 = time.perf_counter()
-        timings["collision"] += t3 - t2
-        q = scene.data.qpos[scene.qadr]
-        penetration = max(0.0, -float(contacts.distances.min())) if len(contacts) else 0.0
-        if penetration > MAX_PENETRATION:
-            rejected[REASONS[0]] += 1
+        outcome = fit_try(setup, rng, timings)
+        if isinstance(outcome, str):
+            rejected[outcome] += 1
             continue
-        if self_pen > SELF_TOLERANCE:
-            rejected[REASONS[1]] += 1
-            continue
-        if np.any(q < hand.lower) or np.any(q > hand.upper):  # pragma: no cover - clipped in IK
-            rejected[REASONS[2]] += 1
-            continue
-        cert = certify(family, links, contacts, acceptance, tables=tables)
-        timings["certify"] += time.perf_counter() - t3
-        if isinstance(cert, str):
-            rejected[cert] += 1
-            continue
-        found.append(HandGrasp(scene.wrist(), scene.joints(), cert, penetration, ik))
+        found.append(outcome)
+        if progress is not None:
+            progress(len(found))
     timings["total"] = time.perf_counter() - t0
     return FitResult(tuple(found), count, tried, dict(rejected), timings)
+
+
+def check_fit_inputs(family: Family, regions: tuple[Any, ...], hand: Hand, obj: ObjectMesh,
+                     source: str) -> tuple[int, ...]:
+    """Refuse an example without links or posture, warn on a scale mismatch; the example
+    contacts whose region is empty (nothing can be tried when there is one)."""
+    import warnings
+
+    from ..errors import ExgraspWarning
+
+    links, posture = example_links(family.example, source)
+    check_posture(posture, hand, f"{source}: example.hand")
+    text = scale_warning(obj, hand_size(hand), obj.source)
+    if text:
+        warnings.warn(text, ExgraspWarning, stacklevel=3)
+    return tuple(n for n, r in enumerate(regions) if len(r.positions) == 0)
+
+
+@dataclass
+class FitSetup:
+    """What every try of one fit shares: the compiled scene (mutated by each try), the
+    example's link targets, the membership tables and the cache of sample depths (filled
+    as samples come near; a cache of values that depend only on the sample, so that the
+    order of tries never changes a result). Mutable, one per process: MuJoCo models do not
+    pickle, so every worker of :mod:`exgrasp.hands.parallel` builds its own."""
+
+    family: Family
+    regions: tuple[Any, ...]
+    hand: Hand
+    obj: ObjectMesh
+    links: tuple[str, ...]
+    wrist0: Pose
+    q_ref: NDArray[np.float64]
+    scene: Scene
+    per_contact: list[tuple[int, NDArray, NDArray]]
+    tables: list[ContactTable | None]
+    depth: list[NDArray[np.float64]]
+    iterations: int
+
+
+def prepare_fit(family: Family, regions: tuple[Any, ...], hand: Hand, obj: ObjectMesh,
+                source: str = "<regions>", iterations: int = 12) -> FitSetup:
+    """Compile the scene and prepare the per-fit tables (the fit's set-up, 30-100 ms)."""
+    example = family.example
+    links, posture = example_links(example, source)
+    wrist0, joints0 = check_posture(posture, hand, f"{source}: example.hand")
+    scene = build_scene(hand, obj, margin=DETECT_MARGIN, excludes=rest_self_pairs(hand))
+    q_ref = scene.joint_vector(joints0)
+    scene.set_configuration(wrist0, q_ref)
+    per_contact = link_targets(scene, example, links)
+    tables = contact_tables(family, family.acceptance)
+    depth = [np.full(len(r.positions), np.nan) for r in regions]
+    return FitSetup(family, regions, hand, obj, links, wrist0, q_ref, scene, per_contact,
+                    list(tables), depth, iterations)
+
+
+def fit_try(setup: FitSetup, rng: np.random.Generator, timings: dict[str, float]
+            ) -> HandGrasp | str:
+    """One try (module docstring, steps 1-3): the certified grasp, or the reason
+    (one of :data:`REASONS` or the certificate's) it was rejected. Adds its times (s) to
+    ``timings["ik"]``, ``["collision"]`` and ``["certify"]``."""
+    mujoco = import_mujoco()
+    family, regions, hand, scene = setup.family, setup.regions, setup.hand, setup.scene
+    example, acceptance, tables, depth = family.example, family.acceptance, setup.tables, setup.depth
+    com = setup.obj.center_of_mass
+    t1 = time.perf_counter()
+    turn = Rotation.from_rotvec(_random_rotvec(rng, MAX_TURN)).as_matrix()
+    shift = rng.uniform(-MAX_SHIFT, MAX_SHIFT, 3)
+    moved = (example.positions - com) @ turn.T + com + shift
+    targets, tpts = [], []
+    for n, (b, a, u) in enumerate(setup.per_contact):
+        pts, nrm = regions[n].positions, regions[n].normals
+        near = np.argsort(np.linalg.norm(pts - moved[n], axis=1))[:NEAREST]
+        todo = near[np.isnan(depth[n][near])]
+        if len(todo):
+            depth[n][todo] = sample_depth(family, n, regions[n], acceptance, tables[n], todo)
+        near = near[np.argsort(-depth[n][near], kind="stable")[:DEEPER]]
+        k = int(rng.choice(near))
+        targets.append(Target(b, a, u, pts[k], nrm[k]))
+        tpts.append(pts[k])
+    r, t = kabsch(example.positions, np.array(tpts))
+    scene.set_configuration(compose(r, t, setup.wrist0), setup.q_ref)
+    ik = solve_ik(scene, targets, setup.q_ref, iterations=setup.iterations)
+    t2 = time.perf_counter()
+    timings["ik"] += t2 - t1
+    mujoco.mj_forward(scene.model, scene.data)
+    contacts, self_pen = read_contacts(scene)
+    t3 = time.perf_counter()
+    timings["collision"] += t3 - t2
+    q = scene.data.qpos[scene.qadr]
+    penetration = max(0.0, -float(contacts.distances.min())) if len(contacts) else 0.0
+    if penetration > MAX_PENETRATION:
+        return REASONS[0]
+    if self_pen > SELF_TOLERANCE:
+        return REASONS[1]
+    if np.any(q < hand.lower) or np.any(q > hand.upper):  # pragma: no cover - clipped in IK
+        return REASONS[2]
+    cert = certify(family, setup.links, contacts, acceptance, tables=tables)
+    timings["certify"] += time.perf_counter() - t3
+    if isinstance(cert, str):
+        return cert
+    return HandGrasp(scene.wrist(), scene.joints(), cert, penetration, ik)
 
 
 def sample_depth(family: Family, n: int, region: Any, acceptance: NDArray[np.float64],
