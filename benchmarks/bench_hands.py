@@ -10,6 +10,11 @@ grasps (at most 200 tries), each simulated with the protocol of
 * ``found``/``tried``, ``grasps_per_s``: found over the fit's wall time (set-up, IK,
   collision, certification; regions and simulation excluded), ``grasps_per_cpu_s`` the
   same over its CPU time (this process; steadier on a shared machine), ``ms_ik`` ... per try;
+  medians of RUNS fits, one process and WORKERS worker processes alternately
+  (``fit_with_workers``); ``*_w2`` the same with two workers (wall time includes starting
+  them; CPU time adds the workers' own, set-up and every try they ran, counted or not;
+  ``tries_run_w2``: tries the workers ran, ``found_tried_w2`` those counted). The first
+  row is the one-off start of the workers' forkserver;
 * ``certified_lp``: fraction of returned grasps whose certified contacts pass the LP of
   Definition 5 (``quality_lp``, independent of the hull and membership code) at beta Q(G);
 * ``max_pen_mm``: deepest hand-object penetration of a returned grasp;
@@ -36,6 +41,13 @@ OBJECTS = ("cylinder", "box", "mug")
 COUNT = 10
 TRIES = 200
 BETA = 0.3
+RUNS = 3
+"""Fits per case and worker count (one and WORKERS workers alternately); rates are medians."""
+WORKERS = 2
+
+
+def _median(values: list[float]) -> float | None:
+    return round(float(np.median(values)), 2) if values else None
 
 
 def _example(hand_spec: str, target: str):
@@ -98,37 +110,56 @@ def _random_targets(hand, family, obj, tries: int, seed: int = 1) -> list:
     return out
 
 
-def _case(hand, ex, ex_obj: str, target: str, folder: Path) -> dict:
+def _case_regions(ex, target: str, folder: Path) -> Path:
+    """regions.json of the example on ``target`` (gravity task, beta BETA, 4000 samples)."""
     from exgrasp.apps.pipeline import run_regions
-    from exgrasp.core.family import Family
-    from exgrasp.core.quality import quality_lp
-    from exgrasp.hands.fit import fit_hand_grasps
-    from exgrasp.hands.simulate import simulate_grasp
     from exgrasp.io import dumps, grasp_to_dict
-    from exgrasp.mesh.builtin import builtin_object
-    from exgrasp.regions.file import load_regions
-    from exgrasp.sim.scene import convex_pieces
 
     path = folder / "example.json"
     path.write_text(dumps(grasp_to_dict(ex.grasp)))
     out = folder / target
     run_regions(str(path), f"builtin:{target}", "gravity", "quality", BETA, "sample", 4000, 0, str(out),
                 render=False)
+    return out
+
+
+def _case(hand, ex, ex_obj: str, target: str, folder: Path) -> dict:
+    from exgrasp.core.family import Family
+    from exgrasp.core.quality import quality_lp
+    from exgrasp.hands.parallel import fit_with_workers
+    from exgrasp.hands.simulate import simulate_grasp
+    from exgrasp.mesh.builtin import builtin_object
+    from exgrasp.regions.file import load_regions
+    from exgrasp.sim.scene import convex_pieces
+
+    out = _case_regions(ex, target, folder)
     rf = load_regions(str(out / "regions.json"))
     fam = Family.build(rf.example, rf.task, rf.goal, rf.beta)
     obj = builtin_object(target)
     obj = obj.translated(np.asarray(rf.data["object"]["center_of_mass"]) - obj.center_of_mass)
     pieces = convex_pieces(obj)
-    cpu0 = time.process_time()
-    res = fit_hand_grasps(fam, rf.regions, hand, obj, COUNT, max_tries=TRIES)
-    cpu_s = time.process_time() - cpu0
-    fit_s = res.timings.get("total", 0.0)
+    fits = {1: [], WORKERS: []}
+    for _ in range(RUNS):  # one and two workers back to back, RUNS times
+        for n in fits:
+            cpu0 = time.process_time()
+            r = fit_with_workers(fam, rf.regions, hand, obj, COUNT, max_tries=TRIES, workers=n)
+            # this process, and for workers their own CPU (set-up and every try they ran)
+            fits[n].append((r, time.process_time() - cpu0 + r.timings.get("cpu", 0.0)))
+    res = fits[1][0][0]
+    rates = {n: (_median([len(r.grasps) / r.timings["total"] for r, _ in runs if r.grasps]),
+                 _median([len(r.grasps) / c for r, c in runs if r.grasps and c > 0]))
+             for n, runs in fits.items()}
+    par = fits[WORKERS][0][0]
     beta_q = rf.beta * quality_lp(rf.example.extremes()[0], rf.task.points)
-    lp_ok = 0
-    for g in res.grasps:
-        c = g.certificate
-        w = rf.example.with_contacts(c.contacts.points[c.chosen], c.contacts.normals[c.chosen])
-        lp_ok += quality_lp(w.extremes()[0], rf.task.points) >= beta_q * (1 - 1e-7)
+
+    def lp_ok(grasps) -> int:
+        ok = 0
+        for g in grasps:
+            c = g.certificate
+            w = rf.example.with_contacts(c.contacts.points[c.chosen], c.contacts.normals[c.chosen])
+            ok += quality_lp(w.extremes()[0], rf.task.points) >= beta_q * (1 - 1e-7)
+        return ok
+
     t0 = time.perf_counter()
     sims = [simulate_grasp(hand, obj, g.wrist, g.joints, pieces=pieces)["success"] for g in res.grasps]
     sim_s = time.perf_counter() - t0
@@ -139,19 +170,43 @@ def _case(hand, ex, ex_obj: str, target: str, folder: Path) -> dict:
         "bench": "hands", "hand": hand.source.split("/")[-1], "example_on": ex_obj.split(":")[-1],
         "object": target, "found": len(res.grasps), "tried": res.tried,
         "empty_regions": list(res.empty),
-        "grasps_per_s": round(len(res.grasps) / fit_s, 2) if fit_s > 0 else 0.0,
-        "grasps_per_cpu_s": round(len(res.grasps) / cpu_s, 2) if cpu_s > 0 else 0.0,
+        "grasps_per_s": rates[1][0],
+        "grasps_per_cpu_s": rates[1][1],
+        f"found_tried_w{WORKERS}": f"{len(par.grasps)}/{par.tried}",
+        f"grasps_per_s_w{WORKERS}": rates[WORKERS][0],
+        f"grasps_per_cpu_s_w{WORKERS}": rates[WORKERS][1],
+        f"tries_run_w{WORKERS}": int(par.timings.get("computed", 0)),
         "ms_ik": round(1e3 * res.timings.get("ik", 0.0) / tried, 1),
         "ms_collision": round(1e3 * res.timings.get("collision", 0.0) / tried, 2),
         "ms_certify": round(1e3 * res.timings.get("certify", 0.0) / tried, 1),
         "ms_sim_per_grasp": round(1e3 * sim_s / max(len(sims), 1), 1),
-        "certified_lp": f"{lp_ok}/{len(res.grasps)}",
+        "certified_lp": f"{lp_ok(res.grasps)}/{len(res.grasps)}",
         "max_pen_mm": round(1e3 * max((g.penetration for g in res.grasps), default=0.0), 3),
+        f"certified_lp_w{WORKERS}": f"{lp_ok(par.grasps)}/{len(par.grasps)}",
+        f"max_pen_mm_w{WORKERS}": round(1e3 * max((g.penetration for g in par.grasps), default=0.0), 3),
         "sim_success": f"{sum(sims)}/{len(sims)}",
         "random_success": f"{sum(rand_ok)}/{len(rand_ok)}",
         "rejected": res.rejected,
     }
     return row
+
+
+def _warm_up(folder: Path) -> dict:
+    """Start the worker processes' forkserver once (it imports numpy, scipy, MuJoCo and
+    exgrasp, once per process); the rows' fits then start their workers from it."""
+    from exgrasp.core.family import Family
+    from exgrasp.hands.parallel import fit_with_workers
+    from exgrasp.mesh.builtin import builtin_object
+    from exgrasp.regions.file import load_regions
+
+    hand, ex, _ = _example("builtin:exhand", "cylinder")
+    rf = load_regions(str(_case_regions(ex, "cylinder", folder) / "regions.json"))
+    fam = Family.build(rf.example, rf.task, rf.goal, rf.beta)
+    t0 = time.perf_counter()
+    fit_with_workers(fam, rf.regions, hand, builtin_object("cylinder"), 1, max_tries=TRIES,
+                     workers=WORKERS)
+    return {"bench": "hands", "note": "first fit with workers in this process (starts the "
+            "forkserver)", "s": round(time.perf_counter() - t0, 3)}
 
 
 def run() -> list[dict]:
@@ -166,6 +221,7 @@ def run() -> list[dict]:
     rows = []
     with warnings.catch_warnings(), tempfile.TemporaryDirectory(prefix="exgrasp-bench-hands-") as tmp:
         warnings.simplefilter("ignore")
+        rows.append(_warm_up(Path(tmp)))
         for spec in ("builtin:exhand", str(ALLEGRO)):
             for target in OBJECTS:
                 hand, ex, ex_obj = _example(spec, target)

@@ -113,8 +113,9 @@ def fit_with_workers(
     FitResult
         As the one-process fit's; ``timings``: ``setup`` the slowest worker's set-up, ``ik``,
         ``collision``, ``certify`` summed over every try the workers ran (seconds of the
-        workers' wall clocks), ``computed`` the number of those tries, ``workers``, and
-        ``total`` this call's wall time (s), worker start included.
+        workers' wall clocks), ``cpu`` the workers' CPU time (s: set-up and tries, counted
+        or not), ``computed`` the number of tries run, ``workers``, and ``total`` this
+        call's wall time (s), worker start included.
     """
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ArgumentError("workers", f"expected an integer >= 1, got {workers!r}")
@@ -151,6 +152,7 @@ def _collect(pool: _Pool, count: int, tries: int, progress: Callable[[int], None
         kind, start, body, spent = pool.receive()
         if kind == "ready":
             timings["setup"] = max(timings["setup"], spent["setup"])
+            timings["cpu"] += spent["cpu"]
             continue
         in_flight -= 1
         done[start] = body
@@ -292,12 +294,11 @@ def _worker_main(w: int, payload: bytes, seed: int, tasks: Any, results: Any) ->
     start = -1
     try:
         with single_threaded_blas():
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             family, regions, hand, obj, source, iterations = pickle.loads(payload)
-            t1 = time.perf_counter()
             setup = prepare_fit(family, regions, hand, obj, source, iterations)
             results.put(("ready", w, -1, None, {"setup": time.perf_counter() - t0,
-                                                 "unpickle": t1 - t0}))
+                                                 "cpu": time.process_time() - c0}))
             while True:
                 try:
                     task = tasks.get(timeout=ORPHAN_CHECK)
