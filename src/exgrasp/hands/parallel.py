@@ -50,7 +50,7 @@ import numpy as np
 from ..errors import ArgumentError, ExgraspError
 from .fit import FitResult, HandGrasp, check_fit_inputs, fit_hand_grasps, fit_try, prepare_fit
 from .model import Hand
-from .upstream import Family, ObjectMesh, single_threaded_blas
+from .upstream import Family, ObjectMesh, single_threaded_blas, use_kernel
 
 CHUNK = 2
 """Tries per task handed to a worker (a try takes 15-50 ms; a task's round trip well under 1)."""
@@ -293,7 +293,10 @@ def _worker_main(w: int, payload: bytes, seed: int, tasks: Any, results: Any) ->
     parent = os.getppid()
     start = -1
     try:
-        with single_threaded_blas():
+        # the numpy membership path: a fresh process would import numba and load the
+        # compiled kernel first (0.4-0.8 s of CPU per worker and fit), and on these small
+        # hand-fit batches the numpy path is as fast (20 tries: 0.21 s of CPU against 0.25)
+        with single_threaded_blas(), use_kernel(False):
             t0, c0 = time.perf_counter(), time.process_time()
             family, regions, hand, obj, source, iterations = pickle.loads(payload)
             setup = prepare_fit(family, regions, hand, obj, source, iterations)

@@ -16,6 +16,7 @@ from ..core.family import Family
 from ..core.grasp import Grasp
 from ..core.membership.blas import single_threaded_blas
 from ..core.membership.decide import decide_membership
+from ..core.membership.kernel import use_kernel
 from ..formats.atomic import write_atomic
 from ..formats.grasp import grasp_to_dict, posture_from_dict
 from ..formats.jsonfile import dumps, read_json
@@ -75,4 +76,4 @@ def sim_scene() -> Any:
 
 __all__ = ["ContactModel", "decide_membership", "Family", "Grasp", "ObjectMesh", "builtin_object", "dumps",
            "grasp_to_dict", "load_object", "load_regions", "pictures3d", "posture_from_dict", "quality",
-           "read_json", "renderer", "sim_scene", "single_threaded_blas", "TOL", "write_atomic"]
+           "read_json", "renderer", "sim_scene", "single_threaded_blas", "TOL", "use_kernel", "write_atomic"]
