@@ -22,12 +22,13 @@ import pytest
 from exgrasp.core.family import Family
 from exgrasp.core.quality import quality_lp
 from exgrasp.errors import ArgumentError
-from exgrasp.hands.fit import MAX_PENETRATION, fit_try, prepare_fit
+from exgrasp.hands.fit import fit_try, prepare_fit
 from exgrasp.hands.model import load_hand
 from exgrasp.hands.parallel import WorkerError, fit_with_workers, try_rng
 from exgrasp.mesh.builtin import builtin_object
 from exgrasp.regions.draw import RegionPoints
 from exgrasp.regions.file import load_regions
+from exgrasp.tol import PHYSICS
 
 K, SEED, TRIES = 4, 5, 60
 
@@ -115,7 +116,7 @@ def test_two_workers_return_k_grasps_certified_by_an_independent_lp(inputs, two)
         assert quality_lp(example.with_contacts(pos, nor).extremes()[0], task_points) \
             >= beta_q * (1 - 1e-7)
         assert cert.quality >= beta_q * (1 - 1e-7)
-        assert 0.0 <= g.penetration <= MAX_PENETRATION
+        assert 0.0 <= g.penetration <= PHYSICS.penetration
         # the configuration rebuilt in a fresh model (wrist fixed): MuJoCo reports the
         # certified contacts there, and nothing deeper than 1 mm
         with warnings.catch_warnings():
@@ -126,7 +127,7 @@ def test_two_workers_return_k_grasps_certified_by_an_independent_lp(inputs, two)
         mujoco.mj_forward(scene.model, scene.data)
         contacts, self_pen = read_contacts(scene)
         assert self_pen <= 1e-4
-        assert -contacts.distances.min() <= MAX_PENETRATION + 1e-9
+        assert -contacts.distances.min() <= PHYSICS.penetration + 1e-9
         for link, p in zip(example.links, pos, strict=True):
             d = [np.linalg.norm(q - p) for lk, q in zip(contacts.links, contacts.points,
                                                         strict=True) if lk == link]

@@ -14,7 +14,9 @@ Default pre-grasp: the approach axis is the object's shortest bounding-box
 axis (about its centre of mass), the palm faces the centre of mass from the
 ``+`` side of that axis with the hand's palm :data:`PREGRASP_STANDOFF` metres
 beyond the bounding box, the fingers point along the middle axis, all joints
-at rest (0 clipped into range).
+at rest (0 clipped into range). :func:`pregrasp_pose` gives the other sides and
+wrist rolls; ``hand example --close`` without a pose tries 24 of them and keeps
+the best (:mod:`exgrasp.hands.pregrasp`).
 """
 
 from __future__ import annotations
@@ -27,20 +29,16 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ExgraspWarning, InputError
-from .kinematics import TOUCH, approach_until_touch, close_fingers, leaf_bodies, tip_point
+from .kinematics import approach_until_touch, close_fingers, leaf_bodies, tip_point
 from .model import Hand, hand_size, import_mujoco
 from .pose import matrix_to_quat
 from .scene import Contacts, Pose, Scene, build_scene, read_contacts, rest_self_pairs
-from .upstream import ContactModel, Grasp, ObjectMesh
+from .upstream import PHYSICS, ContactModel, Grasp, ObjectMesh
 
 MERGE_RADIUS = 0.005
 """Contacts of one link closer than this (m) are merged (the deepest is kept)."""
 PREGRASP_STANDOFF = 0.02
 """Gap (m) between the default pre-grasp's palm and the object's bounding box."""
-MAX_PENETRATION = 1e-3
-"""Deepest hand-object penetration (m) of an accepted hand grasp."""
-DETECT_MARGIN = 2e-3
-"""Contact detection margin (m) of the hand geoms when reading contacts."""
 SCALE_RANGE = (0.2, 5.0)
 """Object size over hand size outside this range gets a scale warning."""
 
@@ -109,15 +107,45 @@ def scale_warning(obj: ObjectMesh, hand_size: float, source: str) -> str | None:
             f"results of a mismatched scale are meaningless)")
 
 
-def default_pregrasp(scene: Scene, obj: ObjectMesh, standoff: float = PREGRASP_STANDOFF) -> Pose:
-    """The default pre-grasp wrist pose (see the module docstring)."""
+AXES = ("+x", "-x", "+y", "-y", "+z", "-z")
+"""Approach sides of a pre-grasp: ``"+x"`` puts the hand on the object's ``+x`` side, palm toward ``-x``."""
+
+
+def shortest_axis(obj: ObjectMesh) -> str:
+    """``"+"`` and the object's shortest bounding-box axis about its centre of mass (the default side)."""
+    com = obj.center_of_mass
+    lo, hi = obj.bounds
+    half = np.maximum(hi - com, com - lo)
+    return "+" + "xyz"[int(np.argsort(half, kind="stable")[0])]
+
+
+def pregrasp_pose(scene: Scene, obj: ObjectMesh, axis: str, roll: float = 0.0,
+                  standoff: float = PREGRASP_STANDOFF) -> Pose:
+    """A pre-grasp wrist pose: the hand on the ``axis`` side of the object (one of :data:`AXES`).
+
+    The palm faces the centre of mass along ``axis`` (object frame), ``standoff``
+    metres (m) beyond the bounding box (half extents about the centre of mass);
+    at ``roll = 0`` the fingers point along the shorter of the two other axes (its
+    ``+`` direction), turned by ``roll`` (rad) about the approach axis (right hand).
+    ``pregrasp_pose(scene, obj, shortest_axis(obj))`` is :func:`default_pregrasp`.
+
+    Raises
+    ------
+    InputError
+        ``axis`` not one of :data:`AXES`.
+    """
+    if axis not in AXES:
+        raise InputError(f"pre-grasp axis: expected one of {', '.join(AXES)}, got {axis!r}")
     normal, finger, _ = hand_frame(scene)
     com = obj.center_of_mass
     lo, hi = obj.bounds
     half = np.maximum(hi - com, com - lo)
-    order = np.argsort(half, kind="stable")
-    approach = np.eye(3)[order[0]]
-    middle = np.eye(3)[order[1]]
+    k = "xyz".index(axis[1])
+    order = [int(i) for i in np.argsort(half, kind="stable") if i != k]
+    approach = np.eye(3)[k] * (1.0 if axis[0] == "+" else -1.0)
+    middle = np.eye(3)[order[0]]
+    if roll != 0.0:
+        middle = np.cos(roll) * middle + np.sin(roll) * np.cross(approach, middle)
     # rotation taking the root frame's (normal, finger, normal x finger) to (-approach, middle, .)
     src = np.stack([normal, finger, np.cross(normal, finger)], axis=1)
     dst = np.stack([-approach, middle, np.cross(-approach, middle)], axis=1)
@@ -130,8 +158,13 @@ def default_pregrasp(scene: Scene, obj: ObjectMesh, standoff: float = PREGRASP_S
     mujoco.mj_forward(scene.model, d)
     geoms = np.flatnonzero(scene.is_hand)
     reach = max(float((d.geom_xpos[g] @ normal) + scene.model.geom_rbound[g]) for g in geoms)
-    position = com + approach * (half[order[0]] + standoff + reach)
+    position = com + approach * (half[k] + standoff + reach)
     return Pose(tuple(float(v) for v in position), tuple(float(v) for v in matrix_to_quat(rot)))
+
+
+def default_pregrasp(scene: Scene, obj: ObjectMesh, standoff: float = PREGRASP_STANDOFF) -> Pose:
+    """The default pre-grasp wrist pose (see the module docstring): one candidate, no search."""
+    return pregrasp_pose(scene, obj, shortest_axis(obj), 0.0, standoff)
 
 
 def merge_contacts(contacts: Contacts, radius: float = MERGE_RADIUS) -> Contacts:
@@ -181,7 +214,7 @@ def hand_example(
     text = scale_warning(obj, hand_size(hand), obj.source)
     if text:
         warnings.warn(text, ExgraspWarning, stacklevel=2)
-    scene = build_scene(hand, obj, margin=DETECT_MARGIN, excludes=rest_self_pairs(hand))
+    scene = build_scene(hand, obj, margin=PHYSICS.detect_margin, excludes=rest_self_pairs(hand))
     if wrist is None:
         wrist = default_pregrasp(scene, obj)
     scene.set_configuration(wrist, scene.joint_vector(joints or {}))
@@ -194,15 +227,15 @@ def hand_example(
         close_fingers(scene, obj.center_of_mass)
     mujoco.mj_forward(scene.model, scene.data)
     contacts, self_pen = read_contacts(scene)
-    touching = merge_contacts(contacts.select(contacts.distances <= TOUCH))
+    touching = merge_contacts(contacts.select(contacts.distances <= PHYSICS.touch))
     if len(touching) == 0:
         raise InputError(f"hand example: the hand does not touch {obj.source} at this pose "
                          "(no contact within 0.1 mm); move the wrist closer or pass --close")
     penetration = max(0.0, -float(contacts.distances.min())) if len(contacts) else 0.0
-    if penetration > MAX_PENETRATION:
+    if penetration > PHYSICS.penetration:
         warnings.warn(f"hand example: the hand penetrates the object by {penetration * 1e3:.2f} mm "
-                      f"(more than {MAX_PENETRATION * 1e3:g} mm)", ExgraspWarning, stacklevel=2)
-    if self_pen > 1e-4:
+                      f"(more than {PHYSICS.penetration * 1e3:g} mm)", ExgraspWarning, stacklevel=2)
+    if self_pen > PHYSICS.self_penetration:
         warnings.warn(f"hand example: two links of the hand collide ({self_pen * 1e3:.2f} mm deep) "
                       "at this pose", ExgraspWarning, stacklevel=2)
     final = scene.wrist()

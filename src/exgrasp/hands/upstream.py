@@ -21,9 +21,10 @@ from ..formats.atomic import write_atomic
 from ..formats.grasp import grasp_to_dict, posture_from_dict
 from ..formats.jsonfile import dumps, read_json
 from ..mesh.builtin import builtin_object
+from ..mesh.closest import closest_points
 from ..mesh.load import load_object
 from ..mesh.objects import ObjectMesh
-from ..tol import TOL
+from ..tol import LIMITS, PHYSICS, TOL
 
 
 def quality(wrenches: Any, task: Any) -> float:
@@ -31,6 +32,20 @@ def quality(wrenches: Any, task: Any) -> float:
     from ..core.quality import quality as q
 
     return q(wrenches, task)
+
+
+def assess(wrenches: Any, task: Any) -> Any:
+    """:func:`exgrasp.core.quality.assess`: ``Q`` and force closure (a ``QualityReport``)."""
+    from ..core.quality import assess as a
+
+    return a(wrenches, task)
+
+
+def ball_task(radius: float = 1.0) -> Any:
+    """:func:`exgrasp.core.task.ball_task`: the ball of ``radius`` in wrench space (6-D)."""
+    from ..core.task import ball_task as b
+
+    return b(radius)
 
 
 def load_regions(path: str) -> Any:
@@ -74,6 +89,8 @@ def sim_scene() -> Any:
     return scene
 
 
-__all__ = ["ContactModel", "decide_membership", "Family", "Grasp", "ObjectMesh", "builtin_object", "dumps",
+__all__ = ["assess", "ball_task", "ContactModel", "decide_membership", "Family", "Grasp", "ObjectMesh",
+           "builtin_object", "closest_points", "dumps",
            "grasp_to_dict", "load_object", "load_regions", "pictures3d", "posture_from_dict", "quality",
-           "read_json", "renderer", "sim_scene", "single_threaded_blas", "TOL", "use_kernel", "write_atomic"]
+           "read_json", "renderer", "sim_scene", "single_threaded_blas", "LIMITS", "PHYSICS", "TOL",
+           "use_kernel", "write_atomic"]
