@@ -16,6 +16,7 @@ from ..core.family import Family
 from ..core.grasp import Grasp
 from ..core.membership.blas import single_threaded_blas
 from ..core.membership.decide import decide_membership
+from ..core.membership.kernel import use_kernel
 from ..formats.atomic import write_atomic
 from ..formats.grasp import grasp_to_dict, posture_from_dict
 from ..formats.jsonfile import dumps, read_json
@@ -92,4 +93,4 @@ __all__ = ["assess", "ball_task", "ContactModel", "decide_membership", "Family",
            "builtin_object", "closest_points", "dumps",
            "grasp_to_dict", "load_object", "load_regions", "pictures3d", "posture_from_dict", "quality",
            "read_json", "renderer", "sim_scene", "single_threaded_blas", "LIMITS", "PHYSICS", "TOL",
-           "write_atomic"]
+           "use_kernel", "write_atomic"]
