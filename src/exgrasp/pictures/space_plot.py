@@ -13,28 +13,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InputError
+from ..regions.space_file import parse_tetrahedra
 from .compose import LegendEntry, compose, trim_rows
 from .palette import palette
 from .render import DEFAULT_VIEWS, NAMED_VIEWS, Spheres, View, parse_size, parse_views, render_scene
 
 _TET_FACES = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
 """The four faces of a tetrahedron (corner indices)."""
-
-
-def _tetrahedra(value: object, where: str) -> NDArray[np.float64]:
-    if value is None:
-        return np.zeros((0, 4, 3))
-    try:
-        t = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise InputError(f"{where}: expected a list of tetrahedra [[x, y, z] x 4], got "
-                         f"{str(value)[:60]}") from None
-    if t.size == 0:
-        return np.zeros((0, 4, 3))
-    if t.ndim != 3 or t.shape[1:] != (4, 3) or not np.isfinite(t).all():
-        raise InputError(f"{where}: expected a list of tetrahedra [[x, y, z] x 4], got shape "
-                         f"{list(t.shape)}")
-    return t
 
 
 def space_mesh(data: dict, source: str = "<space>") -> tuple[
@@ -51,8 +36,9 @@ def space_mesh(data: dict, source: str = "<space>") -> tuple[
     verts, faces, fcol, vols = [], [], [], []
     base = 0
     for n, c in enumerate(contacts):
-        tets = _tetrahedra(c.get("pieces") if isinstance(c, dict) else None,
-                           f"{source}: contacts[{n}].pieces")
+        pieces = c.get("pieces") if isinstance(c, dict) else None
+        tets = (np.zeros((0, 4, 3)) if pieces is None
+                else parse_tetrahedra(pieces, f"{source}: contacts[{n}].pieces"))
         vols.append(float(c.get("certified_volume", 0.0)) if isinstance(c, dict) else 0.0)
         if not len(tets):
             continue

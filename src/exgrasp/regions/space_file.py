@@ -37,17 +37,19 @@ def is_space_file(path: str) -> bool:
     return json_format(_path(path)) in SPACE_FORMATS
 
 
-def _tets(value: Any, where: str) -> NDArray[np.float64]:
+def parse_tetrahedra(value: Any, where: str) -> NDArray[np.float64]:
+    """A ``pieces`` list of tetrahedra as an array (T, 4, 3); ``where`` names the field in
+    errors. Non-numbers and ragged lists are refused, never read as empty."""
     try:
         t = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):  # non-numbers or ragged lists: refused, never read as empty
+    except (TypeError, ValueError):
         raise InputError(f"{where}: expected a list of tetrahedra [[x, y, z] x 4], got "
                          f"{str(value)[:60]}") from None
     if t.size == 0:
         return np.zeros((0, 4, 3))
     if t.ndim != 3 or t.shape[1:] != (4, 3) or not np.isfinite(t).all():
         raise InputError(f"{where}: expected a list of tetrahedra [[x, y, z] x 4], got shape "
-                         f"{t.shape}")
+                         f"{list(t.shape)}")
     return t
 
 
@@ -55,7 +57,7 @@ def _region_tets(c: Any, fmt: str, where: str) -> NDArray[np.float64]:
     """The certified tetrahedra of one contact entry."""
     if not isinstance(c, dict):
         raise InputError(f"{where}: expected an object, got {type(c).__name__}")
-    pieces = _tets(c.get("pieces", []), f"{where}.pieces")
+    pieces = parse_tetrahedra(c.get("pieces", []), f"{where}.pieces")
     if fmt == "exgrasp.space/1" and c.get("certified") is True and not c.get("empty"):
         # /1 wrote no pieces for a certified polyhedron: its vertices are the region
         verts = np.asarray(c.get("vertices", []), dtype=np.float64).reshape(-1, 3)
