@@ -43,42 +43,32 @@ class HandParameters:
     """kg/m^3 for the inertia from geometry."""
 
 
-def _finger(name: str, x: float, p: HandParameters) -> str:
-    hx, hy, hz = p.palm_half
-    r = p.finger_radius
-    parts = [f'<body name="{name}_base" pos="{x:.6g} {hy:.6g} 0">',
-             f'<joint name="{name}_abd" axis="0 0 1" range="-0.3 0.3"/>',
-             f'<geom name="{name}_knuckle" type="sphere" size="{r * 0.95:.6g}" pos="0 0 0"/>']
+def _digit(name: str, x: float, y: float, radius: float, links: tuple[float, ...], side: int,
+           abduction: float) -> str:
+    """One finger or the thumb: an abduction joint at the knuckle, then three capsule
+    links (mcp, pip, dip) along ``side`` * y (+1 fingers, -1 the thumb)."""
+    parts = [f'<body name="{name}_base" pos="{x:.6g} {y:.6g} 0">',
+             f'<joint name="{name}_abd" axis="0 0 1" range="{-abduction:.6g} {abduction:.6g}"/>',
+             f'<geom name="{name}_knuckle" type="sphere" size="{radius * 0.95:.6g}" pos="0 0 0"/>']
     close = ""
-    for i, (link, length) in enumerate(zip(("proximal", "middle", "distal"), p.finger_links, strict=True)):
+    for i, (link, length) in enumerate(zip(("proximal", "middle", "distal"), links, strict=True)):
         joint = ("mcp", "pip", "dip")[i]
-        pos = "0 0 0" if i == 0 else f"0 {p.finger_links[i - 1]:.6g} 0"
+        pos = "0 0 0" if i == 0 else f"0 {side * links[i - 1]:.6g} 0"
         parts.append(f'<body name="{name}_{link}" pos="{pos}">')
-        parts.append(f'<joint name="{name}_{joint}" axis="1 0 0" range="0 1.6"/>')
-        parts.append(f'<geom name="{name}_{link}_geom" type="capsule" size="{r:.6g}" '
-                     f'fromto="0 0 0 0 {length:.6g} 0"/>')
+        parts.append(f'<joint name="{name}_{joint}" axis="{side} 0 0" range="0 1.6"/>')
+        parts.append(f'<geom name="{name}_{link}_geom" type="capsule" size="{radius:.6g}" '
+                     f'fromto="0 0 0 0 {side * length:.6g} 0"/>')
         close += "</body>"
     parts.append(close + "</body>")
     return "\n".join(parts)
+
+
+def _finger(name: str, x: float, p: HandParameters) -> str:
+    return _digit(name, x, p.palm_half[1], p.finger_radius, p.finger_links, 1, 0.3)
 
 
 def _thumb(p: HandParameters) -> str:
-    hx, hy, hz = p.palm_half
-    r = p.thumb_radius
-    parts = [f'<body name="thumb_base" pos="{p.thumb_x:.6g} {-hy:.6g} 0">',
-             '<joint name="thumb_abd" axis="0 0 1" range="-0.5 0.5"/>',
-             f'<geom name="thumb_knuckle" type="sphere" size="{r * 0.95:.6g}" pos="0 0 0"/>']
-    close = ""
-    for i, (link, length) in enumerate(zip(("proximal", "middle", "distal"), p.thumb_links, strict=True)):
-        joint = ("mcp", "pip", "dip")[i]
-        pos = "0 0 0" if i == 0 else f"0 {-p.thumb_links[i - 1]:.6g} 0"
-        parts.append(f'<body name="thumb_{link}" pos="{pos}">')
-        parts.append(f'<joint name="thumb_{joint}" axis="-1 0 0" range="0 1.6"/>')
-        parts.append(f'<geom name="thumb_{link}_geom" type="capsule" size="{r:.6g}" '
-                     f'fromto="0 0 0 0 {-length:.6g} 0"/>')
-        close += "</body>"
-    parts.append(close + "</body>")
-    return "\n".join(parts)
+    return _digit("thumb", p.thumb_x, -p.palm_half[1], p.thumb_radius, p.thumb_links, -1, 0.5)
 
 
 def builtin_hand_xml(name: str = "exhand", params: HandParameters | None = None) -> str:
