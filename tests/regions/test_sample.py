@@ -9,6 +9,7 @@ from numpy.testing import assert_allclose
 from exgrasp.core.contact import ContactModel
 from exgrasp.core.family import Family
 from exgrasp.core.grasp import Grasp
+from exgrasp.core.membership.kernel import HAVE_NUMBA, use_kernel
 from exgrasp.core.task import ball_task, gravity_task
 from exgrasp.mesh.builtin import builtin_object
 from exgrasp.mesh.examples import builtin_example
@@ -63,6 +64,40 @@ def test_cells_and_plain_decisions_agree_and_progress_counts_every_decision(mug)
     cells = sample_regions(fam, obj, 800, 1, cells=True)
     np.testing.assert_array_equal(plain["members"], cells["members"])
     assert seen[-1] == 800 * fam.n_contacts and seen == sorted(seen)
+
+
+@pytest.mark.skipif(not HAVE_NUMBA, reason="the face-level rejection runs on the compiled kernel "
+                    "(the fast extra); make test installs it")
+@pytest.mark.parametrize("example,name,task", [
+    ("octahedron-8-hard", "bowl", gravity_task()),
+    ("mug-5-hard", "mug", gravity_task()),
+    ("octahedron-8-hard", "octahedron", ball_task()),
+])
+def test_faces_rejected_whole_give_the_sample_by_sample_answer(example, name, task,
+                                                               monkeypatch) -> None:
+    """Area samples whose face one facet rejects at its corners are not decided one by one;
+    the answer is still the one of each sample's own test (the numpy path, no face test)."""
+    import exgrasp.regions.sample as sample
+
+    fam = Family.build(builtin_example(example), task, "quality", 0.8)
+    obj = place_object(builtin_object(name), fam)
+    decided = []
+    real = sample.decide_prepared
+
+    def spy(yt, *args, **kwargs):
+        decided.append(yt.shape[2])
+        return real(yt, *args, **kwargs)
+
+    monkeypatch.setattr(sample, "decide_prepared", spy)
+    with use_kernel(True):
+        fast = sample_regions(fam, obj, 4000, 3)
+    with use_kernel(False):
+        plain = sample_regions(fam, obj, 4000, 3)
+    np.testing.assert_array_equal(fast["members"], plain["members"])
+    assert fast["stats"].candidates == plain["stats"].candidates == 4000 * fam.n_contacts
+    assert fast["members"].any()
+    per_sample = sum(decided[: len(decided) - fam.n_contacts])  # the kernel run's calls
+    assert per_sample < 0.5 * 4000 * fam.n_contacts  # most samples lie on faces rejected whole
 
 
 def test_vertex_candidates_and_their_weights(mug) -> None:

@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 
 from ..core.family import Family, MembershipStats
 from ..core.membership.blas import single_threaded_blas
+from ..core.membership.cells_kernel import rejected_whole
 from ..core.membership.decide import decide_cells, decide_prepared
 from ..core.membership.kernel import kernel_enabled
 from ..core.membership.screen import ConstraintSet, Screen, component_major, greedy_cover
@@ -210,16 +211,60 @@ def _decide_by_cells(
     return out
 
 
+def _decide_by_faces(family: Family, con: _Constraints, contacts: list[int], obj: ObjectMesh,
+                     positions: NDArray[np.float64], normals: NDArray[np.float64],
+                     face: NDArray[np.int64], stats: MembershipStats) -> NDArray[np.bool_]:
+    """Members (len(contacts), S) of one contact class among area samples (compiled kernel).
+
+    The samples of a face that one facet rejects at the face's three corners are
+    rejected without a test of their own, and their wrenches are not computed
+    unless another contact of the class needs them. Exact: on a face, every
+    sample has the face's normal, so its extremes ``Y_j(x)`` are affine in ``x``
+    and ``max_j n_h . Y_j(x)`` is at most the maximum over the corners
+    (:func:`~exgrasp.core.membership.cells_kernel.rejected_whole`; the corners'
+    values must stay below ``b_h`` by the cell margin ``TOL.membership`` times the
+    wrench scale, far above the rounding of a sample's position on its face). Only
+    rejections are made this way, so every member is still certified by its own
+    wrenches; the statistics count these samples as fast rejections.
+    """
+    uf, first, inv = np.unique(face, return_index=True, return_inverse=True)
+    corners = obj.vertices[obj.faces[uf]].reshape(-1, 3)
+    yc = family.candidate_wrenches(contacts[0], corners, np.repeat(normals[first], 3, axis=0))
+    starts = np.arange(len(uf), dtype=np.int64) * 3
+    keep = np.stack([~rejected_whole(yc, starts, con.normals(n), con.bounds(n), -con.margin)[inv]
+                     for n in contacts])
+    need = np.flatnonzero(keep.any(axis=0))
+    out = np.zeros((len(contacts), len(positions)), dtype=bool)
+    yt = component_major(family.candidate_wrenches(contacts[0], positions[need], normals[need]))
+    for i, n in enumerate(contacts):
+        rows = np.flatnonzero(keep[i, need])
+        skipped = len(positions) - len(rows)
+        stats.candidates += skipped
+        stats.rejected_fast += skipped
+        out[i, need[rows]] = decide_prepared(np.ascontiguousarray(yt[:, :, rows]), con.sets[n],
+                                             0.0, stats, con.screen.setdefault(n, Screen()))
+    return out
+
+
 def _decide_all(family, con, obj, positions, normals, face, uv, members, stats, seed,
                 use_cells, progress) -> None:
     """Fill ``members`` (N, S), contact class by class, batch by batch."""
     n_cand = len(positions)
     done = 0
+    by_faces = face is not None and not use_cells and kernel_enabled()
     for contacts in contact_classes(family):
         con.train(contacts, positions, normals, seed)
         for start in range(0, n_cand, _BATCH):
             stop = min(n_cand, start + _BATCH)
             sl = slice(start, stop)
+            if by_faces:
+                members[contacts, sl] = _decide_by_faces(family, con, contacts, obj,
+                                                         positions[sl], normals[sl], face[sl],
+                                                         stats)
+                done += (stop - start) * len(contacts)
+                if progress is not None:
+                    progress(done)
+                continue
             yt = None if use_cells else component_major(
                 family.candidate_wrenches(contacts[0], positions[sl], normals[sl]))
             for n in contacts:
