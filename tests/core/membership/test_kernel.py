@@ -12,7 +12,13 @@ from exgrasp.core.family import Family
 from exgrasp.core.grasp import Grasp
 from exgrasp.core.membership.decide import MembershipStats, decide_membership
 from exgrasp.core.membership.game import lp_margins
-from exgrasp.core.membership.kernel import HAVE_NUMBA, certify, solve_games, use_kernel
+from exgrasp.core.membership.kernel import (
+    HAVE_NUMBA,
+    GameCache,
+    decide_candidates,
+    solve_games,
+    use_kernel,
+)
 from exgrasp.core.task import ball_task, gravity_task
 from exgrasp.mesh.builtin import builtin_object
 from exgrasp.mesh.examples import builtin_example
@@ -159,25 +165,63 @@ def test_compiled_games_are_certified(r, near_zero):
     assert (dec == 1).any() and (dec == -1).any()
 
 
-def test_certify_gives_the_numpy_certificates():
-    rng = np.random.default_rng(5)
+def _decide_case(seed=5, s=3000):
+    rng = np.random.default_rng(seed)
     sizes = [30, 50, 20]
-    normals, yt = _random_group(rng, sum(sizes), s=3000)
+    normals, yt = _random_group(rng, sum(sizes), s=s)
     bounds = rng.uniform(-2.0, -0.5, size=sum(sizes))
     starts = np.array([0, 30, 80])
-    ends = starts + sizes
+    return normals, yt, bounds, starts, starts + sizes
+
+
+def test_decide_candidates_gives_the_numpy_certificates_and_the_lp_games():
+    """Vertex certificates and facet rejects as numpy computes them; every game decision
+    (status 2 / -2) as HiGHS decides the games (``lp_margins``), open ones near 0 only."""
+    normals, yt, bounds, starts, ends = _decide_case()
     hint = np.zeros(3, dtype=np.int64)
     recent = np.full(4, -1, dtype=np.int64)
     screen = np.array([3, 60])
-    status, need = certify(yt, np.arange(3000), normals[screen], bounds[screen], normals,
-                           bounds, starts, ends, hint, recent)
+    status, need = decide_candidates(yt, np.arange(yt.shape[2]), normals[screen], bounds[screen],
+                                     normals, bounds, starts, ends, hint, recent)
     p = np.einsum("hd,djs->hjs", normals, yt) - bounds[:, None, None]  # (R, L, S)
     dead = (p.max(axis=1) < 0).any(axis=0)
     vert = np.stack([p[a:b].min(axis=0).max(axis=0) >= 0 for a, b in zip(starts, ends, strict=True)])
-    assert np.array_equal(status == -1, dead)
     assert np.array_equal(status == 1, ~dead & vert.all(axis=0))
-    assert np.array_equal(need, (~vert & ~dead).T)
-    assert set(np.unique(status)) == {-1, 0, 1}  # the case exercises all three outcomes
+    assert not (dead & (status >= 0)).any()  # a facet that rejects is never overruled
+    # games: the candidate's value is the smallest of its groups' game values
+    value = np.stack([lp_margins(np.transpose(p[a:b], (2, 1, 0))) for a, b in zip(starts, ends,
+                                                                                 strict=True)])
+    worst = np.where(vert, np.inf, value).min(axis=0)
+    games = (status == 2) | (status == -2)
+    assert games.sum() > 50 and (status == 2).any() and (status == -2).any()
+    assert np.all(worst[status == 2] >= -1e-9)
+    assert np.all(worst[status == -2] <= 1e-9)
+    clear = np.abs(worst) > BAND
+    assert np.array_equal((status > 0)[clear & ~dead], worst[clear & ~dead] >= 0)
+    assert np.all(np.abs(worst[status == 0]) <= BAND)
+    assert not need[status != 0].any()
+
+
+def test_decide_candidates_answers_do_not_depend_on_what_the_cache_learnt():
+    """The guesses carried between calls (last certifying mixtures, kept facet mixtures)
+    change the work, never the answer: deciding in small calls with one cache, or all at
+    once with a fresh one, gives the same members."""
+    normals, yt, bounds, starts, ends = _decide_case(seed=11, s=2000)
+    none = np.zeros((0, yt.shape[0]))
+
+    def run(chunks):
+        hint = np.zeros(3, dtype=np.int64)
+        recent = np.full(8, -1, dtype=np.int64)
+        cache = GameCache.empty(3, yt.shape[1], yt.shape[0])
+        parts = [decide_candidates(yt, rows, none, np.zeros(0), normals, bounds, starts, ends,
+                                   hint, recent, cache)[0] for rows in chunks]
+        return np.concatenate(parts), cache
+
+    whole, _ = run([np.arange(2000)])
+    split, cache = run(np.array_split(np.arange(2000)[::-1], 40))
+    split = split[np.argsort(np.arange(2000)[::-1])]
+    assert np.array_equal(whole > 0, split > 0)
+    assert cache.warm_set.any() and cache.cut_next[1] > 0  # both guesses were used
 
 
 def test_environment_switch_selects_the_numpy_path():

@@ -51,7 +51,7 @@ from ...errors import InputError
 from .blas import single_threaded_blas
 from .cells_kernel import certify_cells
 from .game import GAME_ITER, GAME_MERGE, game_bounds, lp_margins, simplex_game
-from .kernel import certify, kernel_enabled, solve_games
+from .kernel import GameCache, decide_candidates, kernel_enabled
 from .screen import (
     GUESS_VOTES,
     RECENT,
@@ -241,7 +241,8 @@ def _decide_compiled(
     st: MembershipStats,
     screen: Screen,
 ) -> NDArray[np.int64]:
-    """Stages 1-2 by the compiled kernel (:mod:`.kernel`), then the games; as the numpy path."""
+    """Stages 1-2 and the games by the compiled kernel (:mod:`.kernel`); the games it leaves
+    open as the numpy path decides them. Returns the candidates that needed games."""
     big_l = yt.shape[1]
     first = screen.first if screen.first is not None else np.zeros(0, dtype=np.int64)
     picked = np.concatenate([first, screen.second]) if screen.second is not None else first
@@ -252,21 +253,13 @@ def _decide_compiled(
     ends = cs.starts + np.array([len(g) for g in cs.groups], dtype=np.int64)
     if screen.recent is None or int(screen.recent.max()) >= len(bnd):  # e.g. another contact's
         screen.recent = np.full(RECENT, -1, dtype=np.int64)
-    status, need = certify(yt, np.arange(yt.shape[2]), cs.normals[picked],
-                           cs.bounds[picked] + threshold, cs.ordered_normals, bnd, cs.starts,
-                           ends, hint, screen.recent)
+    if screen.games is None or not screen.games.fits(len(cs.groups), big_l, yt.shape[0]):
+        screen.games = GameCache.empty(len(cs.groups), big_l, yt.shape[0])
+    status, need = decide_candidates(yt, np.arange(yt.shape[2]), cs.normals[picked],
+                                     cs.bounds[picked] + threshold, cs.ordered_normals, bnd,
+                                     cs.starts, ends, hint, screen.recent, screen.games)
     screen.guess = hint
-    result[status == 1] = True
-    lp_cand = np.flatnonzero(status == 0)
-    cand, grp = np.nonzero(need)
-    dec = solve_games(yt, cand, grp, cs.ordered_normals, bnd, cs.starts, ends)
-    rejected = np.zeros(len(status), dtype=bool)
-    rejected[cand[dec < 0]] = True
-    open_ = (dec == 0) & ~rejected[cand]
-    result[lp_cand] = True
-    result[rejected] = False
-    need = np.zeros_like(need)
-    need[cand[open_], grp[open_]] = True
+    result[status > 0] = True
     pending: list[list[tuple[NDArray[np.int64], NDArray[np.float64]]]] = [[] for _ in cs.groups]
     for g in range(len(cs.groups)):
         und = np.flatnonzero(need[:, g])
@@ -277,7 +270,7 @@ def _decide_compiled(
             pending[g].append((und, np.transpose(p, (2, 1, 0))))
     if any(pending):
         _resolve_games(pending, result, st, big_l)
-    return lp_cand
+    return np.flatnonzero((status == 0) | (status == 2) | (status == -2))
 
 
 def _decide_candidates(

@@ -29,6 +29,7 @@ import contextlib
 import importlib.util
 import os
 from collections.abc import Iterator
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -66,17 +67,232 @@ def use_kernel(enabled: bool) -> Iterator[None]:
         _state["enabled"] = old
 
 
-def _certify_py(yt, rows, snorm, sbnd, norm, bnd, starts, ends, hint, recent, status, need):  # noqa: PLR0912
-    """The loop (plain Python source; compiled by numba below).
+def _move_to_front(recent, h):  # noqa: ANN001, ANN202
+    """Put facet ``h`` first in ``recent`` (most recent first), shifting the others down."""
+    m = len(recent) - 1
+    for t in range(len(recent)):
+        if recent[t] == h:
+            m = t
+            break
+    for t in range(m, 0, -1):
+        recent[t] = recent[t - 1]
+    recent[0] = h
 
-    ``status[i]``: 1 accepted (every group by a vertex), -1 rejected, 0 games needed
-    for the groups ``g`` with ``need[i, g]``. ``hint[g]``: the extreme tried first
-    for group ``g`` (the last that certified it; only the order of the tries).
+
+def _facet_rejects(y, facet, bound):  # noqa: ANN001, ANN202
+    """Whether every extreme (rows of ``y``, shape (L, D)) has ``facet . y_j < bound``."""
+    for j in range(y.shape[0]):
+        v = 0.0
+        for k in range(y.shape[1]):
+            v += facet[k] * y[j, k]
+        if v >= bound:
+            return False
+    return True
+
+
+def _cheap_accept(y, normals, bnd, h0, r, warm_row, use_warm, ym):  # noqa: ANN001, ANN202
+    """A group certified by a guessed mixture of the extremes, checked on the wrenches.
+
+    The guesses: ``warm_row`` (the last ``alpha`` that certified this group) when
+    ``use_warm``, the midpoints of neighbouring extremes, then the centre; each is
+    accepted when ``n_h . (sum_j alpha_j y_j) >= bnd_h`` for every facet of the group
+    (rows ``h0:h0 + r``), checked until one fails.
+    """
+    big_l, dim = y.shape
+    if big_l == 1:
+        return False
+    for t in range(-1 if use_warm else 0, big_l + 1):
+        for k in range(dim):
+            if t < 0:
+                ym[k] = 0.0
+                for j in range(big_l):
+                    ym[k] += warm_row[j] * y[j, k]
+            elif t < big_l:
+                ym[k] = 0.5 * (y[t, k] + y[(t + 1) % big_l, k])
+            else:
+                ym[k] = 0.0
+                for j in range(big_l):
+                    ym[k] += y[j, k]
+                ym[k] /= big_l
+        ok = True
+        for c in range(r):
+            v = 0.0
+            for k in range(dim):
+                v += normals[h0 + c, k] * ym[k]
+            if v < bnd[h0 + c]:
+                ok = False
+                break
+        if ok:
+            return True
+    return False
+
+
+def _game_matrix(y, normals, bnd, h0, r, a):  # noqa: ANN001, ANN202
+    """``a[j, c] = n_{h0+c} . y_j - bnd_{h0+c}``; returns a column ``c`` whose entries are
+    all negative (that facet alone rejects the candidate), or -1."""
+    big_l, dim = y.shape
+    for c in range(r):
+        alive = False
+        for j in range(big_l):
+            v = 0.0
+            for k in range(dim):
+                v += normals[h0 + c, k] * y[j, k]
+            v -= bnd[h0 + c]
+            a[j, c] = v
+            if v >= 0.0:
+                alive = True
+        if not alive:
+            return c
+    return -1
+
+
+def _simplex(a, r, tab, rhs, obj, basis, alpha, max_pivots):  # noqa: ANN001, ANN202, PLR0912
+    """The game ``a`` (L, >= r; columns ``:r``): 1 when a checked ``alpha`` has
+    ``min_c (alpha a)_c >= 0`` (``alpha`` is then in ``alpha``, summing to 1), -1 when a
+    checked facet mixture ``lambda`` has ``max_j (a lambda)_j < 0`` (its weights are
+    ``rhs[j] / sum`` over the rows ``j`` with ``basis[j] < r`` and ``rhs[j] > 0``), 0 when
+    neither is found within ``max_pivots`` pivots.
+
+    A dense tableau simplex on ``max 1.y : (a + shift) y <= 1, y >= 0`` (``L`` rows):
+    its basic ``y`` gives ``lambda``, its simplex multipliers ``alpha``; both are
+    re-evaluated from ``a``.
+    """
+    big_l = a.shape[0]
+    amin = np.inf
+    amax = 0.0
+    for j in range(big_l):
+        for c in range(r):
+            amin = min(amin, a[j, c])
+            amax = max(amax, abs(a[j, c]))
+    shift = max(-amin, 0.0) + max(amax, 1e-300)
+    for j in range(big_l):
+        for c in range(r):
+            tab[j, c] = (a[j, c] + shift) / shift
+        for c in range(big_l):
+            tab[j, r + c] = 1.0 if c == j else 0.0
+        rhs[j] = 1.0
+        basis[j] = r + j
+    for c in range(r):
+        obj[c] = -1.0
+    for c in range(big_l):
+        obj[r + c] = 0.0
+    for _ in range(max_pivots):
+        kin = 0
+        for c in range(1, r + big_l):
+            if obj[c] < obj[kin]:
+                kin = c
+        optimal = obj[kin] >= -_REDUCED_COST
+        if not optimal:
+            row = -1
+            best = np.inf
+            for j in range(big_l):
+                if tab[j, kin] > _PIVOT:
+                    ratio = rhs[j] / tab[j, kin]
+                    if ratio < best:
+                        best = ratio
+                        row = j
+            if row < 0:
+                return 0
+            piv = tab[row, kin]
+            for c in range(r + big_l):
+                tab[row, c] /= piv
+            rhs[row] /= piv
+            for j in range(big_l):
+                if j != row:
+                    f = tab[j, kin]
+                    if f != 0.0:
+                        for c in range(r + big_l):
+                            tab[j, c] -= f * tab[row, c]
+                        rhs[j] -= f * rhs[row]
+            f = obj[kin]
+            for c in range(r + big_l):
+                obj[c] -= f * tab[row, c]
+            basis[row] = kin
+        # dual certificate: lambda from the basic y (a reject)
+        total = 0.0
+        for j in range(big_l):
+            if basis[j] < r and rhs[j] > 0.0:
+                total += rhs[j]
+        if total > 0.0:
+            worst = -np.inf
+            for i in range(big_l):
+                v = 0.0
+                for j in range(big_l):
+                    if basis[j] < r and rhs[j] > 0.0:
+                        v += a[i, basis[j]] * (rhs[j] / total)
+                worst = max(worst, v)
+            if worst < 0.0:
+                return -1
+        # primal certificate: alpha from the simplex multipliers (an accept)
+        total = 0.0
+        for j in range(big_l):
+            alpha[j] = max(obj[r + j], 0.0)
+            total += alpha[j]
+        if total > 0.0:
+            ok = True
+            for c in range(r):
+                v = 0.0
+                for j in range(big_l):
+                    v += (alpha[j] / total) * a[j, c]
+                if v < 0.0:
+                    ok = False
+                    break
+            if ok:
+                for j in range(big_l):
+                    alpha[j] /= total
+                return 1
+        if optimal:
+            return 0
+    return 0
+
+
+def _keep_cut(normals, bnd, h0, r, basis, rhs, cuts, cut_bounds, cut_next):  # noqa: ANN001, ANN202
+    """Store the rejecting mixture ``lambda`` of :func:`_simplex` as one inequality
+    ``(sum_h lambda_h n_h) . w >= sum_h lambda_h bnd_h``, valid for every member."""
+    if len(cut_bounds) == 0:
+        return
+    total = 0.0
+    for j in range(len(basis)):
+        if basis[j] < r and rhs[j] > 0.0:
+            total += rhs[j]
+    m = cut_next[0]
+    for k in range(cuts.shape[1]):
+        cuts[m, k] = 0.0
+    cut_bounds[m] = 0.0
+    for j in range(len(basis)):
+        if basis[j] < r and rhs[j] > 0.0:
+            f = rhs[j] / total
+            for k in range(cuts.shape[1]):
+                cuts[m, k] += f * normals[h0 + basis[j], k]
+            cut_bounds[m] += f * bnd[h0 + basis[j]]
+    cut_next[0] = (m + 1) % len(cut_bounds)
+    cut_next[1] = min(cut_next[1] + 1, len(cut_bounds))
+
+
+def _decide_py(yt, rows, snorm, sbnd, norm, bnd, starts, ends, hint, recent, max_pivots,  # noqa: PLR0912, PLR0913, PLR0915
+               warm, warm_set, cuts, cut_bounds, cut_next, status, need):
+    """The loop of :func:`decide_candidates` (plain Python source; compiled by numba below).
+
+    ``status[i]``: 1 accepted by vertices, 2 accepted by games, -1 rejected by one
+    facet (or a kept facet mixture), -2 rejected by a game, 0 left open for the
+    groups ``g`` with ``need[i, g]`` (every other group certified).
     """
     dim, big_l, _ = yt.shape
     n_groups = len(starts)
+    width = 1
+    for g in range(n_groups):
+        width = max(width, ends[g] - starts[g])
     y = np.empty((big_l, dim))
     failed = np.empty(big_l, dtype=np.int64)
+    needed = np.empty(n_groups, dtype=np.int64)
+    open_ = np.empty(n_groups, dtype=np.int64)
+    games = np.empty((n_groups, big_l, width))
+    tab = np.empty((big_l, width + big_l))
+    rhs = np.empty(big_l)
+    obj = np.empty(width + big_l)
+    basis = np.empty(big_l, dtype=np.int64)
+    alpha = np.empty(big_l)
+    ym = np.empty(dim)
     for i in range(len(rows)):
         s = rows[i]
         for j in range(big_l):
@@ -84,41 +300,28 @@ def _certify_py(yt, rows, snorm, sbnd, norm, bnd, starts, ends, hint, recent, st
                 y[j, k] = yt[k, j, s]
         dead = False
         for h in range(len(sbnd)):
-            alive = False
-            for j in range(big_l):
-                v = 0.0
-                for k in range(dim):
-                    v += snorm[h, k] * y[j, k]
-                if v >= sbnd[h]:
-                    alive = True
-                    break
-            if not alive:
+            if _facet_rejects(y, snorm[h], sbnd[h]):
                 dead = True
                 break
-        if not dead:
-            # the facets that rejected the last candidates (neighbours often share one)
+        if not dead:  # the facets that rejected the last candidates (neighbours often share one)
             for m in range(len(recent)):
                 h = recent[m]
                 if h < 0:
                     break
-                alive = False
-                for j in range(big_l):
-                    v = 0.0
-                    for k in range(dim):
-                        v += norm[h, k] * y[j, k]
-                    if v >= bnd[h]:
-                        alive = True
-                        break
-                if not alive:
+                if _facet_rejects(y, norm[h], bnd[h]):
                     dead = True
-                    for t in range(m, 0, -1):
-                        recent[t] = recent[t - 1]
-                    recent[0] = h
+                    _move_to_front(recent, h)
+                    break
+        if not dead:  # the facet mixtures of the latest game rejections
+            for m in range(cut_next[1]):
+                if _facet_rejects(y, cuts[m], cut_bounds[m]):
+                    dead = True
                     break
         if dead:
             status[i] = -1
             continue
-        games = False
+        # stage 1: per group the vertex test (the last certifying extreme first)
+        n_needed = 0
         for g in range(n_groups):
             found = False
             for t in range(big_l):
@@ -138,70 +341,72 @@ def _certify_py(yt, rows, snorm, sbnd, norm, bnd, starts, ends, hint, recent, st
                     break
             if found:
                 continue
-            # no vertex certifies the group: a facet of it that every extreme fails rejects;
-            # first the facets that stopped the vertex tests, then all of them
+            # no vertex certifies the group: a facet that stopped a vertex test may reject
             for t in range(big_l):
-                h = failed[t]
-                alive = False
-                for j in range(big_l):
-                    v = 0.0
-                    for k in range(dim):
-                        v += norm[h, k] * y[j, k]
-                    if v >= bnd[h]:
-                        alive = True
-                        break
-                if not alive:
+                if _facet_rejects(y, norm[failed[t]], bnd[failed[t]]):
                     dead = True
-                    for m in range(len(recent) - 1, 0, -1):
-                        recent[m] = recent[m - 1]
-                    recent[0] = h
+                    _move_to_front(recent, failed[t])
                     break
             if dead:
                 break
-            for h in range(starts[g], ends[g]):
-                alive = False
-                for j in range(big_l):
-                    v = 0.0
-                    for k in range(dim):
-                        v += norm[h, k] * y[j, k]
-                    if v >= bnd[h]:
-                        alive = True
-                        break
-                if not alive:
-                    dead = True
-                    for t in range(len(recent) - 1, 0, -1):
-                        recent[t] = recent[t - 1]
-                    recent[0] = h
-                    break
-            if dead:
-                break
-            need[i, g] = True
-            games = True
+            needed[n_needed] = g
+            n_needed += 1
         if dead:
             status[i] = -1
+            continue
+        if n_needed == 0:
+            status[i] = 1
+            continue
+        # stage 2: guessed mixtures, then the game matrices (a facet whose column is all
+        # negative rejects), then the simplex on what is left
+        n_open = 0
+        for t in range(n_needed):
+            g = needed[t]
+            h0 = starts[g]
+            r = ends[g] - h0
+            if _cheap_accept(y, norm, bnd, h0, r, warm[g], warm_set[g], ym):
+                continue
+            c = _game_matrix(y, norm, bnd, h0, r, games[n_open])
+            if c >= 0:
+                dead = True
+                _move_to_front(recent, h0 + c)
+                break
+            open_[n_open] = g
+            n_open += 1
+        if dead:
+            status[i] = -1
+            continue
+        left = False
+        for t in range(n_open):
+            g = open_[t]
+            h0 = starts[g]
+            r = ends[g] - h0
+            dec = _simplex(games[t], r, tab, rhs, obj, basis, alpha, max_pivots)
+            if dec > 0:
+                for j in range(big_l):
+                    warm[g, j] = alpha[j]
+                warm_set[g] = True
+            elif dec < 0:
+                _keep_cut(norm, bnd, h0, r, basis, rhs, cuts, cut_bounds, cut_next)
+                dead = True
+                break
+            else:
+                need[i, g] = True
+                left = True
+        if dead:
+            status[i] = -2
             for g in range(n_groups):
                 need[i, g] = False
-        elif games:
+        elif left:
             status[i] = 0
         else:
-            status[i] = 1
+            status[i] = 2
 
 
-def _games_py(yt, rows, gidx, normals, bnd, starts, ends, max_pivots, out):  # noqa: PLR0912, PLR0915
-    """Matrix games of (candidate ``rows[q]``, group ``gidx[q]``) pairs (plain Python source).
-
-    ``out[q]``: 1 when a simplex point ``alpha`` meets every facet of the group
-    (``min_h (alpha A)_h >= 0``), -1 when a facet mixture ``lambda`` has
-    ``max_j (A lambda)_j < 0``, 0 when neither was found (the caller decides it
-    another way). ``A[j, h] = n_h . Y_j(c) - bnd_h``; both certificates are
-    evaluated from ``A`` itself. The search: the midpoints of neighbouring
-    extremes and the centre (checked on ``Y(c) alpha`` directly, before ``A``
-    is built), then a dense tableau simplex on the game's LP,
-    ``max 1.y : (A + shift) y <= 1, y >= 0`` (``L`` rows), whose basic
-    ``y`` gives ``lambda`` and whose simplex multipliers give ``alpha``.
-    """
+def _games_py(yt, rows, gidx, normals, bnd, starts, ends, max_pivots, out):  # noqa: ANN001, ANN202
+    """The loop of :func:`solve_games` (plain Python source; compiled by numba below)."""
     dim, big_l, _ = yt.shape
-    width = 0
+    width = 1
     for g in range(len(starts)):
         width = max(width, ends[g] - starts[g])
     y = np.empty((big_l, dim))
@@ -223,132 +428,28 @@ def _games_py(yt, rows, gidx, normals, bnd, starts, ends, max_pivots, out):  # n
         for j in range(big_l):
             for k in range(dim):
                 y[j, k] = yt[k, j, s]
-        # cheap accepts first, on the wrenches themselves (no game matrix): the midpoints
-        # of neighbouring extremes, then the centre, each facet checked until one fails
-        dec = 0
-        for t in range(big_l + 1 if big_l > 1 else 0):
-            for k in range(dim):
-                if t < big_l:
-                    ym[k] = 0.5 * (y[t, k] + y[(t + 1) % big_l, k])
-                else:
-                    ym[k] = 0.0
-                    for j in range(big_l):
-                        ym[k] += y[j, k]
-                    ym[k] /= big_l
-            ok = True
-            for c in range(r):
-                v = 0.0
-                for k in range(dim):
-                    v += normals[h0 + c, k] * ym[k]
-                if v < bnd[h0 + c]:
-                    ok = False
-                    break
-            if ok:
-                dec = 1
-                break
-        if dec != 0:
-            out[q] = dec
+        if _cheap_accept(y, normals, bnd, h0, r, alpha, False, ym):
+            out[q] = 1
             continue
-        amin = np.inf
-        amax = 0.0
-        for j in range(big_l):
-            for c in range(r):
-                v = 0.0
-                for k in range(dim):
-                    v += normals[h0 + c, k] * y[j, k]
-                v -= bnd[h0 + c]
-                a[j, c] = v
-                amin = min(amin, v)
-                amax = max(amax, abs(v))
-        if dec != 0 or big_l == 1:
-            out[q] = dec
-            continue
-        shift = max(-amin, 0.0) + max(amax, 1e-300)
-        for j in range(big_l):
-            for c in range(r):
-                tab[j, c] = (a[j, c] + shift) / shift
-            for c in range(big_l):
-                tab[j, r + c] = 1.0 if c == j else 0.0
-            rhs[j] = 1.0
-            basis[j] = r + j
-        for c in range(r):
-            obj[c] = -1.0
-        for c in range(big_l):
-            obj[r + c] = 0.0
-        for _ in range(max_pivots):
-            kin = 0
-            for c in range(1, r + big_l):
-                if obj[c] < obj[kin]:
-                    kin = c
-            optimal = obj[kin] >= -_REDUCED_COST
-            if not optimal:
-                row = -1
-                best = np.inf
-                for j in range(big_l):
-                    if tab[j, kin] > _PIVOT:
-                        ratio = rhs[j] / tab[j, kin]
-                        if ratio < best:
-                            best = ratio
-                            row = j
-                if row < 0:
-                    break
-                piv = tab[row, kin]
-                for c in range(r + big_l):
-                    tab[row, c] /= piv
-                rhs[row] /= piv
-                for j in range(big_l):
-                    if j != row:
-                        f = tab[j, kin]
-                        if f != 0.0:
-                            for c in range(r + big_l):
-                                tab[j, c] -= f * tab[row, c]
-                            rhs[j] -= f * rhs[row]
-                f = obj[kin]
-                for c in range(r + big_l):
-                    obj[c] -= f * tab[row, c]
-                basis[row] = kin
-            # dual certificate: lambda from the basic y (a reject)
-            total = 0.0
-            for j in range(big_l):
-                if basis[j] < r and rhs[j] > 0.0:
-                    total += rhs[j]
-            if total > 0.0:
-                worst = -np.inf
-                for i in range(big_l):
-                    v = 0.0
-                    for j in range(big_l):
-                        if basis[j] < r and rhs[j] > 0.0:
-                            v += a[i, basis[j]] * (rhs[j] / total)
-                    worst = max(worst, v)
-                if worst < 0.0:
-                    dec = -1
-                    break
-            # primal certificate: alpha from the simplex multipliers (an accept)
-            total = 0.0
-            for j in range(big_l):
-                alpha[j] = max(obj[r + j], 0.0)
-                total += alpha[j]
-            if total > 0.0:
-                ok = True
-                for c in range(r):
-                    v = 0.0
-                    for j in range(big_l):
-                        v += (alpha[j] / total) * a[j, c]
-                    if v < 0.0:
-                        ok = False
-                        break
-                if ok:
-                    dec = 1
-                    break
-            if optimal:
-                break
-        out[q] = dec
-        if dec < 0:
+        if _game_matrix(y, normals, bnd, h0, r, a) >= 0:
+            out[q] = -1
+        elif big_l == 1:
+            out[q] = 0
+        else:
+            out[q] = _simplex(a, r, tab, rhs, obj, basis, alpha, max_pivots)
+        if out[q] < 0:
             rejected = s
 
 
 GAME_PIVOTS = 60
+GAME_CUTS = 8
+"""Facet mixtures of the latest game rejections kept per contact (:class:`GameCache`)."""
 _compiled: dict = {}
+_CALLEES = {"_facet_rejects": _facet_rejects, "_move_to_front": _move_to_front,
+            "_cheap_accept": _cheap_accept, "_game_matrix": _game_matrix,
+            "_simplex": _simplex, "_keep_cut": _keep_cut}
+"""The loops the two entry loops call: numba resolves these module globals when it compiles a
+caller, so :func:`_jit` first rebinds each to its compiled dispatcher."""
 
 
 def _jit(py_function):  # noqa: ANN001, ANN202
@@ -359,12 +460,55 @@ def _jit(py_function):  # noqa: ANN001, ANN202
             raise RuntimeError(f"the compiled kernel needs numba; {install_hint('fast')}")
         import numba
 
+        if py_function.__name__ in ("_decide_py", "_games_py"):
+            for name, callee in _CALLEES.items():
+                globals()[name] = _jit(callee)
         fn = numba.njit(cache=True, nogil=True)(py_function)
         _compiled[py_function.__name__] = fn
     return fn
 
 
-def certify(
+@dataclass
+class GameCache:
+    """What the compiled decisions of one contact learn between calls (speed only).
+
+    Attributes
+    ----------
+    warm : ndarray, shape (G, L)
+        Per group, the last game ``alpha`` (weights over the extremes) that certified
+        it; tried first on the next candidate whose vertices do not certify the group.
+    warm_set : ndarray of bool, shape (G,)
+    cuts : ndarray, shape (GAME_CUTS, D)
+        ``sum_h lambda_h n_h`` of the latest rejecting facet mixtures.
+    cut_bounds : ndarray, shape (GAME_CUTS,)
+        ``sum_h lambda_h b_h`` of the same mixtures (acceptance bounds).
+    cut_next : ndarray of int, shape (2,)
+        The next slot to fill and how many are filled.
+
+    Every guess is checked on the candidate's own wrenches: ``warm`` accepts only
+    when its mixture meets every facet of the group, and a cut is a valid inequality
+    for every member (a convex combination of the group's facets), so it rejects
+    only non-members.
+    """
+
+    warm: NDArray[np.float64]
+    warm_set: NDArray[np.bool_]
+    cuts: NDArray[np.float64]
+    cut_bounds: NDArray[np.float64]
+    cut_next: NDArray[np.int64]
+
+    @classmethod
+    def empty(cls, groups: int, extremes: int, dim: int) -> GameCache:
+        """A cache with nothing learnt, for ``groups`` groups of ``extremes`` x ``dim`` wrenches."""
+        return cls(np.zeros((groups, extremes)), np.zeros(groups, dtype=np.bool_),
+                   np.zeros((GAME_CUTS, dim)), np.zeros(GAME_CUTS), np.zeros(2, dtype=np.int64))
+
+    def fits(self, groups: int, extremes: int, dim: int) -> bool:
+        """Whether this cache was made for candidates of this shape."""
+        return self.warm.shape == (groups, extremes) and self.cuts.shape[1] == dim
+
+
+def decide_candidates(
     yt: NDArray[np.float64],
     rows: NDArray[np.int64],
     screen_normals: NDArray[np.float64],
@@ -375,8 +519,17 @@ def certify(
     ends: NDArray[np.int64],
     hint: NDArray[np.int64],
     recent: NDArray[np.int64],
+    cache: GameCache | None = None,
+    max_pivots: int = GAME_PIVOTS,
 ) -> tuple[NDArray[np.int8], NDArray[np.bool_]]:
-    """Screening and vertex certificates of candidates ``rows``, compiled.
+    """Membership of candidates ``rows``, compiled: screening, vertex certificates, games.
+
+    Per candidate: the screening facets, the latest rejecting facets and kept facet
+    mixtures (a reject when every extreme fails one); the vertex test of every group
+    (a group is certified when one extreme meets all its facets); for the groups
+    left, a guessed mixture of the extremes (the group's last certifying ``alpha``,
+    midpoints, centre), then the game matrix ``A[j, h] = n_h . Y_j - b_h`` (a facet
+    whose column is all negative rejects) and its simplex (:func:`solve_games`' loop).
 
     Parameters
     ----------
@@ -398,25 +551,35 @@ def certify(
         Extreme tried first per group; updated in place (speed only).
     recent : ndarray of int, shape (m,)
         Rows of ``normals`` that rejected the latest candidates, most recent
-        first, ``-1`` for none; tried after the screening facets and updated in
-        place (speed only).
+        first, ``-1`` for none; updated in place (speed only).
+    cache : GameCache, optional
+        The contact's guesses from earlier calls; updated in place (speed only).
+    max_pivots : int
+        Simplex pivots per game.
 
     Returns
     -------
     status : ndarray of int8, shape (n,)
-        1 accepted, -1 rejected, 0 undecided (games needed).
+        1 accepted by a vertex per group, 2 accepted with games, -1 rejected by one
+        facet or facet mixture, -2 rejected by a game, 0 open (games undecided).
     need : ndarray of bool, shape (n, G)
-        For the undecided, the groups no vertex certifies.
+        For the open candidates, the groups whose game is undecided.
     """
+    dim, big_l, _ = yt.shape
+    if cache is None or not cache.fits(len(starts), big_l, dim):
+        cache = GameCache.empty(len(starts), big_l, dim)
     status = np.zeros(len(rows), dtype=np.int8)
     need = np.zeros((len(rows), len(starts)), dtype=np.bool_)
-    _jit(_certify_py)(np.ascontiguousarray(yt, dtype=np.float64), np.ascontiguousarray(rows, dtype=np.int64),
-             np.ascontiguousarray(screen_normals, dtype=np.float64),
-             np.ascontiguousarray(screen_bounds, dtype=np.float64),
-             np.ascontiguousarray(normals, dtype=np.float64),
-             np.ascontiguousarray(bounds, dtype=np.float64),
-             np.ascontiguousarray(starts, dtype=np.int64), np.ascontiguousarray(ends, dtype=np.int64),
-             hint, recent, status, need)
+    _jit(_decide_py)(np.ascontiguousarray(yt, dtype=np.float64),
+                     np.ascontiguousarray(rows, dtype=np.int64),
+                     np.ascontiguousarray(screen_normals, dtype=np.float64),
+                     np.ascontiguousarray(screen_bounds, dtype=np.float64),
+                     np.ascontiguousarray(normals, dtype=np.float64),
+                     np.ascontiguousarray(bounds, dtype=np.float64),
+                     np.ascontiguousarray(starts, dtype=np.int64),
+                     np.ascontiguousarray(ends, dtype=np.int64), hint, recent, int(max_pivots),
+                     cache.warm, cache.warm_set, cache.cuts, cache.cut_bounds, cache.cut_next,
+                     status, need)
     return status, need
 
 
@@ -432,12 +595,14 @@ def solve_games(
 ) -> NDArray[np.int8]:
     """The game of each (candidate ``rows[q]``, group ``groups[q]``) pair, compiled.
 
-    Arguments as for :func:`certify`; the pairs of one candidate must be
-    consecutive. Returns, shape (n,), 1 where a checked ``alpha`` certifies the
-    group (value >= 0), -1 where a checked facet mixture rejects the candidate
-    (value < 0; its later pairs are then skipped and get -1 too), 0 where
-    neither was found within ``max_pivots`` pivots (an optimum within rounding
-    of 0, or a stall).
+    The games of :func:`decide_candidates` on their own (same loops, no guesses
+    from earlier candidates): the midpoints and centre, the game matrix (a facet
+    whose column is all negative rejects), the simplex. Arguments as for
+    :func:`decide_candidates`; the pairs of one candidate must be consecutive.
+    Returns, shape (n,), 1 where a checked ``alpha`` certifies the group (value >=
+    0), -1 where a checked facet mixture rejects the candidate (value < 0; its
+    later pairs are then skipped and get -1 too), 0 where neither was found within
+    ``max_pivots`` pivots (an optimum within rounding of 0, or a stall).
     """
     out = np.zeros(len(rows), dtype=np.int8)
     _jit(_games_py)(np.ascontiguousarray(yt, dtype=np.float64), np.ascontiguousarray(rows, dtype=np.int64),

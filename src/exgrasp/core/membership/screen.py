@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .blas import single_threaded_blas
+from .kernel import GameCache
 
 TRAIN = 256
 TRAIN2 = 128
@@ -42,12 +43,16 @@ class Screen:
     recent : ndarray of int or None
         The compiled kernel's latest rejecting facets (rows of the ordered
         facets, ``-1`` for none), most recent first.
+    games : GameCache or None
+        The compiled kernel's guesses for the games (each group's last
+        certifying mixture, the latest rejecting facet mixtures).
     """
 
     first: NDArray[np.int64] | None = None
     second: NDArray[np.int64] | None = None
     guess: NDArray[np.int64] | None = None
     recent: NDArray[np.int64] | None = None
+    games: GameCache | None = None
 
 
 # --------------------------------------------------------------------------- constraints
