@@ -246,11 +246,13 @@ def _simplex(a, r, tab, rhs, obj, basis, alpha, max_pivots):  # noqa: ANN001, AN
     return 0
 
 
-def _keep_cut(normals, bnd, h0, r, basis, rhs, cuts, cut_bounds, cut_next):  # noqa: ANN001, ANN202
-    """Store the rejecting mixture ``lambda`` of :func:`_simplex` as one inequality
-    ``(sum_h lambda_h n_h) . w >= sum_h lambda_h bnd_h``, valid for every member."""
+def _keep_cut(normals, bnd, h0, cols, basis, rhs, cuts, cut_bounds, cut_next):  # noqa: ANN001, ANN202
+    """Store the rejecting mixture ``lambda`` of :func:`_simplex` (on the game whose column
+    ``c`` is facet ``h0 + cols[c]``) as one inequality ``(sum_h lambda_h n_h) . w >=
+    sum_h lambda_h bnd_h``, valid for every member."""
     if len(cut_bounds) == 0:
         return
+    r = len(cols)
     total = 0.0
     for j in range(len(basis)):
         if basis[j] < r and rhs[j] > 0.0:
@@ -262,11 +264,89 @@ def _keep_cut(normals, bnd, h0, r, basis, rhs, cuts, cut_bounds, cut_next):  # n
     for j in range(len(basis)):
         if basis[j] < r and rhs[j] > 0.0:
             f = rhs[j] / total
+            h = h0 + cols[basis[j]]
             for k in range(cuts.shape[1]):
-                cuts[m, k] += f * normals[h0 + basis[j], k]
-            cut_bounds[m] += f * bnd[h0 + basis[j]]
+                cuts[m, k] += f * normals[h, k]
+            cut_bounds[m] += f * bnd[h]
     cut_next[0] = (m + 1) % len(cut_bounds)
     cut_next[1] = min(cut_next[1] + 1, len(cut_bounds))
+
+
+def _active_game(y, normals, bnd, h0, r, seeds, act, a, tab, rhs, obj, basis, alpha, ym,  # noqa: ANN001, ANN202, PLR0912, PLR0913
+                 max_pivots):
+    """The game of one group on a growing set of its facets (column generation).
+
+    Starts from the facets ``seeds`` (offsets within the group; those that stopped
+    the vertex tests), solves the game on the facets chosen so far (``act[:m]``,
+    columns ``a[:, :m]``) by :func:`_simplex`, and checks its ``alpha`` on every
+    facet of the group directly, on ``sum_j alpha_j y_j``; the most violated
+    facets join and the game is solved again. Returns 1 when an ``alpha`` meets
+    every facet (checked on the wrenches), -1 when a mixture of chosen facets
+    rejects (checked on their columns, which are exact: a valid rejection whatever
+    the other facets), 0 when neither happens within the rounds the buffers allow
+    (the caller then plays the whole game). ``act[:m]`` and ``basis``/``rhs`` then
+    describe the rejecting mixture.
+    """
+    big_l, dim = y.shape
+    cap = a.shape[1]
+    m = 0
+    for t in range(len(seeds)):
+        c = seeds[t]
+        new = True
+        for u in range(m):
+            if act[u] == c:
+                new = False
+                break
+        if new:
+            act[m] = c
+            m += 1
+    for u in range(m):
+        for j in range(big_l):
+            v = 0.0
+            for k in range(dim):
+                v += normals[h0 + act[u], k] * y[j, k]
+            a[j, u] = v - bnd[h0 + act[u]]
+    worst = np.empty(_ADD)
+    which = np.empty(_ADD, dtype=np.int64)
+    while True:
+        dec = _simplex(a, m, tab, rhs, obj, basis, alpha, max_pivots)
+        if dec <= 0:
+            return dec, m
+        for k in range(dim):
+            ym[k] = 0.0
+            for j in range(big_l):
+                ym[k] += alpha[j] * y[j, k]
+        n_bad = 0
+        for c in range(r):
+            v = 0.0
+            for k in range(dim):
+                v += normals[h0 + c, k] * ym[k]
+            v -= bnd[h0 + c]
+            if v < 0.0:  # keep the _ADD most violated
+                if n_bad < _ADD:
+                    which[n_bad] = c
+                    worst[n_bad] = v
+                    n_bad += 1
+                else:
+                    top = 0
+                    for u in range(1, _ADD):
+                        if worst[u] > worst[top]:
+                            top = u
+                    if v < worst[top]:
+                        worst[top] = v
+                        which[top] = c
+        if n_bad == 0:
+            return 1, m
+        if m + n_bad > cap:
+            return 0, m
+        for u in range(n_bad):
+            act[m] = which[u]
+            for j in range(big_l):
+                v = 0.0
+                for k in range(dim):
+                    v += normals[h0 + which[u], k] * y[j, k]
+                a[j, m] = v - bnd[h0 + which[u]]
+            m += 1
 
 
 def _decide_py(yt, rows, snorm, sbnd, norm, bnd, starts, ends, hint, recent, max_pivots,  # noqa: PLR0912, PLR0913, PLR0915
@@ -285,8 +365,12 @@ def _decide_py(yt, rows, snorm, sbnd, norm, bnd, starts, ends, hint, recent, max
     y = np.empty((big_l, dim))
     failed = np.empty(big_l, dtype=np.int64)
     needed = np.empty(n_groups, dtype=np.int64)
-    open_ = np.empty(n_groups, dtype=np.int64)
-    games = np.empty((n_groups, big_l, width))
+    seeds = np.empty((n_groups, big_l), dtype=np.int64)
+    full = np.empty((big_l, width))
+    ident = np.arange(width)
+    cap = min(width, big_l + _ADD * _ROUNDS)
+    act = np.empty(cap, dtype=np.int64)
+    small = np.empty((big_l, cap))
     tab = np.empty((big_l, width + big_l))
     rhs = np.empty(big_l)
     obj = np.empty(width + big_l)
@@ -349,6 +433,8 @@ def _decide_py(yt, rows, snorm, sbnd, norm, bnd, starts, ends, hint, recent, max
                     break
             if dead:
                 break
+            for t in range(big_l):
+                seeds[n_needed, t] = failed[t] - starts[g]
             needed[n_needed] = g
             n_needed += 1
         if dead:
@@ -357,42 +443,44 @@ def _decide_py(yt, rows, snorm, sbnd, norm, bnd, starts, ends, hint, recent, max
         if n_needed == 0:
             status[i] = 1
             continue
-        # stage 2: guessed mixtures, then the game matrices (a facet whose column is all
-        # negative rejects), then the simplex on what is left
-        n_open = 0
+        # stage 2, per group left: guessed mixtures, the game on a few of its facets
+        # (column generation), and when that is not enough the whole game
+        left = False
+        fast = False
         for t in range(n_needed):
             g = needed[t]
             h0 = starts[g]
             r = ends[g] - h0
             if _cheap_accept(y, norm, bnd, h0, r, warm[g], warm_set[g], ym):
                 continue
-            c = _game_matrix(y, norm, bnd, h0, r, games[n_open])
-            if c >= 0:
-                dead = True
-                _move_to_front(recent, h0 + c)
-                break
-            open_[n_open] = g
-            n_open += 1
-        if dead:
-            status[i] = -1
-            continue
-        left = False
-        for t in range(n_open):
-            g = open_[t]
-            h0 = starts[g]
-            r = ends[g] - h0
-            dec = _simplex(games[t], r, tab, rhs, obj, basis, alpha, max_pivots)
+            dec, m = _active_game(y, norm, bnd, h0, r, seeds[t], act, small, tab, rhs, obj,
+                                  basis, alpha, ym, max_pivots)
+            cols = act[:m]
+            if dec == 0:
+                c = _game_matrix(y, norm, bnd, h0, r, full)
+                if c >= 0:
+                    dead = True
+                    fast = True
+                    _move_to_front(recent, h0 + c)
+                    break
+                dec = _simplex(full, r, tab, rhs, obj, basis, alpha, max_pivots)
+                cols = ident[:r]
             if dec > 0:
                 for j in range(big_l):
                     warm[g, j] = alpha[j]
                 warm_set[g] = True
             elif dec < 0:
-                _keep_cut(norm, bnd, h0, r, basis, rhs, cuts, cut_bounds, cut_next)
+                _keep_cut(norm, bnd, h0, cols, basis, rhs, cuts, cut_bounds, cut_next)
                 dead = True
                 break
             else:
                 need[i, g] = True
                 left = True
+        if dead and fast:
+            status[i] = -1
+            for g in range(n_groups):
+                need[i, g] = False
+            continue
         if dead:
             status[i] = -2
             for g in range(n_groups):
@@ -403,14 +491,18 @@ def _decide_py(yt, rows, snorm, sbnd, norm, bnd, starts, ends, hint, recent, max
             status[i] = 2
 
 
-def _games_py(yt, rows, gidx, normals, bnd, starts, ends, max_pivots, out):  # noqa: ANN001, ANN202
+def _games_py(yt, rows, gidx, normals, bnd, starts, ends, max_pivots, out):  # noqa: ANN001, ANN202, PLR0912
     """The loop of :func:`solve_games` (plain Python source; compiled by numba below)."""
     dim, big_l, _ = yt.shape
     width = 1
     for g in range(len(starts)):
         width = max(width, ends[g] - starts[g])
     y = np.empty((big_l, dim))
-    a = np.empty((big_l, width))
+    full = np.empty((big_l, width))
+    cap = min(width, big_l + _ADD * _ROUNDS)
+    act = np.empty(cap, dtype=np.int64)
+    small = np.empty((big_l, cap))
+    seeds = np.empty(big_l, dtype=np.int64)
     tab = np.empty((big_l, width + big_l))
     rhs = np.empty(big_l)
     obj = np.empty(width + big_l)
@@ -428,26 +520,46 @@ def _games_py(yt, rows, gidx, normals, bnd, starts, ends, max_pivots, out):  # n
         for j in range(big_l):
             for k in range(dim):
                 y[j, k] = yt[k, j, s]
-        if _cheap_accept(y, normals, bnd, h0, r, alpha, False, ym):
+        # the facet each extreme fails first (an extreme that fails none certifies the group)
+        vertex = False
+        for j in range(big_l):
+            seeds[j] = -1
+            for c in range(r):
+                v = 0.0
+                for k in range(dim):
+                    v += normals[h0 + c, k] * y[j, k]
+                if v < bnd[h0 + c]:
+                    seeds[j] = c
+                    break
+            if seeds[j] < 0:
+                vertex = True
+                break
+        if vertex or _cheap_accept(y, normals, bnd, h0, r, alpha, False, ym):
             out[q] = 1
             continue
-        if _game_matrix(y, normals, bnd, h0, r, a) >= 0:
-            out[q] = -1
-        elif big_l == 1:
-            out[q] = 0
-        else:
-            out[q] = _simplex(a, r, tab, rhs, obj, basis, alpha, max_pivots)
-        if out[q] < 0:
+        dec, _ = _active_game(y, normals, bnd, h0, r, seeds, act, small, tab, rhs, obj, basis,
+                              alpha, ym, max_pivots)
+        if dec == 0:
+            if _game_matrix(y, normals, bnd, h0, r, full) >= 0:
+                dec = -1
+            elif big_l > 1:
+                dec = _simplex(full, r, tab, rhs, obj, basis, alpha, max_pivots)
+        out[q] = dec
+        if dec < 0:
             rejected = s
 
 
 GAME_PIVOTS = 60
+_ADD = 3
+"""Facets that join a group's partial game per round (the most violated by its ``alpha``)."""
+_ROUNDS = 8
+"""Rounds of the partial game before the whole game is played."""
 GAME_CUTS = 8
 """Facet mixtures of the latest game rejections kept per contact (:class:`GameCache`)."""
 _compiled: dict = {}
 _CALLEES = {"_facet_rejects": _facet_rejects, "_move_to_front": _move_to_front,
             "_cheap_accept": _cheap_accept, "_game_matrix": _game_matrix,
-            "_simplex": _simplex, "_keep_cut": _keep_cut}
+            "_simplex": _simplex, "_keep_cut": _keep_cut, "_active_game": _active_game}
 """The loops the two entry loops call: numba resolves these module globals when it compiles a
 caller, so :func:`_jit` first rebinds each to its compiled dispatcher."""
 
