@@ -90,6 +90,16 @@ def sphere_example(n: int, radius: float = 0.05) -> Grasp:
     return Grasp(d * radius, d, (HARD,))
 
 
+def torus(major: float = 0.07, minor: float = 0.03) -> ObjectMesh:
+    """A torus about z (trimesh, 64 x 32 sections: 2,048 vertices), for issue 14's sampling row."""
+    import trimesh
+
+    m = trimesh.creation.torus(major_radius=major, minor_radius=minor, major_sections=64,
+                               minor_sections=32)
+    return ObjectMesh(np.asarray(m.vertices), np.asarray(m.faces, dtype=np.int64),
+                      f"torus({major}, {minor})", np.asarray(m.center_mass), True)
+
+
 def icosphere(subdivisions: int, radius: float = 0.05) -> ObjectMesh:
     import trimesh
 
@@ -184,8 +194,8 @@ def case_sampling(repeats: int) -> list[dict]:
     """Decisions per second, N 8, L 6: 100,000 area samples x 8 contacts."""
     g = builtin_example("octahedron-8-hard")
     rows = []
-    for obj_name in ("octahedron", "bowl"):
-        obj = builtin_object(obj_name)
+    for obj_name in ("octahedron", "bowl", "torus"):
+        obj = torus() if obj_name == "torus" else builtin_object(obj_name)
         fam = Family.build(g, gravity_task(), "quality", 0.8)
 
         def run(obj=obj, fam=fam):
