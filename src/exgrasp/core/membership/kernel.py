@@ -349,7 +349,46 @@ def _active_game(y, normals, bnd, h0, r, seeds, act, a, tab, rhs, obj, basis, al
             m += 1
 
 
-def _decide_py(yt, rows, snorm, sbnd, norm, bnd, starts, ends, hint, recent, max_pivots,  # noqa: PLR0912, PLR0913, PLR0915
+_CHUNK = 16
+"""Facets per step of the 6-D vertex test (:func:`_meets_group6`): tested without a branch
+(so that the loop vectorises), then the next chunk only when all were met."""
+
+
+def _meets_group6(yj, normt, bnd, h0, h1, failed, t):  # noqa: ANN001, ANN202
+    """Whether the 6-D extreme ``yj`` meets facets ``h0:h1`` (``normt`` (6, R), component
+    major); if not, ``failed[t]`` is the first it fails.
+
+    Each product is summed in component order, as in the loops above, so the answer and
+    the facet are the same; only the early exit is per chunk of :data:`_CHUNK` facets.
+    """
+    y0, y1, y2, y3, y4, y5 = yj[0], yj[1], yj[2], yj[3], yj[4], yj[5]
+    for c0 in range(h0, h1, _CHUNK):
+        c1 = min(c0 + _CHUNK, h1)
+        bad = 0
+        for h in range(c0, c1):
+            v = 0.0 + normt[0, h] * y0
+            v += normt[1, h] * y1
+            v += normt[2, h] * y2
+            v += normt[3, h] * y3
+            v += normt[4, h] * y4
+            v += normt[5, h] * y5
+            bad += v < bnd[h]
+        if bad:
+            for h in range(c0, c1):
+                v = 0.0 + normt[0, h] * y0
+                v += normt[1, h] * y1
+                v += normt[2, h] * y2
+                v += normt[3, h] * y3
+                v += normt[4, h] * y4
+                v += normt[5, h] * y5
+                if v < bnd[h]:
+                    failed[t] = h
+                    break
+            return False
+    return True
+
+
+def _decide_py(yt, rows, snorm, sbnd, norm, normt, bnd, starts, ends, hint, recent, max_pivots,  # noqa: PLR0912, PLR0913, PLR0915
                warm, warm_set, cuts, cut_bounds, cut_next, status, need):
     """The loop of :func:`decide_candidates` (plain Python source; compiled by numba below).
 
@@ -410,15 +449,18 @@ def _decide_py(yt, rows, snorm, sbnd, norm, bnd, starts, ends, hint, recent, max
             found = False
             for t in range(big_l):
                 j = (hint[g] + t) % big_l
-                ok = True
-                for h in range(starts[g], ends[g]):
-                    v = 0.0
-                    for k in range(dim):
-                        v += norm[h, k] * y[j, k]
-                    if v < bnd[h]:
-                        ok = False
-                        failed[t] = h
-                        break
+                if dim == 6:
+                    ok = _meets_group6(y[j], normt, bnd, starts[g], ends[g], failed, t)
+                else:
+                    ok = True
+                    for h in range(starts[g], ends[g]):
+                        v = 0.0
+                        for k in range(dim):
+                            v += norm[h, k] * y[j, k]
+                        if v < bnd[h]:
+                            ok = False
+                            failed[t] = h
+                            break
                 if ok:
                     found = True
                     hint[g] = j
@@ -559,7 +601,8 @@ GAME_CUTS = 8
 _compiled: dict = {}
 _CALLEES = {"_facet_rejects": _facet_rejects, "_move_to_front": _move_to_front,
             "_cheap_accept": _cheap_accept, "_game_matrix": _game_matrix,
-            "_simplex": _simplex, "_keep_cut": _keep_cut, "_active_game": _active_game}
+            "_simplex": _simplex, "_keep_cut": _keep_cut, "_active_game": _active_game,
+            "_meets_group6": _meets_group6}
 """The loops the two entry loops call: numba resolves these module globals when it compiles a
 caller, so :func:`_jit` first rebinds each to its compiled dispatcher."""
 
@@ -687,6 +730,7 @@ def decide_candidates(
                      np.ascontiguousarray(screen_normals, dtype=np.float64),
                      np.ascontiguousarray(screen_bounds, dtype=np.float64),
                      np.ascontiguousarray(normals, dtype=np.float64),
+                     np.ascontiguousarray(np.transpose(normals), dtype=np.float64),
                      np.ascontiguousarray(bounds, dtype=np.float64),
                      np.ascontiguousarray(starts, dtype=np.int64),
                      np.ascontiguousarray(ends, dtype=np.int64), hint, recent, int(max_pivots),
