@@ -90,7 +90,7 @@ def _facet_rejects(y, facet, bound):  # noqa: ANN001, ANN202
     return True
 
 
-def _cheap_accept(y, normals, bnd, h0, r, warm_row, use_warm, ym):  # noqa: ANN001, ANN202
+def _cheap_accept(y, normals, normt, bnd, h0, r, warm_row, use_warm, ym, spare):  # noqa: ANN001, ANN202
     """A group certified by a guessed mixture of the extremes, checked on the wrenches.
 
     The guesses: ``warm_row`` (the last ``alpha`` that certified this group) when
@@ -114,14 +114,17 @@ def _cheap_accept(y, normals, bnd, h0, r, warm_row, use_warm, ym):  # noqa: ANN0
                 for j in range(big_l):
                     ym[k] += y[j, k]
                 ym[k] /= big_l
-        ok = True
-        for c in range(r):
-            v = 0.0
-            for k in range(dim):
-                v += normals[h0 + c, k] * ym[k]
-            if v < bnd[h0 + c]:
-                ok = False
-                break
+        if dim == 6:
+            ok = _meets_group6(ym, normt, bnd, h0, h0 + r, spare, 0)
+        else:
+            ok = True
+            for c in range(r):
+                v = 0.0
+                for k in range(dim):
+                    v += normals[h0 + c, k] * ym[k]
+                if v < bnd[h0 + c]:
+                    ok = False
+                    break
         if ok:
             return True
     return False
@@ -272,8 +275,8 @@ def _keep_cut(normals, bnd, h0, cols, basis, rhs, cuts, cut_bounds, cut_next):  
     cut_next[1] = min(cut_next[1] + 1, len(cut_bounds))
 
 
-def _active_game(y, normals, bnd, h0, r, seeds, act, a, tab, rhs, obj, basis, alpha, ym,  # noqa: ANN001, ANN202, PLR0912, PLR0913
-                 max_pivots):
+def _active_game(y, normals, normt, bnd, h0, r, seeds, act, a, tab, rhs, obj, basis, alpha,  # noqa: ANN001, ANN202, PLR0912, PLR0913, PLR0915
+                 ym, margin, max_pivots):
     """The game of one group on a growing set of its facets (column generation).
 
     Starts from the facets ``seeds`` (offsets within the group; those that stopped
@@ -316,12 +319,26 @@ def _active_game(y, normals, bnd, h0, r, seeds, act, a, tab, rhs, obj, basis, al
             ym[k] = 0.0
             for j in range(big_l):
                 ym[k] += alpha[j] * y[j, k]
+        if dim == 6:  # every margin first (a loop that vectorises), then the selection
+            y0, y1, y2, y3, y4, y5 = ym[0], ym[1], ym[2], ym[3], ym[4], ym[5]
+            for c in range(r):
+                h = h0 + c
+                v = 0.0 + normt[0, h] * y0
+                v += normt[1, h] * y1
+                v += normt[2, h] * y2
+                v += normt[3, h] * y3
+                v += normt[4, h] * y4
+                v += normt[5, h] * y5
+                margin[c] = v - bnd[h]
+        else:
+            for c in range(r):
+                v = 0.0
+                for k in range(dim):
+                    v += normals[h0 + c, k] * ym[k]
+                margin[c] = v - bnd[h0 + c]
         n_bad = 0
         for c in range(r):
-            v = 0.0
-            for k in range(dim):
-                v += normals[h0 + c, k] * ym[k]
-            v -= bnd[h0 + c]
+            v = margin[c]
             if v < 0.0:  # keep the _ADD most violated
                 if n_bad < _ADD:
                     which[n_bad] = c
@@ -406,6 +423,8 @@ def _decide_py(yt, rows, snorm, sbnd, norm, normt, bnd, starts, ends, hint, rece
     needed = np.empty(n_groups, dtype=np.int64)
     seeds = np.empty((n_groups, big_l), dtype=np.int64)
     full = np.empty((big_l, width))
+    margin = np.empty(width)
+    spare = np.empty(1, dtype=np.int64)
     ident = np.arange(width)
     cap = min(width, big_l + _ADD * _ROUNDS)
     act = np.empty(cap, dtype=np.int64)
@@ -493,10 +512,10 @@ def _decide_py(yt, rows, snorm, sbnd, norm, normt, bnd, starts, ends, hint, rece
             g = needed[t]
             h0 = starts[g]
             r = ends[g] - h0
-            if _cheap_accept(y, norm, bnd, h0, r, warm[g], warm_set[g], ym):
+            if _cheap_accept(y, norm, normt, bnd, h0, r, warm[g], warm_set[g], ym, spare):
                 continue
-            dec, m = _active_game(y, norm, bnd, h0, r, seeds[t], act, small, tab, rhs, obj,
-                                  basis, alpha, ym, max_pivots)
+            dec, m = _active_game(y, norm, normt, bnd, h0, r, seeds[t], act, small, tab, rhs,
+                                  obj, basis, alpha, ym, margin, max_pivots)
             cols = act[:m]
             if dec == 0:
                 c = _game_matrix(y, norm, bnd, h0, r, full)
@@ -533,7 +552,7 @@ def _decide_py(yt, rows, snorm, sbnd, norm, normt, bnd, starts, ends, hint, rece
             status[i] = 2
 
 
-def _games_py(yt, rows, gidx, normals, bnd, starts, ends, max_pivots, out):  # noqa: ANN001, ANN202, PLR0912
+def _games_py(yt, rows, gidx, normals, normt, bnd, starts, ends, max_pivots, out):  # noqa: ANN001, ANN202, PLR0912
     """The loop of :func:`solve_games` (plain Python source; compiled by numba below)."""
     dim, big_l, _ = yt.shape
     width = 1
@@ -545,6 +564,8 @@ def _games_py(yt, rows, gidx, normals, bnd, starts, ends, max_pivots, out):  # n
     act = np.empty(cap, dtype=np.int64)
     small = np.empty((big_l, cap))
     seeds = np.empty(big_l, dtype=np.int64)
+    margin = np.empty(width)
+    spare = np.empty(1, dtype=np.int64)
     tab = np.empty((big_l, width + big_l))
     rhs = np.empty(big_l)
     obj = np.empty(width + big_l)
@@ -576,11 +597,11 @@ def _games_py(yt, rows, gidx, normals, bnd, starts, ends, max_pivots, out):  # n
             if seeds[j] < 0:
                 vertex = True
                 break
-        if vertex or _cheap_accept(y, normals, bnd, h0, r, alpha, False, ym):
+        if vertex or _cheap_accept(y, normals, normt, bnd, h0, r, alpha, False, ym, spare):
             out[q] = 1
             continue
-        dec, _ = _active_game(y, normals, bnd, h0, r, seeds, act, small, tab, rhs, obj, basis,
-                              alpha, ym, max_pivots)
+        dec, _ = _active_game(y, normals, normt, bnd, h0, r, seeds, act, small, tab, rhs, obj,
+                              basis, alpha, ym, margin, max_pivots)
         if dec == 0:
             if _game_matrix(y, normals, bnd, h0, r, full) >= 0:
                 dec = -1
@@ -764,6 +785,7 @@ def solve_games(
     _jit(_games_py)(np.ascontiguousarray(yt, dtype=np.float64), np.ascontiguousarray(rows, dtype=np.int64),
            np.ascontiguousarray(groups, dtype=np.int64),
            np.ascontiguousarray(normals, dtype=np.float64),
+           np.ascontiguousarray(np.transpose(normals), dtype=np.float64),
            np.ascontiguousarray(bounds, dtype=np.float64),
            np.ascontiguousarray(starts, dtype=np.int64), np.ascontiguousarray(ends, dtype=np.int64),
            int(max_pivots), out)
