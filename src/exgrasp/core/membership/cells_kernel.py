@@ -34,7 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ...tol import TOL
-from .kernel import compiled
+from .kernel import compiled, game_simplex
 
 CELL_PIVOTS = 60
 """Pivots of a corner's game before its ``alpha`` is taken as it stands (speed only)."""
@@ -63,6 +63,8 @@ def _cells_py(y, normals, bounds, starts, ends, low, high, hint, max_pivots, sta
     tab = np.empty((big_l, r_max + big_l))
     rhs = np.empty(big_l)
     obj = np.empty(r_max + big_l)
+    game = np.empty((big_l, max(r_max, 1)))
+    basis = np.empty(big_l, dtype=np.int64)
     for c in range(n_cells):
         all_ok = True
         for g in range(n_groups):
@@ -86,7 +88,7 @@ def _cells_py(y, normals, bounds, starts, ends, low, high, hint, max_pivots, sta
                     break
             if not ok_g:
                 ok_g = _interp(y, c, normals, bounds, starts[g], ends[g], high, max_pivots,
-                                     p, alphas, alpha, tab, rhs, obj)
+                               p, alphas, alpha, tab, rhs, obj, game, basis)
             if not ok_g:
                 need[c, g] = True
                 all_ok = False
@@ -110,13 +112,13 @@ def _cells_py(y, normals, bounds, starts, ends, low, high, hint, max_pivots, sta
                 break
 
 
-def _interpolated_py(y, c, normals, bounds, h0, h1, high, max_pivots, p, alphas, alpha, tab, rhs,  # noqa: PLR0912, PLR0913
-                  obj):
+def _interpolated_py(y, c, normals, bounds, h0, h1, high, max_pivots, p, alphas, alpha, tab, rhs,  # noqa: PLR0913
+                  obj, game, basis):
     """The interpolated certificate of cell ``c`` for the group of rows ``h0:h1``.
 
     Each corner ``k`` gets the ``alpha_k`` of its own game (``max_alpha min_h
-    alpha . p[k, :, h]``, a dense simplex on ``max 1.y : (A + shift) y <= 1``,
-    ``alpha`` its simplex multipliers); the certificate is that every
+    alpha . (p[k, :, h] - high)``, :func:`~exgrasp.core.membership.kernel.game_simplex`
+    to optimality, ``alpha`` its simplex multipliers); the certificate is that every
     ``Q_km = (alpha_m . p[k, :, h] + alpha_k . p[m, :, h]) / 2 >= high``, evaluated
     afresh (see ``decide._interpolated``: then ``alpha(x) = sum_k t_k alpha_k``
     reaches ``high`` at every point ``x = sum_k t_k x_k`` of the cell). The simplex
@@ -132,55 +134,10 @@ def _interpolated_py(y, c, normals, bounds, h0, h1, high, max_pivots, p, alphas,
                     s += normals[h0 + i, d] * y[c, k, j, d]
                 p[k, j, i] = s - bounds[h0 + i]
     for k in range(n_corners):
-        amin = np.inf
-        amax = 0.0
         for j in range(big_l):
             for i in range(r):
-                v = p[k, j, i] - high
-                amin = min(amin, v)
-                amax = max(amax, abs(v))
-        shift = max(-amin, 0.0) + max(amax, 1e-300)
-        for j in range(big_l):
-            for i in range(r):
-                tab[j, i] = (p[k, j, i] - high + shift) / shift
-            for i in range(big_l):
-                tab[j, r + i] = 1.0 if i == j else 0.0
-            rhs[j] = 1.0
-        for i in range(r):
-            obj[i] = -1.0
-        for i in range(big_l):
-            obj[r + i] = 0.0
-        for _ in range(max_pivots):
-            kin = 0
-            for i in range(1, r + big_l):
-                if obj[i] < obj[kin]:
-                    kin = i
-            if obj[kin] >= -_PIVOT_TOL:
-                break
-            row = -1
-            best = np.inf
-            for j in range(big_l):
-                if tab[j, kin] > _PIVOT_TOL:
-                    ratio = rhs[j] / tab[j, kin]
-                    if ratio < best:
-                        best = ratio
-                        row = j
-            if row < 0:
-                break
-            piv = tab[row, kin]
-            for i in range(r + big_l):
-                tab[row, i] /= piv
-            rhs[row] /= piv
-            for j in range(big_l):
-                if j != row:
-                    f = tab[j, kin]
-                    if f != 0.0:
-                        for i in range(r + big_l):
-                            tab[j, i] -= f * tab[row, i]
-                        rhs[j] -= f * rhs[row]
-            f = obj[kin]
-            for i in range(r + big_l):
-                obj[i] -= f * tab[row, i]
+                game[j, i] = p[k, j, i] - high
+        _game(game, r, tab, rhs, obj, basis, alpha, max_pivots, _PIVOT_TOL, False)
         total = 0.0
         for j in range(big_l):
             alpha[j] = max(obj[r + j], 0.0)
@@ -206,9 +163,14 @@ _interp = _interpolated_py
 (numba resolves this global when it compiles ``_cells_py``)."""
 
 
+_game = game_simplex
+"""What ``_interpolated_py`` calls: the plain function, or once compiled its dispatcher."""
+
+
 def _cells_loop():  # noqa: ANN202
-    """``_cells_py`` compiled, after the ``_interpolated_py`` it calls."""
-    global _interp  # noqa: PLW0603
+    """``_cells_py`` compiled, after the ``_interpolated_py`` and the game simplex it calls."""
+    global _interp, _game  # noqa: PLW0603
+    _game = compiled(game_simplex)
     _interp = compiled(_interpolated_py)
     return compiled(_cells_py)
 

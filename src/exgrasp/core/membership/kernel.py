@@ -149,16 +149,20 @@ def _game_matrix(y, normals, bnd, h0, r, a):  # noqa: ANN001, ANN202
     return -1
 
 
-def _simplex(a, r, tab, rhs, obj, basis, alpha, max_pivots):  # noqa: ANN001, ANN202, PLR0912
-    """The game ``a`` (L, >= r; columns ``:r``): 1 when a checked ``alpha`` has
-    ``min_c (alpha a)_c >= 0`` (``alpha`` is then in ``alpha``, summing to 1), -1 when a
-    checked facet mixture ``lambda`` has ``max_j (a lambda)_j < 0`` (its weights are
-    ``rhs[j] / sum`` over the rows ``j`` with ``basis[j] < r`` and ``rhs[j] > 0``), 0 when
-    neither is found within ``max_pivots`` pivots.
+def game_simplex(a, r, tab, rhs, obj, basis, alpha, max_pivots, reduced_cost, certify):  # noqa: ANN001, ANN201, PLR0912, PLR0913
+    """The game ``a`` (L, >= r; columns ``:r``) by a dense tableau simplex (plain Python
+    source, compiled by numba for its callers here and in :mod:`.cells_kernel`).
 
-    A dense tableau simplex on ``max 1.y : (a + shift) y <= 1, y >= 0`` (``L`` rows):
-    its basic ``y`` gives ``lambda``, its simplex multipliers ``alpha``; both are
-    re-evaluated from ``a``.
+    The LP is ``max 1.y : (a + shift) y <= 1, y >= 0`` (``L`` rows, ``shift`` making
+    the matrix positive, scaled to 1); its basic ``y`` gives a facet mixture
+    ``lambda``, its simplex multipliers ``obj[r:]`` an ``alpha``. Pivots stop at
+    optimality (reduced costs ``>= -reduced_cost``), at ``max_pivots`` or when no row
+    can pivot. With ``certify``, both are re-evaluated from ``a`` after every pivot:
+    returns 1 when ``min_c (alpha a)_c >= 0`` (``alpha`` then holds it, summing to
+    1), -1 when ``max_j (a lambda)_j < 0`` (its weights are ``rhs[j] / sum`` over the
+    rows ``j`` with ``basis[j] < r`` and ``rhs[j] > 0``), 0 when neither is found.
+    Without ``certify`` it returns 0 and leaves the multipliers in ``obj`` (the
+    cells' interpolated certificate checks its own).
     """
     big_l = a.shape[0]
     amin = np.inf
@@ -184,7 +188,7 @@ def _simplex(a, r, tab, rhs, obj, basis, alpha, max_pivots):  # noqa: ANN001, AN
         for c in range(1, r + big_l):
             if obj[c] < obj[kin]:
                 kin = c
-        optimal = obj[kin] >= -_REDUCED_COST
+        optimal = obj[kin] >= -reduced_cost
         if not optimal:
             row = -1
             best = np.inf
@@ -211,6 +215,10 @@ def _simplex(a, r, tab, rhs, obj, basis, alpha, max_pivots):  # noqa: ANN001, AN
             for c in range(r + big_l):
                 obj[c] -= f * tab[row, c]
             basis[row] = kin
+        if not certify:
+            if optimal:
+                return 0
+            continue
         # dual certificate: lambda from the basic y (a reject)
         total = 0.0
         for j in range(big_l):
@@ -250,7 +258,7 @@ def _simplex(a, r, tab, rhs, obj, basis, alpha, max_pivots):  # noqa: ANN001, AN
 
 
 def _keep_cut(normals, bnd, h0, cols, basis, rhs, cuts, cut_bounds, cut_next):  # noqa: ANN001, ANN202
-    """Store the rejecting mixture ``lambda`` of :func:`_simplex` (on the game whose column
+    """Store the rejecting mixture ``lambda`` of :func:`game_simplex` (on the game whose column
     ``c`` is facet ``h0 + cols[c]``) as one inequality ``(sum_h lambda_h n_h) . w >=
     sum_h lambda_h bnd_h``, valid for every member."""
     if len(cut_bounds) == 0:
@@ -281,7 +289,7 @@ def _active_game(y, normals, normt, bnd, h0, r, seeds, act, a, tab, rhs, obj, ba
 
     Starts from the facets ``seeds`` (offsets within the group; those that stopped
     the vertex tests), solves the game on the facets chosen so far (``act[:m]``,
-    columns ``a[:, :m]``) by :func:`_simplex`, and checks its ``alpha`` on every
+    columns ``a[:, :m]``) by :func:`game_simplex`, and checks its ``alpha`` on every
     facet of the group directly, on ``sum_j alpha_j y_j``; the most violated
     facets join and the game is solved again. Returns 1 when an ``alpha`` meets
     every facet (checked on the wrenches), -1 when a mixture of chosen facets
@@ -312,7 +320,7 @@ def _active_game(y, normals, normt, bnd, h0, r, seeds, act, a, tab, rhs, obj, ba
     worst = np.empty(_ADD)
     which = np.empty(_ADD, dtype=np.int64)
     while True:
-        dec = _simplex(a, m, tab, rhs, obj, basis, alpha, max_pivots)
+        dec = game_simplex(a, m, tab, rhs, obj, basis, alpha, max_pivots, _REDUCED_COST, True)
         if dec <= 0:
             return dec, m
         for k in range(dim):
@@ -524,7 +532,8 @@ def _decide_py(yt, rows, snorm, sbnd, norm, normt, bnd, starts, ends, hint, rece
                     fast = True
                     _move_to_front(recent, h0 + c)
                     break
-                dec = _simplex(full, r, tab, rhs, obj, basis, alpha, max_pivots)
+                dec = game_simplex(full, r, tab, rhs, obj, basis, alpha, max_pivots, _REDUCED_COST,
+                                  True)
                 cols = ident[:r]
             if dec > 0:
                 for j in range(big_l):
@@ -606,7 +615,8 @@ def _games_py(yt, rows, gidx, normals, normt, bnd, starts, ends, max_pivots, out
             if _game_matrix(y, normals, bnd, h0, r, full) >= 0:
                 dec = -1
             elif big_l > 1:
-                dec = _simplex(full, r, tab, rhs, obj, basis, alpha, max_pivots)
+                dec = game_simplex(full, r, tab, rhs, obj, basis, alpha, max_pivots, _REDUCED_COST,
+                                  True)
         out[q] = dec
         if dec < 0:
             rejected = s
@@ -622,7 +632,7 @@ GAME_CUTS = 8
 _compiled: dict = {}
 _CALLEES = {"_facet_rejects": _facet_rejects, "_move_to_front": _move_to_front,
             "_cheap_accept": _cheap_accept, "_game_matrix": _game_matrix,
-            "_simplex": _simplex, "_keep_cut": _keep_cut, "_active_game": _active_game,
+            "game_simplex": game_simplex, "_keep_cut": _keep_cut, "_active_game": _active_game,
             "_meets_group6": _meets_group6}
 """The loops the two entry loops call: numba resolves these module globals when it compiles a
 caller, so :func:`_jit` first rebinds each to its compiled dispatcher."""
