@@ -331,12 +331,7 @@ def _active_game(y, normals, normt, bnd, h0, r, seeds, act, a, tab, rhs, obj, ba
             y0, y1, y2, y3, y4, y5 = ym[0], ym[1], ym[2], ym[3], ym[4], ym[5]
             for c in range(r):
                 h = h0 + c
-                v = 0.0 + normt[0, h] * y0
-                v += normt[1, h] * y1
-                v += normt[2, h] * y2
-                v += normt[3, h] * y3
-                v += normt[4, h] * y4
-                v += normt[5, h] * y5
+                v = _dot6(normt, h, y0, y1, y2, y3, y4, y5)
                 margin[c] = v - bnd[h]
         else:
             for c in range(r):
@@ -374,6 +369,18 @@ def _active_game(y, normals, normt, bnd, h0, r, seeds, act, a, tab, rhs, obj, ba
             m += 1
 
 
+def _dot6(normt, h, y0, y1, y2, y3, y4, y5):  # noqa: ANN001, ANN202, PLR0913
+    """``n_h . y`` for 6-D ``y`` given by components, ``normt`` (6, R) component major,
+    summed in component order from 0.0 like the generic loops (numba inlines it)."""
+    v = 0.0 + normt[0, h] * y0
+    v += normt[1, h] * y1
+    v += normt[2, h] * y2
+    v += normt[3, h] * y3
+    v += normt[4, h] * y4
+    v += normt[5, h] * y5
+    return v
+
+
 _CHUNK = 16
 """Facets per step of the 6-D vertex test (:func:`_meets_group6`): tested without a branch
 (so that the loop vectorises), then the next chunk only when all were met."""
@@ -391,21 +398,11 @@ def _meets_group6(yj, normt, bnd, h0, h1, failed, t):  # noqa: ANN001, ANN202
         c1 = min(c0 + _CHUNK, h1)
         bad = 0
         for h in range(c0, c1):
-            v = 0.0 + normt[0, h] * y0
-            v += normt[1, h] * y1
-            v += normt[2, h] * y2
-            v += normt[3, h] * y3
-            v += normt[4, h] * y4
-            v += normt[5, h] * y5
+            v = _dot6(normt, h, y0, y1, y2, y3, y4, y5)
             bad += v < bnd[h]
         if bad:
             for h in range(c0, c1):
-                v = 0.0 + normt[0, h] * y0
-                v += normt[1, h] * y1
-                v += normt[2, h] * y2
-                v += normt[3, h] * y3
-                v += normt[4, h] * y4
-                v += normt[5, h] * y5
+                v = _dot6(normt, h, y0, y1, y2, y3, y4, y5)
                 if v < bnd[h]:
                     failed[t] = h
                     break
@@ -633,7 +630,7 @@ _compiled: dict = {}
 _CALLEES = {"_facet_rejects": _facet_rejects, "_move_to_front": _move_to_front,
             "_cheap_accept": _cheap_accept, "_game_matrix": _game_matrix,
             "game_simplex": game_simplex, "_keep_cut": _keep_cut, "_active_game": _active_game,
-            "_meets_group6": _meets_group6}
+            "_meets_group6": _meets_group6, "_dot6": _dot6}
 """The loops the two entry loops call: numba resolves these module globals when it compiles a
 caller, so :func:`_jit` first rebinds each to its compiled dispatcher."""
 
