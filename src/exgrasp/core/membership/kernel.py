@@ -410,6 +410,17 @@ def _meets_group6(yj, normt, bnd, h0, h1, failed, t):  # noqa: ANN001, ANN202
     return True
 
 
+def _game_buffers(big_l, dim, width):  # noqa: ANN001, ANN202
+    """Work arrays of the games of groups of up to ``width`` facets: the whole game, its
+    margins, a spare index, the column-generation facets and game, the tableau, its right
+    side, objective and basis, ``alpha`` and one mixed wrench."""
+    cap = min(width, big_l + _ADD * _ROUNDS)
+    return (np.empty((big_l, width)), np.empty(width), np.empty(1, dtype=np.int64),
+            np.empty(cap, dtype=np.int64), np.empty((big_l, cap)),
+            np.empty((big_l, width + big_l)), np.empty(big_l), np.empty(width + big_l),
+            np.empty(big_l, dtype=np.int64), np.empty(big_l), np.empty(dim))
+
+
 def _decide_py(yt, rows, snorm, sbnd, norm, normt, bnd, starts, ends, hint, recent, max_pivots,  # noqa: PLR0912, PLR0913, PLR0915
                warm, warm_set, cuts, cut_bounds, cut_next, status, need):
     """The loop of :func:`decide_candidates` (plain Python source; compiled by numba below).
@@ -427,19 +438,9 @@ def _decide_py(yt, rows, snorm, sbnd, norm, normt, bnd, starts, ends, hint, rece
     failed = np.empty(big_l, dtype=np.int64)
     needed = np.empty(n_groups, dtype=np.int64)
     seeds = np.empty((n_groups, big_l), dtype=np.int64)
-    full = np.empty((big_l, width))
-    margin = np.empty(width)
-    spare = np.empty(1, dtype=np.int64)
     ident = np.arange(width)
-    cap = min(width, big_l + _ADD * _ROUNDS)
-    act = np.empty(cap, dtype=np.int64)
-    small = np.empty((big_l, cap))
-    tab = np.empty((big_l, width + big_l))
-    rhs = np.empty(big_l)
-    obj = np.empty(width + big_l)
-    basis = np.empty(big_l, dtype=np.int64)
-    alpha = np.empty(big_l)
-    ym = np.empty(dim)
+    full, margin, spare, act, small, tab, rhs, obj, basis, alpha, ym = _game_buffers(
+        big_l, dim, width)
     for i in range(len(rows)):
         s = rows[i]
         for j in range(big_l):
@@ -565,19 +566,9 @@ def _games_py(yt, rows, gidx, normals, normt, bnd, starts, ends, max_pivots, out
     for g in range(len(starts)):
         width = max(width, ends[g] - starts[g])
     y = np.empty((big_l, dim))
-    full = np.empty((big_l, width))
-    cap = min(width, big_l + _ADD * _ROUNDS)
-    act = np.empty(cap, dtype=np.int64)
-    small = np.empty((big_l, cap))
     seeds = np.empty(big_l, dtype=np.int64)
-    margin = np.empty(width)
-    spare = np.empty(1, dtype=np.int64)
-    tab = np.empty((big_l, width + big_l))
-    rhs = np.empty(big_l)
-    obj = np.empty(width + big_l)
-    basis = np.empty(big_l, dtype=np.int64)
-    alpha = np.empty(big_l)
-    ym = np.empty(dim)
+    full, margin, spare, act, small, tab, rhs, obj, basis, alpha, ym = _game_buffers(
+        big_l, dim, width)
     rejected = -1
     for q in range(len(rows)):
         s = rows[q]
@@ -630,7 +621,7 @@ _compiled: dict = {}
 _CALLEES = {"_facet_rejects": _facet_rejects, "_move_to_front": _move_to_front,
             "_cheap_accept": _cheap_accept, "_game_matrix": _game_matrix,
             "game_simplex": game_simplex, "_keep_cut": _keep_cut, "_active_game": _active_game,
-            "_meets_group6": _meets_group6, "_dot6": _dot6}
+            "_meets_group6": _meets_group6, "_dot6": _dot6, "_game_buffers": _game_buffers}
 """The loops the two entry loops call: numba resolves these module globals when it compiles a
 caller, so :func:`_jit` first rebinds each to its compiled dispatcher."""
 
