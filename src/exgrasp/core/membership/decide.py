@@ -257,7 +257,8 @@ def _decide_compiled(
         screen.games = GameCache.empty(len(cs.groups), big_l, yt.shape[0])
     status, need = decide_candidates(yt, np.arange(yt.shape[2]), cs.normals[picked],
                                      cs.bounds[picked] + threshold, cs.ordered_normals, bnd,
-                                     cs.starts, ends, hint, screen.recent, screen.games)
+                                     cs.starts, ends, hint, screen.recent, screen.games,
+                                     normals_t=cs.ordered_normals_t)
     screen.guess = hint
     result[status > 0] = True
     pending: list[list[tuple[NDArray[np.int64], NDArray[np.float64]]]] = [[] for _ in cs.groups]

@@ -695,6 +695,7 @@ def decide_candidates(
     recent: NDArray[np.int64],
     cache: GameCache | None = None,
     max_pivots: int = GAME_PIVOTS,
+    normals_t: NDArray[np.float64] | None = None,
 ) -> tuple[NDArray[np.int8], NDArray[np.bool_]]:
     """Membership of candidates ``rows``, compiled: screening, vertex certificates, games.
 
@@ -730,6 +731,8 @@ def decide_candidates(
         The contact's guesses from earlier calls; updated in place (speed only).
     max_pivots : int
         Simplex pivots per game.
+    normals_t : ndarray, shape (D, R), optional
+        ``normals`` component major (made here when not given).
 
     Returns
     -------
@@ -749,7 +752,8 @@ def decide_candidates(
                      np.ascontiguousarray(screen_normals, dtype=np.float64),
                      np.ascontiguousarray(screen_bounds, dtype=np.float64),
                      np.ascontiguousarray(normals, dtype=np.float64),
-                     np.ascontiguousarray(np.transpose(normals), dtype=np.float64),
+                     np.ascontiguousarray(np.transpose(normals) if normals_t is None else normals_t,
+                                          dtype=np.float64),
                      np.ascontiguousarray(bounds, dtype=np.float64),
                      np.ascontiguousarray(starts, dtype=np.int64),
                      np.ascontiguousarray(ends, dtype=np.int64), hint, recent, int(max_pivots),

@@ -75,6 +75,8 @@ class ConstraintSet:
     ordered_bounds : ndarray, shape (R,)
     starts : ndarray of int, shape (G,)
         Where each group begins among the R rows.
+    ordered_normals_t : ndarray, shape (D, R)
+        ``ordered_normals`` component major (contiguous), for the compiled kernel.
     """
 
     normals: NDArray[np.float64]
@@ -83,6 +85,7 @@ class ConstraintSet:
     ordered_normals: NDArray[np.float64]
     ordered_bounds: NDArray[np.float64]
     starts: NDArray[np.int64]
+    ordered_normals_t: NDArray[np.float64]
 
     @classmethod
     def of(cls, normals: NDArray[np.float64], bounds: NDArray[np.float64],
@@ -93,8 +96,9 @@ class ConstraintSet:
         sizes = [len(g) for g in groups]
         starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64) if groups else \
             np.zeros(0, dtype=np.int64)
-        return cls(normals, bounds, list(groups), np.ascontiguousarray(normals[order]),
-                   bounds[order], starts)
+        ordered = np.ascontiguousarray(normals[order])
+        return cls(normals, bounds, list(groups), ordered, bounds[order], starts,
+                   np.ascontiguousarray(ordered.T))
 
     def block(self, g: int) -> slice:
         """Rows of group ``g`` among the ordered rows."""
