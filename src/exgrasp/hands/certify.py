@@ -93,6 +93,28 @@ def contact_wrench_set(family: Family, links: tuple[str, ...], contacts: Contact
     return np.concatenate(blocks, axis=0)
 
 
+def model_groups(family: Family) -> NDArray[np.int64]:
+    """Per example contact, the first example contact with the same contact model, shape (N,):
+    contacts of one model share their candidate wrenches, so they are computed once
+    (:func:`wrench_table`)."""
+    models = getattr(family.example, "models", None)
+    if models is None:
+        return np.arange(family.n_contacts, dtype=np.int64)
+    return np.array([next(k for k in range(n + 1) if models[k] == models[n])
+                     for n in range(family.n_contacts)], dtype=np.int64)
+
+
+def wrench_table(family: Family, contacts: Contacts, groups: NDArray[np.int64],
+                 needed: NDArray[np.int64] | None = None) -> dict[int, NDArray[np.float64]]:
+    """Candidate wrenches (C, L, D) of every contact in ``contacts`` under each contact model
+    ``g`` of ``groups`` (:func:`model_groups`; only those in ``needed`` when given), one
+    ``Family.candidate_wrenches`` call per model. Row ``i`` equals the wrenches of contact
+    ``i`` alone (the computation is row by row), so slicing the table changes no number."""
+    keys = np.unique(groups if needed is None else groups[needed])
+    return {int(g): family.candidate_wrenches(int(g), contacts.points, contacts.normals)
+            for g in keys}
+
+
 def quality_subset(contacts: Contacts, first: NDArray[np.int64]) -> NDArray[np.int64]:
     """Indices (sorted) of the contacts kept for the reported Q: ``first``, then greedily every
     contact with no kept contact of its link within ``PHYSICS.quality_merge`` and
@@ -208,12 +230,16 @@ def reported_quality(family: Family, wrenches: NDArray[np.float64]) -> float:
 def certify(family: Family, links: tuple[str, ...], contacts: Contacts,
             acceptance: NDArray[np.float64] | None = None, *,
             exact_quality: bool = False,
-            tables: tuple[ContactTable, ...] | None = None) -> Certificate | str:
+            tables: tuple[ContactTable, ...] | None = None,
+            model_groups_of: NDArray[np.int64] | None = None) -> Certificate | str:
     """A :class:`Certificate`, or the reason there is none (a short text).
 
     ``acceptance``: ``family.acceptance``, computed once by the caller for speed.
     ``exact_quality``: the reported Q on every touching contact (no subset; slower).
     ``tables``: :func:`contact_tables` of the family, prepared once by the caller for speed.
+    ``model_groups_of``: :func:`model_groups` of the family, likewise. The candidate wrenches
+    of all touching contacts are computed once per contact model (:func:`wrench_table`) and
+    serve both the membership tests and the reported Q.
     Membership is the family's exact test (``decide_membership`` on the facets and bounds
     of ``Family.contains_wrenches``).
     """
@@ -228,9 +254,14 @@ def certify(family: Family, links: tuple[str, ...], contacts: Contacts,
         if len(idx) == 0:
             return "a labelled link does not touch"
         candidates.append(idx)
+    groups = model_groups(family) if model_groups_of is None else model_groups_of
+    # the model each touching contact gets in the reported Q: its link's example contact's
+    quality_model = np.array([groups[links.index(lk)] if lk in links else groups[0]
+                              for lk in touching.links], dtype=np.int64)
+    table = wrench_table(family, touching, groups, np.concatenate([groups, quality_model]))
     wrenches_of, members_of = [], []
     for n, idx in enumerate(candidates):
-        y = family.candidate_wrenches(n, touching.points[idx], touching.normals[idx])  # (C, L, D)
+        y = table[int(groups[n])][idx]  # (C, L, D)
         t = tables[n]
         inside = decide_membership(np.ascontiguousarray(y), t.normals, t.bounds, list(t.groups), 0.0)
         if not inside.any():
@@ -257,7 +288,7 @@ def certify(family: Family, links: tuple[str, ...], contacts: Contacts,
     chosen_idx = np.array(chosen, dtype=np.int64)
     kept = (np.arange(len(touching), dtype=np.int64) if exact_quality
             else quality_subset(touching, chosen_idx))
-    q = reported_quality(family, contact_wrench_set(family, links, touching.select(np.isin(
-        np.arange(len(touching)), kept))))
+    blocks = [table[int(quality_model[i])][i] for i in kept]  # contact_wrench_set on kept
+    q = reported_quality(family, np.concatenate(blocks, axis=0) if blocks else np.zeros((0, 6)))
     return Certificate(chosen_idx, np.array(margins), touching, float(q),
                        float(family.guaranteed_quality), kept)

@@ -37,7 +37,8 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
 from ..errors import InputError
-from .certify import Certificate, ContactTable, certify, contact_tables, simplex_margins
+from .certify import (Certificate, ContactTable, certify, contact_tables, model_groups,
+                      simplex_margins)
 from .example import scale_warning
 from .ik import IKResult, Target, solve_ik
 from .model import Hand, hand_size, import_mujoco
@@ -239,6 +240,8 @@ class FitSetup:
     tables: list[ContactTable | None]
     depth: list[NDArray[np.float64]]
     iterations: int
+    groups: NDArray[np.int64] | None = None
+    """:func:`~exgrasp.hands.certify.model_groups` of the family."""
 
 
 def prepare_fit(family: Family, regions: tuple[Any, ...], hand: Hand, obj: ObjectMesh,
@@ -254,7 +257,7 @@ def prepare_fit(family: Family, regions: tuple[Any, ...], hand: Hand, obj: Objec
     tables = contact_tables(family, family.acceptance)
     depth = [np.full(len(r.positions), np.nan) for r in regions]
     return FitSetup(family, regions, hand, obj, links, wrist0, q_ref, scene, per_contact,
-                    list(tables), depth, iterations)
+                    list(tables), depth, iterations, model_groups(family))
 
 
 def fit_try(setup: FitSetup, rng: np.random.Generator, timings: dict[str, float]
@@ -298,7 +301,8 @@ def fit_try(setup: FitSetup, rng: np.random.Generator, timings: dict[str, float]
         return REASONS[1]
     if np.any(q < hand.lower) or np.any(q > hand.upper):  # pragma: no cover - clipped in IK
         return REASONS[2]
-    cert = certify(family, setup.links, contacts, acceptance, tables=tables)
+    cert = certify(family, setup.links, contacts, acceptance, tables=tables,
+                   model_groups_of=setup.groups)
     timings["certify"] += time.perf_counter() - t3
     if isinstance(cert, str):
         return cert
