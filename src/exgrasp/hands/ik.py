@@ -136,7 +136,6 @@ def contact_rows(scene: Scene, touch_bodies: NDArray[np.int64] | None = None
     is pulled onto the surface, where the target row only aims one point of it.
     """
     m, d = scene.model, scene.data
-    mj_jac = import_mujoco().mj_jac
     con = d.contact
     dist = np.asarray(con.dist, dtype=np.float64).reshape(-1)
     g = np.asarray(con.geom, dtype=np.int64).reshape(-1, 2)
@@ -159,28 +158,48 @@ def contact_rows(scene: Scene, touch_bodies: NDArray[np.int64] | None = None
     sel = np.flatnonzero(deep | clash)
     if not len(sel):
         return np.zeros((0, m.nv)), np.zeros(0)
-    pos = np.asarray(con.pos, dtype=np.float64).reshape(-1, 3)
-    normal = np.asarray(con.frame, dtype=np.float64).reshape(-1, 9)[:, :3]  # geom1 -> geom2
+    pos = np.asarray(con.pos, dtype=np.float64).reshape(-1, 3)[sel]
+    frame = np.asarray(con.frame, dtype=np.float64).reshape(-1, 9)[sel, :3]  # geom1 -> geom2
+    gs, d_s, o1s, deep_s = g[sel], dist[sel], o1[sel], deep[sel]
     body = m.geom_bodyid
-    jac = np.zeros((len(sel), m.nv))
-    res = np.zeros(len(sel))
-    jp = np.zeros((3, m.nv))
-    jq = np.zeros((3, m.nv))
-    for r, i in enumerate(sel):
-        if deep[i]:
-            out = normal[i] if o1[i] else -normal[i]  # outward from the object
-            out = out / np.linalg.norm(out)
-            hand_geom = g[i, 1] if o1[i] else g[i, 0]
-            point = pos[i] + out * (dist[i] / 2.0)  # on the hand's surface
-            mj_jac(m, d, jp, None, point, int(body[hand_geom]))
-            jac[r] = out @ jp
-            res[r] = dist[i] + TARGET_DEPTH
-        else:
-            mj_jac(m, d, jp, None, pos[i], int(body[g[i, 0]]))
-            mj_jac(m, d, jq, None, pos[i], int(body[g[i, 1]]))
-            jac[r] = normal[i] @ (jq - jp)
-            res[r] = dist[i] - PHYSICS.self_clearance
+    out = np.where(o1s[:, None], frame, -frame)
+    out /= np.linalg.norm(out, axis=1, keepdims=True)  # outward from the object (deep rows)
+    # deep rows: the hand point, on the hand's surface, along the outward normal, on one body;
+    # clash rows: two bodies (the two hand geoms), along MuJoCo's normal 1 -> 2, at pos
+    hand_geom = np.where(o1s, gs[:, 1], gs[:, 0])
+    b_plus = np.where(deep_s, body[hand_geom], body[gs[:, 1]])
+    b_minus = np.where(deep_s, -1, body[gs[:, 0]])
+    point = np.where(deep_s[:, None], pos + out * (d_s / 2.0)[:, None], pos)
+    direction = np.where(deep_s[:, None], out, frame)
+    res = np.where(deep_s, d_s + TARGET_DEPTH, d_s - PHYSICS.self_clearance)
+    jac = body_point_rows(m, d, b_plus, point, direction)
+    clash_rows = np.flatnonzero(~deep_s)
+    if len(clash_rows):
+        jac[clash_rows] -= body_point_rows(m, d, b_minus[clash_rows], point[clash_rows],
+                                           direction[clash_rows])
     return weight[sel, None] * jac, weight[sel] * res
+
+
+def body_point_rows(m: object, d: object, bodies: NDArray[np.int64], points: NDArray[np.float64],
+                    directions: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Rows ``u_i . J_p(x_i)`` (R, nv): the velocity along ``directions`` (R, 3) of the points
+    ``points`` (R, 3, world) fixed to ``bodies`` (R,). One ``mj_jac`` per distinct body, at
+    its origin ``o``; a point's translational Jacobian is ``J_p(o) - [x - o]_x J_r``, so
+    ``u . J_p(x) = u . J_p(o) + ((x - o) x u) . J_r`` (what ``mj_jac`` at ``x`` gives, to
+    rounding)."""
+    mj_jac = import_mujoco().mj_jac
+    nv = m.nv
+    uniq, inv = np.unique(bodies, return_inverse=True)
+    jp = np.zeros((len(uniq), 3, nv))
+    jr = np.zeros((len(uniq), 3, nv))
+    for k, b in enumerate(uniq):
+        mj_jac(m, d, jp[k], jr[k], d.xpos[b], int(b))
+    r = points - d.xpos[uniq][inv]
+    u = directions
+    lever = np.stack([r[:, 1] * u[:, 2] - r[:, 2] * u[:, 1], r[:, 2] * u[:, 0] - r[:, 0] * u[:, 2],
+                      r[:, 0] * u[:, 1] - r[:, 1] * u[:, 0]], axis=1)  # r x u
+    return (np.einsum("ri,riv->rv", directions, jp[inv])
+            + np.einsum("ri,riv->rv", lever, jr[inv]))
 
 
 def solve_ik(scene: Scene, targets: list[Target], q_ref: NDArray[np.float64], *,
