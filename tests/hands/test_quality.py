@@ -52,3 +52,17 @@ def test_zero_task_and_bad_shapes():
         quality_block_lp(w, np.zeros((2, 3)))
     with pytest.raises(InputError, match="wrenches"):
         quality_block_lp(np.zeros((0, 6)), np.ones((1, 6)))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_fast_first_try_equals_the_plain_highs_call(seed, monkeypatch):
+    """FIRST_TRY (dual simplex, no presolve) gives the optimum of ``method="highs"`` with
+    presolve, the fallback it uses when it fails (forced here by monkeypatching)."""
+    import exgrasp.hands.quality as hq
+
+    rng = np.random.default_rng(100 + seed)
+    w = rng.normal(size=(int(rng.integers(14, 90)), 6))
+    t = _task(rng, int(rng.integers(1, 9))).points
+    fast = quality_block_lp(w, t)
+    monkeypatch.setattr(hq, "FIRST_TRY", ("highs", True))
+    np.testing.assert_allclose(fast, quality_block_lp(w, t), rtol=1e-9, atol=1e-12)

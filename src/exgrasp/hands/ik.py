@@ -136,6 +136,7 @@ def contact_rows(scene: Scene, touch_bodies: NDArray[np.int64] | None = None
     is pulled onto the surface, where the target row only aims one point of it.
     """
     m, d = scene.model, scene.data
+    mj_jac = import_mujoco().mj_jac
     con = d.contact
     dist = np.asarray(con.dist, dtype=np.float64).reshape(-1)
     g = np.asarray(con.geom, dtype=np.int64).reshape(-1, 2)
@@ -159,47 +160,29 @@ def contact_rows(scene: Scene, touch_bodies: NDArray[np.int64] | None = None
     if not len(sel):
         return np.zeros((0, m.nv)), np.zeros(0)
     pos = np.asarray(con.pos, dtype=np.float64).reshape(-1, 3)[sel]
-    frame = np.asarray(con.frame, dtype=np.float64).reshape(-1, 9)[sel, :3]  # geom1 -> geom2
-    gs, d_s, o1s, deep_s = g[sel], dist[sel], o1[sel], deep[sel]
-    body = m.geom_bodyid
-    out = np.where(o1s[:, None], frame, -frame)
-    out /= np.linalg.norm(out, axis=1, keepdims=True)  # outward from the object (deep rows)
-    # deep rows: the hand point, on the hand's surface, along the outward normal, on one body;
-    # clash rows: two bodies (the two hand geoms), along MuJoCo's normal 1 -> 2, at pos
-    hand_geom = np.where(o1s, gs[:, 1], gs[:, 0])
-    b_plus = np.where(deep_s, body[hand_geom], body[gs[:, 1]])
-    b_minus = np.where(deep_s, -1, body[gs[:, 0]])
-    point = np.where(deep_s[:, None], pos + out * (d_s / 2.0)[:, None], pos)
-    direction = np.where(deep_s[:, None], out, frame)
-    res = np.where(deep_s, d_s + TARGET_DEPTH, d_s - PHYSICS.self_clearance)
-    jac = body_point_rows(m, d, b_plus, point, direction)
-    clash_rows = np.flatnonzero(~deep_s)
-    if len(clash_rows):
-        jac[clash_rows] -= body_point_rows(m, d, b_minus[clash_rows], point[clash_rows],
-                                           direction[clash_rows])
-    return weight[sel, None] * jac, weight[sel] * res
-
-
-def body_point_rows(m: object, d: object, bodies: NDArray[np.int64], points: NDArray[np.float64],
-                    directions: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Rows ``u_i . J_p(x_i)`` (R, nv): the velocity along ``directions`` (R, 3) of the points
-    ``points`` (R, 3, world) fixed to ``bodies`` (R,). One ``mj_jac`` per distinct body, at
-    its origin ``o``; a point's translational Jacobian is ``J_p(o) - [x - o]_x J_r``, so
-    ``u . J_p(x) = u . J_p(o) + ((x - o) x u) . J_r`` (what ``mj_jac`` at ``x`` gives, to
-    rounding)."""
-    mj_jac = import_mujoco().mj_jac
-    nv = m.nv
-    uniq, inv = np.unique(bodies, return_inverse=True)
-    jp = np.zeros((len(uniq), 3, nv))
-    jr = np.zeros((len(uniq), 3, nv))
-    for k, b in enumerate(uniq):
-        mj_jac(m, d, jp[k], jr[k], d.xpos[b], int(b))
-    r = points - d.xpos[uniq][inv]
-    u = directions
-    lever = np.stack([r[:, 1] * u[:, 2] - r[:, 2] * u[:, 1], r[:, 2] * u[:, 0] - r[:, 0] * u[:, 2],
-                      r[:, 0] * u[:, 1] - r[:, 1] * u[:, 0]], axis=1)  # r x u
-    return (np.einsum("ri,riv->rv", directions, jp[inv])
-            + np.einsum("ri,riv->rv", lever, jr[inv]))
+    normal = np.asarray(con.frame, dtype=np.float64).reshape(-1, 9)[sel, :3]  # geom1 -> geom2
+    gs, ds, deep_s = g[sel], dist[sel], deep[sel]
+    o1s = o1[sel]
+    out = np.where(o1s[:, None], normal, -normal)  # outward from the object (deep rows)
+    out /= np.linalg.norm(out, axis=1, keepdims=True)
+    # deep rows: the hand point (on the hand's surface) along ``out``, on the hand geom's body;
+    # clash rows: the two bodies' relative motion along MuJoCo's normal, at ``pos``
+    point = np.where(deep_s[:, None], pos + out * (ds / 2.0)[:, None], pos)
+    body = m.geom_bodyid[np.where(deep_s, np.where(o1s, gs[:, 1], gs[:, 0]), gs[:, 1])].tolist()
+    other = m.geom_bodyid[gs[:, 0]].tolist()
+    res = np.where(deep_s, ds + TARGET_DEPTH, ds - PHYSICS.self_clearance)
+    jac = np.empty((len(sel), m.nv))
+    jp = np.empty((3, m.nv))
+    jq = np.empty((3, m.nv))
+    for r, is_deep in enumerate(deep_s.tolist()):
+        mj_jac(m, d, jp, None, point[r], body[r])
+        if is_deep:
+            jac[r] = out[r] @ jp
+        else:
+            mj_jac(m, d, jq, None, point[r], other[r])
+            jac[r] = normal[r] @ (jp - jq)
+    w = weight[sel]
+    return w[:, None] * jac, w * res
 
 
 def solve_ik(scene: Scene, targets: list[Target], q_ref: NDArray[np.float64], *,

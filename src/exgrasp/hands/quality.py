@@ -22,6 +22,13 @@ from ..errors import InputError, SolverError
 from .upstream import TOL
 
 
+FIRST_TRY = ("highs-ds", False)
+"""HiGHS's dual simplex without presolve: on the benchmark's Allegro grasps of the mug (48-78
+extremes, 4 task vertices) 3.5 ms a solve against 6.2 ms for ``method="highs"`` with presolve,
+the same optimum to the last bit; presolve only pays on large LPs. When it stops without an
+optimum, the LP is solved again with ``method="highs"`` and presolve."""
+
+
 def quality_block_lp(wrenches: ArrayLike, task_points: ArrayLike) -> float:
     """``Q`` (Definition 5) of wrench extremes ``wrenches`` (M, D) for the polytope task
     with vertices ``task_points`` (K, D), by one LP (see the module docstring).
@@ -54,11 +61,11 @@ def quality_block_lp(wrenches: ArrayLike, task_points: ArrayLike) -> float:
     a_eq[:, -1] = -t.reshape(-1)
     cost = np.zeros(k * m + 1)
     cost[-1] = -1.0
-    res = linprog(cost, A_ub=a_ub, b_ub=np.ones(k), A_eq=a_eq, b_eq=np.zeros(k * dim),
-                  bounds=(0, None), method="highs",
-                  options={"primal_feasibility_tolerance": TOL.lp,
-                           "dual_feasibility_tolerance": TOL.lp})
-    if res.status == 0:
-        return max(0.0, float(-res.fun))
+    tolerances = {"primal_feasibility_tolerance": TOL.lp, "dual_feasibility_tolerance": TOL.lp}
+    for method, presolve in FIRST_TRY, ("highs", True):  # the plain call if the fast one fails
+        res = linprog(cost, A_ub=a_ub, b_ub=np.ones(k), A_eq=a_eq, b_eq=np.zeros(k * dim),
+                      bounds=(0, None), method=method, options={**tolerances, "presolve": presolve})
+        if res.status == 0:
+            return max(0.0, float(-res.fun))
     raise SolverError(f"quality_block_lp: HiGHS failed on {m} wrenches and {k} task vertices "
                       f"(status {res.status}: {' '.join(str(res.message).split())[:160]})")
