@@ -155,3 +155,38 @@ def test_finger_clearance_finds_spheres_that_do_not_fit():
     box = builtin_object("box")
     assert_allclose(scene.finger_clearance(box, [[0.05, 0.039, 0.0]], [[1.0, 0.0, 0.0]], 0.004), 0.0,
                     atol=1e-12)  # convex: a sphere on a face fits even next to its edge
+
+
+def test_add_object_meshes_are_the_convex_hulls_of_the_pieces():
+    """add_object gives MuJoCo vertices only: the compiled mesh of every piece is its convex
+    hull (scipy's Qhull volume, every compiled vertex a piece vertex and inside every hull
+    facet), to MuJoCo's float32 storage of mesh vertices. Seeded random pieces, some points
+    inside each."""
+    from scipy.spatial import ConvexHull
+
+    rng = np.random.default_rng(5)
+    obj = builtin_object("box")
+    pieces = tuple(rng.uniform(-0.03, 0.03, size=(int(rng.integers(8, 40)), 3)) + rng.uniform(-0.02, 0.02, 3)
+                   for _ in range(4))
+    spec = mujoco.MjSpec()
+    info = scene.add_object(spec, obj, pieces=pieces, free=False)
+    model = spec.compile()
+    assert len(info.geoms) == len(pieces)
+    for i, piece in enumerate(pieces):
+        mid = model.geom_dataid[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, info.geoms[i])]
+        v0, nv = model.mesh_vertadr[mid], model.mesh_vertnum[mid]
+        f0, nf = model.mesh_faceadr[mid], model.mesh_facenum[mid]
+        # mesh vertices are stored in the mesh's own frame (centred, principal axes): back
+        rot = np.zeros(9)
+        mujoco.mju_quat2Mat(rot, model.mesh_quat[mid])
+        verts = model.mesh_vert[v0 : v0 + nv].astype(np.float64) @ rot.reshape(3, 3).T + model.mesh_pos[mid]
+        faces = model.mesh_face[f0 : f0 + nf]
+        hull = ConvexHull(piece)
+        a, b, c = (verts[faces[:, k]] for k in range(3))
+        volume = np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0  # outward faces: > 0
+        assert_allclose(volume, hull.volume, rtol=1e-5)
+        gap = np.min(np.linalg.norm(verts[:, None] - piece[None], axis=2), axis=1)
+        assert gap.max() <= 1e-7  # float32 at a few cm: about 1e-9 m
+        normals, offsets, _ = scene.hull_halfspaces(piece)
+        assert np.all(verts @ normals.T - offsets <= 1e-7)
+        assert len(np.unique(faces)) == len(hull.vertices)  # the hull's vertices, no interior point

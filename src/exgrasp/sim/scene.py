@@ -522,11 +522,11 @@ def add_object(
                         inertia[1, 2]]
     geoms = []
     for i, piece in enumerate(pieces_t):
-        _, _, tris = hull_halfspaces(piece)
         mesh = spec.add_mesh()
         mesh.name = f"{name}_mesh{i}"
+        # vertices only: MuJoCo's compiler makes the mesh their convex hull (which its
+        # collision uses anyway); giving scipy's hull faces as well cost 0.4 ms a piece
         mesh.uservert = piece.reshape(-1).tolist()
-        mesh.userface = tris.reshape(-1).tolist()
         geom = body.add_geom()
         geom.name = f"{name}_piece{i}"
         geom.type = _mj().mjtGeom.mjGEOM_MESH
