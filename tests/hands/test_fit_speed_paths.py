@@ -200,3 +200,70 @@ def test_sample_depth_of_a_subset_is_the_subset_of_all(cyl_family):
         idx = rng.choice(len(region.positions), size=min(8, len(region.positions)), replace=False)
         np.testing.assert_allclose(sample_depth(fam, n, region, acc, index=idx), every[idx],
                                    rtol=0, atol=1e-12)
+
+
+def test_wrench_table_rows_equal_one_call_per_region(cyl_family, exhand, cylinder_example):
+    """certify's shared table (one candidate_wrenches call per contact model, all touching
+    contacts) gives, sliced, exactly the per-region calls it replaced."""
+    from exgrasp.hands.certify import model_groups, wrench_table
+    from exgrasp.hands.scene import Contacts
+
+    rf, fam = cyl_family
+    rng = np.random.default_rng(4)
+    pts, nrm = _candidates(rf, 0, rng, count=20)
+    contacts = Contacts(("x",) * len(pts), pts, nrm, np.zeros(len(pts)), pts,
+                        np.zeros(len(pts), dtype=np.int64))
+    groups = model_groups(fam)
+    table = wrench_table(fam, contacts, groups)
+    for n in range(fam.n_contacts):
+        idx = rng.choice(len(pts), size=7, replace=False)
+        direct = fam.candidate_wrenches(n, pts[idx], nrm[idx])
+        np.testing.assert_array_equal(table[int(groups[n])][idx], direct)
+
+
+def test_repaired_tries_return_only_grasps_whose_contacts_pass_the_exact_test(
+        cyl_family, exhand, monkeypatch):
+    """Tries repaired after a contact left its region (timings["repairs"] > 0) are checked from
+    scratch: every returned grasp, rebuilt with its wrist fixed, has for each example contact
+    a touching contact of its link inside W_n by ``Family.contains`` (the core test, not the
+    fit's tables), and those contacts give Q >= beta Q(G) by ``quality_lp``. With
+    REPAIR_ITERATIONS = 0 no try is repaired."""
+    import mujoco
+
+    import exgrasp.hands.fit as fit
+    from exgrasp.core.quality import quality_lp
+    from exgrasp.hands.scene import build_scene, read_contacts, rest_self_pairs
+
+    rf, fam = cyl_family
+    obj = builtin_object("cylinder")
+    obj = obj.translated(np.asarray(rf.data["object"]["center_of_mass"]) - obj.center_of_mass)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = fit.fit_hand_grasps(fam, rf.regions, exhand, obj, 6, seed=1, max_tries=60)
+    assert res.timings.get("repairs", 0) > 0 and len(res.grasps) == 6
+    beta_q = fam.guaranteed_quality
+    ex = rf.example
+    for g in res.grasps:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            scene = build_scene(exhand, obj, wrist=g.wrist, margin=PHYSICS.detect_margin,
+                                excludes=rest_self_pairs(exhand), object_free=True)
+        scene.data.qpos[scene.qadr] = [g.joints[j.name] for j in exhand.joints]
+        mujoco.mj_forward(scene.model, scene.data)
+        contacts, _ = read_contacts(scene)
+        touching = contacts.select(contacts.distances <= PHYSICS.touch)
+        picked_p, picked_n = [], []
+        for n, link in enumerate(ex.links):
+            mine = np.flatnonzero(np.array(touching.links) == link)
+            inside = fam.contains(n, touching.points[mine], touching.normals[mine])
+            assert inside.any(), (n, link)
+            k = mine[np.flatnonzero(inside)[0]]
+            picked_p.append(touching.points[k])
+            picked_n.append(touching.normals[k])
+        w = ex.with_contacts(np.array(picked_p), np.array(picked_n)).extremes()[0]
+        assert quality_lp(w, rf.task.points) >= beta_q * (1 - 1e-7)
+    monkeypatch.setattr(fit, "REPAIR_ITERATIONS", 0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        plain = fit.fit_hand_grasps(fam, rf.regions, exhand, obj, 6, seed=1, max_tries=60)
+    assert "repairs" not in plain.timings

@@ -20,8 +20,14 @@ For each try (seeded):
    (hand-hand penetration beyond ``PHYSICS.self_penetration``; body pairs touching
    at rest excluded), and the certificate (:mod:`exgrasp.hands.certify`).
 
-A configuration that fails any check is not returned; it is counted under the
-first reason it failed.
+4. *Repair* (:data:`REPAIR_ITERATIONS`): a configuration whose only fault is a contact
+   outside its region gets a few more IK iterations from where it is, with the targets'
+   error along the surface weighted more (:data:`REPAIR_TANGENT_WEIGHT`), and step 3 runs
+   again on the new configuration, from scratch (MuJoCo's collision, every check, the
+   certificate on the contacts read back).
+
+A configuration that fails any check is not returned; the try is counted under the
+first reason its last configuration failed.
 """
 
 from __future__ import annotations
@@ -57,6 +63,14 @@ DEEPER = 2
 margin bound, :func:`sample_depth`): a contact that slides a little stays inside
 (``DEEPER = NEAREST``: any of the nearest). On the benchmark's five cases, seeds 0-2: 285
 tries for 150 grasps against 385 with any of the 8 nearest."""
+REPAIR_ITERATIONS = 6
+"""IK iterations of a try's repair (0: none): when its first configuration has a contact
+outside its region, the IK goes on from there for this many iterations with the error along
+the surface weighted :data:`REPAIR_TANGENT_WEIGHT` (the first stage:
+:data:`~exgrasp.hands.ik.TANGENT_WEIGHT`), and the new configuration is checked from scratch.
+On the benchmark's five cases, seeds 0-3: 246 tries for 200 grasps against 278 without
+(a second repair, or repairing penetrations as well: 242 and 246)."""
+REPAIR_TANGENT_WEIGHT = 0.3
 REASONS = ("penetration over 1 mm",
            "self-collision", "joint out of limits", "a labelled link does not touch",
            "a contact lies outside its region")
@@ -287,8 +301,28 @@ def fit_try(setup: FitSetup, rng: np.random.Generator, timings: dict[str, float]
     r, t = kabsch(example.positions, np.array(tpts))
     scene.set_configuration(compose(r, t, setup.wrist0), setup.q_ref)
     ik = solve_ik(scene, targets, setup.q_ref, iterations=setup.iterations)
+    timings["ik"] += time.perf_counter() - t1
+    outcome = check_configuration(setup, ik, timings)
+    if outcome == REASONS[4] and REPAIR_ITERATIONS:
+        # a contact slid out of its region: from where the IK ended, the link points are
+        # pulled onto their targets harder; then every check again, on the new configuration
+        t1 = time.perf_counter()
+        ik = solve_ik(scene, targets, setup.q_ref, iterations=REPAIR_ITERATIONS,
+                      tangent_weight=REPAIR_TANGENT_WEIGHT)
+        timings["ik"] += time.perf_counter() - t1
+        timings["repairs"] = timings.get("repairs", 0) + 1
+        outcome = check_configuration(setup, ik, timings)
+    return outcome
+
+
+def check_configuration(setup: FitSetup, ik: IKResult, timings: dict[str, float]
+                        ) -> HandGrasp | str:
+    """Step 3 of the module docstring on the configuration in ``setup.scene.data``: the
+    certified grasp, or the first reason it fails. Adds to ``timings["collision"]`` and
+    ``["certify"]``."""
+    mujoco = import_mujoco()
+    scene, hand = setup.scene, setup.hand
     t2 = time.perf_counter()
-    timings["ik"] += t2 - t1
     mujoco.mj_forward(scene.model, scene.data)
     contacts, self_pen = read_contacts(scene)
     t3 = time.perf_counter()
@@ -301,8 +335,8 @@ def fit_try(setup: FitSetup, rng: np.random.Generator, timings: dict[str, float]
         return REASONS[1]
     if np.any(q < hand.lower) or np.any(q > hand.upper):  # pragma: no cover - clipped in IK
         return REASONS[2]
-    cert = certify(family, setup.links, contacts, acceptance, tables=tables,
-                   model_groups_of=setup.groups)
+    cert = certify(setup.family, setup.links, contacts, setup.family.acceptance,
+                   tables=setup.tables, model_groups_of=setup.groups)
     timings["certify"] += time.perf_counter() - t3
     if isinstance(cert, str):
         return cert

@@ -186,10 +186,12 @@ def contact_rows(scene: Scene, touch_bodies: NDArray[np.int64] | None = None
 
 
 def solve_ik(scene: Scene, targets: list[Target], q_ref: NDArray[np.float64], *,
-             iterations: int = 40, avoid_penetration: bool = True) -> IKResult:
+             iterations: int = 40, avoid_penetration: bool = True,
+             tangent_weight: float | None = None) -> IKResult:
     """Move wrist and joints of ``scene.data`` so the targets are met (see the module docstring).
 
-    Starts from the configuration in ``scene.data.qpos``.
+    Starts from the configuration in ``scene.data.qpos``. ``tangent_weight``: the weight of
+    the error along the surface (default :data:`TANGENT_WEIGHT`).
     """
     mujoco = import_mujoco()
     m, d = scene.model, scene.data
@@ -204,7 +206,8 @@ def solve_ik(scene: Scene, targets: list[Target], q_ref: NDArray[np.float64], *,
         aim = np.array([t.point - TARGET_DEPTH * t.normal for t in targets])
         nrm = np.array([t.normal for t in targets])
         proj = np.einsum("ki,kj->kij", nrm, nrm)
-        weight = proj + TANGENT_WEIGHT * (np.eye(3) - proj)  # (T, 3, 3)
+        tw = TANGENT_WEIGHT if tangent_weight is None else tangent_weight
+        weight = proj + tw * (np.eye(3) - proj)  # (T, 3, 3)
     post = np.zeros((len(dadr), nv))
     post[np.arange(len(dadr)), dadr] = POSTURE_WEIGHT
     jacp = np.zeros((len(targets), 3, nv))
