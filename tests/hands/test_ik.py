@@ -63,7 +63,7 @@ def _contact_rows_reference(scene, touch):
     from exgrasp.hands.ik import PENETRATION_WEIGHT, TARGET_DEPTH, TOUCH_WEIGHT
 
     m, d = scene.model, scene.data
-    rows, res = [], []
+    rows = []
     hand_obj = []
     for i in range(d.ncon):
         c = d.contact[i]

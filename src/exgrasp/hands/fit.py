@@ -43,8 +43,7 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
 from ..errors import InputError
-from .certify import (Certificate, ContactTable, certify, contact_tables, model_groups,
-                      simplex_margins)
+from .certify import Certificate, ContactTable, certify, contact_tables, model_groups, simplex_margins
 from .example import scale_warning
 from .ik import IKResult, Target, solve_ik
 from .model import Hand, hand_size, import_mujoco
@@ -63,6 +62,10 @@ DEEPER = 2
 margin bound, :func:`sample_depth`): a contact that slides a little stays inside
 (``DEEPER = NEAREST``: any of the nearest). On the benchmark's five cases, seeds 0-2: 285
 tries for 150 grasps against 385 with any of the 8 nearest."""
+IK_ITERATIONS = 8
+"""IK iterations of a try. With the targets drawn deep in the regions and the repair below,
+as many grasps per try as 12 (which was as good as 20): on the benchmark's five cases, seeds
+0-5, 300 grasps in 374 tries against 375 with 10 and 382 with 12, 389 with 6."""
 REPAIR_ITERATIONS = 6
 """IK iterations of a try's repair (0: none): when its first configuration has a contact
 outside its region, the IK goes on from there for this many iterations with the error along
@@ -163,7 +166,7 @@ def fit_hand_grasps(
     source: str = "<regions>",
     seed: int = 0,
     max_tries: int | None = None,
-    iterations: int = 12,
+    iterations: int = IK_ITERATIONS,
     progress: Callable[[int], None] | None = None,
 ) -> FitResult:
     """Up to ``count`` certified hand grasps of ``obj`` (in the regions' frame).
@@ -177,9 +180,7 @@ def fit_hand_grasps(
     max_tries : int or None
         Default ``20 * count``.
     iterations : int
-        IK iterations per try (12: with the targets drawn deep in the regions, as many
-        grasps per try as 20 on the benchmark's five cases, seeds 0-5: 150 grasps in 575
-        tries against 577, 8 % less CPU).
+        IK iterations per try (:data:`IK_ITERATIONS`).
     progress : callable or None
         Called with the number of grasps found so far, after each one.
 
@@ -259,7 +260,7 @@ class FitSetup:
 
 
 def prepare_fit(family: Family, regions: tuple[Any, ...], hand: Hand, obj: ObjectMesh,
-                source: str = "<regions>", iterations: int = 12) -> FitSetup:
+                source: str = "<regions>", iterations: int = IK_ITERATIONS) -> FitSetup:
     """Compile the scene and prepare the per-fit tables (the fit's set-up, 30-100 ms)."""
     example = family.example
     links, posture = example_links(example, source)
@@ -279,8 +280,7 @@ def fit_try(setup: FitSetup, rng: np.random.Generator, timings: dict[str, float]
     """One try (module docstring, steps 1-3): the certified grasp, or the reason
     (one of :data:`REASONS` or the certificate's) it was rejected. Adds its times (s) to
     ``timings["ik"]``, ``["collision"]`` and ``["certify"]``."""
-    mujoco = import_mujoco()
-    family, regions, hand, scene = setup.family, setup.regions, setup.hand, setup.scene
+    family, regions, scene = setup.family, setup.regions, setup.scene
     example, acceptance, tables, depth = family.example, family.acceptance, setup.tables, setup.depth
     com = setup.obj.center_of_mass
     t1 = time.perf_counter()

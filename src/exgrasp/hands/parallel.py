@@ -48,7 +48,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ArgumentError, ExgraspError
-from .fit import FitResult, HandGrasp, check_fit_inputs, fit_hand_grasps, fit_try, prepare_fit
+from .fit import IK_ITERATIONS, FitResult, HandGrasp, check_fit_inputs, fit_hand_grasps, fit_try, prepare_fit
 from .model import Hand
 from .upstream import Family, ObjectMesh, single_threaded_blas, use_kernel
 
@@ -95,7 +95,7 @@ def fit_with_workers(
     source: str = "<regions>",
     seed: int = 0,
     max_tries: int | None = None,
-    iterations: int = 12,
+    iterations: int = IK_ITERATIONS,
     progress: Callable[[int], None] | None = None,
 ) -> FitResult:
     """:func:`~exgrasp.hands.fit.fit_hand_grasps` with its tries split across ``workers``

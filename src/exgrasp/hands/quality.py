@@ -21,7 +21,6 @@ from scipy.optimize import linprog
 from ..errors import InputError, SolverError
 from .upstream import TOL
 
-
 FIRST_TRY = ("highs-ds", False)
 """HiGHS's dual simplex without presolve: on the benchmark's Allegro grasps of the mug (48-78
 extremes, 4 task vertices) 3.5 ms a solve against 6.2 ms for ``method="highs"`` with presolve,
