@@ -45,7 +45,7 @@ from scipy.spatial.transform import Rotation
 from ..errors import InputError
 from .certify import Certificate, ContactTable, certify, contact_tables, model_groups, simplex_margins
 from .example import scale_warning
-from .ik import IKResult, Target, solve_ik
+from .ik import IKResult, Target, position_pass, solve_ik
 from .model import Hand, hand_size, import_mujoco
 from .pose import check_posture, compose
 from .scene import Pose, Scene, build_scene, read_contacts, rest_self_pairs
@@ -320,10 +320,9 @@ def check_configuration(setup: FitSetup, ik: IKResult, timings: dict[str, float]
     """Step 3 of the module docstring on the configuration in ``setup.scene.data``: the
     certified grasp, or the first reason it fails. Adds to ``timings["collision"]`` and
     ``["certify"]``."""
-    mujoco = import_mujoco()
     scene, hand = setup.scene, setup.hand
     t2 = time.perf_counter()
-    mujoco.mj_forward(scene.model, scene.data)
+    position_pass(scene.model, scene.data)  # kinematics and collision: all read here
     contacts, self_pen = read_contacts(scene)
     t3 = time.perf_counter()
     timings["collision"] += t3 - t2

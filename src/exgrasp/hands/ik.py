@@ -190,7 +190,9 @@ def solve_ik(scene: Scene, targets: list[Target], q_ref: NDArray[np.float64], *,
              tangent_weight: float | None = None) -> IKResult:
     """Move wrist and joints of ``scene.data`` so the targets are met (see the module docstring).
 
-    Starts from the configuration in ``scene.data.qpos``. ``tangent_weight``: the weight of
+    Starts from the configuration in ``scene.data.qpos``; leaves ``scene.data`` after
+    ``mj_kinematics`` of the final one (call :func:`position_pass` or ``mj_forward`` for its
+    collision). ``tangent_weight``: the weight of
     the error along the surface (default :data:`TANGENT_WEIGHT`).
     """
     mujoco = import_mujoco()
@@ -249,7 +251,7 @@ def solve_ik(scene: Scene, targets: list[Target], q_ref: NDArray[np.float64], *,
         d.qpos[scene.qadr] = np.clip(d.qpos[scene.qadr], lo, hi)
         if norm < PHYSICS.ik_step:
             break
-    mujoco.mj_forward(m, d)
+    mujoco.mj_kinematics(m, d)  # what target_errors reads (no full mj_forward: 1 ms for Allegro)
     depth, slide, ang = target_errors(scene, targets)
     de = float(depth.max()) if len(depth) else 0.0
     se = float(slide.max()) if len(slide) else 0.0
