@@ -257,6 +257,8 @@ class FitSetup:
     iterations: int
     groups: NDArray[np.int64] | None = None
     """:func:`~exgrasp.hands.certify.model_groups` of the family."""
+    acceptance: NDArray[np.float64] | None = None
+    """``family.acceptance`` (a property computed on each access), once."""
 
 
 def prepare_fit(family: Family, regions: tuple[Any, ...], hand: Hand, obj: ObjectMesh,
@@ -269,10 +271,11 @@ def prepare_fit(family: Family, regions: tuple[Any, ...], hand: Hand, obj: Objec
     q_ref = scene.joint_vector(joints0)
     scene.set_configuration(wrist0, q_ref)
     per_contact = link_targets(scene, example, links)
-    tables = contact_tables(family, family.acceptance)
+    acceptance = family.acceptance
+    tables = contact_tables(family, acceptance)
     depth = [np.full(len(r.positions), np.nan) for r in regions]
     return FitSetup(family, regions, hand, obj, links, wrist0, q_ref, scene, per_contact,
-                    list(tables), depth, iterations, model_groups(family))
+                    list(tables), depth, iterations, model_groups(family), acceptance)
 
 
 def fit_try(setup: FitSetup, rng: np.random.Generator, timings: dict[str, float]
@@ -281,7 +284,8 @@ def fit_try(setup: FitSetup, rng: np.random.Generator, timings: dict[str, float]
     (one of :data:`REASONS` or the certificate's) it was rejected. Adds its times (s) to
     ``timings["ik"]``, ``["collision"]`` and ``["certify"]``."""
     family, regions, scene = setup.family, setup.regions, setup.scene
-    example, acceptance, tables, depth = family.example, family.acceptance, setup.tables, setup.depth
+    example, tables, depth = family.example, setup.tables, setup.depth
+    acceptance = family.acceptance if setup.acceptance is None else setup.acceptance
     com = setup.obj.center_of_mass
     t1 = time.perf_counter()
     turn = Rotation.from_rotvec(_random_rotvec(rng, MAX_TURN)).as_matrix()
@@ -334,7 +338,8 @@ def check_configuration(setup: FitSetup, ik: IKResult, timings: dict[str, float]
         return REASONS[1]
     if np.any(q < hand.lower) or np.any(q > hand.upper):  # pragma: no cover - clipped in IK
         return REASONS[2]
-    cert = certify(setup.family, setup.links, contacts, setup.family.acceptance,
+    acceptance = setup.family.acceptance if setup.acceptance is None else setup.acceptance
+    cert = certify(setup.family, setup.links, contacts, acceptance,
                    tables=setup.tables, model_groups_of=setup.groups)
     timings["certify"] += time.perf_counter() - t3
     if isinstance(cert, str):
