@@ -21,7 +21,13 @@ grasps (at most 200 tries), each simulated with the protocol of
 * ``sim_success``: returned grasps that hold in all six directions;
 * ``random_success``: the same IK and physical checks with targets drawn anywhere on
   the surface instead of from the regions (no certificate), simulated alike;
-* ``example_success``: the example's own grasp on its object, simulated.
+* ``example_success``: the example's own grasp on its object, simulated;
+* ``repairs``: tries of the first fit repaired after a contact slid out of its region
+  (:data:`exgrasp.hands.fit.REPAIR_ITERATIONS`).
+
+``python benchmarks/bench_hands.py --fits``: the fit alone, seeds 0-4 per case (:func:`fits`),
+for comparing the fit's code before and after a change (put the older ``src`` first on
+``PYTHONPATH``).
 
 Needs the ``sim`` extra; without MuJoCo one row says so.
 """
@@ -189,6 +195,7 @@ def _case(hand, ex, ex_obj: str, target: str, folder: Path) -> dict:
         "sim_success": f"{sum(sims)}/{len(sims)}",
         "random_success": f"{sum(rand_ok)}/{len(rand_ok)}",
         "rejected": res.rejected,
+        "repairs": int(res.timings.get("repairs", 0)),
     }
     return row
 
@@ -236,6 +243,61 @@ def run() -> list[dict]:
     return rows
 
 
+FIT_SEEDS = 5
+"""``--fits``: seeds 0 .. FIT_SEEDS - 1 per case."""
+
+
+def fits() -> list[dict]:
+    """``--fits``: the fit alone, for before/after comparisons of its code. Per case (the rows
+    of :func:`run` whose regions are not empty), one warm-up fit (seed 99), then K = 10 fits for
+    seeds 0 .. FIT_SEEDS - 1 in this process: found and tried summed, grasps per wall and per
+    CPU second (this process) and the fit's own timers (set-up ms, IK, collision, certify ms
+    per try), medians over the seeds. Only public calls that the fit has had since issue 13
+    (``fit_hand_grasps`` and its ``timings``), so the same script times older code put first
+    on ``PYTHONPATH``."""
+    from exgrasp.core.family import Family
+    from exgrasp.hands.fit import fit_hand_grasps
+    from exgrasp.mesh.builtin import builtin_object
+    from exgrasp.regions.file import load_regions
+
+    rows = []
+    with warnings.catch_warnings(), tempfile.TemporaryDirectory(prefix="exgrasp-bench-fits-") as tmp:
+        warnings.simplefilter("ignore")
+        for spec, target in (("builtin:exhand", "cylinder"), ("builtin:exhand", "box"),
+                             ("builtin:exhand", "mug"), (str(ALLEGRO), "cylinder"),
+                             (str(ALLEGRO), "mug")):
+            hand, ex, ex_obj = _example(spec, target)
+            folder = Path(tmp) / f"{len(rows)}"
+            folder.mkdir()
+            rf = load_regions(str(_case_regions(ex, target, folder) / "regions.json"))
+            fam = Family.build(rf.example, rf.task, rf.goal, rf.beta)
+            obj = builtin_object(target)
+            obj = obj.translated(np.asarray(rf.data["object"]["center_of_mass"]) - obj.center_of_mass)
+            fit_hand_grasps(fam, rf.regions, hand, obj, COUNT, max_tries=TRIES, seed=99)
+            per = []
+            for seed in range(FIT_SEEDS):
+                cpu0, t0 = time.process_time(), time.perf_counter()
+                r = fit_hand_grasps(fam, rf.regions, hand, obj, COUNT, max_tries=TRIES, seed=seed)
+                wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
+                t, n = r.timings, max(r.tried, 1)
+                per.append((len(r.grasps), r.tried, len(r.grasps) / wall, len(r.grasps) / cpu,
+                            1e3 * t.get("setup", 0.0), 1e3 * t.get("ik", 0.0) / n,
+                            1e3 * t.get("collision", 0.0) / n, 1e3 * t.get("certify", 0.0) / n))
+            a = np.array(per)
+            med = np.median(a, axis=0)
+            rows.append({"bench": "hands-fits", "hand": hand.source.split("/")[-1],
+                         "example_on": ex_obj.split(":")[-1], "object": target,
+                         "found": int(a[:, 0].sum()), "tried": int(a[:, 1].sum()),
+                         "grasps_per_s": round(float(med[2]), 1),
+                         "grasps_per_cpu_s": round(float(med[3]), 1),
+                         "ms_setup": round(float(med[4]), 1), "ms_ik": round(float(med[5]), 2),
+                         "ms_collision": round(float(med[6]), 2),
+                         "ms_certify": round(float(med[7]), 2)})
+    return rows
+
+
 if __name__ == "__main__":
-    for r in run():
-        print(r)
+    import sys
+
+    for r in fits() if "--fits" in sys.argv[1:] else run():
+        print(r, flush=True)
