@@ -20,8 +20,14 @@ For each try (seeded):
    (hand-hand penetration beyond ``PHYSICS.self_penetration``; body pairs touching
    at rest excluded), and the certificate (:mod:`exgrasp.hands.certify`).
 
-A configuration that fails any check is not returned; it is counted under the
-first reason it failed.
+4. *Repair* (:data:`REPAIR_ITERATIONS`): a configuration whose only fault is a contact
+   outside its region gets a few more IK iterations from where it is, with the targets'
+   error along the surface weighted more (:data:`REPAIR_TANGENT_WEIGHT`), and step 3 runs
+   again on the new configuration, from scratch (MuJoCo's collision, every check, the
+   certificate on the contacts read back).
+
+A configuration that fails any check is not returned; the try is counted under the
+first reason its last configuration failed.
 """
 
 from __future__ import annotations
@@ -37,9 +43,9 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
 from ..errors import InputError
-from .certify import Certificate, ContactTable, certify, contact_tables, simplex_margins
+from .certify import Certificate, ContactTable, certify, contact_tables, model_groups, simplex_margins
 from .example import scale_warning
-from .ik import IKResult, Target, solve_ik
+from .ik import IKResult, Target, position_pass, solve_ik
 from .model import Hand, hand_size, import_mujoco
 from .pose import check_posture, compose
 from .scene import Pose, Scene, build_scene, read_contacts, rest_self_pairs
@@ -56,6 +62,18 @@ DEEPER = 2
 margin bound, :func:`sample_depth`): a contact that slides a little stays inside
 (``DEEPER = NEAREST``: any of the nearest). On the benchmark's five cases, seeds 0-2: 285
 tries for 150 grasps against 385 with any of the 8 nearest."""
+IK_ITERATIONS = 8
+"""IK iterations of a try. With the targets drawn deep in the regions and the repair below,
+as many grasps per try as 12 (which was as good as 20): on the benchmark's five cases, seeds
+0-5, 300 grasps in 374 tries against 375 with 10 and 382 with 12, 389 with 6."""
+REPAIR_ITERATIONS = 6
+"""IK iterations of a try's repair (0: none): when its first configuration has a contact
+outside its region, the IK goes on from there for this many iterations with the error along
+the surface weighted :data:`REPAIR_TANGENT_WEIGHT` (the first stage:
+:data:`~exgrasp.hands.ik.TANGENT_WEIGHT`), and the new configuration is checked from scratch.
+On the benchmark's five cases, seeds 0-3: 246 tries for 200 grasps against 278 without
+(a second repair, or repairing penetrations as well: 242 and 246)."""
+REPAIR_TANGENT_WEIGHT = 0.3
 REASONS = ("penetration over 1 mm",
            "self-collision", "joint out of limits", "a labelled link does not touch",
            "a contact lies outside its region")
@@ -148,7 +166,7 @@ def fit_hand_grasps(
     source: str = "<regions>",
     seed: int = 0,
     max_tries: int | None = None,
-    iterations: int = 12,
+    iterations: int = IK_ITERATIONS,
     progress: Callable[[int], None] | None = None,
 ) -> FitResult:
     """Up to ``count`` certified hand grasps of ``obj`` (in the regions' frame).
@@ -162,9 +180,7 @@ def fit_hand_grasps(
     max_tries : int or None
         Default ``20 * count``.
     iterations : int
-        IK iterations per try (12: with the targets drawn deep in the regions, as many
-        grasps per try as 20 on the benchmark's five cases, seeds 0-5: 150 grasps in 575
-        tries against 577, 8 % less CPU).
+        IK iterations per try (:data:`IK_ITERATIONS`).
     progress : callable or None
         Called with the number of grasps found so far, after each one.
 
@@ -239,10 +255,14 @@ class FitSetup:
     tables: list[ContactTable | None]
     depth: list[NDArray[np.float64]]
     iterations: int
+    groups: NDArray[np.int64] | None = None
+    """:func:`~exgrasp.hands.certify.model_groups` of the family."""
+    acceptance: NDArray[np.float64] | None = None
+    """``family.acceptance`` (a property computed on each access), once."""
 
 
 def prepare_fit(family: Family, regions: tuple[Any, ...], hand: Hand, obj: ObjectMesh,
-                source: str = "<regions>", iterations: int = 12) -> FitSetup:
+                source: str = "<regions>", iterations: int = IK_ITERATIONS) -> FitSetup:
     """Compile the scene and prepare the per-fit tables (the fit's set-up, 30-100 ms)."""
     example = family.example
     links, posture = example_links(example, source)
@@ -251,10 +271,11 @@ def prepare_fit(family: Family, regions: tuple[Any, ...], hand: Hand, obj: Objec
     q_ref = scene.joint_vector(joints0)
     scene.set_configuration(wrist0, q_ref)
     per_contact = link_targets(scene, example, links)
-    tables = contact_tables(family, family.acceptance)
+    acceptance = family.acceptance
+    tables = contact_tables(family, acceptance)
     depth = [np.full(len(r.positions), np.nan) for r in regions]
     return FitSetup(family, regions, hand, obj, links, wrist0, q_ref, scene, per_contact,
-                    list(tables), depth, iterations)
+                    list(tables), depth, iterations, model_groups(family), acceptance)
 
 
 def fit_try(setup: FitSetup, rng: np.random.Generator, timings: dict[str, float]
@@ -262,9 +283,9 @@ def fit_try(setup: FitSetup, rng: np.random.Generator, timings: dict[str, float]
     """One try (module docstring, steps 1-3): the certified grasp, or the reason
     (one of :data:`REASONS` or the certificate's) it was rejected. Adds its times (s) to
     ``timings["ik"]``, ``["collision"]`` and ``["certify"]``."""
-    mujoco = import_mujoco()
-    family, regions, hand, scene = setup.family, setup.regions, setup.hand, setup.scene
-    example, acceptance, tables, depth = family.example, family.acceptance, setup.tables, setup.depth
+    family, regions, scene = setup.family, setup.regions, setup.scene
+    example, tables, depth = family.example, setup.tables, setup.depth
+    acceptance = family.acceptance if setup.acceptance is None else setup.acceptance
     com = setup.obj.center_of_mass
     t1 = time.perf_counter()
     turn = Rotation.from_rotvec(_random_rotvec(rng, MAX_TURN)).as_matrix()
@@ -284,9 +305,28 @@ def fit_try(setup: FitSetup, rng: np.random.Generator, timings: dict[str, float]
     r, t = kabsch(example.positions, np.array(tpts))
     scene.set_configuration(compose(r, t, setup.wrist0), setup.q_ref)
     ik = solve_ik(scene, targets, setup.q_ref, iterations=setup.iterations)
+    timings["ik"] += time.perf_counter() - t1
+    outcome = check_configuration(setup, ik, timings)
+    if outcome == REASONS[4] and REPAIR_ITERATIONS:
+        # a contact slid out of its region: from where the IK ended, the link points are
+        # pulled onto their targets harder; then every check again, on the new configuration
+        t1 = time.perf_counter()
+        ik = solve_ik(scene, targets, setup.q_ref, iterations=REPAIR_ITERATIONS,
+                      tangent_weight=REPAIR_TANGENT_WEIGHT)
+        timings["ik"] += time.perf_counter() - t1
+        timings["repairs"] = timings.get("repairs", 0) + 1
+        outcome = check_configuration(setup, ik, timings)
+    return outcome
+
+
+def check_configuration(setup: FitSetup, ik: IKResult, timings: dict[str, float]
+                        ) -> HandGrasp | str:
+    """Step 3 of the module docstring on the configuration in ``setup.scene.data``: the
+    certified grasp, or the first reason it fails. Adds to ``timings["collision"]`` and
+    ``["certify"]``."""
+    scene, hand = setup.scene, setup.hand
     t2 = time.perf_counter()
-    timings["ik"] += t2 - t1
-    mujoco.mj_forward(scene.model, scene.data)
+    position_pass(scene.model, scene.data)  # kinematics and collision: all read here
     contacts, self_pen = read_contacts(scene)
     t3 = time.perf_counter()
     timings["collision"] += t3 - t2
@@ -298,7 +338,9 @@ def fit_try(setup: FitSetup, rng: np.random.Generator, timings: dict[str, float]
         return REASONS[1]
     if np.any(q < hand.lower) or np.any(q > hand.upper):  # pragma: no cover - clipped in IK
         return REASONS[2]
-    cert = certify(family, setup.links, contacts, acceptance, tables=tables)
+    acceptance = setup.family.acceptance if setup.acceptance is None else setup.acceptance
+    cert = certify(setup.family, setup.links, contacts, acceptance,
+                   tables=setup.tables, model_groups_of=setup.groups)
     timings["certify"] += time.perf_counter() - t3
     if isinstance(cert, str):
         return cert

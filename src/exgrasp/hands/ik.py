@@ -159,35 +159,41 @@ def contact_rows(scene: Scene, touch_bodies: NDArray[np.int64] | None = None
     sel = np.flatnonzero(deep | clash)
     if not len(sel):
         return np.zeros((0, m.nv)), np.zeros(0)
-    pos = np.asarray(con.pos, dtype=np.float64).reshape(-1, 3)
-    normal = np.asarray(con.frame, dtype=np.float64).reshape(-1, 9)[:, :3]  # geom1 -> geom2
-    body = m.geom_bodyid
-    jac = np.zeros((len(sel), m.nv))
-    res = np.zeros(len(sel))
-    jp = np.zeros((3, m.nv))
-    jq = np.zeros((3, m.nv))
-    for r, i in enumerate(sel):
-        if deep[i]:
-            out = normal[i] if o1[i] else -normal[i]  # outward from the object
-            out = out / np.linalg.norm(out)
-            hand_geom = g[i, 1] if o1[i] else g[i, 0]
-            point = pos[i] + out * (dist[i] / 2.0)  # on the hand's surface
-            mj_jac(m, d, jp, None, point, int(body[hand_geom]))
-            jac[r] = out @ jp
-            res[r] = dist[i] + TARGET_DEPTH
+    pos = np.asarray(con.pos, dtype=np.float64).reshape(-1, 3)[sel]
+    normal = np.asarray(con.frame, dtype=np.float64).reshape(-1, 9)[sel, :3]  # geom1 -> geom2
+    gs, ds, deep_s = g[sel], dist[sel], deep[sel]
+    o1s = o1[sel]
+    out = np.where(o1s[:, None], normal, -normal)  # outward from the object (deep rows)
+    out /= np.linalg.norm(out, axis=1, keepdims=True)
+    # deep rows: the hand point (on the hand's surface) along ``out``, on the hand geom's body;
+    # clash rows: the two bodies' relative motion along MuJoCo's normal, at ``pos``
+    point = np.where(deep_s[:, None], pos + out * (ds / 2.0)[:, None], pos)
+    body = m.geom_bodyid[np.where(deep_s, np.where(o1s, gs[:, 1], gs[:, 0]), gs[:, 1])].tolist()
+    other = m.geom_bodyid[gs[:, 0]].tolist()
+    res = np.where(deep_s, ds + TARGET_DEPTH, ds - PHYSICS.self_clearance)
+    jac = np.empty((len(sel), m.nv))
+    jp = np.empty((3, m.nv))
+    jq = np.empty((3, m.nv))
+    for r, is_deep in enumerate(deep_s.tolist()):
+        mj_jac(m, d, jp, None, point[r], body[r])
+        if is_deep:
+            jac[r] = out[r] @ jp
         else:
-            mj_jac(m, d, jp, None, pos[i], int(body[g[i, 0]]))
-            mj_jac(m, d, jq, None, pos[i], int(body[g[i, 1]]))
-            jac[r] = normal[i] @ (jq - jp)
-            res[r] = dist[i] - PHYSICS.self_clearance
-    return weight[sel, None] * jac, weight[sel] * res
+            mj_jac(m, d, jq, None, point[r], other[r])
+            jac[r] = normal[r] @ (jp - jq)
+    w = weight[sel]
+    return w[:, None] * jac, w * res
 
 
 def solve_ik(scene: Scene, targets: list[Target], q_ref: NDArray[np.float64], *,
-             iterations: int = 40, avoid_penetration: bool = True) -> IKResult:
+             iterations: int = 40, avoid_penetration: bool = True,
+             tangent_weight: float | None = None) -> IKResult:
     """Move wrist and joints of ``scene.data`` so the targets are met (see the module docstring).
 
-    Starts from the configuration in ``scene.data.qpos``.
+    Starts from the configuration in ``scene.data.qpos``; leaves ``scene.data`` after
+    ``mj_kinematics`` of the final one (call :func:`position_pass` or ``mj_forward`` for its
+    collision). ``tangent_weight``: the weight of
+    the error along the surface (default :data:`TANGENT_WEIGHT`).
     """
     mujoco = import_mujoco()
     m, d = scene.model, scene.data
@@ -202,7 +208,8 @@ def solve_ik(scene: Scene, targets: list[Target], q_ref: NDArray[np.float64], *,
         aim = np.array([t.point - TARGET_DEPTH * t.normal for t in targets])
         nrm = np.array([t.normal for t in targets])
         proj = np.einsum("ki,kj->kij", nrm, nrm)
-        weight = proj + TANGENT_WEIGHT * (np.eye(3) - proj)  # (T, 3, 3)
+        tw = TANGENT_WEIGHT if tangent_weight is None else tangent_weight
+        weight = proj + tw * (np.eye(3) - proj)  # (T, 3, 3)
     post = np.zeros((len(dadr), nv))
     post[np.arange(len(dadr)), dadr] = POSTURE_WEIGHT
     jacp = np.zeros((len(targets), 3, nv))
@@ -244,7 +251,7 @@ def solve_ik(scene: Scene, targets: list[Target], q_ref: NDArray[np.float64], *,
         d.qpos[scene.qadr] = np.clip(d.qpos[scene.qadr], lo, hi)
         if norm < PHYSICS.ik_step:
             break
-    mujoco.mj_forward(m, d)
+    mujoco.mj_kinematics(m, d)  # what target_errors reads (no full mj_forward: 1 ms for Allegro)
     depth, slide, ang = target_errors(scene, targets)
     de = float(depth.max()) if len(depth) else 0.0
     se = float(slide.max()) if len(slide) else 0.0
