@@ -2,10 +2,10 @@
 
 For each hand (the built-in hand, from its power example on the cylinder, and from its
 fingertip example on the box for the box; the Allegro URDF, from its closed example on the
-mug) and each of three built-in objects (cylinder, box, mug): regions of the example on
-the object (gravity task, beta 0.3, 4000 samples), then ``fit_hand_grasps`` for K = 10
-grasps (at most 200 tries), each simulated with the protocol of
-:mod:`exgrasp.hands.simulate`. Columns:
+mug, and for the box from the shipped pinch ``exgrasp/hands/data/allegro-box-pinch.json``)
+and each of three built-in objects (cylinder, box, mug): regions of the example on the object
+(gravity task, beta 0.3, 4000 samples), then ``fit_hand_grasps`` for K = 10 grasps (at most
+200 tries), each simulated with the protocol of :mod:`exgrasp.hands.simulate`. Columns:
 
 * ``found``/``tried``, ``grasps_per_s``: found over the fit's wall time (set-up, IK,
   collision, certification; regions and simulation excluded), ``grasps_per_cpu_s`` the
@@ -25,9 +25,10 @@ grasps (at most 200 tries), each simulated with the protocol of
 * ``repairs``: tries of the first fit repaired after a contact slid out of its region
   (:data:`exgrasp.hands.fit.REPAIR_ITERATIONS`).
 
-``python benchmarks/bench_hands.py --fits``: the fit alone, seeds 0-4 per case (:func:`fits`),
-for comparing the fit's code before and after a change (put the older ``src`` first on
-``PYTHONPATH``).
+``python benchmarks/bench_hands.py --only allegro:box`` runs that row alone (``exhand`` or
+``allegro``, then the object). ``python benchmarks/bench_hands.py --fits``: the fit alone,
+seeds 0-4 per case (:func:`fits`), for comparing the fit's code before and after a change
+(put the older ``src`` first on ``PYTHONPATH``).
 
 Needs the ``sim`` extra; without MuJoCo one row says so.
 """
@@ -70,6 +71,12 @@ def _example(hand_spec: str, target: str):
         ex, obj = builtin_hand_example(name)
         return load_hand(hand_spec), ex, obj
     hand = load_hand(hand_spec)
+    if target == "box":  # the mug example's regions are empty on the box: the shipped pinch
+        from exgrasp.hands.pinch import ALLEGRO_BOX_PINCH  # (not in older code: see fits())
+        from exgrasp.hands.pose import load_pose
+
+        wrist, joints = load_pose(str(ALLEGRO_BOX_PINCH), hand)
+        return hand, hand_example(hand, builtin_object("box"), wrist=wrist, joints=joints), "builtin:box"
     return hand, hand_example(hand, builtin_object("mug"), close=True), "builtin:mug"
 
 
@@ -218,8 +225,9 @@ def _warm_up(folder: Path) -> dict:
             "forkserver)", "s": round(time.perf_counter() - t0, 3)}
 
 
-def run() -> list[dict]:
-    """One row per hand and object (see the module docstring)."""
+def run(only: str | None = None) -> list[dict]:
+    """One row per hand and object (see the module docstring); ``only``: ``HAND:OBJECT`` (``exhand``
+    or ``allegro``) for that row alone."""
     try:
         import mujoco  # noqa: F401
     except ImportError:
@@ -233,6 +241,9 @@ def run() -> list[dict]:
         rows.append(_warm_up(Path(tmp)))
         for spec in ("builtin:exhand", str(ALLEGRO)):
             for target in OBJECTS:
+                name = f"{'exhand' if spec == 'builtin:exhand' else 'allegro'}:{target}"
+                if only is not None and only != name:
+                    continue
                 hand, ex, ex_obj = _example(spec, target)
                 own = simulate_grasp(hand, load_object(ex_obj), ex.wrist, ex.joints)["success"]
                 folder = Path(tmp) / f"{len(rows)}"
@@ -299,5 +310,7 @@ def fits() -> list[dict]:
 if __name__ == "__main__":
     import sys
 
-    for r in fits() if "--fits" in sys.argv[1:] else run():
+    args = sys.argv[1:]
+    only = args[args.index("--only") + 1] if "--only" in args else None
+    for r in fits() if "--fits" in args else run(only):
         print(r, flush=True)
