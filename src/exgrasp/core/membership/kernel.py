@@ -637,7 +637,9 @@ def _jit(py_function):  # noqa: ANN001, ANN202
         if py_function.__name__ in ("_decide_py", "_games_py"):
             for name, callee in _CALLEES.items():
                 globals()[name] = _jit(callee)
-        fn = numba.njit(cache=True, nogil=True)(py_function)
+        # the loops other loops call need no Python entry point (compiles faster)
+        inner = py_function.__name__ in _CALLEES
+        fn = numba.njit(cache=True, nogil=True, no_cpython_wrapper=inner)(py_function)
         _compiled[py_function.__name__] = fn
     return fn
 
