@@ -12,7 +12,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.sparse.csgraph import connected_components
 from scipy.spatial import ConvexHull, QhullError, cKDTree
 
 from ..errors import DegenerateExampleError, ExgraspWarning
@@ -67,6 +66,31 @@ def span_basis(
     return vt[:rank], vt[rank:]
 
 
+def component_labels(pairs: NDArray[np.int64], m: int) -> NDArray[np.int64]:
+    """Connected components of the graph on nodes ``0 .. m - 1`` with edges ``pairs`` (E, 2).
+
+    Labels are numbered by each component's smallest node, ascending (the
+    numbering of :func:`scipy.sparse.csgraph.connected_components`), shape (m,).
+    Plain numpy (min-label propagation with pointer jumping): the graphs here
+    are a few thousand nodes in components of a few, where building a sparse
+    matrix costs more than the search.
+    """
+    lab = np.arange(m)
+    if len(pairs):
+        f, g = pairs[:, 0], pairs[:, 1]
+        while True:
+            low = np.minimum(lab[f], lab[g])
+            new = lab.copy()
+            np.minimum.at(new, f, low)
+            np.minimum.at(new, g, low)
+            new = new[new]  # every node keeps a label <= its own index, so this only lowers it
+            if np.array_equal(new, lab):
+                break
+            lab = new
+    root = lab == np.arange(m)  # a component's smallest node is its own label
+    return (np.cumsum(root) - 1)[lab]
+
+
 def _merge_facets(equations: NDArray[np.float64], tol: float,
                   neighbors: NDArray[np.int64] | None = None) -> NDArray[np.int64]:
     """Labels grouping facets whose (normal, offset) agree within ``tol``.
@@ -78,24 +102,20 @@ def _merge_facets(equations: NDArray[np.float64], tol: float,
     facets, each certified as usual.
     """
     if neighbors is not None:
-        f = np.repeat(np.arange(len(equations)), neighbors.shape[1])
-        g = neighbors.reshape(-1)
-        keep = (g > f)
-        f, g = f[keep], g[keep]
+        f, side = np.nonzero(neighbors > np.arange(len(equations))[:, None])  # each ridge once
+        g = neighbors[f, side]
+        # the offsets' squared difference is one term of the sum below (all terms >= 0, and
+        # rounding is monotone): pairs it rules out could not pass, so only the rest are summed
+        dd = equations[f, -1] - equations[g, -1]
+        maybe = dd * dd <= tol * tol
+        f, g = f[maybe], g[maybe]
         diff = equations[f] - equations[g]
         close = np.einsum("ij,ij->i", diff, diff) <= tol * tol
         pairs = np.stack([f[close], g[close]], axis=1)
     else:
         tree = cKDTree(equations)
         pairs = tree.query_pairs(tol, output_type="ndarray")
-    if len(pairs) == 0:
-        return np.arange(len(equations))
-    from scipy.sparse import coo_matrix
-
-    m = len(equations)
-    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(m, m))
-    _, labels = connected_components(graph, directed=False)
-    return labels
+    return component_labels(pairs, len(equations))
 
 
 MAX_HULL_POINTS: dict[int, int] = {5: 1000, 6: 1000}
@@ -175,7 +195,8 @@ def _certified_facets(
         # one product gives both the offsets (its column maxima) and every vertex's gap
         prod = p @ normals.T  # (M, groups)
         offsets = prod.max(axis=0)
-        gap = prod[simplices, labels[:, None]] - offsets[labels][:, None]
+        gap = (np.take(prod, simplices * prod.shape[1] + labels[:, None])
+               - np.take(offsets, labels)[:, None])
     else:
         offsets = support(p, normals)
         gap = np.empty(simplices.shape)
@@ -190,8 +211,7 @@ def _certified_facets(
         return (f"a facet vertex lies {worst:.2g} (relative) inside its facet, over half the "
                 f"incidence tolerance {TOL.incidence:g}")
     if origin is not None:
-        through = np.unique(labels[np.any(simplices == origin, axis=1)])
-        offsets[through] = 0.0
+        offsets[labels[np.flatnonzero(simplices.reshape(-1) == origin) // dim]] = 0.0
     return normals, offsets
 
 
@@ -347,11 +367,15 @@ def incidence(
     n = np.asarray(normals, dtype=np.float64)
     d = np.asarray(offsets, dtype=np.float64)
     out: list[NDArray[np.int64]] = []
-    chunk = max(1, int(4_000_000 // max(1, len(d))))
+    h = len(d)
+    chunk = max(1, int(4_000_000 // max(1, h)))
     for start in range(0, len(p), chunk):
         gap = p[start : start + chunk] @ n.T - d[None, :]
-        rows, cols = np.nonzero(gap >= -TOL.incidence * scale)  # row-major: facets ascending
-        out.extend(np.split(cols.astype(np.int64), np.searchsorted(rows, np.arange(1, len(gap)))))
+        # flat indices, row-major: by point, facets ascending (a 1-D nonzero is ~5x faster)
+        flat = np.flatnonzero(gap >= -TOL.incidence * scale)
+        cols = (flat % h).astype(np.int64, copy=False)
+        bounds = np.searchsorted(flat, np.arange(len(gap) + 1) * h).tolist()
+        out.extend(cols[a:b] for a, b in zip(bounds[:-1], bounds[1:], strict=True))
     return out
 
 
