@@ -22,7 +22,7 @@ from .hull import Hull
 from .membership.blas import single_threaded_blas
 from .membership.decide import MembershipStats, decide_membership
 from .membership.game import lp_margins
-from .quality import quality_from_hull
+from .quality import quality_from_support
 from .task import Task
 
 GOALS: tuple[str, ...] = ("quality", "any-task", "closure")
@@ -43,9 +43,16 @@ def epsilon_quality(
     normals: ArrayLike, task: Task, beta: float, example_quality: float
 ) -> NDArray[np.float64]:
     """Eq. 16: ``eps_h = beta Q(G) max(0, max_k s_k . n_h)``."""
-    sigma = task.support(normals)
-    sigma = np.where(sigma > TOL.zero_offset * task.scale, sigma, 0.0)
-    return beta * example_quality * sigma
+    return epsilon_from_support(task.support(normals), task.scale, beta, example_quality)
+
+
+def epsilon_from_support(
+    sigma: ArrayLike, task_scale: float, beta: float, example_quality: float
+) -> NDArray[np.float64]:
+    """Eq. 16 from the task's support ``sigma_T(n_h)``, shape (H,) (see :func:`epsilon_quality`)."""
+    s = np.asarray(sigma, dtype=np.float64)
+    s = np.where(s > TOL.zero_offset * task_scale, s, 0.0)
+    return beta * example_quality * s
 
 
 def epsilon_any_task(offsets: ArrayLike, beta: float) -> NDArray[np.float64]:
@@ -96,6 +103,9 @@ class Family:
         this quality for ``task``; equals ``beta Q(G)`` for the quality goals.
     timings : dict
         Seconds spent on ``hull`` and ``epsilon``.
+    task_support : ndarray, shape (H,)
+        ``sigma_T(n_h)``, the task's support on each facet normal (computed
+        from ``task`` and ``hull`` when not given; read-only).
     """
 
     example: GraspLike
@@ -108,8 +118,13 @@ class Family:
     example_quality: float
     guaranteed_quality: float
     timings: dict = field(default_factory=dict)
+    task_support: NDArray[np.float64] | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
+        sigma = self.task.support(self.hull.normals) if self.task_support is None else self.task_support
+        sigma = np.array(sigma, dtype=np.float64)
+        sigma.flags.writeable = False
+        object.__setattr__(self, "task_support", sigma)
         object.__setattr__(self, "rho", tuple(
             tuple(_read_only(r) for r in per_contact) for per_contact in self.rho
         ))
@@ -155,9 +170,10 @@ class Family:
             )
             del extreme
             t1 = time.perf_counter()
-            q = quality_from_hull(hull.normals, hull.offsets, task)
-            sigma = task.support(hull.normals)
-            blocked = hull.zero_facets[sigma[hull.zero_facets] > TOL.zero_offset * task.scale]
+            sigma = task.support(hull.normals)  # once: quality, epsilon and acceptance use it
+            task_scale = task.scale
+            q = quality_from_support(hull.offsets, sigma, task_scale)
+            blocked = hull.zero_facets[sigma[hull.zero_facets] > TOL.zero_offset * task_scale]
             if goal == "quality":
                 if len(blocked):
                     raise DegenerateExampleError(
@@ -169,7 +185,7 @@ class Family:
                     )
                 if not np.isfinite(q):
                     raise InputError("task: every task wrench is zero; there is nothing to guarantee")
-                eps = epsilon_quality(hull.normals, task, float(beta), q)
+                eps = epsilon_from_support(sigma, task_scale, float(beta), q)
             elif goal == "any-task":
                 eps = epsilon_any_task(hull.offsets, float(beta))
             else:
@@ -187,12 +203,12 @@ class Family:
                         f"facet distance {float(hull.offsets[hull.offsets > 0].min()):.6g}"
                     )
             eps.flags.writeable = False
-            guaranteed = quality_from_hull(hull.normals, eps, task)
+            guaranteed = quality_from_support(eps, sigma, task_scale)
             if goal == "closure" and len(blocked):
                 guaranteed = 0.0
             t2 = time.perf_counter()
             return cls(example, task, goal, float(beta), hull, eps, rho, q, guaranteed,
-                       {"hull": t1 - t0, "epsilon": t2 - t1})
+                       {"hull": t1 - t0, "epsilon": t2 - t1}, sigma)
 
     @property
     def n_contacts(self) -> int:
@@ -216,7 +232,7 @@ class Family:
         scale = self.hull.scale
         bound = self.epsilon + TOL.membership * scale
         if self.goal == "quality" and np.isfinite(self.example_quality):
-            sigma = self.task.support(self.hull.normals)
+            sigma = self.task_support
             slack = self.beta * self.example_quality * np.abs(sigma) / 2.0
             relax = (self.epsilon == 0) & (sigma < -TOL.zero_offset * self.task.scale)
             bound = np.where(relax, -np.minimum(TOL.zero_facet_slack * scale, slack), bound)

@@ -24,10 +24,13 @@ def stack_extremes(
     contact ``n`` each belongs to and its index ``l`` within that contact (shared by
     the 3-D and the planar grasps).
     """
-    wrenches = np.concatenate(blocks, axis=0) if blocks else np.zeros((0, dim))
-    contact = np.concatenate([np.full(len(b), n) for n, b in enumerate(blocks)] or [np.zeros(0)])
-    extreme = np.concatenate([np.arange(len(b)) for b in blocks] or [np.zeros(0)])
-    return wrenches, contact.astype(np.int64), extreme.astype(np.int64)
+    if not blocks:
+        return np.zeros((0, dim)), np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    wrenches = np.concatenate(blocks, axis=0)
+    sizes = np.array([len(b) for b in blocks], dtype=np.int64)
+    contact = np.repeat(np.arange(len(blocks), dtype=np.int64), sizes)
+    extreme = np.arange(len(wrenches), dtype=np.int64) - np.repeat(np.cumsum(sizes) - sizes, sizes)
+    return wrenches, contact, extreme
 
 
 def frozen(a: ArrayLike, shape: tuple[int, ...] | None = None) -> NDArray[np.float64]:
@@ -134,7 +137,17 @@ class Grasp:
         extreme : ndarray of int, shape (M,)
             Index ``l`` of the extreme within its contact.
         """
-        return stack_extremes([self.contact_extremes(n) for n in range(self.n_contacts)], 6)
+        if type(self).contact_extremes is not Grasp.contact_extremes:
+            return stack_extremes([self.contact_extremes(n) for n in range(self.n_contacts)], 6)
+        # one contact_wrenches call per distinct model: row by row the same arithmetic as
+        # contact_extremes (every step is elementwise over contacts), so the same numbers
+        blocks: list[NDArray[np.float64]] = [np.zeros((0, 6))] * self.n_contacts
+        for members in classes_by_model(self.models):
+            y = contact_wrenches(self.positions[members], self.normals[members],
+                                 self.models[members[0]], self.center_of_mass, self.torque_scale)
+            for n, block in zip(members, y, strict=True):
+                blocks[n] = block
+        return stack_extremes(blocks, 6)
 
     def candidate_wrenches(
         self, n: int, positions: ArrayLike, normals: ArrayLike

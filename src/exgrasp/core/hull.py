@@ -102,8 +102,9 @@ def _merge_facets(equations: NDArray[np.float64], tol: float,
     facets, each certified as usual.
     """
     if neighbors is not None:
-        f, side = np.nonzero(neighbors > np.arange(len(equations))[:, None])  # each ridge once
-        g = neighbors[f, side]
+        k = neighbors.shape[1]
+        across = np.flatnonzero(neighbors > np.arange(len(equations))[:, None])  # each ridge once
+        f, g = across // k, neighbors.reshape(-1)[across]
         # the offsets' squared difference is one term of the sum below (all terms >= 0, and
         # rounding is monotone): pairs it rules out could not pass, so only the rest are summed
         dd = equations[f, -1] - equations[g, -1]

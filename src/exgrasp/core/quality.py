@@ -39,12 +39,21 @@ def quality_from_hull(normals: ArrayLike, offsets: ArrayLike, task: Task) -> flo
     ``TOL.zero_offset`` of the task's size) impose no bound; ``inf`` is returned when none does (a zero task).
     """
     n = np.asarray(normals, dtype=np.float64)
+    return quality_from_support(offsets, task.support(n), task.scale)
+
+
+def quality_from_support(offsets: ArrayLike, sigma: ArrayLike, task_scale: float) -> float:
+    """Eq. 15 from the offsets ``d_h`` and the task's support ``sigma_T(n_h)``, both shape (H,).
+
+    :func:`quality_from_hull` with the support computed once by the caller
+    (``task_scale``: :attr:`Task.scale`, the size below which a support counts as zero).
+    """
     d = np.asarray(offsets, dtype=np.float64)
-    sigma = task.support(n)
-    pushing = sigma > TOL.zero_offset * task.scale
+    s = np.asarray(sigma, dtype=np.float64)
+    pushing = s > TOL.zero_offset * task_scale
     if not np.any(pushing):
         return float("inf")
-    return float(np.min(np.maximum(d[pushing], 0.0) / sigma[pushing]))
+    return float(np.min(np.maximum(d[pushing], 0.0) / s[pushing]))
 
 
 @dataclass(frozen=True)
