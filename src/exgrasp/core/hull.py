@@ -168,10 +168,25 @@ def _first_line(exc: BaseException) -> str:
     return first if len(first) <= 160 else first[:157] + "..."
 
 
+def _drift(hull: ConvexHull, p: NDArray[np.float64]) -> float:
+    """How far Qhull's own facets miss the points: ``max_f |max_i n_f . p_i + b_f|``."""
+    dim = p.shape[1]
+    return float(np.abs(support(p, hull.equations[:, :dim]) + hull.equations[:, dim]).max())
+
+
 def _certified_facets(
-    hull: ConvexHull, p: NDArray[np.float64], origin: int | None
+    hull: ConvexHull, p: NDArray[np.float64], origin: int | None, check_drift: bool = True
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | str:
     """Merged facets of a Qhull result, checked against the points; a reason string if not.
+
+    With ``check_drift`` (exact, unjoggled input), Qhull's own facets must
+    first support the points within ``TOL.incidence`` (:func:`_drift`). That
+    check is first bounded from the merged facets: for a Qhull facet ``f``
+    (``n_f . w + b_f = 0``) merged into unit normal ``n_g`` with support
+    ``d_g``, ``|max_i n_f . p_i + b_f| <= |d_g + b_f| + |n_f - n_g| max_i |p_i|``
+    (Cauchy-Schwarz). When that bound is within half the tolerance (far
+    beyond rounding) the exact check would pass too; otherwise the exact
+    check is made. Either way the decision is the exact check's.
 
     ``p`` are the (scaled, unjoggled) points the hull was asked for. The
     guarantee needs, for every direction, an extreme whose incidence set
@@ -206,9 +221,18 @@ def _certified_facets(
             f = slice(a, a + step)
             gap[f] = (np.einsum("fkd,fd->fk", p[simplices[f]], normals[labels[f]])
                       - offsets[labels[f]][:, None])
+    if check_drift:
+        raw = eq[:, :dim] - np.take(normals, labels, axis=0)
+        radius = float(np.sqrt(np.einsum("md,md->m", p, p).max())) if len(p) else 0.0
+        bound = (np.abs(np.take(offsets, labels) + eq[:, dim])
+                 + np.sqrt(np.einsum("fd,fd->f", raw, raw)) * radius)
+        if not bound.max() <= 0.5 * TOL.incidence:  # a NaN fails too
+            drift = _drift(hull, p)
+            if not drift <= TOL.incidence:
+                return f"Qhull's facets miss the points by {drift:.2g} (relative)"
     worst = float(-gap.min()) if gap.size else 0.0
     # half the incidence tolerance: rounding in incidence() must not undo the check
-    if worst > 0.5 * TOL.incidence:
+    if not worst <= 0.5 * TOL.incidence:  # a NaN fails too
         return (f"a facet vertex lies {worst:.2g} (relative) inside its facet, over half the "
                 f"incidence tolerance {TOL.incidence:g}")
     if origin is not None:
@@ -290,12 +314,7 @@ def hull_halfspaces(
         except (QhullError, ValueError) as exc:
             why.append(f"Qhull failed: {_first_line(exc)}")
             continue
-        if not joggle:
-            drift = float(np.abs(support(ps, hull.equations[:, :dim]) + hull.equations[:, dim]).max())
-            if drift > TOL.incidence:
-                why.append(f"Qhull's facets miss the points by {drift:.2g} (relative)")
-                continue
-        result = _certified_facets(hull, ps, origin)
+        result = _certified_facets(hull, ps, origin, check_drift=not joggle)
         if isinstance(result, str):
             why.append(result)
             continue
@@ -371,7 +390,8 @@ def incidence(
     h = len(d)
     chunk = max(1, int(4_000_000 // max(1, h)))
     for start in range(0, len(p), chunk):
-        gap = p[start : start + chunk] @ n.T - d[None, :]
+        gap = p[start : start + chunk] @ n.T
+        gap -= d[None, :]  # in place: one temporary less (fresh pages cost more than the product)
         # flat indices, row-major: by point, facets ascending (a 1-D nonzero is ~5x faster)
         flat = np.flatnonzero(gap >= -TOL.incidence * scale)
         cols = (flat % h).astype(np.int64, copy=False)
