@@ -36,9 +36,9 @@ def test_a_fast_hull_that_fails_certification_is_replaced(monkeypatch):
     real = hull_module._certified_facets
     seen = []
 
-    def first_fails(hull, p, origin):
+    def first_fails(hull, *args, **kwargs):
         seen.append(hull)
-        return "refused for the test" if len(seen) == 1 else real(hull, p, origin)
+        return "refused for the test" if len(seen) == 1 else real(hull, *args, **kwargs)
 
     monkeypatch.setattr(hull_module, "_certified_facets", first_fails)
     got = hull_halfspaces(w)

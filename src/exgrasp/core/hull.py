@@ -8,7 +8,7 @@ contain the zero wrench (Lemma 1), so ``d_h >= 0``.
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -175,9 +175,16 @@ def _drift(hull: ConvexHull, p: NDArray[np.float64]) -> float:
 
 
 def _certified_facets(
-    hull: ConvexHull, p: NDArray[np.float64], origin: int | None, check_drift: bool = True
-) -> tuple[NDArray[np.float64], NDArray[np.float64]] | str:
+    hull: ConvexHull, p: NDArray[np.float64], scale: float, origin: int | None,
+    check_drift: bool = True,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None] | str:
     """Merged facets of a Qhull result, checked against the points; a reason string if not.
+
+    ``p`` are the exact (unscaled, unjoggled) points, Qhull was given ``p / scale``
+    (or a joggle of it). Returns the unit normals, the offsets (unscaled, the
+    exact support ``max_i n_h . p_i``; 0 on a facet with the origin as a
+    vertex) and the product ``p @ normals.T`` (M, H) they were taken from
+    (None when it would be too large to keep).
 
     With ``check_drift`` (exact, unjoggled input), Qhull's own facets must
     first support the points within ``TOL.incidence`` (:func:`_drift`). That
@@ -188,16 +195,13 @@ def _certified_facets(
     beyond rounding) the exact check would pass too; otherwise the exact
     check is made. Either way the decision is the exact check's.
 
-    ``p`` are the (scaled, unjoggled) points the hull was asked for. The
-    guarantee needs, for every direction, an extreme whose incidence set
+    The guarantee needs, for every direction, an extreme whose incidence set
     generates a cone containing it (appendix A of the paper). Qhull's facets
     form a closed convex surface, so its combinatorial incidences (which
     facet has which vertex) give such cones; we therefore require that every
-    combinatorial vertex of every (merged) facet lies within ``TOL.incidence``
-    of it, so that the geometric incidence of :func:`incidence` contains the
-    combinatorial one. Offsets are the exact support of the merged unit
-    normal over ``p``; a facet with the origin as a vertex is a facet
-    through the origin (``d_h = 0``).
+    combinatorial vertex of every (merged) facet lies within half of
+    ``TOL.incidence`` (relative to ``scale``) of it, so that the geometric
+    incidence of :func:`incidence` contains the combinatorial one.
     """
     dim = p.shape[1]
     eq = hull.equations
@@ -207,8 +211,10 @@ def _certified_facets(
     summed = np.add.reduceat(eq[order, :dim], first, axis=0)  # (groups, D), labels 0, 1, ...
     normals = summed / np.sqrt(np.einsum("gd,gd->g", summed, summed))[:, None]
     simplices = np.asarray(hull.simplices, dtype=np.int64)
+    prod = None
     if len(p) * len(normals) <= _BLOCK:
-        # one product gives both the offsets (its column maxima) and every vertex's gap
+        # one product gives the offsets (its column maxima), every vertex's gap and,
+        # kept, the incidence sets
         prod = p @ normals.T  # (M, groups)
         offsets = prod.max(axis=0)
         gap = (np.take(prod, simplices * prod.shape[1] + labels[:, None])
@@ -223,26 +229,38 @@ def _certified_facets(
                       - offsets[labels[f]][:, None])
     if check_drift:
         raw = eq[:, :dim] - np.take(normals, labels, axis=0)
-        radius = float(np.sqrt(np.einsum("md,md->m", p, p).max())) if len(p) else 0.0
-        bound = (np.abs(np.take(offsets, labels) + eq[:, dim])
+        radius = float(np.sqrt(np.einsum("md,md->m", p, p).max())) / scale if len(p) else 0.0
+        bound = (np.abs(np.take(offsets, labels) / scale + eq[:, dim])
                  + np.sqrt(np.einsum("fd,fd->f", raw, raw)) * radius)
         if not bound.max() <= 0.5 * TOL.incidence:  # a NaN fails too
-            drift = _drift(hull, p)
+            drift = _drift(hull, p / scale)
             if not drift <= TOL.incidence:
                 return f"Qhull's facets miss the points by {drift:.2g} (relative)"
-    worst = float(-gap.min()) if gap.size else 0.0
+    worst = float(-gap.min()) / scale if gap.size else 0.0
     # half the incidence tolerance: rounding in incidence() must not undo the check
     if not worst <= 0.5 * TOL.incidence:  # a NaN fails too
         return (f"a facet vertex lies {worst:.2g} (relative) inside its facet, over half the "
                 f"incidence tolerance {TOL.incidence:g}")
     if origin is not None:
         offsets[labels[np.flatnonzero(simplices.reshape(-1) == origin) // dim]] = 0.0
-    return normals, offsets
+    return normals, offsets, prod
 
 
 def hull_halfspaces(
     points: ArrayLike, *, include_origin: bool = True
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Facets of the convex hull of ``points`` (and the origin) as half-spaces.
+
+    See :func:`hull_facets` (which also gives the product the offsets were
+    taken from).
+    """
+    normals, offsets, _ = hull_facets(points, include_origin=include_origin)
+    return normals, offsets
+
+
+def hull_facets(
+    points: ArrayLike, *, include_origin: bool = True
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None]:
     """Facets of the convex hull of ``points`` (and the origin) as half-spaces.
 
     Qhull triangulates non-simplicial facets; the pieces of one facet are merged
@@ -269,6 +287,10 @@ def hull_halfspaces(
         Unit outward normals.
     offsets : ndarray, shape (H,)
         ``d_h >= 0`` when the origin is included.
+    products : ndarray, shape (M, H), or None
+        ``n_h . p_i`` for every point (rows of ``points``; the origin's row
+        left out), the offsets' source; None for hulls too large to keep it
+        (more than ``2**22`` entries).
 
     Raises
     ------
@@ -314,21 +336,21 @@ def hull_halfspaces(
         except (QhullError, ValueError) as exc:
             why.append(f"Qhull failed: {_first_line(exc)}")
             continue
-        result = _certified_facets(hull, ps, origin, check_drift=not joggle)
+        result = _certified_facets(hull, p, scale, origin, check_drift=not joggle)
         if isinstance(result, str):
             why.append(result)
             continue
-        normals, offsets = result
+        normals, offsets, prod = result
         if joggle:
             warnings.warn(
                 f"the exact {dim}-D hull of the example wrenches failed ({reasons[0]}); used "
                 "Qhull with joggle (QJ), whose facets were certified against the exact wrenches",
                 ExgraspWarning, stacklevel=3,
             )
-        offsets = offsets * scale
         if include_origin:
             offsets[offsets <= TOL.zero_offset * scale] = 0.0  # rho_zero is exactly zero
-        return normals, offsets
+            prod = None if prod is None else prod[:origin]
+        return normals, offsets, prod
     raise DegenerateExampleError(
         f"no certified {dim}-D hull of the example wrenches: exact Qhull: {reasons[0]}; "
         f"with joggle (QJ): {reasons[-1]}. A joggled hull is used only when its facets pass "
@@ -387,17 +409,29 @@ def incidence(
     n = np.asarray(normals, dtype=np.float64)
     d = np.asarray(offsets, dtype=np.float64)
     out: list[NDArray[np.int64]] = []
-    h = len(d)
-    chunk = max(1, int(4_000_000 // max(1, h)))
+    chunk = max(1, int(4_000_000 // max(1, len(d))))
     for start in range(0, len(p), chunk):
-        gap = p[start : start + chunk] @ n.T
-        gap -= d[None, :]  # in place: one temporary less (fresh pages cost more than the product)
-        # flat indices, row-major: by point, facets ascending (a 1-D nonzero is ~5x faster)
-        flat = np.flatnonzero(gap >= -TOL.incidence * scale)
-        cols = (flat % h).astype(np.int64, copy=False)
-        bounds = np.searchsorted(flat, np.arange(len(gap) + 1) * h).tolist()
-        out.extend(cols[a:b] for a, b in zip(bounds[:-1], bounds[1:], strict=True))
+        out.extend(incidence_from_products(p[start : start + chunk] @ n.T, d, scale))
     return out
+
+
+def incidence_from_products(
+    products: NDArray[np.float64], offsets: ArrayLike, scale: float
+) -> list[NDArray[np.int64]]:
+    """:func:`incidence` from the products ``n_h . p_i``, shape (M, H) (overwritten).
+
+    Read-only index arrays (views of one array), one per row.
+    """
+    d = np.asarray(offsets, dtype=np.float64)
+    h = len(d)
+    gap = products
+    gap -= d[None, :]  # in place: a fresh (M, H) temporary costs more than the product
+    # flat indices, row-major: by point, facets ascending (a 1-D nonzero is ~5x faster)
+    flat = np.flatnonzero(gap >= -TOL.incidence * scale)
+    cols = (flat % h).astype(np.int64, copy=False) if h else flat.astype(np.int64)
+    cols.flags.writeable = False
+    bounds = np.searchsorted(flat, np.arange(len(gap) + 1) * h).tolist()
+    return [cols[a:b] for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
 
 
 @dataclass(frozen=True, eq=False)
@@ -412,20 +446,26 @@ class Hull:
     offsets : ndarray, shape (H,)
     scale : float
         Largest extreme norm; every tolerance is relative to it.
+    point_facets : tuple of ndarray of int, or None
+        The incidence sets of :meth:`incidence`, computed by :meth:`of` from
+        the products the offsets were taken from (None: computed when asked).
     """
 
     points: NDArray[np.float64]
     normals: NDArray[np.float64]
     offsets: NDArray[np.float64]
     scale: float
+    point_facets: tuple[NDArray[np.int64], ...] | None = field(default=None, repr=False)
 
     @classmethod
     def of(cls, points: ArrayLike) -> Hull:
         p = np.array(points, dtype=np.float64)
-        normals, offsets = hull_halfspaces(p)
+        normals, offsets, prod = hull_facets(p)
         for a in (p, normals, offsets):
             a.flags.writeable = False
-        return cls(p, normals, offsets, wrench_scale(p))
+        scale = wrench_scale(p)
+        sets = None if prod is None else tuple(incidence_from_products(prod, offsets, scale))
+        return cls(p, normals, offsets, scale, sets)
 
     @property
     def n_facets(self) -> int:
@@ -446,5 +486,7 @@ class Hull:
         return len(self.zero_facets) == 0
 
     def incidence(self) -> list[NDArray[np.int64]]:
-        """``rho`` for each extreme (row of ``points``)."""
+        """``rho`` for each extreme (row of ``points``), read-only arrays."""
+        if self.point_facets is not None:
+            return list(self.point_facets)
         return incidence(self.points, self.normals, self.offsets, self.scale)
