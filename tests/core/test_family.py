@@ -6,10 +6,10 @@ import pytest
 from numpy.testing import assert_allclose
 
 from exgrasp.core.contact import ContactModel
-from exgrasp.core.family import Family
+from exgrasp.core.family import Family, epsilon_quality
 from exgrasp.core.grasp import Grasp
 from exgrasp.core.hull import Hull
-from exgrasp.core.quality import quality_lp
+from exgrasp.core.quality import quality_from_hull, quality_lp
 from exgrasp.core.task import ball_task, gravity_task, polytope_task, rotation_task
 from exgrasp.errors import DegenerateExampleError, InputError
 from exgrasp.mesh.builtin import builtin_object
@@ -339,3 +339,24 @@ def test_mm_without_torque_scale_is_still_right():
     mm = Grasp(g.positions * 1000, g.normals, g.models, g.center_of_mass * 1000, 1.0)
     fam = Family.build(mm, gravity_task(), "quality", 0.8)
     assert_allclose(fam.example_quality, quality_lp(fam.hull.points, fam.task.points), rtol=1e-7)
+
+
+@pytest.mark.parametrize("task_name", ["gravity", "ball", "rotation"])
+@pytest.mark.parametrize("goal", ["quality", "any-task", "closure"])
+def test_the_support_computed_once_gives_the_numbers_of_the_task_itself(task_name, goal):
+    """build() takes sigma_T(n_h) once; the public functions that recompute it agree exactly."""
+    task = {"gravity": gravity_task(), "ball": ball_task(1.0), "rotation": rotation_task()}[task_name]
+    fam = Family.build(builtin_example("octahedron-8-hard"), task, goal, 0.8)
+    sigma = task.support(fam.hull.normals)
+    np.testing.assert_array_equal(fam.task_support, sigma)
+    assert not fam.task_support.flags.writeable
+    assert fam.example_quality == quality_from_hull(fam.hull.normals, fam.hull.offsets, task)
+    if goal == "quality":
+        np.testing.assert_array_equal(
+            fam.epsilon, epsilon_quality(fam.hull.normals, task, 0.8, fam.example_quality))
+        assert fam.guaranteed_quality == quality_from_hull(fam.hull.normals, fam.epsilon, task)
+    # a family built without the support (None) computes the same one
+    again = Family(fam.example, task, goal, fam.beta, fam.hull, fam.epsilon, fam.rho,
+                   fam.example_quality, fam.guaranteed_quality)
+    np.testing.assert_array_equal(again.task_support, sigma)
+    np.testing.assert_array_equal(again.acceptance, fam.acceptance)

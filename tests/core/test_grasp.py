@@ -6,7 +6,7 @@ import numpy as np
 from numpy.testing import assert_allclose
 
 from exgrasp.core.contact import ContactModel
-from exgrasp.core.grasp import Grasp, frozen
+from exgrasp.core.grasp import Grasp, frozen, stack_extremes
 
 FRICTIONLESS = ContactModel("frictionless", 0.0, 1)
 HARD = ContactModel("hard", 0.5, 6)
@@ -95,3 +95,38 @@ def test_arrays_are_read_only_copies() -> None:
     assert g.positions[0, 0] == 0.0
     f = frozen([1, 2, 3, 4, 5, 6], (2, 3))
     assert f.shape == (2, 3) and f.dtype == np.float64 and not f.flags.writeable
+
+
+def test_extremes_of_mixed_models_equal_each_contacts_own_bit_for_bit() -> None:
+    """extremes() computes one batch per model; row by row the same as contact_extremes(n)."""
+    rng = np.random.default_rng(23)
+    models = (HARD, FRICTIONLESS, ContactModel("soft", 0.3, 5, 0.02), HARD, FRICTIONLESS,
+              ContactModel("hard", 0.8, 4))
+    normals = rng.normal(size=(6, 3))
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    g = Grasp(rng.normal(size=(6, 3)), normals, models, rng.normal(size=3), 0.3)
+    w, contact, extreme = g.extremes()
+    assert len(w) == sum(m.n_extremes for m in models)
+    for k, m in enumerate(models):
+        np.testing.assert_array_equal(w[contact == k], g.contact_extremes(k))
+        assert extreme[contact == k].tolist() == list(range(m.n_extremes))
+    assert contact.dtype == extreme.dtype == np.int64
+
+
+def test_a_subclass_with_its_own_contact_extremes_is_used_by_extremes() -> None:
+    class Shifted(Grasp):
+        def contact_extremes(self, n: int) -> np.ndarray:
+            return super().contact_extremes(n) + n
+
+    g = _random_grasp(29, n=3)
+    s = Shifted(g.positions, g.normals, g.models, g.center_of_mass, g.torque_scale)
+    w, contact, _ = s.extremes()
+    for k in range(3):
+        np.testing.assert_array_equal(w[contact == k], g.contact_extremes(k) + k)
+
+
+def test_stack_extremes_of_no_blocks_and_of_empty_blocks() -> None:
+    w, contact, extreme = stack_extremes([], 6)
+    assert w.shape == (0, 6) and contact.shape == extreme.shape == (0,)
+    w, contact, extreme = stack_extremes([np.ones((2, 3)), np.zeros((0, 3)), np.ones((1, 3))], 3)
+    assert w.shape == (3, 3) and contact.tolist() == [0, 0, 2] and extreme.tolist() == [0, 1, 0]

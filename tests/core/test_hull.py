@@ -4,11 +4,17 @@ from __future__ import annotations
 
 import itertools
 import json
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 from scipy.optimize import linprog
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import ConvexHull, QhullError
 
 import exgrasp.core.hull as hull_module
 from exgrasp.core.contact import ContactModel
@@ -16,6 +22,7 @@ from exgrasp.core.family import Family
 from exgrasp.core.grasp import Grasp
 from exgrasp.core.hull import (
     Hull,
+    component_labels,
     describe_missing,
     hull_halfspaces,
     incidence,
@@ -26,8 +33,9 @@ from exgrasp.core.hull import (
 from exgrasp.core.task import ball_task
 from exgrasp.errors import DegenerateExampleError, ExgraspWarning
 from exgrasp.mesh.examples import builtin_example
+from exgrasp.tol import TOL
 
-from ..helpers import run_cli
+from ..helpers import random_example, run_cli
 
 CUBE = np.array(list(itertools.product((-1.0, 1.0), repeat=3)))
 
@@ -223,3 +231,110 @@ def test_qhull_failing_twice_is_refused(monkeypatch, capsys):
     code, _, err = run_cli(["quality", "builtin:octahedron-8-hard"], capsys)
     assert code == 2 and err.count("\n") == 1
     assert "no certified 6-D hull" in err and "QH6154" in err
+
+
+# --------------------------------------------------------------------------- issue 14, fifth pass
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.integers(1, 60), st.lists(st.tuples(st.integers(0, 59), st.integers(0, 59)), max_size=90))
+def test_component_labels_equal_scipys_connected_components(m, edges):
+    pairs = np.array([(a % m, b % m) for a, b in edges], dtype=np.int64).reshape(-1, 2)
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(m, m))
+    _, want = connected_components(graph, directed=False)
+    np.testing.assert_array_equal(component_labels(pairs, m), want)
+
+
+def test_component_labels_of_a_long_chain_need_pointer_jumping():
+    m = 1000
+    rng = np.random.default_rng(3)
+    perm = rng.permutation(m)  # one path through every node, in random order
+    pairs = np.stack([perm[:-1], perm[1:]], axis=1)
+    np.testing.assert_array_equal(component_labels(pairs, m), np.zeros(m, dtype=np.int64))
+
+
+def _reference_examples():
+    rng = np.random.default_rng(11)
+    yield from (builtin_example(name) for name in ("octahedron-8-hard", "mug-5-hard", "basket-8-hard"))
+    for k in range(4):
+        yield random_example(rng, ["sphere", "box", "cylinder", "sphere"][k], int(rng.integers(3, 6)))
+
+
+@pytest.mark.parametrize("k", range(7))
+def test_cached_incidence_is_the_incidence_function_and_offsets_the_supports(k):
+    g = list(_reference_examples())[k]
+    h = Hull.of(g.extremes()[0])
+    assert h.point_facets is not None
+    cached = h.incidence()
+    fresh = incidence(h.points, h.normals, h.offsets, h.scale)
+    assert len(cached) == len(fresh) == len(h.points)
+    for a, b in zip(cached, fresh, strict=True):
+        np.testing.assert_array_equal(a, b)
+        assert a.dtype == np.int64 and not a.flags.writeable
+    # the offsets are the exact supports over the extremes and the origin (zero where they
+    # are within the zero tolerance); the same product, so equal to a few ulps of the scale
+    with_origin = np.vstack([h.points, np.zeros((1, h.dim))])
+    want = support(with_origin, h.normals)
+    want[want <= TOL.zero_offset * h.scale] = 0.0
+    assert_allclose(h.offsets, want, rtol=0, atol=4 * np.finfo(float).eps * h.scale)
+    assert np.all(h.offsets[h.zero_facets] == 0.0)
+
+
+@pytest.mark.parametrize("k", range(7))
+def test_drift_bound_is_never_below_the_exact_drift(k):
+    """The bound used to skip the exact drift check is an upper bound of that check's value."""
+    g = list(_reference_examples())[k]
+    p = np.vstack([g.extremes()[0], np.zeros((1, 6))])
+    scale = wrench_scale(p)
+    try:
+        hull = ConvexHull(p / scale, qhull_options="Q0")
+    except QhullError:  # basket-8-hard: Q0 fails, the library goes on with Qx, so do we
+        hull = ConvexHull(p / scale, qhull_options="Qx")
+    eq = hull.equations
+    labels = hull_module._merge_facets(eq, TOL.facet_merge, hull.neighbors.astype(np.int64))
+    result = hull_module._certified_facets(hull, p, scale, len(p) - 1, check_drift=True)
+    assert not isinstance(result, str)
+    normals, _, prod = result
+    d = prod.max(axis=0)  # before the facets through the origin were set to 0
+    bound = (np.abs(d[labels] / scale + eq[:, 6])
+             + np.linalg.norm(eq[:, :6] - normals[labels], axis=1))
+    exact = np.abs(support(p / scale, eq[:, :6]) + eq[:, 6])
+    assert np.all(bound >= exact - 1e-15)
+    assert bound.max() <= 0.5 * TOL.incidence  # so the exact check was skipped, rightly
+
+
+class _DriftedHull:
+    """Qhull's result with one facet's offset moved by ``shift`` (relative)."""
+
+    def __init__(self, shift):
+        self.shift = shift
+
+    def __call__(self, points, qhull_options=None):
+        hull = ConvexHull(points, qhull_options=qhull_options)
+        eq = hull.equations.copy()
+        eq[0, -1] -= self.shift
+        return SimpleNamespace(equations=eq, neighbors=hull.neighbors, simplices=hull.simplices)
+
+
+def test_qhull_facets_that_miss_the_points_are_refused_by_the_exact_drift_check(monkeypatch):
+    """Both exact runs (Q0, Qx) drift: refused; the joggled run, certified by its vertices, is used."""
+    w = builtin_example("octahedron-8-hard").extremes()[0]
+    monkeypatch.setattr(hull_module, "ConvexHull", _DriftedHull(1e-6))
+    with pytest.warns(ExgraspWarning, match=r"failed \(Qhull's facets miss the points by 1e-06 "
+                                            r"\(relative\)\); used Qhull with joggle"):
+        got = Hull.of(w)
+    assert_allclose(got.offsets, support(np.vstack([w, np.zeros((1, 6))]), got.normals),
+                    rtol=0, atol=4 * np.finfo(float).eps * got.scale)
+
+
+def test_a_drift_within_the_tolerance_passes_and_changes_nothing(monkeypatch):
+    w = builtin_example("octahedron-8-hard").extremes()[0]
+    want = Hull.of(w)
+    monkeypatch.setattr(hull_module, "ConvexHull", _DriftedHull(0.7 * TOL.incidence))
+    exact = []
+    real = hull_module._drift
+    monkeypatch.setattr(hull_module, "_drift", lambda *a: exact.append(real(*a)) or exact[-1])
+    got = Hull.of(w)  # the bound (> half the tolerance) sends it to the exact check, which passes
+    assert len(exact) == 1 and 0.5 * TOL.incidence < exact[0] <= TOL.incidence
+    np.testing.assert_array_equal(got.normals, want.normals)
+    np.testing.assert_array_equal(got.offsets, want.offsets)

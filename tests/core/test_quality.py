@@ -5,7 +5,7 @@ from numpy.testing import assert_allclose
 from exgrasp.core.contact import ContactModel
 from exgrasp.core.grasp import Grasp
 from exgrasp.core.hull import Hull, hull_halfspaces
-from exgrasp.core.quality import is_force_closure, quality, quality_lp
+from exgrasp.core.quality import is_force_closure, quality, quality_from_support, quality_lp
 from exgrasp.core.task import ball_task, gravity_task, polytope_task, rotation_task
 from exgrasp.errors import DegenerateExampleError
 
@@ -101,3 +101,9 @@ def test_gravity_and_rotation_task_geometry():
     axes_tilt = np.degrees(np.arccos(r.points[:, 2].max()))
     assert r.points.shape == (20, 6) and axes_tilt < 20.0 + 1e-9
     assert r.points[:, 0].max() > 0.9  # swept to +x
+
+
+def test_quality_from_support_of_a_task_that_pushes_nowhere_is_infinite():
+    assert quality_from_support([1.0, 2.0], [0.0, -1.0], 1.0) == float("inf")
+    assert quality_from_support([1.0, 2.0], [0.5, 4.0], 1.0) == 0.5
+    assert quality_from_support([-1e-18, 2.0], [0.5, 4.0], 1.0) == 0.0  # offsets clipped at 0
