@@ -1,8 +1,16 @@
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
-from exgrasp.core.contact import ContactModel, contact_forces, contact_wrenches, tangent_basis
+from exgrasp.core.contact import (
+    ContactModel,
+    contact_forces,
+    contact_wrenches,
+    cross3,
+    tangent_basis,
+)
 from exgrasp.errors import InputError
 
 
@@ -54,3 +62,12 @@ def test_wrench_formula():
 def test_bad_models(kwargs):
     with pytest.raises(InputError):
         ContactModel(**kwargs)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.sampled_from([((5, 3), (5, 3)), ((4, 1, 3), (4, 6, 3)),
+                                                  ((3,), (7, 3)), ((2, 5, 3), (5, 3))]))
+def test_cross3_is_numpys_cross_bit_for_bit(seed, shapes):
+    rng = np.random.default_rng(seed)
+    a, b = rng.normal(size=shapes[0]) * 10.0 ** rng.integers(-8, 8), rng.normal(size=shapes[1])
+    np.testing.assert_array_equal(cross3(a, b), np.cross(a, b))

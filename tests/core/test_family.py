@@ -360,3 +360,16 @@ def test_the_support_computed_once_gives_the_numbers_of_the_task_itself(task_nam
                    fam.example_quality, fam.guaranteed_quality)
     np.testing.assert_array_equal(again.task_support, sigma)
     np.testing.assert_array_equal(again.acceptance, fam.acceptance)
+
+
+def test_incidence_sets_stay_read_only_whether_shared_or_copied():
+    fam = Family.build(builtin_example("octahedron-8-hard"), gravity_task(), "quality", 0.8)
+    for per_contact in fam.rho:
+        for r in per_contact:
+            assert r.dtype == np.int64 and not r.flags.writeable
+            with pytest.raises(ValueError):
+                r.flags.writeable = True  # a view of a read-only array: cannot be undone
+    mine = np.arange(3)  # a caller's writable array is copied, the caller's stays writable
+    again = Family(fam.example, fam.task, fam.goal, fam.beta, fam.hull, fam.epsilon,
+                   ((mine,),) + fam.rho[1:], fam.example_quality, fam.guaranteed_quality)
+    assert again.rho[0][0] is not mine and mine.flags.writeable and not again.rho[0][0].flags.writeable

@@ -121,10 +121,21 @@ def tangent_basis(d: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64
     use_x = np.abs(d[..., 0]) < 0.9
     a[..., 0] = use_x
     a[..., 1] = ~use_x
-    t1 = np.cross(d, a)
+    t1 = cross3(d, a)
     t1 /= np.linalg.norm(t1, axis=-1, keepdims=True)
-    t2 = np.cross(d, t1)
+    t2 = cross3(d, t1)
     return t1, t2
+
+
+def cross3(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``a x b`` of 3-vectors on the last axis (broadcast), shape (..., 3).
+
+    The products and differences of :func:`numpy.cross` (``a_1 b_2 - a_2 b_1``, ...),
+    so the same numbers, without its axis handling (~20 us a call).
+    """
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 class FrictionModel(Protocol):
@@ -188,7 +199,7 @@ def moments_of(r: NDArray[np.float64], forces: NDArray[np.float64]) -> NDArray[n
     """``r x f`` of forces (S, L, dim) at lever arms ``r`` (S, dim): shape (S, L, 3) in 3-D,
     (S, L, 1) in 2-D (``rx fy - ry fx``, the moment about the plane's normal)."""
     if r.shape[-1] == 3:
-        return np.cross(r[:, None, :], forces)
+        return cross3(r[:, None, :], forces)
     return (r[:, None, 0] * forces[..., 1] - r[:, None, 1] * forces[..., 0])[..., None]
 
 

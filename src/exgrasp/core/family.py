@@ -33,7 +33,11 @@ GOALS: tuple[str, ...] = ("quality", "any-task", "closure")
 
 
 def _read_only(a: ArrayLike) -> NDArray[np.int64]:
-    """A read-only copy of an index array."""
+    """A read-only copy of an index array (or the array itself when it is a read-only
+    int64 view of a read-only array, which nobody can make writable again)."""
+    if (isinstance(a, np.ndarray) and a.dtype == np.int64 and not a.flags.writeable
+            and isinstance(a.base, np.ndarray) and not a.base.flags.writeable):
+        return a
     out = np.array(a, dtype=np.int64)
     out.flags.writeable = False
     return out

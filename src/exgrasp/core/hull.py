@@ -36,7 +36,8 @@ def missing_directions(points: ArrayLike, rel_tol: float = TOL.rank) -> NDArray[
     """
     p = np.asarray(points, dtype=np.float64)
     dim = p.shape[1]
-    _, sv, vt = np.linalg.svd(p, full_matrices=True)
+    # with at least D rows the thin vt is already (D, D): no (M, M) U to compute
+    _, sv, vt = np.linalg.svd(p, full_matrices=len(p) < dim)
     sv = np.concatenate([sv, np.zeros(dim - len(sv))])
     rank = int(np.sum(sv > rel_tol * (sv[0] if len(sv) and sv[0] > 0 else 1.0)))
     return vt[rank:]
