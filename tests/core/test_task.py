@@ -81,3 +81,17 @@ def test_direction_errors_show_plain_lists_not_numpy_reprs():
         planar_gravity_task(np.array([0.0, 0.0]))
     with pytest.raises(InputError, match=r"task\.up: .*got 'up'"):
         gravity_task("up")
+
+
+@pytest.mark.parametrize("k", [1, 2, 4, 20, 64, 65, 130])
+def test_polytope_support_is_the_largest_product_exactly(k):
+    """The running column maximum of Task.support equals numpy's max of the products."""
+    rng = np.random.default_rng(k)
+    task = polytope_task(rng.normal(size=(k, 6)))
+    normals = rng.normal(size=(300, 6))
+    normals[:7] = 0.0  # zero products: ties
+    want = (normals @ task.points.T).max(axis=-1)
+    got = task.support(normals)
+    assert got.shape == (300,)
+    np.testing.assert_array_equal(got, want)
+    assert task.support(normals[10]) == want[10]  # one normal, shape (6,)

@@ -52,7 +52,15 @@ class Task:
         if self.kind == "ball":
             return self.radius * np.linalg.norm(n, axis=-1)
         assert self.points is not None
-        return (n @ self.points.T).max(axis=-1)
+        prod = n @ self.points.T
+        if prod.ndim != 2 or not 0 < prod.shape[1] <= 64:
+            return prod.max(axis=-1)
+        # a running maximum over the K columns: numpy's max along a short last axis
+        # costs ~50 ns a row (97 us for 1,958 facets and K = 4), this ~2 us a column
+        out = prod[:, 0].copy()
+        for k in range(1, prod.shape[1]):
+            np.maximum(out, prod[:, k], out=out)
+        return out
 
     @property
     def scale(self) -> float:
