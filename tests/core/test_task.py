@@ -94,4 +94,5 @@ def test_polytope_support_is_the_largest_product_exactly(k):
     got = task.support(normals)
     assert got.shape == (300,)
     np.testing.assert_array_equal(got, want)
-    assert task.support(normals[10]) == want[10]  # one normal, shape (6,)
+    one = normals[10]  # one normal, shape (6,): numpy's max of its own (gemv) products
+    assert task.support(one) == (one @ task.points.T).max()
