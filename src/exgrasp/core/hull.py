@@ -8,11 +8,10 @@ contain the zero wrench (Lemma 1), so ``d_h >= 0``.
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.sparse.csgraph import connected_components
 from scipy.spatial import ConvexHull, QhullError, cKDTree
 
 from ..errors import DegenerateExampleError, ExgraspWarning
@@ -37,7 +36,8 @@ def missing_directions(points: ArrayLike, rel_tol: float = TOL.rank) -> NDArray[
     """
     p = np.asarray(points, dtype=np.float64)
     dim = p.shape[1]
-    _, sv, vt = np.linalg.svd(p, full_matrices=True)
+    # with at least D rows the thin vt is already (D, D): no (M, M) U to compute
+    _, sv, vt = np.linalg.svd(p, full_matrices=len(p) < dim)
     sv = np.concatenate([sv, np.zeros(dim - len(sv))])
     rank = int(np.sum(sv > rel_tol * (sv[0] if len(sv) and sv[0] > 0 else 1.0)))
     return vt[rank:]
@@ -67,6 +67,31 @@ def span_basis(
     return vt[:rank], vt[rank:]
 
 
+def component_labels(pairs: NDArray[np.int64], m: int) -> NDArray[np.int64]:
+    """Connected components of the graph on nodes ``0 .. m - 1`` with edges ``pairs`` (E, 2).
+
+    Labels are numbered by each component's smallest node, ascending (the
+    numbering of :func:`scipy.sparse.csgraph.connected_components`), shape (m,).
+    Plain numpy (min-label propagation with pointer jumping): the graphs here
+    are a few thousand nodes in components of a few, where building a sparse
+    matrix costs more than the search.
+    """
+    lab = np.arange(m)
+    if len(pairs):
+        f, g = pairs[:, 0], pairs[:, 1]
+        while True:
+            low = np.minimum(lab[f], lab[g])
+            new = lab.copy()
+            np.minimum.at(new, f, low)
+            np.minimum.at(new, g, low)
+            new = new[new]  # every node keeps a label <= its own index, so this only lowers it
+            if np.array_equal(new, lab):
+                break
+            lab = new
+    root = lab == np.arange(m)  # a component's smallest node is its own label
+    return (np.cumsum(root) - 1)[lab]
+
+
 def _merge_facets(equations: NDArray[np.float64], tol: float,
                   neighbors: NDArray[np.int64] | None = None) -> NDArray[np.int64]:
     """Labels grouping facets whose (normal, offset) agree within ``tol``.
@@ -78,24 +103,21 @@ def _merge_facets(equations: NDArray[np.float64], tol: float,
     facets, each certified as usual.
     """
     if neighbors is not None:
-        f = np.repeat(np.arange(len(equations)), neighbors.shape[1])
-        g = neighbors.reshape(-1)
-        keep = (g > f)
-        f, g = f[keep], g[keep]
+        k = neighbors.shape[1]
+        across = np.flatnonzero(neighbors > np.arange(len(equations))[:, None])  # each ridge once
+        f, g = across // k, neighbors.reshape(-1)[across]
+        # the offsets' squared difference is one term of the sum below (all terms >= 0, and
+        # rounding is monotone): pairs it rules out could not pass, so only the rest are summed
+        dd = equations[f, -1] - equations[g, -1]
+        maybe = dd * dd <= tol * tol
+        f, g = f[maybe], g[maybe]
         diff = equations[f] - equations[g]
         close = np.einsum("ij,ij->i", diff, diff) <= tol * tol
         pairs = np.stack([f[close], g[close]], axis=1)
     else:
         tree = cKDTree(equations)
         pairs = tree.query_pairs(tol, output_type="ndarray")
-    if len(pairs) == 0:
-        return np.arange(len(equations))
-    from scipy.sparse import coo_matrix
-
-    m = len(equations)
-    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(m, m))
-    _, labels = connected_components(graph, directed=False)
-    return labels
+    return component_labels(pairs, len(equations))
 
 
 MAX_HULL_POINTS: dict[int, int] = {5: 1000, 6: 1000}
@@ -147,21 +169,40 @@ def _first_line(exc: BaseException) -> str:
     return first if len(first) <= 160 else first[:157] + "..."
 
 
+def _drift(hull: ConvexHull, p: NDArray[np.float64]) -> float:
+    """How far Qhull's own facets miss the points: ``max_f |max_i n_f . p_i + b_f|``."""
+    dim = p.shape[1]
+    return float(np.abs(support(p, hull.equations[:, :dim]) + hull.equations[:, dim]).max())
+
+
 def _certified_facets(
-    hull: ConvexHull, p: NDArray[np.float64], origin: int | None
-) -> tuple[NDArray[np.float64], NDArray[np.float64]] | str:
+    hull: ConvexHull, p: NDArray[np.float64], scale: float, origin: int | None,
+    check_drift: bool = True,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None] | str:
     """Merged facets of a Qhull result, checked against the points; a reason string if not.
 
-    ``p`` are the (scaled, unjoggled) points the hull was asked for. The
-    guarantee needs, for every direction, an extreme whose incidence set
+    ``p`` are the exact (unscaled, unjoggled) points, Qhull was given ``p / scale``
+    (or a joggle of it). Returns the unit normals, the offsets (unscaled, the
+    exact support ``max_i n_h . p_i``; 0 on a facet with the origin as a
+    vertex) and the product ``p @ normals.T`` (M, H) they were taken from
+    (None when it would be too large to keep).
+
+    With ``check_drift`` (exact, unjoggled input), Qhull's own facets must
+    first support the points within ``TOL.incidence`` (:func:`_drift`). That
+    check is first bounded from the merged facets: for a Qhull facet ``f``
+    (``n_f . w + b_f = 0``) merged into unit normal ``n_g`` with support
+    ``d_g``, ``|max_i n_f . p_i + b_f| <= |d_g + b_f| + |n_f - n_g| max_i |p_i|``
+    (Cauchy-Schwarz). When that bound is within half the tolerance (far
+    beyond rounding) the exact check would pass too; otherwise the exact
+    check is made. Either way the decision is the exact check's.
+
+    The guarantee needs, for every direction, an extreme whose incidence set
     generates a cone containing it (appendix A of the paper). Qhull's facets
     form a closed convex surface, so its combinatorial incidences (which
     facet has which vertex) give such cones; we therefore require that every
-    combinatorial vertex of every (merged) facet lies within ``TOL.incidence``
-    of it, so that the geometric incidence of :func:`incidence` contains the
-    combinatorial one. Offsets are the exact support of the merged unit
-    normal over ``p``; a facet with the origin as a vertex is a facet
-    through the origin (``d_h = 0``).
+    combinatorial vertex of every (merged) facet lies within half of
+    ``TOL.incidence`` (relative to ``scale``) of it, so that the geometric
+    incidence of :func:`incidence` contains the combinatorial one.
     """
     dim = p.shape[1]
     eq = hull.equations
@@ -171,11 +212,14 @@ def _certified_facets(
     summed = np.add.reduceat(eq[order, :dim], first, axis=0)  # (groups, D), labels 0, 1, ...
     normals = summed / np.sqrt(np.einsum("gd,gd->g", summed, summed))[:, None]
     simplices = np.asarray(hull.simplices, dtype=np.int64)
+    prod = None
     if len(p) * len(normals) <= _BLOCK:
-        # one product gives both the offsets (its column maxima) and every vertex's gap
+        # one product gives the offsets (its column maxima), every vertex's gap and,
+        # kept, the incidence sets
         prod = p @ normals.T  # (M, groups)
         offsets = prod.max(axis=0)
-        gap = prod[simplices, labels[:, None]] - offsets[labels][:, None]
+        gap = (np.take(prod, simplices * prod.shape[1] + labels[:, None])
+               - np.take(offsets, labels)[:, None])
     else:
         offsets = support(p, normals)
         gap = np.empty(simplices.shape)
@@ -184,20 +228,40 @@ def _certified_facets(
             f = slice(a, a + step)
             gap[f] = (np.einsum("fkd,fd->fk", p[simplices[f]], normals[labels[f]])
                       - offsets[labels[f]][:, None])
-    worst = float(-gap.min()) if gap.size else 0.0
+    if check_drift:
+        raw = eq[:, :dim] - np.take(normals, labels, axis=0)
+        radius = float(np.sqrt(np.einsum("md,md->m", p, p).max())) / scale if len(p) else 0.0
+        bound = (np.abs(np.take(offsets, labels) / scale + eq[:, dim])
+                 + np.sqrt(np.einsum("fd,fd->f", raw, raw)) * radius)
+        if not bound.max() <= 0.5 * TOL.incidence:  # a NaN fails too
+            drift = _drift(hull, p / scale)
+            if not drift <= TOL.incidence:
+                return f"Qhull's facets miss the points by {drift:.2g} (relative)"
+    worst = float(-gap.min()) / scale if gap.size else 0.0
     # half the incidence tolerance: rounding in incidence() must not undo the check
-    if worst > 0.5 * TOL.incidence:
+    if not worst <= 0.5 * TOL.incidence:  # a NaN fails too
         return (f"a facet vertex lies {worst:.2g} (relative) inside its facet, over half the "
                 f"incidence tolerance {TOL.incidence:g}")
     if origin is not None:
-        through = np.unique(labels[np.any(simplices == origin, axis=1)])
-        offsets[through] = 0.0
-    return normals, offsets
+        offsets[labels[np.flatnonzero(simplices.reshape(-1) == origin) // dim]] = 0.0
+    return normals, offsets, prod
 
 
 def hull_halfspaces(
     points: ArrayLike, *, include_origin: bool = True
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Facets of the convex hull of ``points`` (and the origin) as half-spaces.
+
+    See :func:`hull_facets` (which also gives the product the offsets were
+    taken from).
+    """
+    normals, offsets, _ = hull_facets(points, include_origin=include_origin)
+    return normals, offsets
+
+
+def hull_facets(
+    points: ArrayLike, *, include_origin: bool = True
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None]:
     """Facets of the convex hull of ``points`` (and the origin) as half-spaces.
 
     Qhull triangulates non-simplicial facets; the pieces of one facet are merged
@@ -224,6 +288,10 @@ def hull_halfspaces(
         Unit outward normals.
     offsets : ndarray, shape (H,)
         ``d_h >= 0`` when the origin is included.
+    products : ndarray, shape (M, H), or None
+        ``n_h . p_i`` for every point (rows of ``points``; the origin's row
+        left out), the offsets' source; None for hulls too large to keep it
+        (more than ``2**22`` entries).
 
     Raises
     ------
@@ -269,26 +337,21 @@ def hull_halfspaces(
         except (QhullError, ValueError) as exc:
             why.append(f"Qhull failed: {_first_line(exc)}")
             continue
-        if not joggle:
-            drift = float(np.abs(support(ps, hull.equations[:, :dim]) + hull.equations[:, dim]).max())
-            if drift > TOL.incidence:
-                why.append(f"Qhull's facets miss the points by {drift:.2g} (relative)")
-                continue
-        result = _certified_facets(hull, ps, origin)
+        result = _certified_facets(hull, p, scale, origin, check_drift=not joggle)
         if isinstance(result, str):
             why.append(result)
             continue
-        normals, offsets = result
+        normals, offsets, prod = result
         if joggle:
             warnings.warn(
                 f"the exact {dim}-D hull of the example wrenches failed ({reasons[0]}); used "
                 "Qhull with joggle (QJ), whose facets were certified against the exact wrenches",
                 ExgraspWarning, stacklevel=3,
             )
-        offsets = offsets * scale
         if include_origin:
             offsets[offsets <= TOL.zero_offset * scale] = 0.0  # rho_zero is exactly zero
-        return normals, offsets
+            prod = None if prod is None else prod[:origin]
+        return normals, offsets, prod
     raise DegenerateExampleError(
         f"no certified {dim}-D hull of the example wrenches: exact Qhull: {reasons[0]}; "
         f"with joggle (QJ): {reasons[-1]}. A joggled hull is used only when its facets pass "
@@ -349,10 +412,27 @@ def incidence(
     out: list[NDArray[np.int64]] = []
     chunk = max(1, int(4_000_000 // max(1, len(d))))
     for start in range(0, len(p), chunk):
-        gap = p[start : start + chunk] @ n.T - d[None, :]
-        rows, cols = np.nonzero(gap >= -TOL.incidence * scale)  # row-major: facets ascending
-        out.extend(np.split(cols.astype(np.int64), np.searchsorted(rows, np.arange(1, len(gap)))))
+        out.extend(incidence_from_products(p[start : start + chunk] @ n.T, d, scale))
     return out
+
+
+def incidence_from_products(
+    products: NDArray[np.float64], offsets: ArrayLike, scale: float
+) -> list[NDArray[np.int64]]:
+    """:func:`incidence` from the products ``n_h . p_i``, shape (M, H) (overwritten).
+
+    Read-only index arrays (views of one array), one per row.
+    """
+    d = np.asarray(offsets, dtype=np.float64)
+    h = len(d)
+    gap = products
+    gap -= d[None, :]  # in place: a fresh (M, H) temporary costs more than the product
+    # flat indices, row-major: by point, facets ascending (a 1-D nonzero is ~5x faster)
+    flat = np.flatnonzero(gap >= -TOL.incidence * scale)
+    cols = (flat % h).astype(np.int64, copy=False) if h else flat.astype(np.int64)
+    cols.flags.writeable = False
+    bounds = np.searchsorted(flat, np.arange(len(gap) + 1) * h).tolist()
+    return [cols[a:b] for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
 
 
 @dataclass(frozen=True, eq=False)
@@ -367,20 +447,26 @@ class Hull:
     offsets : ndarray, shape (H,)
     scale : float
         Largest extreme norm; every tolerance is relative to it.
+    point_facets : tuple of ndarray of int, or None
+        The incidence sets of :meth:`incidence`, computed by :meth:`of` from
+        the products the offsets were taken from (None: computed when asked).
     """
 
     points: NDArray[np.float64]
     normals: NDArray[np.float64]
     offsets: NDArray[np.float64]
     scale: float
+    point_facets: tuple[NDArray[np.int64], ...] | None = field(default=None, repr=False)
 
     @classmethod
     def of(cls, points: ArrayLike) -> Hull:
         p = np.array(points, dtype=np.float64)
-        normals, offsets = hull_halfspaces(p)
+        normals, offsets, prod = hull_facets(p)
         for a in (p, normals, offsets):
             a.flags.writeable = False
-        return cls(p, normals, offsets, wrench_scale(p))
+        scale = wrench_scale(p)
+        sets = None if prod is None else tuple(incidence_from_products(prod, offsets, scale))
+        return cls(p, normals, offsets, scale, sets)
 
     @property
     def n_facets(self) -> int:
@@ -401,5 +487,7 @@ class Hull:
         return len(self.zero_facets) == 0
 
     def incidence(self) -> list[NDArray[np.int64]]:
-        """``rho`` for each extreme (row of ``points``)."""
+        """``rho`` for each extreme (row of ``points``), read-only arrays."""
+        if self.point_facets is not None:
+            return list(self.point_facets)
         return incidence(self.points, self.normals, self.offsets, self.scale)
