@@ -66,6 +66,10 @@ IK_ITERATIONS = 8
 """IK iterations of a try. With the targets drawn deep in the regions and the repair below,
 as many grasps per try as 12 (which was as good as 20): on the benchmark's five cases, seeds
 0-5, 300 grasps in 374 tries against 375 with 10 and 382 with 12, 389 with 6."""
+DEPTH_CHUNK = 32
+"""When a moved example contact's NEAREST samples lack their depth, the DEPTH_CHUNK nearest get
+theirs (:func:`fill_depths`): one call's cost is mostly fixed, and the next tries come near
+the same samples."""
 REPAIR_ITERATIONS = 6
 """IK iterations of a try's repair (0: none): when its first configuration has a contact
 outside its region, the IK goes on from there for this many iterations with the error along
@@ -74,6 +78,14 @@ the surface weighted :data:`REPAIR_TANGENT_WEIGHT` (the first stage:
 On the benchmark's five cases, seeds 0-3: 246 tries for 200 grasps against 278 without
 (a second repair, or repairing penetrations as well: 242 and 246)."""
 REPAIR_TANGENT_WEIGHT = 0.3
+PUSH_ITERATIONS = 4
+"""IK iterations of a try's push-out (0: none): when its first configuration penetrates the
+object deeper than ``PHYSICS.penetration``, the IK goes on from there for this many
+iterations with the penetration rows weighted :data:`PUSH_PENETRATION_WEIGHT` (the first
+stage: :data:`~exgrasp.hands.ik.PENETRATION_WEIGHT`), and the new configuration is checked
+from scratch."""
+PUSH_PENETRATION_WEIGHT = 10.0
+PUSH_STOP_DEPTH = 0.8e-3
 REASONS = ("penetration over 1 mm",
            "self-collision", "joint out of limits", "a labelled link does not touch",
            "a contact lies outside its region")
@@ -284,20 +296,25 @@ def fit_try(setup: FitSetup, rng: np.random.Generator, timings: dict[str, float]
     (one of :data:`REASONS` or the certificate's) it was rejected. Adds its times (s) to
     ``timings["ik"]``, ``["collision"]`` and ``["certify"]``."""
     family, regions, scene = setup.family, setup.regions, setup.scene
-    example, tables, depth = family.example, setup.tables, setup.depth
+    example, depth = family.example, setup.depth
     acceptance = family.acceptance if setup.acceptance is None else setup.acceptance
     com = setup.obj.center_of_mass
     t1 = time.perf_counter()
     turn = Rotation.from_rotvec(_random_rotvec(rng, MAX_TURN)).as_matrix()
     shift = rng.uniform(-MAX_SHIFT, MAX_SHIFT, 3)
     moved = (example.positions - com) @ turn.T + com + shift
+    nearest, todo = [], []
+    for n in range(len(setup.per_contact)):
+        order = np.argsort(np.linalg.norm(regions[n].positions - moved[n], axis=1))
+        nearest.append(order[:NEAREST])
+        # when one of the NEAREST lacks its depth, the DEPTH_CHUNK nearest get theirs
+        chunk = order[:DEPTH_CHUNK] if np.isnan(depth[n][nearest[n]]).any() else order[:0]
+        todo.append(chunk[np.isnan(depth[n][chunk])])
+    fill_depths(setup, todo, acceptance)
     targets, tpts = [], []
     for n, (b, a, u) in enumerate(setup.per_contact):
         pts, nrm = regions[n].positions, regions[n].normals
-        near = np.argsort(np.linalg.norm(pts - moved[n], axis=1))[:NEAREST]
-        todo = near[np.isnan(depth[n][near])]
-        if len(todo):
-            depth[n][todo] = sample_depth(family, n, regions[n], acceptance, tables[n], todo)
+        near = nearest[n]
         near = near[np.argsort(-depth[n][near], kind="stable")[:DEEPER]]
         k = int(rng.choice(near))
         targets.append(Target(b, a, u, pts[k], nrm[k]))
@@ -307,14 +324,26 @@ def fit_try(setup: FitSetup, rng: np.random.Generator, timings: dict[str, float]
     ik = solve_ik(scene, targets, setup.q_ref, iterations=setup.iterations)
     timings["ik"] += time.perf_counter() - t1
     outcome = check_configuration(setup, ik, timings)
-    if outcome == REASONS[4] and REPAIR_ITERATIONS:
-        # a contact slid out of its region: from where the IK ended, the link points are
-        # pulled onto their targets harder; then every check again, on the new configuration
+    done: set[str] = set()  # each repair at most once a try, in the order the faults come
+    while isinstance(outcome, str) and outcome not in done and (
+            (outcome == REASONS[4] and REPAIR_ITERATIONS)
+            or (outcome == REASONS[0] and PUSH_ITERATIONS)):
+        done.add(outcome)
         t1 = time.perf_counter()
-        ik = solve_ik(scene, targets, setup.q_ref, iterations=REPAIR_ITERATIONS,
-                      tangent_weight=REPAIR_TANGENT_WEIGHT)
+        if outcome == REASONS[4]:
+            # a contact slid out of its region: from where the IK ended, the link points are
+            # pulled onto their targets harder
+            ik = solve_ik(scene, targets, setup.q_ref, iterations=REPAIR_ITERATIONS,
+                          tangent_weight=REPAIR_TANGENT_WEIGHT)
+            timings["repairs"] = timings.get("repairs", 0) + 1
+        else:
+            # a penetration over the limit: from where the IK ended, the penetration rows
+            # weigh more, and the IK stops at the first configuration shallow enough
+            ik = solve_ik(scene, targets, setup.q_ref, iterations=PUSH_ITERATIONS,
+                          penetration_weight=PUSH_PENETRATION_WEIGHT, stop_depth=PUSH_STOP_DEPTH)
+            timings["pushes"] = timings.get("pushes", 0) + 1
         timings["ik"] += time.perf_counter() - t1
-        timings["repairs"] = timings.get("repairs", 0) + 1
+        # then every check again, on the new configuration
         outcome = check_configuration(setup, ik, timings)
     return outcome
 
@@ -345,6 +374,30 @@ def check_configuration(setup: FitSetup, ik: IKResult, timings: dict[str, float]
     if isinstance(cert, str):
         return cert
     return HandGrasp(scene.wrist(), scene.joints(), cert, penetration, ik)
+
+
+def fill_depths(setup: FitSetup, todo: list[NDArray[np.int64]],
+                acceptance: NDArray[np.float64]) -> None:
+    """Fill ``setup.depth[n][todo[n]]`` (:func:`sample_depth`) for every example contact
+    ``n``, with one ``Family.candidate_wrenches`` call per contact model
+    (:func:`~exgrasp.hands.certify.model_groups`) over the contacts that share it: the
+    wrenches are computed row by row, so the values are those of :func:`sample_depth` on
+    each sample alone."""
+    family, regions = setup.family, setup.regions
+    groups = setup.groups if setup.groups is not None else model_groups(family)
+    for g in np.unique(groups):
+        ns = [n for n in np.flatnonzero(groups == g) if len(todo[n])]
+        if not ns:
+            continue
+        pts = np.concatenate([regions[n].positions[todo[n]] for n in ns])
+        nrm = np.concatenate([regions[n].normals[todo[n]] for n in ns])
+        y = family.candidate_wrenches(int(g), pts, nrm)
+        start = 0
+        for n in ns:
+            stop = start + len(todo[n])
+            setup.depth[n][todo[n]] = simplex_margins(family, n, y[start:stop], acceptance,
+                                                      table=setup.tables[n])
+            start = stop
 
 
 def sample_depth(family: Family, n: int, region: Any, acceptance: NDArray[np.float64],

@@ -117,7 +117,20 @@ def target_errors(scene: Scene, targets: list[Target]
     return np.array(depth), np.array(slide), np.array(ang)
 
 
-def contact_rows(scene: Scene, touch_bodies: NDArray[np.int64] | None = None
+def penetration_depth(scene: Scene) -> float:
+    """Deepest hand-object penetration (m, ``>= 0``) of the current collision (``d.contact``)."""
+    d = scene.data
+    if not d.ncon:
+        return 0.0
+    dist = np.asarray(d.contact.dist, dtype=np.float64).reshape(-1)
+    g = np.asarray(d.contact.geom, dtype=np.int64).reshape(-1, 2)
+    ho = ((scene.is_object[g[:, 0]] & scene.is_hand[g[:, 1]])
+          | (scene.is_object[g[:, 1]] & scene.is_hand[g[:, 0]]))
+    return max(0.0, -float(dist[ho].min())) if ho.any() else 0.0
+
+
+def contact_rows(scene: Scene, touch_bodies: NDArray[np.int64] | None = None,
+                 penetration_weight: float = PENETRATION_WEIGHT
                  ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The penetration rows of the current collision (``d.contact``), shapes (P, nv) and (P,).
 
@@ -125,7 +138,8 @@ def contact_rows(scene: Scene, touch_bodies: NDArray[np.int64] | None = None
     point's motion along the object's outward normal, residual ``dist + TARGET_DEPTH``)
     and per hand-hand contact with ``dist < 0`` (the relative motion of the two bodies
     along the contact normal, residual ``dist - PHYSICS.self_clearance``), each weighted by
-    :data:`PENETRATION_WEIGHT`. Reads MuJoCo's contact arrays once (what
+    ``penetration_weight`` (default :data:`PENETRATION_WEIGHT`). Reads MuJoCo's contact arrays
+    once (what
     :func:`~exgrasp.hands.scene.read_contacts` and ``self_contacts`` give, without their
     per-contact Python objects).
 
@@ -145,7 +159,7 @@ def contact_rows(scene: Scene, touch_bodies: NDArray[np.int64] | None = None
     hand_object = (o1 & h2) | (o2 & h1)
     deep = hand_object & (dist < -(TARGET_DEPTH + PHYSICS.ik_deep))
     clash = h1 & h2 & (dist < 0.0)
-    weight = np.where(deep, PENETRATION_WEIGHT, 0.0)
+    weight = np.where(deep, penetration_weight, 0.0)
     if touch_bodies is not None and len(touch_bodies):
         owner = m.geom_bodyid[np.where(o1, g[:, 1], g[:, 0])]
         for b in touch_bodies:
@@ -155,7 +169,7 @@ def contact_rows(scene: Scene, touch_bodies: NDArray[np.int64] | None = None
                 if dist[k] > -TARGET_DEPTH:
                     deep[k] = True
                     weight[k] = TOUCH_WEIGHT
-    weight[clash] = PENETRATION_WEIGHT
+    weight[clash] = penetration_weight
     sel = np.flatnonzero(deep | clash)
     if not len(sel):
         return np.zeros((0, m.nv)), np.zeros(0)
@@ -187,13 +201,20 @@ def contact_rows(scene: Scene, touch_bodies: NDArray[np.int64] | None = None
 
 def solve_ik(scene: Scene, targets: list[Target], q_ref: NDArray[np.float64], *,
              iterations: int = 40, avoid_penetration: bool = True,
-             tangent_weight: float | None = None) -> IKResult:
+             tangent_weight: float | None = None,
+             penetration_weight: float = PENETRATION_WEIGHT,
+             stop_depth: float | None = None) -> IKResult:
     """Move wrist and joints of ``scene.data`` so the targets are met (see the module docstring).
 
     Starts from the configuration in ``scene.data.qpos``; leaves ``scene.data`` after
     ``mj_kinematics`` of the final one (call :func:`position_pass` or ``mj_forward`` for its
     collision). ``tangent_weight``: the weight of
-    the error along the surface (default :data:`TANGENT_WEIGHT`).
+    the error along the surface (default :data:`TANGENT_WEIGHT`); ``penetration_weight``: the
+    weight of the penetration and self-collision rows (:func:`contact_rows`). ``stop_depth``:
+    stop, without a further step, at the first configuration (from the second on) whose
+    deepest hand-object penetration (:func:`penetration_depth`) is at most this (m): the
+    Gauss-Newton steps may alternate between a penetration row on and off (deeper, then
+    shallower than its threshold), and this keeps a shallow one.
     """
     mujoco = import_mujoco()
     m, d = scene.model, scene.data
@@ -219,6 +240,9 @@ def solve_ik(scene: Scene, targets: list[Target], q_ref: NDArray[np.float64], *,
     for it in range(1, iterations + 1):
         done = it
         position_pass(m, d)
+        if stop_depth is not None and it > 1 and penetration_depth(scene) <= stop_depth:
+            done = it - 1
+            break
         rows, res = [], []
         if targets:
             rot = d.xmat[bodies].reshape(-1, 3, 3)
@@ -235,7 +259,7 @@ def solve_ik(scene: Scene, targets: list[Target], q_ref: NDArray[np.float64], *,
             rows.append((-NORMAL_WEIGHT * cross).reshape(-1, nv))
             res.append((NORMAL_WEIGHT * (u + nrm)).reshape(-1))
         if avoid_penetration and d.ncon:
-            jac_rows, res_rows = contact_rows(scene, touch)
+            jac_rows, res_rows = contact_rows(scene, touch, penetration_weight)
             if len(res_rows):
                 rows.append(jac_rows)
                 res.append(res_rows)
