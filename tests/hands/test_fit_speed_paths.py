@@ -2,7 +2,11 @@
 
 * simplex-point margin bounds (``certify.simplex_margins``) never exceed the LP margin
   (``Family.margin``) and a bound >= 0 implies membership (``Family.contains``);
-* ``fit.sample_depth`` ranks region samples by that bound;
+* ``fit.sample_depth`` ranks region samples by that bound; ``fit.fill_depths`` (one wrench
+  call per contact model) gives the same depths;
+* ``ik.penetration_depth`` is the deepest penetration ``read_contacts`` reports, and
+  ``solve_ik(stop_depth=...)`` stops on a configuration that shallow;
+* repaired and pushed-out tries return only grasps whose contacts pass the exact test;
 * ``certify.contact_wrench_set`` (grouped by contact model) equals one call per contact;
 * ``ik.contact_rows`` (one read of MuJoCo's contact arrays) equals the rows built from
   ``read_contacts``, ``self_contacts`` and ``point_jacobian``.
@@ -228,19 +232,36 @@ def test_repaired_tries_return_only_grasps_whose_contacts_pass_the_exact_test(
     a touching contact of its link inside W_n by ``Family.contains`` (the core test, not the
     fit's tables), and those contacts give Q >= beta Q(G) by ``quality_lp``. With
     REPAIR_ITERATIONS = 0 no try is repaired."""
-    import mujoco
-
     import exgrasp.hands.fit as fit
-    from exgrasp.core.quality import quality_lp
-    from exgrasp.hands.scene import build_scene, read_contacts, rest_self_pairs
 
     rf, fam = cyl_family
-    obj = builtin_object("cylinder")
-    obj = obj.translated(np.asarray(rf.data["object"]["center_of_mass"]) - obj.center_of_mass)
+    obj = _fit_object(rf)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         res = fit.fit_hand_grasps(fam, rf.regions, exhand, obj, 6, seed=1, max_tries=60)
     assert res.timings.get("repairs", 0) > 0 and len(res.grasps) == 6
+    _recheck_independently(res, rf, fam, exhand, obj)
+    monkeypatch.setattr(fit, "REPAIR_ITERATIONS", 0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        plain = fit.fit_hand_grasps(fam, rf.regions, exhand, obj, 6, seed=1, max_tries=60)
+    assert "repairs" not in plain.timings
+
+
+def _fit_object(rf):
+    obj = builtin_object("cylinder")
+    return obj.translated(np.asarray(rf.data["object"]["center_of_mass"]) - obj.center_of_mass)
+
+
+def _recheck_independently(res, rf, fam, exhand, obj):
+    """Every grasp of ``res`` rebuilt with its wrist fixed: penetration at most
+    ``PHYSICS.penetration``, each example contact has a touching contact of its link inside
+    W_n by ``Family.contains``, and those give Q >= beta Q(G) by ``quality_lp``."""
+    import mujoco
+
+    from exgrasp.core.quality import quality_lp
+    from exgrasp.hands.scene import build_scene, read_contacts, rest_self_pairs
+
     beta_q = fam.guaranteed_quality
     ex = rf.example
     for g in res.grasps:
@@ -262,8 +283,77 @@ def test_repaired_tries_return_only_grasps_whose_contacts_pass_the_exact_test(
             picked_n.append(touching.normals[k])
         w = ex.with_contacts(np.array(picked_p), np.array(picked_n)).extremes()[0]
         assert quality_lp(w, rf.task.points) >= beta_q * (1 - 1e-7)
-    monkeypatch.setattr(fit, "REPAIR_ITERATIONS", 0)
+        assert -contacts.distances.min() <= PHYSICS.penetration
+
+
+def test_pushed_out_tries_return_only_grasps_whose_contacts_pass_the_exact_test(
+        cyl_family, exhand, monkeypatch):
+    """Tries pushed out after a penetration over the limit (timings["pushes"] > 0) are checked
+    from scratch: the same independent re-check as the repaired ones. With PUSH_ITERATIONS = 0
+    none is, and more tries end as "penetration over 1 mm"."""
+    import exgrasp.hands.fit as fit
+
+    rf, fam = cyl_family
+    obj = _fit_object(rf)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        plain = fit.fit_hand_grasps(fam, rf.regions, exhand, obj, 6, seed=1, max_tries=60)
-    assert "repairs" not in plain.timings
+        res = fit.fit_hand_grasps(fam, rf.regions, exhand, obj, 8, seed=2, max_tries=80)
+    assert res.timings.get("pushes", 0) > 0 and len(res.grasps) == 8
+    _recheck_independently(res, rf, fam, exhand, obj)
+    monkeypatch.setattr(fit, "PUSH_ITERATIONS", 0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        plain = fit.fit_hand_grasps(fam, rf.regions, exhand, obj, 8, seed=2, max_tries=80)
+    assert "pushes" not in plain.timings
+    assert plain.rejected.get(fit.REASONS[0], 0) > res.rejected.get(fit.REASONS[0], 0)
+
+
+def test_fill_depths_equals_sample_depth_per_contact(cyl_family, exhand):
+    """One wrench call per contact model over several contacts' samples gives each sample
+    the depth ``sample_depth`` gives it alone; samples not asked for stay NaN."""
+    import exgrasp.hands.fit as fit
+
+    rf, fam = cyl_family
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        setup = fit.prepare_fit(fam, rf.regions, exhand, _fit_object(rf))
+    acc = fam.acceptance
+    rng = np.random.default_rng(6)
+    todo = [rng.choice(len(r.positions), size=min(12, len(r.positions)), replace=False)
+            for r in rf.regions]
+    todo[-1] = todo[-1][:0]  # one contact with nothing to do
+    fit.fill_depths(setup, todo, acc)
+    for n, region in enumerate(rf.regions):
+        want = fit.sample_depth(fam, n, region, acc, index=todo[n]) if len(todo[n]) else np.zeros(0)
+        np.testing.assert_allclose(setup.depth[n][todo[n]], want, rtol=0, atol=1e-12)
+        rest = np.setdiff1d(np.arange(len(region.positions)), todo[n])
+        assert np.all(np.isnan(setup.depth[n][rest]))
+    assert len(np.unique(setup.groups)) < fam.n_contacts  # the case shares a contact model
+
+
+def test_penetration_depth_is_the_deepest_read_contact(exhand, cylinder_example):
+    from exgrasp.hands.ik import penetration_depth
+    from exgrasp.hands.scene import read_contacts
+
+    scene = _scene_in_contact(exhand, cylinder_example)
+    contacts, _ = read_contacts(scene)
+    assert -contacts.distances.min() > 1e-3  # the case penetrates
+    np.testing.assert_allclose(penetration_depth(scene), -contacts.distances.min(), rtol=0,
+                               atol=1e-15)
+
+
+@pytest.mark.parametrize("stop", [2e-3, 8e-4])
+def test_solve_ik_stops_at_the_first_configuration_shallow_enough(exhand, cylinder_example, stop):
+    """From a penetrating configuration with no targets, the IK pushes out and stops, without
+    a further step, on the first configuration (after the first step) that penetrates at most
+    ``stop``: its own collision says so."""
+    from exgrasp.hands.ik import PENETRATION_WEIGHT, penetration_depth, position_pass, solve_ik
+
+    scene = _scene_in_contact(exhand, cylinder_example)
+    start = penetration_depth(scene)
+    q_ref = scene.data.qpos[scene.qadr].copy()
+    ik = solve_ik(scene, [], q_ref, iterations=20, penetration_weight=3 * PENETRATION_WEIGHT,
+                  stop_depth=stop)
+    assert 1 <= ik.iterations < 20
+    position_pass(scene.model, scene.data)
+    assert penetration_depth(scene) <= stop < start
