@@ -169,7 +169,9 @@ class ContactTable:
     ``normals`` (U, D) and ``bounds`` (U,): the union of its ``rho_{n,l}`` and the
     family's acceptance there; ``groups``: per extreme with nonempty ``rho``, positions in
     the union; ``order``/``starts``: the groups concatenated, and where each begins (for
-    one ``minimum.reduceat``).
+    one ``minimum.reduceat``); ``ordered_normals`` (len(order), D) and ``ordered_bounds``:
+    ``normals[order]`` and ``bounds[order]``, contiguous (one product gives every group's
+    columns in place).
     """
 
     normals: NDArray[np.float64]
@@ -177,6 +179,8 @@ class ContactTable:
     groups: tuple[NDArray[np.int64], ...]
     order: NDArray[np.int64]
     starts: NDArray[np.int64]
+    ordered_normals: NDArray[np.float64]
+    ordered_bounds: NDArray[np.float64]
 
 
 def contact_tables(family: Family, acceptance: NDArray[np.float64] | None = None
@@ -190,8 +194,11 @@ def contact_tables(family: Family, acceptance: NDArray[np.float64] | None = None
         starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64) if groups \
             else np.zeros(0, dtype=np.int64)
         order = np.concatenate(groups) if groups else np.zeros(0, dtype=np.int64)
-        out.append(ContactTable(np.ascontiguousarray(family.hull.normals[union]),
-                                np.ascontiguousarray(acc[union]), tuple(groups), order, starts))
+        normals = np.ascontiguousarray(family.hull.normals[union])
+        bounds = np.ascontiguousarray(acc[union])
+        out.append(ContactTable(normals, bounds, tuple(groups), order, starts,
+                                np.ascontiguousarray(normals[order]),
+                                np.ascontiguousarray(bounds[order])))
     return tuple(out)
 
 
@@ -208,10 +215,15 @@ def simplex_margins(family: Family, n: int, wrenches: NDArray[np.float64],
         return np.full(len(wrenches), np.inf)
     if len(wrenches) == 0:
         return np.zeros(0)
-    p = wrenches @ table.normals.T - table.bounds  # (C, L, U)
+    y = np.asarray(wrenches, dtype=np.float64)
     if points is not None:
-        p = np.matmul(points, p)  # (C, S, U): linear in alpha
-    per_group = np.minimum.reduceat(p[:, :, table.order], table.starts, axis=2)  # (C, S, G)
+        # Y alpha . n_h - a_h = sum_l alpha_l (y_l . n_h - a_h): the simplex points' wrenches
+        y = np.matmul(points, y)  # (C, S, D)
+    c, s, dim = y.shape
+    # one (C S, D) x (D, |order|) product: every group's facets in place, no gather
+    p = y.reshape(c * s, dim) @ table.ordered_normals.T
+    p -= table.ordered_bounds
+    per_group = np.minimum.reduceat(p.reshape(c, s, -1), table.starts, axis=2)  # (C, S, G)
     return per_group.max(axis=1).min(axis=1)
 
 
