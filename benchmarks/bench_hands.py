@@ -23,7 +23,8 @@ and each of three built-in objects (cylinder, box, mug): regions of the example 
   the surface instead of from the regions (no certificate), simulated alike;
 * ``example_success``: the example's own grasp on its object, simulated;
 * ``repairs``: tries of the first fit repaired after a contact slid out of its region
-  (:data:`exgrasp.hands.fit.REPAIR_ITERATIONS`).
+  (:data:`exgrasp.hands.fit.REPAIR_ITERATIONS`); ``pushes``: those pushed out after a
+  penetration over the limit (:data:`exgrasp.hands.fit.PUSH_ITERATIONS`).
 
 ``python benchmarks/bench_hands.py --only allegro:box`` runs that row alone (``exhand`` or
 ``allegro``, then the object). ``python benchmarks/bench_hands.py --fits``: the fit alone,
@@ -203,6 +204,7 @@ def _case(hand, ex, ex_obj: str, target: str, folder: Path) -> dict:
         "random_success": f"{sum(rand_ok)}/{len(rand_ok)}",
         "rejected": res.rejected,
         "repairs": int(res.timings.get("repairs", 0)),
+        "pushes": int(res.timings.get("pushes", 0)),
     }
     return row
 
