@@ -24,7 +24,12 @@ For each try (seeded):
    outside its region gets a few more IK iterations from where it is, with the targets'
    error along the surface weighted more (:data:`REPAIR_TANGENT_WEIGHT`), and step 3 runs
    again on the new configuration, from scratch (MuJoCo's collision, every check, the
-   certificate on the contacts read back).
+   certificate on the contacts read back). Likewise a configuration that penetrates the
+   object deeper than ``PHYSICS.penetration`` is *pushed out* (:data:`PUSH_ITERATIONS`):
+   a few more IK iterations with the penetration rows weighted more, stopping at the first
+   configuration no deeper than :data:`PUSH_STOP_DEPTH` (the IK's steps may alternate
+   between a penetration row on and off), then step 3 from scratch. Each kind at most once
+   a try, in the order the faults come.
 
 A configuration that fails any check is not returned; the try is counted under the
 first reason its last configuration failed.
@@ -79,13 +84,21 @@ On the benchmark's five cases, seeds 0-3: 246 tries for 200 grasps against 278 w
 (a second repair, or repairing penetrations as well: 242 and 246)."""
 REPAIR_TANGENT_WEIGHT = 0.3
 PUSH_ITERATIONS = 4
-"""IK iterations of a try's push-out (0: none): when its first configuration penetrates the
+"""IK iterations of a try's push-out (0: none): when a configuration of the try penetrates the
 object deeper than ``PHYSICS.penetration``, the IK goes on from there for this many
 iterations with the penetration rows weighted :data:`PUSH_PENETRATION_WEIGHT` (the first
 stage: :data:`~exgrasp.hands.ik.PENETRATION_WEIGHT`), and the new configuration is checked
-from scratch."""
+from scratch. Most such tries on the cylinder ended with the Allegro palm 1.0-1.4 mm deep:
+the steps alternated between 0.5 and 1.2 mm as the palm's penetration row went off and on.
+On the benchmark's cases, 150 tries of one fit each (seed 0), grasps found without / with:
+exhand cylinder 100 / 110, mug 109 / 125, box 148 / 150, Allegro cylinder 104 / 134, mug
+119 / 123."""
 PUSH_PENETRATION_WEIGHT = 10.0
-PUSH_STOP_DEPTH = 0.8e-3
+"""Weight of the penetration rows in a push-out (3 to 30 tried: 10 found the most grasps on the
+Allegro cylinder case)."""
+PUSH_STOP_DEPTH = 0.8 * PHYSICS.penetration
+"""A push-out stops at the first configuration whose deepest hand-object penetration is at
+most this (m): below the limit, with room (0.6 and 0.95 of it found as many grasps)."""
 REASONS = ("penetration over 1 mm",
            "self-collision", "joint out of limits", "a labelled link does not touch",
            "a contact lies outside its region")
