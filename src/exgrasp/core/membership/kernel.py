@@ -1,26 +1,32 @@
-"""A compiled kernel (numba) for the screening and vertex certificates of membership.
+"""A compiled kernel (numba) for the membership decisions: screening, vertex certificates, games.
 
 The numpy path of :func:`~exgrasp.core.membership.decide.decide_prepared` computes
 every product ``n_h . Y_j(c)`` of a surviving candidate (all ``R`` facets x ``L``
-extremes) before it reduces them. A loop can stop early: a screening facet stops
-at the first extreme that meets it, a group's vertex test stops at the first
-facet an extreme fails, and the next extreme is tried only then. The decisions
-are the same certificates as the numpy path's (see ``decide.py``):
+extremes) before it reduces them. One loop per candidate here
+(:func:`decide_candidates`) stops early instead, with the same certificates as the
+numpy path's (see ``decide.py``):
 
-* reject when one facet ``h`` has ``max_j n_h . Y_j(c) < b_h + threshold``;
-* a group is certified when one extreme ``j`` meets all its facets;
-* the candidate is accepted when every group is, and otherwise its uncertified
-  groups go to the games (the caller builds them), unless a facet rejects it.
+* reject when one facet ``h`` has ``max_j n_h . Y_j(c) < b_h + threshold`` (the
+  screening facets, the facets that rejected the latest candidates, and kept facet
+  mixtures are tried first);
+* a group is certified when one extreme ``j`` meets all its facets (the 6-D test
+  runs in vectorised chunks of facets);
+* a group that no extreme certifies gets a guessed mixture of the extremes, then its
+  matrix game, played first on a few of its facets and widened by the facets its
+  ``alpha`` violates most (column generation), the whole game only when that does
+  not settle; every accept is checked on the wrenches and every reject on exact
+  columns, and what stays open goes back to the numpy path's games.
 
 Products are summed in component order without ``fastmath`` (no reassociation),
 so they differ from the BLAS products of the numpy path by the rounding of one
 6-term dot product, far below the positive acceptance tolerance that every bound
 ``b_h`` carries (``Family.acceptance``); the tests check that both paths decide
-seeded random families identically.
+seeded random families identically, and the games against HiGHS.
 
 numba is optional (the ``fast`` extra). Without it, or with the environment
 variable ``EXGRASP_KERNEL=numpy``, :func:`kernel_enabled` is false and the numpy
-path runs. The first call compiles the kernel (cached on disk, ``cache=True``).
+path runs. The first call compiles the kernel (8-10 s of CPU once, cached on disk,
+``cache=True``; about 0.5 s to load in a later process, numba's import included).
 """
 
 from __future__ import annotations
