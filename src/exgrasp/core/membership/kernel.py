@@ -120,18 +120,7 @@ def _cheap_accept(y, normals, normt, bnd, h0, r, warm_row, use_warm, ym, spare):
                 for j in range(big_l):
                     ym[k] += y[j, k]
                 ym[k] /= big_l
-        if dim == 6:
-            ok = _meets_group6(ym, normt, bnd, h0, h0 + r, spare, 0)
-        else:
-            ok = True
-            for c in range(r):
-                v = 0.0
-                for k in range(dim):
-                    v += normals[h0 + c, k] * ym[k]
-                if v < bnd[h0 + c]:
-                    ok = False
-                    break
-        if ok:
+        if _meets_group(ym, normals, normt, bnd, h0, h0 + r, spare, 0):
             return True
     return False
 
@@ -416,6 +405,22 @@ def _meets_group6(yj, normt, bnd, h0, h1, failed, t):  # noqa: ANN001, ANN202
     return True
 
 
+def _meets_group(yj, normals, normt, bnd, h0, h1, failed, t):  # noqa: ANN001, ANN202
+    """Whether the extreme (or mixed wrench) ``yj`` meets facets ``h0:h1``; if not,
+    ``failed[t]`` is the first it fails. 6-D by :func:`_meets_group6` (``normt``), any
+    other dimension by the plain loop on ``normals``; both sum in component order."""
+    if len(yj) == 6:
+        return _meets_group6(yj, normt, bnd, h0, h1, failed, t)
+    for h in range(h0, h1):
+        v = 0.0
+        for k in range(len(yj)):
+            v += normals[h, k] * yj[k]
+        if v < bnd[h]:
+            failed[t] = h
+            return False
+    return True
+
+
 def _game_buffers(big_l, dim, width):  # noqa: ANN001, ANN202
     """Work arrays of the games of groups of up to ``width`` facets: the whole game, its
     margins, a spare index, the column-generation facets and game, the tableau, its right
@@ -480,19 +485,7 @@ def _decide_py(yt, rows, snorm, sbnd, norm, normt, bnd, starts, ends, hint, rece
             found = False
             for t in range(big_l):
                 j = (hint[g] + t) % big_l
-                if dim == 6:
-                    ok = _meets_group6(y[j], normt, bnd, starts[g], ends[g], failed, t)
-                else:
-                    ok = True
-                    for h in range(starts[g], ends[g]):
-                        v = 0.0
-                        for k in range(dim):
-                            v += norm[h, k] * y[j, k]
-                        if v < bnd[h]:
-                            ok = False
-                            failed[t] = h
-                            break
-                if ok:
+                if _meets_group(y[j], norm, normt, bnd, starts[g], ends[g], failed, t):
                     found = True
                     hint[g] = j
                     break
@@ -589,17 +582,10 @@ def _games_py(yt, rows, gidx, normals, normt, bnd, starts, ends, max_pivots, out
         # the facet each extreme fails first (an extreme that fails none certifies the group)
         vertex = False
         for j in range(big_l):
-            seeds[j] = -1
-            for c in range(r):
-                v = 0.0
-                for k in range(dim):
-                    v += normals[h0 + c, k] * y[j, k]
-                if v < bnd[h0 + c]:
-                    seeds[j] = c
-                    break
-            if seeds[j] < 0:
+            if _meets_group(y[j], normals, normt, bnd, h0, h0 + r, seeds, j):
                 vertex = True
                 break
+            seeds[j] -= h0
         if vertex or _cheap_accept(y, normals, normt, bnd, h0, r, alpha, False, ym, spare):
             out[q] = 1
             continue
@@ -627,7 +613,8 @@ _compiled: dict = {}
 _CALLEES = {"_facet_rejects": _facet_rejects, "_move_to_front": _move_to_front,
             "_cheap_accept": _cheap_accept, "_game_matrix": _game_matrix,
             "game_simplex": game_simplex, "_keep_cut": _keep_cut, "_active_game": _active_game,
-            "_meets_group6": _meets_group6, "_dot6": _dot6, "_game_buffers": _game_buffers}
+            "_meets_group6": _meets_group6, "_meets_group": _meets_group, "_dot6": _dot6,
+            "_game_buffers": _game_buffers}
 """The loops the two entry loops call: numba resolves these module globals when it compiles a
 caller, so :func:`_jit` first rebinds each to its compiled dispatcher."""
 
