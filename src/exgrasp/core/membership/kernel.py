@@ -324,8 +324,9 @@ def _active_game(y, normals, normt, bnd, h0, r, seeds, act, a, tab, rhs, obj, ba
                 ym[k] += alpha[j] * y[j, k]
         if dim == 6:  # every margin first (a loop that vectorises), then the selection
             y0, y1, y2, y3, y4, y5 = ym[0], ym[1], ym[2], ym[3], ym[4], ym[5]
+            off = np.uint64(h0)  # unsigned: no negative-index checks (see _meets_group6)
             for c in range(r):
-                h = h0 + c
+                h = off + np.uint64(c)
                 v = _dot6(normt, h, y0, y1, y2, y3, y4, y5)
                 margin[c] = v - bnd[h]
         else:
@@ -387,22 +388,48 @@ def _meets_group6(yj, normt, bnd, h0, h1, failed, t):  # noqa: ANN001, ANN202
 
     Each product is summed in component order, as in the loops above, so the answer and
     the facet are the same; only the early exit is per chunk of :data:`_CHUNK` facets.
+    Whole chunks run a constant trip count on unsigned indices: numba then drops its
+    negative-index checks and vectorises them (about 0.75 ns per facet, against 2-3 ns
+    for a signed ``h0 + c``).
     """
     y0, y1, y2, y3, y4, y5 = yj[0], yj[1], yj[2], yj[3], yj[4], yj[5]
-    for c0 in range(h0, h1, _CHUNK):
-        c1 = min(c0 + _CHUNK, h1)
+    whole = (h1 - h0) // _CHUNK
+    for c in range(whole):
+        off = np.uint64(h0 + c * _CHUNK)
         bad = 0
-        for h in range(c0, c1):
-            v = _dot6(normt, h, y0, y1, y2, y3, y4, y5)
-            bad += v < bnd[h]
+        for u in range(_CHUNK):
+            q = off + np.uint64(u)
+            v = 0.0 + normt[0, q] * y0
+            v += normt[1, q] * y1
+            v += normt[2, q] * y2
+            v += normt[3, q] * y3
+            v += normt[4, q] * y4
+            v += normt[5, q] * y5
+            bad += v < bnd[q]
         if bad:
-            for h in range(c0, c1):
-                v = _dot6(normt, h, y0, y1, y2, y3, y4, y5)
-                if v < bnd[h]:
-                    failed[t] = h
-                    break
-            return False
-    return True
+            break
+    else:
+        c = whole
+        bad = 0
+        for q in range(h0 + whole * _CHUNK, h1):
+            v = _dot6(normt, q, y0, y1, y2, y3, y4, y5)
+            bad += v < bnd[q]
+        if not bad:
+            return True
+    # the chunk c holds a failed facet: the first one
+    off = np.uint64(h0 + c * _CHUNK)
+    for u in range(min(_CHUNK, h1 - h0 - c * _CHUNK)):
+        q = off + np.uint64(u)
+        v = 0.0 + normt[0, q] * y0
+        v += normt[1, q] * y1
+        v += normt[2, q] * y2
+        v += normt[3, q] * y3
+        v += normt[4, q] * y4
+        v += normt[5, q] * y5
+        if v < bnd[q]:
+            failed[t] = h0 + c * _CHUNK + u
+            break
+    return False
 
 
 def _meets_group(yj, normals, normt, bnd, h0, h1, failed, t):  # noqa: ANN001, ANN202
