@@ -217,3 +217,29 @@ def test_a_row_in_no_group_is_refused_not_used_to_screen():
         decide_membership(y, normals, bounds, [np.array([0, 1, 2]), np.array([3, 4])], 0.0)
     with pytest.raises(InputError, match="groups: row indices"):
         decide_membership(y, normals, bounds, [np.array([0, 1, 2, 3, 4, 9])], 0.0)
+
+
+@pytest.mark.parametrize("kernel", [True, False])
+def test_a_screen_reused_with_other_bounds_gives_the_fresh_answer(kernel):
+    """What a Screen learns (the kernel's kept facet mixtures, its last certifying alphas)
+    holds for the bounds it was learnt with; deciding again with another threshold must give
+    what a fresh Screen gives (a cut learnt with higher bounds would reject members)."""
+    from exgrasp.core.membership.kernel import HAVE_NUMBA, use_kernel
+    from exgrasp.core.membership.screen import Screen
+
+    if kernel and not HAVE_NUMBA:
+        pytest.skip("numba (the fast extra) is not installed: the kernel path cannot run")
+    rng = np.random.default_rng(3)
+    sizes = [30, 50, 20]
+    normals = rng.normal(size=(sum(sizes), 6))
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    bounds = rng.uniform(-2.0, -0.5, size=sum(sizes))
+    groups = [np.arange(0, 30), np.arange(30, 80), np.arange(80, 100)]
+    y = rng.normal(size=(3000, 6, 6))
+    with use_kernel(kernel):
+        screen = Screen()
+        high = decide_membership(y, normals, bounds, groups, 0.4, screen=screen)
+        again = decide_membership(y, normals, bounds, groups, 0.0, screen=screen)
+        fresh = decide_membership(y, normals, bounds, groups, 0.0, screen=Screen())
+    assert high.sum() < fresh.sum()  # the raised bounds did reject members of the lower ones
+    assert np.array_equal(again, fresh)

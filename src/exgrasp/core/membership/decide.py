@@ -253,8 +253,9 @@ def _decide_compiled(
     ends = cs.starts + np.array([len(g) for g in cs.groups], dtype=np.int64)
     if screen.recent is None or int(screen.recent.max()) >= len(bnd):  # e.g. another contact's
         screen.recent = np.full(RECENT, -1, dtype=np.int64)
-    if screen.games is None or not screen.games.fits(len(cs.groups), big_l, yt.shape[0]):
-        screen.games = GameCache.empty(len(cs.groups), big_l, yt.shape[0])
+    key = hash(bnd.tobytes())  # kept facet mixtures hold for the bounds they were learnt with
+    if screen.games is None or not screen.games.fits(len(cs.groups), big_l, yt.shape[0], key):
+        screen.games = GameCache.empty(len(cs.groups), big_l, yt.shape[0], key)
     status, need = decide_candidates(yt, np.arange(yt.shape[2]), cs.normals[picked],
                                      cs.bounds[picked] + threshold, cs.ordered_normals, bnd,
                                      cs.starts, ends, hint, screen.recent, screen.games,

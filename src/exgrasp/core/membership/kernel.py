@@ -680,6 +680,10 @@ class GameCache:
         ``sum_h lambda_h b_h`` of the same mixtures (acceptance bounds).
     cut_next : ndarray of int, shape (2,)
         The next slot to fill and how many are filled.
+    key : int or None
+        A fingerprint of the bounds the cache was learnt with: a kept mixture is valid
+        for those bounds only (a caller that decides with other bounds needs another
+        cache, see :meth:`fits`).
 
     Every guess is checked on the candidate's own wrenches: ``warm`` accepts only
     when its mixture meets every facet of the group, and a cut is a valid inequality
@@ -692,16 +696,21 @@ class GameCache:
     cuts: NDArray[np.float64]
     cut_bounds: NDArray[np.float64]
     cut_next: NDArray[np.int64]
+    key: int | None = None
 
     @classmethod
-    def empty(cls, groups: int, extremes: int, dim: int) -> GameCache:
-        """A cache with nothing learnt, for ``groups`` groups of ``extremes`` x ``dim`` wrenches."""
+    def empty(cls, groups: int, extremes: int, dim: int, key: int | None = None) -> GameCache:
+        """A cache with nothing learnt, for ``groups`` groups of ``extremes`` x ``dim`` wrenches
+        (and the bounds of fingerprint ``key``)."""
         return cls(np.zeros((groups, extremes)), np.zeros(groups, dtype=np.bool_),
-                   np.zeros((GAME_CUTS, dim)), np.zeros(GAME_CUTS), np.zeros(2, dtype=np.int64))
+                   np.zeros((GAME_CUTS, dim)), np.zeros(GAME_CUTS), np.zeros(2, dtype=np.int64),
+                   key)
 
-    def fits(self, groups: int, extremes: int, dim: int) -> bool:
-        """Whether this cache was made for candidates of this shape."""
-        return self.warm.shape == (groups, extremes) and self.cuts.shape[1] == dim
+    def fits(self, groups: int, extremes: int, dim: int, key: int | None = None) -> bool:
+        """Whether this cache was made for candidates of this shape and, with ``key``, for
+        the bounds of that fingerprint."""
+        return (self.warm.shape == (groups, extremes) and self.cuts.shape[1] == dim
+                and (key is None or self.key == key))
 
 
 def decide_candidates(
