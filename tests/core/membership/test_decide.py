@@ -243,3 +243,102 @@ def test_a_screen_reused_with_other_bounds_gives_the_fresh_answer(kernel):
         fresh = decide_membership(y, normals, bounds, groups, 0.0, screen=Screen())
     assert high.sum() < fresh.sum()  # the raised bounds did reject members of the lower ones
     assert np.array_equal(again, fresh)
+
+
+GROW_CASES = [(seed, obj) for seed in range(5) for obj in ("bowl", "sphere", "mug")]
+
+
+@pytest.mark.parametrize("seed,obj", GROW_CASES)
+def test_grown_component_equals_the_component_of_every_decision(seed, obj):
+    """grow_prepared (the kernel's breadth-first growth: only members and their neighbours
+    decided) gives the connected component holding the seed of the global answer
+    (decide_membership on every vertex), over the mesh's vertex graph; a seed outside gives
+    an empty component."""
+    from scipy.sparse.csgraph import connected_components
+
+    from exgrasp.core.membership.decide import grow_prepared
+    from exgrasp.core.membership.kernel import HAVE_NUMBA
+    from exgrasp.core.membership.screen import ConstraintSet, Screen, component_major
+    from exgrasp.regions.grow import mesh_adjacency
+
+    if not HAVE_NUMBA:
+        pytest.skip("numba (the fast extra) is not installed: growth runs on the kernel only")
+    rng = np.random.default_rng(seed)
+    fam = Family.build(random_example(rng, obj, 4, force_closure=True), ball_task(), "quality",
+                       float(rng.uniform(0.02, 0.4)))
+    o = place_object(builtin_object(obj), fam)
+    adj = mesh_adjacency(o.faces, len(o.vertices))
+    pos, nor = o.vertices, o.vertex_normals
+    grown = 0
+    for n in range(fam.n_contacts):
+        union, groups = fam.constraints(n)
+        normals, bounds = fam.hull.normals[union], fam.acceptance[union]
+        y = fam.candidate_wrenches(n, pos, nor)
+        every = decide_membership(y, normals, bounds, groups, 0.0)
+        members, outside = np.flatnonzero(every), np.flatnonzero(~every)
+        _, labels = connected_components(adj[every][:, every], directed=False)
+        starts = [int(rng.choice(a)) for a in (members, outside) if len(a)]
+        cs = ConstraintSet.of(normals, bounds, groups)
+        screen = Screen()  # shared by the starts of one contact, as regions share it
+        for start in starts:
+            stats = MembershipStats()
+            comp, decided = grow_prepared(component_major(y), cs, 0.0, stats, screen,
+                                          adj.indptr, adj.indices, start)
+            want = np.zeros(len(pos), dtype=bool)
+            if every[start]:
+                k = labels[np.searchsorted(members, start)]
+                want[members[labels == k]] = True
+                grown += 1
+            assert np.array_equal(comp, want), (n, start)
+            assert decided == stats.candidates <= len(pos)
+            assert stats.accepted_fast + stats.lp_accepted >= comp.sum()
+    assert grown > 0  # some contact had members to grow from
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_grown_component_on_scattered_members_and_known_decisions(seed):
+    """Random wrenches per vertex of the sphere (members scattered in many components, many
+    games): every start's grown component is its component of the global answer, also when
+    part of the decisions is passed in as known (those are not decided again)."""
+    from scipy.sparse.csgraph import connected_components
+
+    from exgrasp.core.membership.decide import grow_prepared
+    from exgrasp.core.membership.kernel import HAVE_NUMBA
+    from exgrasp.core.membership.screen import ConstraintSet, Screen, component_major
+    from exgrasp.regions.grow import mesh_adjacency
+
+    if not HAVE_NUMBA:
+        pytest.skip("numba (the fast extra) is not installed: growth runs on the kernel only")
+    rng = np.random.default_rng(100 + seed)
+    o = builtin_object("sphere")
+    adj = mesh_adjacency(o.faces, len(o.vertices))
+    sizes = [30, 50, 20]
+    normals = rng.normal(size=(sum(sizes), 6))
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    bounds = rng.uniform(-0.5, -0.2, size=sum(sizes))
+    groups = [np.arange(0, 30), np.arange(30, 80), np.arange(80, 100)]
+    y = rng.normal(size=(len(o.vertices), 6, 6))
+    every = decide_membership(y, normals, bounds, groups, 0.0)
+    members = np.flatnonzero(every)
+    n_comp, labels = connected_components(adj[every][:, every], directed=False)
+    assert 0.2 < every.mean() < 0.8 and n_comp > 5  # a patchy answer, as intended
+    cs = ConstraintSet.of(normals, bounds, groups)
+    yt = component_major(y)
+    known = np.where(rng.random(len(every)) < 0.3, every.astype(np.int8), np.int8(-1))
+    played = 0
+    for start in rng.choice(members, size=4, replace=False):
+        want = np.zeros(len(every), dtype=bool)
+        want[members[labels == labels[np.searchsorted(members, start)]]] = True
+        for kn, pivots in ((None, None), (known, None), (None, 0)):
+            # no pivots: the kernel leaves every game it cannot guess open, for the numpy
+            # path, and growth goes on from the members those games find
+            stats = MembershipStats()
+            comp, decided = grow_prepared(yt, cs, 0.0, stats, Screen(), adj.indptr, adj.indices,
+                                          int(start), known=kn, max_pivots=pivots)
+            assert np.array_equal(comp, want)
+            assert decided == stats.candidates
+            played += stats.lp if pivots == 0 else 0
+            if kn is not None:
+                reached = want | np.isin(np.arange(len(every)), adj[want].indices)
+                assert decided <= int((reached & (kn == -1)).sum())
+    assert played > 0

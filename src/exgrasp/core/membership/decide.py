@@ -243,36 +243,124 @@ def _decide_compiled(
 ) -> NDArray[np.int64]:
     """Stages 1-2 and the games by the compiled kernel (:mod:`.kernel`); the games it leaves
     open as the numpy path decides them. Returns the candidates that needed games."""
-    big_l = yt.shape[1]
+    picked, bnd, ends, hint = _kernel_setup(cs, threshold, yt.shape[1], yt.shape[0], screen)
+    status, need = decide_candidates(yt, np.arange(yt.shape[2]), cs.normals[picked],
+                                     cs.bounds[picked] + threshold, cs.ordered_normals, bnd,
+                                     cs.starts, ends, hint, screen.recent, screen.games,
+                                     normals_t=cs.ordered_normals_t)
+    result[status > 0] = True
+    _open_games(yt, cs, bnd, np.arange(yt.shape[2]), need, result, st)
+    return np.flatnonzero((status == 0) | (status == 2) | (status == -2))
+
+
+def _kernel_setup(
+    cs: ConstraintSet, threshold: float, big_l: int, dim: int, screen: Screen
+) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]:
+    """What the compiled loop needs from a contact's facets and its Screen: the screening
+    facets picked, the bounds with ``threshold``, each group's end, and the Screen's
+    hint, recent facets and game cache made to fit (the cache keyed to the bounds)."""
     first = screen.first if screen.first is not None else np.zeros(0, dtype=np.int64)
     picked = np.concatenate([first, screen.second]) if screen.second is not None else first
     if screen.guess is None or len(screen.guess) != len(cs.groups):
         screen.guess = np.zeros(len(cs.groups), dtype=np.int64)
-    hint = np.ascontiguousarray(screen.guess, dtype=np.int64)
+    screen.guess = np.ascontiguousarray(screen.guess, dtype=np.int64)
     bnd = cs.ordered_bounds + threshold
     ends = cs.starts + np.array([len(g) for g in cs.groups], dtype=np.int64)
     if screen.recent is None or int(screen.recent.max()) >= len(bnd):  # e.g. another contact's
         screen.recent = np.full(RECENT, -1, dtype=np.int64)
     key = hash(bnd.tobytes())  # kept facet mixtures hold for the bounds they were learnt with
-    if screen.games is None or not screen.games.fits(len(cs.groups), big_l, yt.shape[0], key):
-        screen.games = GameCache.empty(len(cs.groups), big_l, yt.shape[0], key)
-    status, need = decide_candidates(yt, np.arange(yt.shape[2]), cs.normals[picked],
-                                     cs.bounds[picked] + threshold, cs.ordered_normals, bnd,
-                                     cs.starts, ends, hint, screen.recent, screen.games,
-                                     normals_t=cs.ordered_normals_t)
-    screen.guess = hint
-    result[status > 0] = True
+    if screen.games is None or not screen.games.fits(len(cs.groups), big_l, dim, key):
+        screen.games = GameCache.empty(len(cs.groups), big_l, dim, key)
+    return picked, bnd, ends, screen.guess
+
+
+def _open_games(yt: NDArray[np.float64], cs: ConstraintSet, bnd: NDArray[np.float64],
+                cols: NDArray[np.int64], need: NDArray[np.bool_], result: NDArray[np.bool_],
+                st: MembershipStats) -> None:
+    """The games the kernel left open (``need[q, g]`` for candidate ``cols[q]``, a column of
+    ``yt``), as the numpy path plays them; sets ``result`` (indexed by column)."""
     pending: list[list[tuple[NDArray[np.int64], NDArray[np.float64]]]] = [[] for _ in cs.groups]
     for g in range(len(cs.groups)):
-        und = np.flatnonzero(need[:, g])
+        und = cols[np.flatnonzero(need[:, g])]
         if len(und):
             blk = cs.block(g)
             p = products(cs.ordered_normals[blk], yt[:, :, und])  # (R_g, L, u)
             p -= bnd[blk, None, None]
             pending[g].append((und, np.transpose(p, (2, 1, 0))))
     if any(pending):
-        _resolve_games(pending, result, st, big_l)
-    return np.flatnonzero((status == 0) | (status == 2) | (status == -2))
+        _resolve_games(pending, result, st, yt.shape[1])
+
+
+def grow_prepared(
+    yt: NDArray[np.float64],
+    cs: ConstraintSet,
+    threshold: float,
+    stats: MembershipStats,
+    screen: Screen,
+    indptr: NDArray[np.int64],
+    indices: NDArray[np.int64],
+    seed: int,
+    known: NDArray[np.int8] | None = None,
+    max_pivots: int | None = None,
+) -> tuple[NDArray[np.bool_], int]:
+    """The member component holding ``seed``, grown breadth-first by the compiled kernel.
+
+    The answer of :func:`exgrasp.regions.grow.grow_component` with
+    :func:`decide_prepared` as its decisions (the connected component of the members
+    that holds ``seed``, over the graph ``indptr``/``indices``, CSR, symmetric), found
+    by :func:`~.kernel.grow_candidates`: the decisions are those of the same loop, made
+    one candidate at a time in breadth-first order (the members and their neighbours
+    only); games the kernel leaves open are played by the numpy path, and growth goes
+    on from the members among them. Needs the kernel (:func:`kernel_enabled`).
+
+    Parameters
+    ----------
+    yt : ndarray, shape (D, L, S)
+        Component-major wrenches of every candidate (graph node).
+    known : ndarray of int8, shape (S,), optional
+        Decisions made already: -1 undecided, 0 outside, 1 member.
+    max_pivots : int, optional
+        The kernel's simplex pivots per game (:data:`~.kernel.GAME_PIVOTS`); fewer
+        leave more games to the numpy path (tests use 0).
+
+    Returns
+    -------
+    component : ndarray of bool, shape (S,)
+        All False when the seed is not a member.
+    decided : int
+        Candidates decided here.
+    """
+    from .kernel import GAME_PIVOTS, grow_candidates
+
+    d, big_l, s = yt.shape
+    state = np.full(s, -1, dtype=np.int8) if known is None else np.array(known, dtype=np.int8)
+    comp = np.zeros(s, dtype=bool)
+    if state[seed] == 0:
+        return comp, 0
+    picked, bnd, ends, hint = _kernel_setup(cs, threshold, big_l, d, screen)
+    start = np.array([seed], dtype=np.int64)
+    decided = 0
+    with single_threaded_blas():
+        while len(start):
+            queue, status, need = grow_candidates(
+                yt, start, indptr, indices, state, cs.normals[picked],
+                cs.bounds[picked] + threshold, cs.ordered_normals, bnd, cs.starts, ends, hint,
+                screen.recent, screen.games,
+                GAME_PIVOTS if max_pivots is None else max_pivots, cs.ordered_normals_t)
+            made = status != 3
+            decided += int(made.sum())
+            comp[queue[status > 0]] = True
+            result = np.zeros(s, dtype=bool)
+            result[queue[status > 0]] = True
+            open_ = np.flatnonzero(status == 0)
+            _open_games(yt, cs, bnd, queue[open_], need[open_], result, stats)
+            won = queue[open_][result[queue[open_]]]
+            state[queue[open_]] = np.where(result[queue[open_]], 1, 0).astype(np.int8)
+            stats.candidates += int(made.sum())
+            games = made & ((status == 0) | (status == 2) | (status == -2))
+            _count(stats, result[queue[made]], np.flatnonzero(games[made]), int(made.sum()))
+            start = won  # members found by the games: their neighbours are grown next
+    return comp, decided
 
 
 def _decide_candidates(

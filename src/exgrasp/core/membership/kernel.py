@@ -459,13 +459,20 @@ def _game_buffers(big_l, dim, width):  # noqa: ANN001, ANN202
             np.empty(big_l, dtype=np.int64), np.empty(big_l), np.empty(dim))
 
 
-def _decide_py(yt, rows, snorm, sbnd, norm, normt, bnd, starts, ends, hint, recent, max_pivots,  # noqa: PLR0912, PLR0913, PLR0915
-               warm, warm_set, cuts, cut_bounds, cut_next, status, need):
-    """The loop of :func:`decide_candidates` (plain Python source; compiled by numba below).
+def _decide_py(yt, queue, n_start, snorm, sbnd, norm, normt, bnd, starts, ends, hint, recent,  # noqa: PLR0912, PLR0913, PLR0915
+               max_pivots, warm, warm_set, cuts, cut_bounds, cut_next, status, need, ptr, ind,
+               state):
+    """The loop of :func:`decide_candidates` and :func:`grow_candidates` (plain Python source;
+    compiled by numba below); returns how many candidates ``queue`` ends with.
 
-    ``status[i]``: 1 accepted by vertices, 2 accepted by games, -1 rejected by one
-    facet (or a kept facet mixture), -2 rejected by a game, 0 left open for the
-    groups ``g`` with ``need[i, g]`` (every other group certified).
+    Decides ``queue[i]`` for ``i`` from 0: ``status[i]`` is 1 accepted by vertices, 2
+    accepted by games, -1 rejected by one facet (or a kept facet mixture), -2 rejected by a
+    game, 0 left open for the groups ``g`` with ``need[i, g]`` (every other group
+    certified), 3 a member known already (not decided). The queue starts with
+    ``n_start`` candidates. With an adjacency (CSR ``ptr``, ``ind``; empty arrays for
+    none) every member's neighbours whose ``state`` is -1 (undecided) join the queue
+    (state 3), and those whose state is 1 (members decided before) join it as known
+    members (state 4); other states (0 outside, 2 open, 3 and 4 queued) are left alone.
     """
     dim, big_l, _ = yt.shape
     n_groups = len(starts)
@@ -479,8 +486,28 @@ def _decide_py(yt, rows, snorm, sbnd, norm, normt, bnd, starts, ends, hint, rece
     ident = np.arange(width)
     full, margin, spare, act, small, tab, rhs, obj, basis, alpha, ym = _game_buffers(
         big_l, dim, width)
-    for i in range(len(rows)):
-        s = rows[i]
+    grow = len(ptr) > 0
+    n = n_start
+    if grow:
+        for i in range(n):
+            state[queue[i]] = 4 if state[queue[i]] == 1 else 3
+    i = -1
+    while True:
+        if grow and i >= 0 and status[i] > 0:  # the member just decided: its neighbours join
+            v = queue[i]
+            for e in range(ptr[v], ptr[v + 1]):
+                w = ind[e]
+                if state[w] == -1 or state[w] == 1:
+                    state[w] = 3 if state[w] == -1 else 4
+                    queue[n] = w
+                    n += 1
+        i += 1
+        if i >= n:
+            break
+        s = queue[i]
+        if grow and state[s] == 4:
+            status[i] = 3
+            continue
         for j in range(big_l):
             for k in range(dim):
                 y[j, k] = yt[k, j, s]
@@ -583,6 +610,7 @@ def _decide_py(yt, rows, snorm, sbnd, norm, normt, bnd, starts, ends, hint, rece
             status[i] = 0
         else:
             status[i] = 2
+    return n
 
 
 def _games_py(yt, rows, gidx, normals, normt, bnd, starts, ends, max_pivots, out):  # noqa: ANN001, ANN202, PLR0912
@@ -778,8 +806,9 @@ def decide_candidates(
         cache = GameCache.empty(len(starts), big_l, dim)
     status = np.zeros(len(rows), dtype=np.int8)
     need = np.zeros((len(rows), len(starts)), dtype=np.bool_)
-    _jit(_decide_py)(np.ascontiguousarray(yt, dtype=np.float64),
-                     np.ascontiguousarray(rows, dtype=np.int64),
+    rows = np.ascontiguousarray(rows, dtype=np.int64)
+    none = np.zeros(0, dtype=np.int64)
+    _jit(_decide_py)(np.ascontiguousarray(yt, dtype=np.float64), rows, len(rows),
                      np.ascontiguousarray(screen_normals, dtype=np.float64),
                      np.ascontiguousarray(screen_bounds, dtype=np.float64),
                      np.ascontiguousarray(normals, dtype=np.float64),
@@ -789,8 +818,82 @@ def decide_candidates(
                      np.ascontiguousarray(starts, dtype=np.int64),
                      np.ascontiguousarray(ends, dtype=np.int64), hint, recent, int(max_pivots),
                      cache.warm, cache.warm_set, cache.cuts, cache.cut_bounds, cache.cut_next,
-                     status, need)
+                     status, need, none, none, np.zeros(0, dtype=np.int8))
     return status, need
+
+
+def grow_candidates(
+    yt: NDArray[np.float64],
+    start: NDArray[np.int64],
+    indptr: NDArray[np.int64],
+    indices: NDArray[np.int64],
+    state: NDArray[np.int8],
+    screen_normals: NDArray[np.float64],
+    screen_bounds: NDArray[np.float64],
+    normals: NDArray[np.float64],
+    bounds: NDArray[np.float64],
+    starts: NDArray[np.int64],
+    ends: NDArray[np.int64],
+    hint: NDArray[np.int64],
+    recent: NDArray[np.int64],
+    cache: GameCache | None = None,
+    max_pivots: int = GAME_PIVOTS,
+    normals_t: NDArray[np.float64] | None = None,
+) -> tuple[NDArray[np.int64], NDArray[np.int8], NDArray[np.bool_]]:
+    """Decide candidates breadth-first from ``start`` over a graph, compiled: only the
+    members reached and their neighbours are decided, one at a time in the order found.
+
+    The decisions are those of :func:`decide_candidates` (the same loop). Every member
+    decided (or known, ``state`` 1) adds its neighbours: undecided ones (``state`` -1)
+    are decided, known members are added undecided; neighbours of candidates left open
+    (games undecided) are not added, so the caller resolves those and grows again from
+    the members among them.
+
+    Parameters
+    ----------
+    yt : ndarray, shape (D, L, S)
+        Component-major wrenches of every candidate (columns are graph nodes).
+    start : ndarray of int, shape (k,)
+        Candidates to begin with (``state`` -1: decided; 1: known members).
+    indptr, indices : ndarray of int
+        The graph on the S candidates, CSR (symmetric).
+    state : ndarray of int8, shape (S,)
+        -1 undecided, 0 outside, 1 member, 2 open; updated in place for every
+        candidate of the returned queue (-1 stays for none of them).
+    others
+        As for :func:`decide_candidates`.
+
+    Returns
+    -------
+    queue : ndarray of int, shape (n,)
+        The candidates reached, in the order decided (``start`` first).
+    status : ndarray of int8, shape (n,)
+        As for :func:`decide_candidates`, and 3 for a known member (not decided).
+    need : ndarray of bool, shape (n, G)
+        For the open candidates, the groups whose game is undecided.
+    """
+    dim, big_l, s = yt.shape
+    if cache is None or not cache.fits(len(starts), big_l, dim):
+        cache = GameCache.empty(len(starts), big_l, dim)
+    queue = np.empty(s, dtype=np.int64)
+    queue[: len(start)] = start
+    status = np.zeros(s, dtype=np.int8)
+    need = np.zeros((s, len(starts)), dtype=np.bool_)
+    n = _jit(_decide_py)(np.ascontiguousarray(yt, dtype=np.float64), queue, len(start),
+                         np.ascontiguousarray(screen_normals, dtype=np.float64),
+                         np.ascontiguousarray(screen_bounds, dtype=np.float64),
+                         np.ascontiguousarray(normals, dtype=np.float64),
+                         np.ascontiguousarray(np.transpose(normals) if normals_t is None
+                                              else normals_t, dtype=np.float64),
+                         np.ascontiguousarray(bounds, dtype=np.float64),
+                         np.ascontiguousarray(starts, dtype=np.int64),
+                         np.ascontiguousarray(ends, dtype=np.int64), hint, recent, int(max_pivots),
+                         cache.warm, cache.warm_set, cache.cuts, cache.cut_bounds, cache.cut_next,
+                         status, need, np.ascontiguousarray(indptr, dtype=np.int64),
+                         np.ascontiguousarray(indices, dtype=np.int64), state)
+    queue, status, need = queue[:n], status[:n], need[:n]
+    state[queue] = np.where(status > 0, 1, np.where(status < 0, 0, 2)).astype(np.int8)
+    return queue, status, need
 
 
 def solve_games(
