@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 from ..core.family import Family, MembershipStats
 from ..core.membership.blas import single_threaded_blas
 from ..core.membership.cells_kernel import rejected_whole
-from ..core.membership.decide import decide_cells, decide_prepared
+from ..core.membership.decide import decide_cells, decide_prepared, grow_prepared
 from ..core.membership.kernel import kernel_enabled
 from ..core.membership.screen import ConstraintSet, Screen, component_major, greedy_cover
 from ..errors import InputError
@@ -322,7 +322,11 @@ def _grow_all(family, con, positions, normals, adjacency, landing, members, stat
             if start is None:
                 reasons.append(EMPTY)
                 continue
-            comp, _ = grow_component(adjacency, start, decide, known=known)
+            if yt_all is not None and kernel_enabled():  # the growth in the compiled loop
+                comp, _ = grow_prepared(yt_all, con.sets[n], 0.0, stats, screen,
+                                        adjacency.indptr, adjacency.indices, start, known)
+            else:
+                comp, _ = grow_component(adjacency, start, decide, known=known)
             members[n] = comp
             reasons.append(None if comp[start] else SEED_OUTSIDE)
     return seeds, reasons
