@@ -180,9 +180,9 @@ def norms(v: NDArray[np.float64]) -> NDArray[np.float64]:
     return big[..., 0] * np.linalg.norm(v / safe, axis=-1)
 
 
-def as_unit_normal(ctx: Ctx, value: Any, what: str = "normal") -> NDArray[np.float64]:
-    """A nonzero 3-vector, normalised (a warning when it was not unit length), shape (3,)."""
-    v = as_vector(ctx, value)
+def as_unit_normal(ctx: Ctx, value: Any, what: str = "normal", n: int = 3) -> NDArray[np.float64]:
+    """A nonzero ``n``-vector, normalised (a warning when it was not unit length), shape (n,)."""
+    v = as_vector(ctx, value, n)
     norm = float(norms(v))
     if not norm > 0.0:
         raise ctx.fail(f"a nonzero {what} vector", value)

@@ -31,8 +31,8 @@ from ..planar.model import (
     planar_gravity_task,
     planar_rotation_task,
 )
-from ..tol import LIMITS, TOL
-from .fields import Ctx, as_list, as_number, as_object, as_vector, check_keys
+from ..tol import LIMITS
+from .fields import Ctx, as_list, as_number, as_object, as_unit_normal, as_vector, check_keys
 from .jsonfile import json_format, read_json
 
 PLANAR_TASK_TYPES = ("ball", "gravity", "rotation", "polytope")
@@ -118,17 +118,6 @@ def planar_task(spec: str | dict, dim: int) -> Task:
 # --------------------------------------------------------------------------- JSON
 
 
-def _unit_normal2(ctx: Any, value: Any) -> NDArray[np.float64]:
-
-    v = as_vector(ctx, value, 2)
-    norm = float(np.linalg.norm(v))
-    if norm == 0.0:
-        raise ctx.fail("a nonzero normal vector", value)
-    if abs(norm - 1.0) > TOL.unit_normal:
-        ctx.warn(f"normal has length {norm:.6g}; normalised to unit length")
-    return v / norm
-
-
 def planar_contact_model_from_dict(data: Any, ctx: Any) -> PlanarContactModel:
 
     obj = as_object(ctx, data)
@@ -170,7 +159,7 @@ def planar_grasp_from_dict(data: Any, source: str = "<grasp2d>") -> PlanarGrasp:
             if key not in c:
                 raise ci.at(key).fail("2 finite numbers", None)
         positions.append(as_vector(ci.at("position"), c["position"], 2))
-        normals.append(_unit_normal2(ci.at("normal"), c["normal"]))
+        normals.append(as_unit_normal(ci.at("normal"), c["normal"], n=2))
         if "contact_model" in c:
             models.append(planar_contact_model_from_dict(c["contact_model"], ci.at("contact_model")))
         elif default is not None:
