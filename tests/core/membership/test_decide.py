@@ -342,3 +342,26 @@ def test_grown_component_on_scattered_members_and_known_decisions(seed):
                 reached = want | np.isin(np.arange(len(every)), adj[want].indices)
                 assert decided <= int((reached & (kn == -1)).sum())
     assert played > 0
+
+
+def test_grown_component_of_a_contact_without_facets_is_the_seeds_mesh_component():
+    """A contact with no facets (every candidate a member, as decide_prepared says) grows
+    over the whole connected mesh; two separate spheres keep the seed's one."""
+    from exgrasp.core.membership.decide import grow_prepared
+    from exgrasp.core.membership.kernel import HAVE_NUMBA
+    from exgrasp.core.membership.screen import ConstraintSet, Screen, component_major
+    from exgrasp.regions.grow import mesh_adjacency
+
+    if not HAVE_NUMBA:
+        pytest.skip("numba (the fast extra) is not installed: growth runs on the kernel only")
+    o = builtin_object("sphere")
+    v = len(o.vertices)
+    faces = np.vstack([o.faces, o.faces + v])  # two copies: two components
+    adj = mesh_adjacency(faces, 2 * v)
+    y = np.random.default_rng(0).normal(size=(2 * v, 6, 6))
+    stats = MembershipStats()
+    comp, decided = grow_prepared(component_major(y), ConstraintSet.of(np.zeros((0, 6)),
+                                  np.zeros(0), []), 0.0, stats, Screen(), adj.indptr,
+                                  adj.indices, v + 3)
+    assert np.array_equal(comp, np.arange(2 * v) >= v)
+    assert decided == stats.accepted_fast == v
