@@ -1,56 +1,115 @@
-"""CPU time of ``Family.build`` for the ``make bench`` hull row, for old/new comparisons.
+"""CPU time of ``Family.build`` for the ``make bench`` hull rows, for old/new comparisons.
 
-Run it once per tree, back to back, e.g. ``PYTHONPATH=/tmp/old/src python
-benchmarks/hull_ab.py`` then ``PYTHONPATH=src python benchmarks/hull_ab.py``: the
-octahedron example with 8 hard contacts, gravity task, goal "quality", beta 0.8 (the
-case ``hull + epsilon octahedron 8 hard`` of ``benchmarks/run.py``), ``--warmup`` builds,
-then the median and minimum CPU time (``time.process_time``) of ``--runs`` builds and the
-minor page faults per build. Prints one JSON line. Not a test: nothing is asserted.
+Two cases: ``octahedron`` (the octahedron example with 8 hard contacts, gravity task, goal
+"quality", beta 0.8: the row ``hull + epsilon octahedron 8 hard`` of ``benchmarks/run.py``)
+and ``vertices`` (``sphere_example(8)``, ball task, beta 0.5: the hull of the row
+``vertices 8 x 2562``). ``--warmup`` builds, then the median and minimum CPU time
+(``time.process_time``) of ``--runs`` builds and the minor page faults per build.
+
+With ``--old SRC`` (the ``src`` folder of another tree, e.g. one made with ``git worktree
+add /tmp/old main``), that tree's ``exgrasp`` is imported too, under its own module
+objects, and the builds alternate old, new, old, new... in this one process, so that both
+see the same machine load; the JSON line then holds both medians and their ratio. (The
+old tree's modules are loaded first and set aside; this works because nothing on the
+build path imports an ``exgrasp`` module inside a function.)
+
+Prints one JSON line. Not a test: nothing is asserted.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import os
 import resource
+import sys
 import time
+from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 
-import exgrasp
-from exgrasp.core.family import Family
-from exgrasp.core.membership.blas import single_threaded_blas
-from exgrasp.core.task import gravity_task
-from exgrasp.mesh.examples import builtin_example
+
+def load_tree(src: str | None) -> SimpleNamespace:
+    """What a build needs from the ``exgrasp`` at ``src`` (None: the one on ``sys.path``).
+
+    A tree given by path is imported with the current ``exgrasp`` modules set aside and
+    those restored afterwards, so each tree's functions keep their own modules.
+    """
+    saved = {k: v for k, v in sys.modules.items() if k == "exgrasp" or k.startswith("exgrasp.")}
+    if src is not None:
+        for k in saved:
+            del sys.modules[k]
+        sys.path.insert(0, str(Path(src).resolve()))
+    try:
+        family = importlib.import_module("exgrasp.core.family")
+        task = importlib.import_module("exgrasp.core.task")
+        examples = importlib.import_module("exgrasp.mesh.examples")
+        blas = importlib.import_module("exgrasp.core.membership.blas")
+        grasp = importlib.import_module("exgrasp.core.grasp")
+        contact = importlib.import_module("exgrasp.core.contact")
+        tree = SimpleNamespace(
+            root=str(Path(family.__file__).resolve().parents[3]),
+            build=family.Family.build, blas=blas.single_threaded_blas,
+            octahedron=(examples.builtin_example("octahedron-8-hard"), task.gravity_task(),
+                        "quality", 0.8),
+            vertices=(sphere_example(grasp.Grasp, contact.ContactModel, 8), task.ball_task(),
+                      "quality", 0.5),
+        )
+    finally:
+        if src is not None:
+            sys.path.remove(str(Path(src).resolve()))
+            for k in [k for k in sys.modules if k == "exgrasp" or k.startswith("exgrasp.")]:
+                del sys.modules[k]
+            sys.modules.update(saved)
+    return tree
+
+
+def sphere_example(grasp_type, model_type, n: int, radius: float = 0.05):  # noqa: ANN001, ANN201
+    """``benchmarks/run.py``'s ``sphere_example``: n hard contacts evenly on a sphere."""
+    k = np.arange(n) + 0.5
+    phi = np.arccos(1 - 2 * k / n)
+    theta = np.pi * (1 + 5**0.5) * k
+    normals = np.stack([np.cos(theta) * np.sin(phi), np.sin(theta) * np.sin(phi), np.cos(phi)], 1)
+    return grasp_type(normals * radius, normals, (model_type("hard", 0.5, 6),))
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=30)
     parser.add_argument("--warmup", type=int, default=5)
+    parser.add_argument("--case", choices=("octahedron", "vertices"), default="octahedron")
+    parser.add_argument("--old", help="src folder of the tree to compare with (alternating)")
     args = parser.parse_args()
-    example, task = builtin_example("octahedron-8-hard"), gravity_task()
-    cpu, wall = [], []
-    with single_threaded_blas():
+    trees = {"new": load_tree(None)}
+    if args.old:
+        trees = {"old": load_tree(args.old), **trees}
+    cpu: dict[str, list[float]] = {k: [] for k in trees}
+    facets: dict[str, int] = {}
+    faults = 0
+    with trees["new"].blas():
         for _ in range(args.warmup):
-            fam = Family.build(example, task, "quality", 0.8)
-        faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+            for t in trees.values():
+                t.build(*getattr(t, args.case))
         for _ in range(args.runs):
-            c0, w0 = time.process_time(), time.perf_counter()
-            fam = Family.build(example, task, "quality", 0.8)
-            cpu.append(time.process_time() - c0)
-            wall.append(time.perf_counter() - w0)
-        faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt - faults
-    print(json.dumps({
-        "tree": exgrasp.__file__.rsplit("/src/", 1)[0], "runs": args.runs,
-        "cpu_median_ms": round(float(np.median(cpu)) * 1e3, 3),
-        "cpu_min_ms": round(min(cpu) * 1e3, 3),
-        "wall_median_ms": round(float(np.median(wall)) * 1e3, 3),
-        "page_faults_per_build": round(faults / args.runs, 1),
-        "facets": fam.hull.n_facets, "example_quality": fam.example_quality,
-        "load_average": round(os.getloadavg()[0], 2),
-    }))
+            for name, t in trees.items():
+                f0 = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+                c0 = time.process_time()
+                fam = t.build(*getattr(t, args.case))
+                cpu[name].append(time.process_time() - c0)
+                if name == "new":
+                    faults += resource.getrusage(resource.RUSAGE_SELF).ru_minflt - f0
+                facets[name] = fam.hull.n_facets
+    out: dict = {"case": args.case, "runs": args.runs}
+    for name, t in trees.items():
+        out[name] = {"tree": t.root, "cpu_median_ms": round(float(np.median(cpu[name])) * 1e3, 3),
+                     "cpu_min_ms": round(min(cpu[name]) * 1e3, 3), "facets": facets[name]}
+    out["new"]["page_faults_per_build"] = round(faults / args.runs, 1)
+    if "old" in trees:
+        out["new_over_old"] = round(float(np.median(cpu["new"]) / np.median(cpu["old"])), 3)
+    out["load_average"] = round(os.getloadavg()[0], 2)
+    print(json.dumps(out))
 
 
 if __name__ == "__main__":

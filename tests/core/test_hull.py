@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import itertools
 import json
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -179,30 +178,30 @@ def test_non_finite_and_too_many_wrenches_are_refused():
         Hull.of(np.random.default_rng(0).normal(size=(1001, 6)))
 
 
+_REAL_QHULL = hull_module._qhull_triangulation
+
+
 class _FailingHull:
-    """Stands in for scipy's ConvexHull: fails when asked without joggle (or always)."""
+    """Stands in for the Qhull call: fails when asked without joggle (or always)."""
 
     def __init__(self, always: bool = False, perturb: float = 0.0) -> None:
         self.always = always
         self.perturb = perturb
         self.calls: list[str] = []
 
-    def __call__(self, points, qhull_options=""):  # noqa: ANN001
-        from scipy.spatial import ConvexHull, QhullError
-
-        self.calls.append(qhull_options)
-        if self.always or "QJ" not in qhull_options:
+    def __call__(self, points, options):  # noqa: ANN001
+        self.calls.append(options)
+        if self.always or "QJ" not in options:
             raise QhullError("QH6154 Qhull precision error: initial simplex is flat")
         rng = np.random.default_rng(0)
-        return ConvexHull(points + self.perturb * rng.normal(size=points.shape),
-                          qhull_options=qhull_options)
+        return _REAL_QHULL(points + self.perturb * rng.normal(size=points.shape), options)
 
 
 def test_qhull_failure_is_retried_with_joggle_and_certified(monkeypatch):
     w = builtin_example("octahedron-8-frictionless").extremes()[0]
     exact = Hull.of(w)
     fake = _FailingHull()
-    monkeypatch.setattr(hull_module, "ConvexHull", fake)
+    monkeypatch.setattr(hull_module, "_qhull_triangulation", fake)
     with pytest.warns(ExgraspWarning, match=r"used Qhull with joggle \(QJ\).*certified"):
         joggled = Hull.of(w)
     assert fake.calls == ["Q0", "Qx", "QJ"]  # the fast attempt, the exact one, joggle
@@ -217,7 +216,7 @@ def test_qhull_failure_is_retried_with_joggle_and_certified(monkeypatch):
 def test_uncertifiable_joggle_is_refused(monkeypatch):
     """A hull of points moved by 1e-6 does not pass through the exact wrenches: refused."""
     w = builtin_example("octahedron-8-hard").extremes()[0]
-    monkeypatch.setattr(hull_module, "ConvexHull", _FailingHull(perturb=1e-6))
+    monkeypatch.setattr(hull_module, "_qhull_triangulation", _FailingHull(perturb=1e-6))
     with pytest.raises(DegenerateExampleError) as info:
         Hull.of(w)
     message = str(info.value)
@@ -227,7 +226,7 @@ def test_uncertifiable_joggle_is_refused(monkeypatch):
 
 
 def test_qhull_failing_twice_is_refused(monkeypatch, capsys):
-    monkeypatch.setattr(hull_module, "ConvexHull", _FailingHull(always=True))
+    monkeypatch.setattr(hull_module, "_qhull_triangulation", _FailingHull(always=True))
     code, _, err = run_cli(["quality", "builtin:octahedron-8-hard"], capsys)
     assert code == 2 and err.count("\n") == 1
     assert "no certified 6-D hull" in err and "QH6154" in err
@@ -309,17 +308,17 @@ class _DriftedHull:
     def __init__(self, shift):
         self.shift = shift
 
-    def __call__(self, points, qhull_options=None):
-        hull = ConvexHull(points, qhull_options=qhull_options)
+    def __call__(self, points, options):  # noqa: ANN001
+        hull = _REAL_QHULL(points, options)
         eq = hull.equations.copy()
         eq[0, -1] -= self.shift
-        return SimpleNamespace(equations=eq, neighbors=hull.neighbors, simplices=hull.simplices)
+        return hull._replace(equations=eq)
 
 
 def test_qhull_facets_that_miss_the_points_are_refused_by_the_exact_drift_check(monkeypatch):
     """Both exact runs (Q0, Qx) drift: refused; the joggled run, certified by its vertices, is used."""
     w = builtin_example("octahedron-8-hard").extremes()[0]
-    monkeypatch.setattr(hull_module, "ConvexHull", _DriftedHull(1e-6))
+    monkeypatch.setattr(hull_module, "_qhull_triangulation", _DriftedHull(1e-6))
     with pytest.warns(ExgraspWarning, match=r"failed \(Qhull's facets miss the points by 1e-06 "
                                             r"\(relative\)\); used Qhull with joggle"):
         got = Hull.of(w)
@@ -330,7 +329,7 @@ def test_qhull_facets_that_miss_the_points_are_refused_by_the_exact_drift_check(
 def test_a_drift_within_the_tolerance_passes_and_changes_nothing(monkeypatch):
     w = builtin_example("octahedron-8-hard").extremes()[0]
     want = Hull.of(w)
-    monkeypatch.setattr(hull_module, "ConvexHull", _DriftedHull(0.7 * TOL.incidence))
+    monkeypatch.setattr(hull_module, "_qhull_triangulation", _DriftedHull(0.7 * TOL.incidence))
     exact = []
     real = hull_module._drift
     monkeypatch.setattr(hull_module, "_drift", lambda *a: exact.append(real(*a)) or exact[-1])

@@ -9,10 +9,16 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import ConvexHull, QhullError, cKDTree
+
+try:  # scipy's Qhull wrapper under ConvexHull (private: see _qhull_triangulation)
+    from scipy.spatial import _qhull as scipy_qhull
+except ImportError:  # pragma: no cover - a scipy without it: ConvexHull is used
+    scipy_qhull = None
 
 from ..errors import DegenerateExampleError, ExgraspWarning
 from ..tol import TOL
@@ -93,7 +99,7 @@ def component_labels(pairs: NDArray[np.int64], m: int) -> NDArray[np.int64]:
 
 
 def _merge_facets(equations: NDArray[np.float64], tol: float,
-                  neighbors: NDArray[np.int64] | None = None) -> NDArray[np.int64]:
+                  neighbors: NDArray[np.integer] | None = None) -> NDArray[np.int64]:
     """Labels grouping facets whose (normal, offset) agree within ``tol``.
 
     With ``neighbors`` (Qhull's, (F, D): the facets across each ridge), only
@@ -103,14 +109,14 @@ def _merge_facets(equations: NDArray[np.float64], tol: float,
     facets, each certified as usual.
     """
     if neighbors is not None:
-        k = neighbors.shape[1]
-        across = np.flatnonzero(neighbors > np.arange(len(equations))[:, None])  # each ridge once
-        f, g = across // k, neighbors.reshape(-1)[across]
+        nb = np.asarray(neighbors)
+        off = equations[:, -1]
         # the offsets' squared difference is one term of the sum below (all terms >= 0, and
-        # rounding is monotone): pairs it rules out could not pass, so only the rest are summed
-        dd = equations[f, -1] - equations[g, -1]
-        maybe = dd * dd <= tol * tol
-        f, g = f[maybe], g[maybe]
+        # rounding is monotone): pairs it rules out could not pass, so only the rest are summed;
+        # each ridge once (the facet with the smaller index first)
+        dd = off[nb] - off[:, None]
+        flat = np.flatnonzero((nb > np.arange(len(equations))[:, None]) & (dd * dd <= tol * tol))
+        f, g = flat // nb.shape[1], nb.reshape(-1)[flat].astype(np.int64)
         diff = equations[f] - equations[g]
         close = np.einsum("ij,ij->i", diff, diff) <= tol * tol
         pairs = np.stack([f[close], g[close]], axis=1)
@@ -118,6 +124,25 @@ def _merge_facets(equations: NDArray[np.float64], tol: float,
         tree = cKDTree(equations)
         pairs = tree.query_pairs(tol, output_type="ndarray")
     return component_labels(pairs, len(equations))
+
+
+def _group_sums(rows: NDArray[np.float64], labels: NDArray[np.int64]) -> NDArray[np.float64]:
+    """Sums of ``rows`` (F, D) by ``labels`` (F,), numbered by each group's first row, (G, D).
+
+    ``np.add.reduceat`` over the rows sorted by label (stable), made only for the groups
+    of more than one row; a group of one is its row. The same numbers as the reduceat
+    over all rows (each group's sum is its own reduction), at half the cost when most
+    groups are single facets.
+    """
+    first = np.diff(np.maximum.accumulate(labels), prepend=-1) > 0  # a group's first row
+    out = rows[first]
+    shared = np.flatnonzero(np.bincount(labels)[labels] > 1)
+    if len(shared):
+        order = shared[np.argsort(labels[shared], kind="stable")]
+        lab = labels[order]
+        starts = np.flatnonzero(np.diff(lab, prepend=-1))
+        out[lab[starts]] = np.add.reduceat(rows[order], starts, axis=0)
+    return out
 
 
 MAX_HULL_POINTS: dict[int, int] = {5: 1000, 6: 1000}
@@ -169,14 +194,70 @@ def _first_line(exc: BaseException) -> str:
     return first if len(first) <= 160 else first[:157] + "..."
 
 
-def _drift(hull: ConvexHull, p: NDArray[np.float64]) -> float:
+class QhullTriangulation(NamedTuple):
+    """Qhull's triangulated hull: the three arrays the certification reads of it.
+
+    Attributes
+    ----------
+    simplices : ndarray of int, shape (F, D)
+        Vertex indices (rows of the points) of each simplicial facet.
+    neighbors : ndarray of int, shape (F, D)
+        The facet across the ridge opposite each vertex.
+    equations : ndarray, shape (F, D + 1)
+        ``[n_f, b_f]`` with ``n_f . x + b_f = 0`` on the facet, ``n_f`` unit, outward.
+    """
+
+    simplices: NDArray[np.intc]
+    neighbors: NDArray[np.intc]
+    equations: NDArray[np.float64]
+
+
+def _qhull_triangulation(points: NDArray[np.float64], options: str) -> QhullTriangulation:
+    """Qhull's triangulated hull of ``points`` (M, D) with ``options`` (``Qt`` added).
+
+    The Qhull run of ``ConvexHull(points, qhull_options=options)``, the same call with the
+    same options, without the volume and area that ConvexHull always computes and nothing
+    here reads (0.4 ms of its 3.8 ms on the octahedron's 50 points in 6-D). The wrapper
+    it calls, ``scipy.spatial._qhull._Qhull``, is private to scipy (its first four
+    arguments and the first three arrays of ``get_simplex_facet_array`` are the same in
+    every release from before 1.0 to 1.17): when it is missing, or takes or returns
+    anything other than what is expected (AttributeError, TypeError, arrays of other
+    shapes), ConvexHull itself is used, with the same facets. Qhull's own errors
+    (:class:`QhullError`, ValueError) propagate either way.
+    """
+    p = np.ascontiguousarray(points, dtype=np.float64)
+    low = getattr(scipy_qhull, "_Qhull", None)
+    if low is not None:
+        try:
+            qhull = low(b"i", p, options.encode("ascii"), required_options=b"Qt")
+        except (AttributeError, TypeError):
+            qhull = None
+        if qhull is not None:
+            try:
+                qhull.triangulate()
+                arrays = qhull.get_simplex_facet_array()
+                simplices, neighbors, equations = (np.asarray(a) for a in arrays[:3])
+            except (AttributeError, TypeError, ValueError, IndexError):
+                simplices = None
+            finally:
+                qhull.close()
+            dim = p.shape[1]
+            if (simplices is not None and simplices.ndim == 2 and simplices.shape[1] == dim
+                    and neighbors.shape == simplices.shape
+                    and equations.shape == (len(simplices), dim + 1)):
+                return QhullTriangulation(simplices, neighbors, equations)
+    hull = ConvexHull(p, qhull_options=options)
+    return QhullTriangulation(hull.simplices, hull.neighbors, hull.equations)
+
+
+def _drift(hull: QhullTriangulation, p: NDArray[np.float64]) -> float:
     """How far Qhull's own facets miss the points: ``max_f |max_i n_f . p_i + b_f|``."""
     dim = p.shape[1]
     return float(np.abs(support(p, hull.equations[:, :dim]) + hull.equations[:, dim]).max())
 
 
 def _certified_facets(
-    hull: ConvexHull, p: NDArray[np.float64], scale: float, origin: int | None,
+    hull: QhullTriangulation, p: NDArray[np.float64], scale: float, origin: int | None,
     check_drift: bool = True,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None] | str:
     """Merged facets of a Qhull result, checked against the points; a reason string if not.
@@ -205,11 +286,9 @@ def _certified_facets(
     incidence of :func:`incidence` contains the combinatorial one.
     """
     dim = p.shape[1]
-    eq = hull.equations
-    labels = _merge_facets(eq, TOL.facet_merge, np.asarray(hull.neighbors, dtype=np.int64))
-    order = np.argsort(labels, kind="stable")
-    first = np.flatnonzero(np.diff(labels[order], prepend=-1))
-    summed = np.add.reduceat(eq[order, :dim], first, axis=0)  # (groups, D), labels 0, 1, ...
+    eq = np.asarray(hull.equations, dtype=np.float64)
+    labels = _merge_facets(eq, TOL.facet_merge, hull.neighbors)
+    summed = _group_sums(eq[:, :dim], labels)  # (groups, D), labels 0, 1, ...
     normals = summed / np.sqrt(np.einsum("gd,gd->g", summed, summed))[:, None]
     simplices = np.asarray(hull.simplices, dtype=np.int64)
     prod = None
@@ -218,20 +297,21 @@ def _certified_facets(
         # kept, the incidence sets
         prod = p @ normals.T  # (M, groups)
         offsets = prod.max(axis=0)
-        gap = (np.take(prod, simplices * prod.shape[1] + labels[:, None])
-               - np.take(offsets, labels)[:, None])
+        facet_offsets = offsets[labels]
+        gap = prod.reshape(-1)[simplices * prod.shape[1] + labels[:, None]] - facet_offsets[:, None]
     else:
         offsets = support(p, normals)
+        facet_offsets = offsets[labels]
         gap = np.empty(simplices.shape)
         step = max(1, _BLOCK // (dim * dim))
         for a in range(0, len(simplices), step):
             f = slice(a, a + step)
             gap[f] = (np.einsum("fkd,fd->fk", p[simplices[f]], normals[labels[f]])
-                      - offsets[labels[f]][:, None])
+                      - facet_offsets[f][:, None])
     if check_drift:
-        raw = eq[:, :dim] - np.take(normals, labels, axis=0)
+        raw = eq[:, :dim] - normals[labels]
         radius = float(np.sqrt(np.einsum("md,md->m", p, p).max())) / scale if len(p) else 0.0
-        bound = (np.abs(np.take(offsets, labels) / scale + eq[:, dim])
+        bound = (np.abs(facet_offsets / scale + eq[:, dim])
                  + np.sqrt(np.einsum("fd,fd->f", raw, raw)) * radius)
         if not bound.max() <= 0.5 * TOL.incidence:  # a NaN fails too
             drift = _drift(hull, p / scale)
@@ -333,7 +413,7 @@ def hull_facets(
         # a failed fast attempt is only a detour: its reason is not reported
         why = fast_reasons if options == _FAST_OPTIONS and k == 0 else reasons
         try:
-            hull = ConvexHull(ps, qhull_options=options)
+            hull = _qhull_triangulation(ps, options)
         except (QhullError, ValueError) as exc:
             why.append(f"Qhull failed: {_first_line(exc)}")
             continue
