@@ -169,15 +169,18 @@ class Family:
                 )
             hull = Hull.of(wrenches)
             inc = hull.incidence()
-            rho = tuple(
-                tuple(inc[i] for i in np.flatnonzero(owner == n)) for n in range(example.n_contacts)
-            )
+            members: list[list[NDArray[np.int64]]] = [[] for _ in range(example.n_contacts)]
+            for i, n in enumerate(np.asarray(owner).tolist()):  # extremes by contact, in order
+                if 0 <= n < len(members):
+                    members[n].append(inc[i])
+            rho = tuple(map(tuple, members))
             del extreme
             t1 = time.perf_counter()
             sigma = task.support(hull.normals)  # once: quality, epsilon and acceptance use it
             task_scale = task.scale
             q = quality_from_support(hull.offsets, sigma, task_scale)
-            blocked = hull.zero_facets[sigma[hull.zero_facets] > TOL.zero_offset * task_scale]
+            zero = hull.zero_facets
+            blocked = zero[sigma[zero] > TOL.zero_offset * task_scale]
             if goal == "quality":
                 if len(blocked):
                     raise DegenerateExampleError(
@@ -237,9 +240,11 @@ class Family:
         bound = self.epsilon + TOL.membership * scale
         if self.goal == "quality" and np.isfinite(self.example_quality):
             sigma = self.task_support
-            slack = self.beta * self.example_quality * np.abs(sigma) / 2.0
-            relax = (self.epsilon == 0) & (sigma < -TOL.zero_offset * self.task.scale)
-            bound = np.where(relax, -np.minimum(TOL.zero_facet_slack * scale, slack), bound)
+            relax = self.epsilon == 0
+            relax &= sigma < -TOL.zero_offset * self.task.scale
+            at = np.flatnonzero(relax)
+            slack = self.beta * self.example_quality * np.abs(sigma[at]) / 2.0
+            bound[at] = -np.minimum(TOL.zero_facet_slack * scale, slack)
         return bound
 
     def constraints(self, n: int) -> tuple[NDArray[np.int64], list[NDArray[np.int64]]]:

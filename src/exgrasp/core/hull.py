@@ -82,20 +82,30 @@ def component_labels(pairs: NDArray[np.int64], m: int) -> NDArray[np.int64]:
     are a few thousand nodes in components of a few, where building a sparse
     matrix costs more than the search.
     """
+    return _components(pairs, m)[0]
+
+
+def _components(pairs: NDArray[np.int64], m: int) -> tuple[NDArray[np.int64], NDArray[np.bool_]]:
+    """:func:`component_labels` and the mask of each component's smallest node, shape (m,).
+
+    Every node's label ``lab[i]`` is a node of its component with ``lab[i] <= i``
+    and only ever decreases; once both ends of every edge agree, each component
+    has one label, which is then its smallest node ``s`` (``lab[s] <= s`` and
+    ``lab[s]`` is in the component).
+    """
     lab = np.arange(m)
     if len(pairs):
         f, g = pairs[:, 0], pairs[:, 1]
         while True:
-            low = np.minimum(lab[f], lab[g])
-            new = lab.copy()
-            np.minimum.at(new, f, low)
-            np.minimum.at(new, g, low)
-            new = new[new]  # every node keeps a label <= its own index, so this only lowers it
-            if np.array_equal(new, lab):
+            lf, lg = lab[f], lab[g]
+            if np.array_equal(lf, lg):
                 break
-            lab = new
+            low = np.minimum(lf, lg)  # some edge disagrees: some label goes down
+            np.minimum.at(lab, f, low)
+            np.minimum.at(lab, g, low)
+            lab = lab[lab]  # pointer jumping: stays in the component and only goes down
     root = lab == np.arange(m)  # a component's smallest node is its own label
-    return (np.cumsum(root) - 1)[lab]
+    return (np.cumsum(root) - 1)[lab], root
 
 
 def _merge_facets(equations: NDArray[np.float64], tol: float,
@@ -109,34 +119,51 @@ def _merge_facets(equations: NDArray[np.float64], tol: float,
     facets, each certified as usual.
     """
     if neighbors is not None:
-        nb = np.asarray(neighbors)
-        off = equations[:, -1]
-        # the offsets' squared difference is one term of the sum below (all terms >= 0, and
-        # rounding is monotone): pairs it rules out could not pass, so only the rest are summed;
-        # each ridge once (the facet with the smaller index first)
-        dd = off[nb] - off[:, None]
-        flat = np.flatnonzero((nb > np.arange(len(equations))[:, None]) & (dd * dd <= tol * tol))
-        f, g = flat // nb.shape[1], nb.reshape(-1)[flat].astype(np.int64)
-        diff = equations[f] - equations[g]
-        close = np.einsum("ij,ij->i", diff, diff) <= tol * tol
-        pairs = np.stack([f[close], g[close]], axis=1)
-    else:
-        tree = cKDTree(equations)
-        pairs = tree.query_pairs(tol, output_type="ndarray")
-    return component_labels(pairs, len(equations))
+        return _facet_groups(equations, tol, neighbors)[0]
+    tree = cKDTree(equations)
+    return component_labels(tree.query_pairs(tol, output_type="ndarray"), len(equations))
 
 
-def _group_sums(rows: NDArray[np.float64], labels: NDArray[np.int64]) -> NDArray[np.float64]:
+def _facet_groups(
+    equations: NDArray[np.float64], tol: float, neighbors: NDArray[np.integer]
+) -> tuple[NDArray[np.int64], NDArray[np.bool_], NDArray[np.bool_]]:
+    """:func:`_merge_facets` over Qhull's ridges: labels (F,), each group's first facet
+    (F,) and the facets merged with another (F,) (masks)."""
+    nb = np.asarray(neighbors, dtype=np.int64)  # int64: gathers with intc indices cost 3x
+    nf = len(equations)
+    off = np.ascontiguousarray(equations[:, -1])
+    # the offsets' squared difference is one term of the sum below (all terms >= 0, and
+    # rounding is monotone): pairs it rules out could not pass, so only the rest are summed;
+    # each ridge once (the facet with the smaller index first)
+    dd = off[nb]
+    dd -= off[:, None]
+    dd *= dd
+    maybe = dd <= tol * tol
+    maybe &= nb > np.arange(nf)[:, None]
+    flat = np.flatnonzero(maybe)
+    f, g = flat // nb.shape[1], nb.reshape(-1)[flat]
+    diff = equations[f] - equations[g]
+    close = np.einsum("ij,ij->i", diff, diff) <= tol * tol
+    f, g = f[close], g[close]
+    labels, first = _components(np.stack([f, g], axis=1), nf)
+    merged = np.zeros(nf, dtype=bool)
+    merged[f] = True
+    merged[g] = True
+    return labels, first, merged
+
+
+def _group_sums(rows: NDArray[np.float64], labels: NDArray[np.int64],
+                first: NDArray[np.bool_], merged: NDArray[np.bool_]) -> NDArray[np.float64]:
     """Sums of ``rows`` (F, D) by ``labels`` (F,), numbered by each group's first row, (G, D).
 
+    ``first``: each group's first row; ``merged``: the rows of groups of more than one.
     ``np.add.reduceat`` over the rows sorted by label (stable), made only for the groups
     of more than one row; a group of one is its row. The same numbers as the reduceat
     over all rows (each group's sum is its own reduction), at half the cost when most
     groups are single facets.
     """
-    first = np.diff(np.maximum.accumulate(labels), prepend=-1) > 0  # a group's first row
     out = rows[first]
-    shared = np.flatnonzero(np.bincount(labels)[labels] > 1)
+    shared = np.flatnonzero(merged)
     if len(shared):
         order = shared[np.argsort(labels[shared], kind="stable")]
         lab = labels[order]
@@ -287,8 +314,8 @@ def _certified_facets(
     """
     dim = p.shape[1]
     eq = np.asarray(hull.equations, dtype=np.float64)
-    labels = _merge_facets(eq, TOL.facet_merge, hull.neighbors)
-    summed = _group_sums(eq[:, :dim], labels)  # (groups, D), labels 0, 1, ...
+    labels, first, merged = _facet_groups(eq, TOL.facet_merge, hull.neighbors)
+    summed = _group_sums(eq[:, :dim], labels, first, merged)  # (groups, D), labels 0, 1, ...
     normals = summed / np.sqrt(np.einsum("gd,gd->g", summed, summed))[:, None]
     simplices = np.asarray(hull.simplices, dtype=np.int64)
     prod = None
@@ -298,7 +325,10 @@ def _certified_facets(
         prod = p @ normals.T  # (M, groups)
         offsets = prod.max(axis=0)
         facet_offsets = offsets[labels]
-        gap = prod.reshape(-1)[simplices * prod.shape[1] + labels[:, None]] - facet_offsets[:, None]
+        at = simplices * prod.shape[1]
+        at += labels[:, None]
+        gap = prod.reshape(-1)[at]
+        gap -= facet_offsets[:, None]
     else:
         offsets = support(p, normals)
         facet_offsets = offsets[labels]
