@@ -430,9 +430,11 @@ def hull_facets(
     if include_origin:
         origin = len(p)
         p = np.vstack([p, np.zeros((1, dim))])
-    missing = missing_directions(p)
-    if len(missing):
-        raise DegenerateExampleError(describe_missing(missing, p))
+    sv = np.linalg.svd(p, compute_uv=False)  # the rank test of missing_directions, without
+    if not (len(sv) == dim and sv[-1] > TOL.rank * sv[0]):  # vectors unless it may fail
+        missing = missing_directions(p)
+        if len(missing):
+            raise DegenerateExampleError(describe_missing(missing, p))
     scale = wrench_scale(p)
     ps = p / scale
     reasons = []
@@ -538,11 +540,13 @@ def incidence_from_products(
     gap = products
     gap -= d[None, :]  # in place: a fresh (M, H) temporary costs more than the product
     # flat indices, row-major: by point, facets ascending (a 1-D nonzero is ~5x faster)
-    flat = np.flatnonzero(gap >= -TOL.incidence * scale)
-    cols = (flat % h).astype(np.int64, copy=False) if h else flat.astype(np.int64)
+    flat = np.flatnonzero(gap >= -TOL.incidence * scale).astype(np.int64, copy=False)
+    starts = np.arange(len(gap) + 1, dtype=np.int64) * h  # where each point's row begins
+    bounds = np.searchsorted(flat, starts)
+    cols = flat - np.repeat(starts[:-1], np.diff(bounds))  # the column: the flat index's rest
     cols.flags.writeable = False
-    bounds = np.searchsorted(flat, np.arange(len(gap) + 1) * h).tolist()
-    return [cols[a:b] for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+    b = bounds.tolist()
+    return [cols[i:j] for i, j in zip(b[:-1], b[1:], strict=True)]
 
 
 @dataclass(frozen=True, eq=False)
