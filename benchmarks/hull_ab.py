@@ -4,7 +4,12 @@ Two cases: ``octahedron`` (the octahedron example with 8 hard contacts, gravity 
 "quality", beta 0.8: the row ``hull + epsilon octahedron 8 hard`` of ``benchmarks/run.py``)
 and ``vertices`` (``sphere_example(8)``, ball task, beta 0.5: the hull of the row
 ``vertices 8 x 2562``). ``--warmup`` builds, then the median and minimum CPU time
-(``time.process_time``) of ``--runs`` builds and the minor page faults per build.
+(``time.process_time``, user and system) of ``--runs`` builds, the minor page faults and
+the system time per build. (A process whose C allocator gives memory back to the system
+after every build, as a fresh one that built nothing bigger often does, pays a few hundred
+page faults a build, 0.5-0.9 ms here; one that once freed a larger array pays none. By
+default a 24 MB array is freed first, which puts the process in the second state, that of
+``make bench``, whose earlier cases free far larger arrays; ``--fresh-malloc`` skips it.)
 
 With ``--old SRC`` (the ``src`` folder of another tree, e.g. one made with ``git worktree
 add /tmp/old main``), that tree's ``exgrasp`` is imported too, under its own module
@@ -81,31 +86,41 @@ def main() -> None:
     parser.add_argument("--warmup", type=int, default=5)
     parser.add_argument("--case", choices=("octahedron", "vertices"), default="octahedron")
     parser.add_argument("--old", help="src folder of the tree to compare with (alternating)")
+    parser.add_argument("--fresh-malloc", action="store_true",
+                        help="leave the C allocator as a fresh process has it (by default one "
+                             "24 MB array is freed first, as make bench's earlier cases do)")
     args = parser.parse_args()
+    if not args.fresh_malloc:
+        # glibc raises its mmap and trim thresholds to the size of a freed mmapped block: from
+        # then on the memory of a build is kept for the next, as in make bench's process
+        np.ones(3_000_000).sum()
     trees = {"new": load_tree(None)}
     if args.old:
         trees = {"old": load_tree(args.old), **trees}
     cpu: dict[str, list[float]] = {k: [] for k in trees}
+    faults = dict.fromkeys(trees, 0)
+    system = dict.fromkeys(trees, 0.0)
     facets: dict[str, int] = {}
-    faults = 0
     with trees["new"].blas():
         for _ in range(args.warmup):
             for t in trees.values():
                 t.build(*getattr(t, args.case))
         for _ in range(args.runs):
             for name, t in trees.items():
-                f0 = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+                r0 = resource.getrusage(resource.RUSAGE_SELF)
                 c0 = time.process_time()
                 fam = t.build(*getattr(t, args.case))
                 cpu[name].append(time.process_time() - c0)
-                if name == "new":
-                    faults += resource.getrusage(resource.RUSAGE_SELF).ru_minflt - f0
+                r1 = resource.getrusage(resource.RUSAGE_SELF)
+                faults[name] += r1.ru_minflt - r0.ru_minflt
+                system[name] += r1.ru_stime - r0.ru_stime
                 facets[name] = fam.hull.n_facets
-    out: dict = {"case": args.case, "runs": args.runs}
+    out: dict = {"case": args.case, "runs": args.runs, "fresh_malloc": args.fresh_malloc}
     for name, t in trees.items():
         out[name] = {"tree": t.root, "cpu_median_ms": round(float(np.median(cpu[name])) * 1e3, 3),
-                     "cpu_min_ms": round(min(cpu[name]) * 1e3, 3), "facets": facets[name]}
-    out["new"]["page_faults_per_build"] = round(faults / args.runs, 1)
+                     "cpu_min_ms": round(min(cpu[name]) * 1e3, 3), "facets": facets[name],
+                     "page_faults_per_build": round(faults[name] / args.runs, 1),
+                     "system_ms_per_build": round(system[name] / args.runs * 1e3, 3)}
     if "old" in trees:
         out["new_over_old"] = round(float(np.median(cpu["new"]) / np.median(cpu["old"])), 3)
     out["load_average"] = round(os.getloadavg()[0], 2)

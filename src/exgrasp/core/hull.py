@@ -135,14 +135,15 @@ def _facet_groups(
     # the offsets' squared difference is one term of the sum below (all terms >= 0, and
     # rounding is monotone): pairs it rules out could not pass, so only the rest are summed;
     # each ridge once (the facet with the smaller index first)
-    dd = off[nb]
+    # (``take``: row gathers by index arrays cost a fifth of fancy indexing at these sizes)
+    dd = off.take(nb)
     dd -= off[:, None]
     dd *= dd
-    maybe = dd <= tol * tol
-    maybe &= nb > np.arange(nf)[:, None]
-    flat = np.flatnonzero(maybe)
-    f, g = flat // nb.shape[1], nb.reshape(-1)[flat]
-    diff = equations[f] - equations[g]
+    flat = np.flatnonzero(dd <= tol * tol)
+    f, g = flat // nb.shape[1], nb.reshape(-1).take(flat)
+    once = g > f
+    f, g = f[once], g[once]
+    diff = equations.take(f, axis=0) - equations.take(g, axis=0)
     close = np.einsum("ij,ij->i", diff, diff) <= tol * tol
     f, g = f[close], g[close]
     labels, first = _components(np.stack([f, g], axis=1), nf)
@@ -162,13 +163,16 @@ def _group_sums(rows: NDArray[np.float64], labels: NDArray[np.int64],
     over all rows (each group's sum is its own reduction), at half the cost when most
     groups are single facets.
     """
-    out = rows[first]
+    out = np.compress(first, rows, axis=0)
     shared = np.flatnonzero(merged)
     if len(shared):
         order = shared[np.argsort(labels[shared], kind="stable")]
         lab = labels[order]
-        starts = np.flatnonzero(np.diff(lab, prepend=-1))
-        out[lab[starts]] = np.add.reduceat(rows[order], starts, axis=0)
+        new = np.empty(len(lab), dtype=bool)  # where a group begins
+        new[0] = True
+        np.not_equal(lab[1:], lab[:-1], out=new[1:])
+        starts = np.flatnonzero(new)
+        out[lab[starts]] = np.add.reduceat(rows.take(order, axis=0), starts, axis=0)
     return out
 
 
@@ -324,14 +328,14 @@ def _certified_facets(
         # kept, the incidence sets
         prod = p @ normals.T  # (M, groups)
         offsets = prod.max(axis=0)
-        facet_offsets = offsets[labels]
+        facet_offsets = offsets.take(labels)
         at = simplices * prod.shape[1]
         at += labels[:, None]
-        gap = prod.reshape(-1)[at]
+        gap = prod.reshape(-1).take(at)
         gap -= facet_offsets[:, None]
     else:
         offsets = support(p, normals)
-        facet_offsets = offsets[labels]
+        facet_offsets = offsets.take(labels)
         gap = np.empty(simplices.shape)
         step = max(1, _BLOCK // (dim * dim))
         for a in range(0, len(simplices), step):
@@ -339,7 +343,7 @@ def _certified_facets(
             gap[f] = (np.einsum("fkd,fd->fk", p[simplices[f]], normals[labels[f]])
                       - facet_offsets[f][:, None])
     if check_drift:
-        raw = eq[:, :dim] - normals[labels]
+        raw = eq[:, :dim] - normals.take(labels, axis=0)
         radius = float(np.sqrt(np.einsum("md,md->m", p, p).max())) / scale if len(p) else 0.0
         bound = (np.abs(facet_offsets / scale + eq[:, dim])
                  + np.sqrt(np.einsum("fd,fd->f", raw, raw)) * radius)
