@@ -65,6 +65,13 @@ class Task:
     @property
     def scale(self) -> float:
         """Size of the task: the ball's radius or the largest task wrench norm."""
+        cached = self.__dict__.get("_scale")  # the task never changes: measured once
+        if cached is None:
+            cached = self._size()
+            object.__setattr__(self, "_scale", cached)
+        return cached
+
+    def _size(self) -> float:
         if self.kind == "ball":
             return self.radius
         assert self.points is not None
