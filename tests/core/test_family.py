@@ -17,6 +17,7 @@ from exgrasp.mesh.examples import builtin_example
 from exgrasp.mesh.objects import sample_surface
 from exgrasp.regions import compute_regions
 from exgrasp.regions.draw import RegionPoints, draw_grasps
+from exgrasp.tol import TOL
 
 from ..helpers import independent_quality, random_example, random_model, task_named
 
@@ -373,3 +374,41 @@ def test_incidence_sets_stay_read_only_whether_shared_or_copied():
     again = Family(fam.example, fam.task, fam.goal, fam.beta, fam.hull, fam.epsilon,
                    ((mine,),) + fam.rho[1:], fam.example_quality, fam.guaranteed_quality)
     assert again.rho[0][0] is not mine and mine.flags.writeable and not again.rho[0][0].flags.writeable
+
+
+def _relaxed_examples():
+    """Families of each goal, some with facets through the origin that the task does not face."""
+    rng = np.random.default_rng(7)
+    yield Family.build(builtin_example("octahedron-8-hard"), gravity_task(), "quality", 0.8)
+    yield Family.build(builtin_example("octahedron-8-frictionless"), ball_task(), "closure", 0.5)
+    for k in range(40):
+        g = random_example(rng, ["sphere", "box", "cylinder"][k % 3], int(rng.integers(2, 5)))
+        goal = ("quality", "any-task", "closure")[k % 3]
+        try:
+            yield Family.build(g, task_named(("gravity", "polytope")[k % 2], rng), goal, 0.8)
+        except DegenerateExampleError:  # the task pushes along a facet through the origin
+            continue
+
+
+def test_rho_and_acceptance_are_their_definitions_written_out():
+    """rho[n][l] is the incidence set of contact n's l-th extreme (eq. 5), and the acceptance
+    bounds are Family.acceptance's formula with np.where over every facet (its earlier form)."""
+    relaxed = 0
+    for fam in _relaxed_examples():
+        _, owner, _ = fam.example.extremes()
+        inc = fam.hull.incidence()
+        for n in range(fam.n_contacts):
+            want = [inc[i] for i in np.flatnonzero(owner == n)]
+            assert len(fam.rho[n]) == len(want)
+            for a, b in zip(fam.rho[n], want, strict=True):
+                np.testing.assert_array_equal(a, b)
+        bound = fam.epsilon + TOL.membership * fam.hull.scale
+        if fam.goal == "quality":
+            sigma = fam.task.support(fam.hull.normals)
+            slack = fam.beta * fam.example_quality * np.abs(sigma) / 2.0
+            relax = (fam.epsilon == 0) & (sigma < -TOL.zero_offset * fam.task.scale)
+            bound = np.where(relax, -np.minimum(TOL.zero_facet_slack * fam.hull.scale, slack),
+                             bound)
+            relaxed += int(relax.any())
+        np.testing.assert_array_equal(fam.acceptance, bound)
+    assert relaxed >= 3  # the relaxed branch was exercised, not only the plain bound

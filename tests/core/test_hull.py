@@ -25,6 +25,7 @@ from exgrasp.core.hull import (
     describe_missing,
     hull_halfspaces,
     incidence,
+    incidence_from_products,
     missing_directions,
     support,
     wrench_scale,
@@ -337,3 +338,140 @@ def test_a_drift_within_the_tolerance_passes_and_changes_nothing(monkeypatch):
     assert len(exact) == 1 and 0.5 * TOL.incidence < exact[0] <= TOL.incidence
     np.testing.assert_array_equal(got.normals, want.normals)
     np.testing.assert_array_equal(got.offsets, want.offsets)
+
+
+# --------------------------------------------------------------------------- issue 14, seventh pass
+
+
+def _point_sets():
+    """Seeded wrench sets of the library's kinds and plain random ones, with their options."""
+    for k, g in enumerate(_reference_examples()):
+        p = np.vstack([g.extremes()[0], np.zeros((1, 6))])
+        yield p / wrench_scale(p), ("Q0", "Qx", "QJ")[k % 3]
+    rng = np.random.default_rng(21)
+    for dim in (2, 3, 4, 5, 6):
+        yield rng.normal(size=(40, dim)), "Qx" if dim > 4 else ""
+
+
+@pytest.mark.parametrize("k", range(12))
+def test_the_low_level_qhull_call_gives_convexhulls_arrays(k):
+    """The same Qhull run as scipy's ConvexHull (minus its volume and area): equal arrays."""
+    points, options = list(_point_sets())[k]
+    got = hull_module._qhull_triangulation(points, options)
+    want = ConvexHull(points, qhull_options=options)
+    np.testing.assert_array_equal(got.simplices, want.simplices)
+    np.testing.assert_array_equal(got.neighbors, want.neighbors)
+    np.testing.assert_array_equal(got.equations, want.equations)
+
+
+class _NoTriangulate:
+    """A stand-in for scipy's private wrapper whose interface changed."""
+
+    closed = 0
+
+    def __init__(self, *args, **kwargs):  # noqa: ANN002, ANN003
+        pass
+
+    def close(self) -> None:
+        _NoTriangulate.closed += 1
+
+
+class _WrongShapes(_NoTriangulate):
+    def triangulate(self) -> None:
+        pass
+
+    def get_simplex_facet_array(self):  # noqa: ANN201
+        return np.zeros((3, 2), dtype=np.intc), np.zeros((3, 2), dtype=np.intc), np.zeros((3, 7))
+
+
+def _wrapper_without(kind):  # noqa: ANN001, ANN202
+    from types import SimpleNamespace
+
+    if kind == "missing":  # no _Qhull at all
+        return SimpleNamespace()
+    if kind == "signature":  # takes other arguments
+        return SimpleNamespace(_Qhull=lambda mode, points: None)
+    return SimpleNamespace(_Qhull={"methods": _NoTriangulate, "shapes": _WrongShapes}[kind])
+
+
+@pytest.mark.parametrize("kind", ["missing", "signature", "methods", "shapes"])
+def test_when_scipys_private_wrapper_changes_convexhull_gives_the_same_hull(kind, monkeypatch):
+    w = builtin_example("octahedron-8-hard").extremes()[0]
+    want = Hull.of(w)
+    monkeypatch.setattr(hull_module, "scipy_qhull", _wrapper_without(kind))
+    closed = _NoTriangulate.closed
+    got = Hull.of(w)
+    np.testing.assert_array_equal(got.normals, want.normals)
+    np.testing.assert_array_equal(got.offsets, want.offsets)
+    for a, b in zip(got.incidence(), want.incidence(), strict=True):
+        np.testing.assert_array_equal(a, b)
+    if kind in ("methods", "shapes"):  # a wrapper that was opened is closed again
+        assert _NoTriangulate.closed == closed + 1
+
+
+@pytest.mark.parametrize("fallback", [False, True])
+def test_qhulls_own_errors_pass_through_either_path(fallback, monkeypatch):
+    if fallback:
+        monkeypatch.setattr(hull_module, "scipy_qhull", _wrapper_without("missing"))
+    flat = np.c_[np.random.default_rng(2).normal(size=(10, 2)), np.zeros(10)]  # all in z = 0
+    with pytest.raises(QhullError, match="QH6154"):
+        hull_module._qhull_triangulation(flat, "")
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.integers(1, 13), min_size=1, max_size=40), st.integers(0, 2**32 - 1))
+def test_group_sums_are_the_reduceat_over_every_row(sizes, seed):
+    """Sums made only for the groups of more than one row are those of the reduceat over all
+    rows sorted by label (the earlier code), bit for bit; labels numbered by first row."""
+    rng = np.random.default_rng(seed)
+    rows = rng.normal(size=(sum(sizes), 6)) * 10.0 ** rng.integers(-3, 4, size=(sum(sizes), 1))
+    rows = np.hstack([rows, rng.normal(size=(len(rows), 1))])[:, :6]  # a strided view, as Qhull's
+    groups = np.repeat(np.arange(len(sizes)), sizes)
+    rng.shuffle(groups)
+    _, first_at, labels = np.unique(groups, return_index=True, return_inverse=True)
+    labels = np.argsort(np.argsort(first_at))[labels]  # renumbered by each group's first row
+    first = np.zeros(len(rows), dtype=bool)
+    first[np.sort(first_at)] = True
+    merged = np.bincount(labels)[labels] > 1
+    order = np.argsort(labels, kind="stable")
+    want = np.add.reduceat(rows[order], np.flatnonzero(np.diff(labels[order], prepend=-1)), axis=0)
+    got = hull_module._group_sums(rows, labels, first, merged)
+    np.testing.assert_array_equal(got, want)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 60), st.lists(st.tuples(st.integers(0, 59), st.integers(0, 59)), max_size=90))
+def test_component_roots_are_each_components_smallest_node(m, edges):
+    pairs = np.array([(a % m, b % m) for a, b in edges], dtype=np.int64).reshape(-1, 2)
+    labels, root = hull_module._components(pairs, m)
+    smallest = np.array([np.flatnonzero(labels == labels[i])[0] for i in range(m)])
+    np.testing.assert_array_equal(root, smallest == np.arange(m))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_incidence_from_products_is_the_row_by_row_definition(seed):
+    """Against eq. 5 written out per point, on products placed at the tolerance's edge."""
+    rng = np.random.default_rng(seed)
+    m, h, scale = 30, 200, 3.0
+    d = rng.uniform(0, 2, size=h)
+    tol = TOL.incidence * scale
+    near = d + rng.choice([-2 * tol, -tol, -0.5 * tol, 0.0], size=(m, h))  # on, at and past the edge
+    far = d - rng.uniform(0, 1, size=(m, h))
+    prod = np.where(rng.random((m, h)) < 0.3, near, far)
+    want = [np.flatnonzero(row - d >= -tol) for row in prod]
+    got = incidence_from_products(prod.copy(), d, scale)
+    assert len(got) == m
+    for a, b in zip(got, want, strict=True):
+        np.testing.assert_array_equal(a, b)
+        assert a.dtype == np.int64 and not a.flags.writeable
+    assert incidence_from_products(np.zeros((0, h)), d, scale) == []
+    assert all(len(r) == 0 for r in incidence_from_products(np.zeros((4, 0)), np.zeros(0), scale))
+
+
+def test_a_rank_that_only_the_singular_vectors_see_is_still_refused():
+    """The rank test first looks at singular values alone; a missing direction is reported
+    with the vectors, as before."""
+    w = builtin_example("octahedron-8-hard").extremes()[0].copy()
+    w[:, 5] = 0.0  # no torque about z
+    with pytest.raises(DegenerateExampleError, match=r"missing direction\(s\) \[\+1\*tz\]"):
+        Hull.of(w)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
@@ -96,3 +98,12 @@ def test_polytope_support_is_the_largest_product_exactly(k):
     np.testing.assert_array_equal(got, want)
     one = normals[10]  # one normal, shape (6,): numpy's max of its own (gemv) products
     assert task.support(one) == (one @ task.points.T).max()
+
+
+def test_scale_is_measured_once_and_a_replaced_task_measures_its_own() -> None:
+    t = polytope_task(np.random.default_rng(4).normal(size=(5, 6)))
+    assert t.scale == float(np.linalg.norm(t.points, axis=1).max())
+    assert t.scale is t.scale  # the same float object: not computed again
+    bigger = dataclasses.replace(t, points=2 * t.points)
+    assert bigger.scale == 2 * t.scale
+    assert dataclasses.replace(ball_task(2.0), radius=3.0).scale == 3.0
