@@ -475,3 +475,18 @@ def test_a_rank_that_only_the_singular_vectors_see_is_still_refused():
     w[:, 5] = 0.0  # no torque about z
     with pytest.raises(DegenerateExampleError, match=r"missing direction\(s\) \[\+1\*tz\]"):
         Hull.of(w)
+
+
+@pytest.mark.parametrize("name", ["octahedron-8-hard", "mug-5-hard"])
+def test_hulls_too_large_for_one_product_are_certified_in_blocks_alike(name, monkeypatch):
+    """Past ``_BLOCK`` entries the product is not kept: offsets, vertex gaps and incidence are
+    taken block by block, with the same facets and the same sets."""
+    w = builtin_example(name).extremes()[0]
+    want = Hull.of(w)
+    monkeypatch.setattr(hull_module, "_BLOCK", 500)  # far below len(points) x facets
+    got = Hull.of(w)
+    assert got.point_facets is None and want.point_facets is not None
+    np.testing.assert_array_equal(got.normals, want.normals)
+    assert_allclose(got.offsets, want.offsets, rtol=0, atol=4 * np.finfo(float).eps * want.scale)
+    for a, b in zip(got.incidence(), want.incidence(), strict=True):
+        np.testing.assert_array_equal(a, b)

@@ -321,7 +321,7 @@ def _certified_facets(
     labels, first, merged = _facet_groups(eq, TOL.facet_merge, hull.neighbors)
     summed = _group_sums(eq[:, :dim], labels, first, merged)  # (groups, D), labels 0, 1, ...
     normals = summed / np.sqrt(np.einsum("gd,gd->g", summed, summed))[:, None]
-    simplices = np.asarray(hull.simplices, dtype=np.int64)
+    simplices = np.asarray(hull.simplices)
     prod = None
     if len(p) * len(normals) <= _BLOCK:
         # one product gives the offsets (its column maxima), every vertex's gap and,
@@ -329,7 +329,7 @@ def _certified_facets(
         prod = p @ normals.T  # (M, groups)
         offsets = prod.max(axis=0)
         facet_offsets = offsets.take(labels)
-        at = simplices * prod.shape[1]
+        at = np.multiply(simplices, prod.shape[1], dtype=np.int64)  # flat (vertex, facet)
         at += labels[:, None]
         gap = prod.reshape(-1).take(at)
         gap -= facet_offsets[:, None]
@@ -343,7 +343,8 @@ def _certified_facets(
             gap[f] = (np.einsum("fkd,fd->fk", p[simplices[f]], normals[labels[f]])
                       - facet_offsets[f][:, None])
     if check_drift:
-        raw = eq[:, :dim] - normals.take(labels, axis=0)
+        raw = normals.take(labels, axis=0)
+        np.subtract(eq[:, :dim], raw, out=raw)
         radius = float(np.sqrt(np.einsum("md,md->m", p, p).max())) / scale if len(p) else 0.0
         bound = (np.abs(facet_offsets / scale + eq[:, dim])
                  + np.sqrt(np.einsum("fd,fd->f", raw, raw)) * radius)
