@@ -97,15 +97,15 @@ def _components(pairs: NDArray[np.int64], m: int) -> tuple[NDArray[np.int64], ND
     if len(pairs):
         f, g = pairs[:, 0], pairs[:, 1]
         while True:
-            lf, lg = lab[f], lab[g]
-            if np.array_equal(lf, lg):
+            lf, lg = lab.take(f), lab.take(g)
+            if (lf == lg).all():
                 break
             low = np.minimum(lf, lg)  # some edge disagrees: some label goes down
             np.minimum.at(lab, f, low)
             np.minimum.at(lab, g, low)
-            lab = lab[lab]  # pointer jumping: stays in the component and only goes down
+            lab = lab.take(lab)  # pointer jumping: stays in the component and only goes down
     root = lab == np.arange(m)  # a component's smallest node is its own label
-    return (np.cumsum(root) - 1)[lab], root
+    return (np.cumsum(root) - 1).take(lab), root
 
 
 def _merge_facets(equations: NDArray[np.float64], tol: float,
