@@ -134,8 +134,8 @@ def _facet_groups(
     off = np.ascontiguousarray(equations[:, -1])
     # the offsets' squared difference is one term of the sum below (all terms >= 0, and
     # rounding is monotone): pairs it rules out could not pass, so only the rest are summed;
-    # each ridge once (the facet with the smaller index first)
-    # (``take``: row gathers by index arrays cost a fifth of fancy indexing at these sizes)
+    # each ridge once (the facet with the smaller index first). Gathers by ``take``: at these
+    # sizes a fifth of the cost of fancy indexing for rows.
     dd = off.take(nb)
     dd -= off[:, None]
     dd *= dd
