@@ -66,7 +66,7 @@ def test_is_force_closure_raises_on_qhull_failure_instead_of_false(monkeypatch):
     half = rng.normal(size=(10, 6))
     w = np.vstack([half, -half])  # centrally symmetric and spanning: the origin is interior
     assert is_force_closure(w) is True
-    monkeypatch.setattr(hull_module, "ConvexHull", _failing_qhull)
+    monkeypatch.setattr(hull_module, "_qhull_triangulation", _failing_qhull)  # the Qhull call
     with pytest.raises(DegenerateExampleError, match="no certified 6-D hull.*QH6154"):
         is_force_closure(w)
 
@@ -90,7 +90,7 @@ def test_grasp_quality_raises_when_the_hull_raises_not_zero(monkeypatch):
     task = gravity_task()
     q = grasp_quality(g, task)
     assert q > 0
-    monkeypatch.setattr(hull_module, "ConvexHull", _failing_qhull)
+    monkeypatch.setattr(hull_module, "_qhull_triangulation", _failing_qhull)  # the Qhull call
     with pytest.raises(DegenerateExampleError, match="no certified"):
         grasp_quality(g, task)
     with pytest.raises(DegenerateExampleError, match="^drawn grasp 0: no certified"):
