@@ -14,7 +14,9 @@ default a 24 MB array is freed first, which puts the process in the second state
 With ``--old SRC`` (the ``src`` folder of another tree, e.g. one made with ``git worktree
 add /tmp/old main``), that tree's ``exgrasp`` is imported too, under its own module
 objects, and the builds alternate old, new, old, new... in this one process, so that both
-see the same machine load; the JSON line then holds both medians and their ratio. (The
+see the same machine load; the JSON line then holds both medians, their ratio and whether
+the two trees' families agree bit for bit (facets, incidence, rho, epsilon, acceptance,
+``Q(G)``). (The
 old tree's modules are loaded first and set aside; this works because nothing on the
 build path imports an ``exgrasp`` module inside a function.)
 
@@ -80,6 +82,21 @@ def sphere_example(grasp_type, model_type, n: int, radius: float = 0.05):  # noq
     return grasp_type(normals * radius, normals, (model_type("hard", 0.5, 6),))
 
 
+def same_family(a, b) -> bool:  # noqa: ANN001
+    """Whether two builds agree bit for bit: facets, incidence, rho, epsilon, acceptance, Q."""
+    def same(x, y) -> bool:  # noqa: ANN001
+        return len(x) == len(y) and all(np.array_equal(u, v) for u, v in zip(x, y, strict=True))
+    return bool(np.array_equal(a.hull.normals, b.hull.normals)
+                and np.array_equal(a.hull.offsets, b.hull.offsets)
+                and same(a.hull.incidence(), b.hull.incidence())
+                and len(a.rho) == len(b.rho)
+                and all(same(x, y) for x, y in zip(a.rho, b.rho, strict=True))
+                and np.array_equal(a.epsilon, b.epsilon)
+                and np.array_equal(a.acceptance, b.acceptance)
+                and a.example_quality == b.example_quality
+                and a.guaranteed_quality == b.guaranteed_quality)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=30)
@@ -97,6 +114,7 @@ def main() -> None:
     trees = {"new": load_tree(None)}
     if args.old:
         trees = {"old": load_tree(args.old), **trees}
+    fams: dict = {}
     cpu: dict[str, list[float]] = {k: [] for k in trees}
     faults = dict.fromkeys(trees, 0)
     system = dict.fromkeys(trees, 0.0)
@@ -115,6 +133,7 @@ def main() -> None:
                 faults[name] += r1.ru_minflt - r0.ru_minflt
                 system[name] += r1.ru_stime - r0.ru_stime
                 facets[name] = fam.hull.n_facets
+                fams[name] = fam
     out: dict = {"case": args.case, "runs": args.runs, "fresh_malloc": args.fresh_malloc}
     for name, t in trees.items():
         out[name] = {"tree": t.root, "cpu_median_ms": round(float(np.median(cpu[name])) * 1e3, 3),
@@ -123,6 +142,7 @@ def main() -> None:
                      "system_ms_per_build": round(system[name] / args.runs * 1e3, 3)}
     if "old" in trees:
         out["new_over_old"] = round(float(np.median(cpu["new"]) / np.median(cpu["old"])), 3)
+        out["same_family_bit_for_bit"] = same_family(fams["old"], fams["new"])
     out["load_average"] = round(os.getloadavg()[0], 2)
     print(json.dumps(out))
 
