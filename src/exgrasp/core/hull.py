@@ -9,10 +9,16 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import ConvexHull, QhullError, cKDTree
+
+try:  # scipy's Qhull wrapper under ConvexHull (private: see _qhull_triangulation)
+    from scipy.spatial import _qhull as scipy_qhull
+except ImportError:  # pragma: no cover - a scipy without it: ConvexHull is used
+    scipy_qhull = None
 
 from ..errors import DegenerateExampleError, ExgraspWarning
 from ..tol import TOL
@@ -76,24 +82,34 @@ def component_labels(pairs: NDArray[np.int64], m: int) -> NDArray[np.int64]:
     are a few thousand nodes in components of a few, where building a sparse
     matrix costs more than the search.
     """
+    return _components(pairs, m)[0]
+
+
+def _components(pairs: NDArray[np.int64], m: int) -> tuple[NDArray[np.int64], NDArray[np.bool_]]:
+    """:func:`component_labels` and the mask of each component's smallest node, shape (m,).
+
+    Every node's label ``lab[i]`` is a node of its component with ``lab[i] <= i``
+    and only ever decreases; once both ends of every edge agree, each component
+    has one label, which is then its smallest node ``s`` (``lab[s] <= s`` and
+    ``lab[s]`` is in the component).
+    """
     lab = np.arange(m)
     if len(pairs):
         f, g = pairs[:, 0], pairs[:, 1]
         while True:
-            low = np.minimum(lab[f], lab[g])
-            new = lab.copy()
-            np.minimum.at(new, f, low)
-            np.minimum.at(new, g, low)
-            new = new[new]  # every node keeps a label <= its own index, so this only lowers it
-            if np.array_equal(new, lab):
+            lf, lg = lab.take(f), lab.take(g)
+            if (lf == lg).all():
                 break
-            lab = new
+            low = np.minimum(lf, lg)  # some edge disagrees: some label goes down
+            np.minimum.at(lab, f, low)
+            np.minimum.at(lab, g, low)
+            lab = lab.take(lab)  # pointer jumping: stays in the component and only goes down
     root = lab == np.arange(m)  # a component's smallest node is its own label
-    return (np.cumsum(root) - 1)[lab]
+    return (np.cumsum(root) - 1).take(lab), root
 
 
 def _merge_facets(equations: NDArray[np.float64], tol: float,
-                  neighbors: NDArray[np.int64] | None = None) -> NDArray[np.int64]:
+                  neighbors: NDArray[np.integer] | None = None) -> NDArray[np.int64]:
     """Labels grouping facets whose (normal, offset) agree within ``tol``.
 
     With ``neighbors`` (Qhull's, (F, D): the facets across each ridge), only
@@ -103,21 +119,61 @@ def _merge_facets(equations: NDArray[np.float64], tol: float,
     facets, each certified as usual.
     """
     if neighbors is not None:
-        k = neighbors.shape[1]
-        across = np.flatnonzero(neighbors > np.arange(len(equations))[:, None])  # each ridge once
-        f, g = across // k, neighbors.reshape(-1)[across]
-        # the offsets' squared difference is one term of the sum below (all terms >= 0, and
-        # rounding is monotone): pairs it rules out could not pass, so only the rest are summed
-        dd = equations[f, -1] - equations[g, -1]
-        maybe = dd * dd <= tol * tol
-        f, g = f[maybe], g[maybe]
-        diff = equations[f] - equations[g]
-        close = np.einsum("ij,ij->i", diff, diff) <= tol * tol
-        pairs = np.stack([f[close], g[close]], axis=1)
-    else:
-        tree = cKDTree(equations)
-        pairs = tree.query_pairs(tol, output_type="ndarray")
-    return component_labels(pairs, len(equations))
+        return _facet_groups(equations, tol, neighbors)[0]
+    tree = cKDTree(equations)
+    return component_labels(tree.query_pairs(tol, output_type="ndarray"), len(equations))
+
+
+def _facet_groups(
+    equations: NDArray[np.float64], tol: float, neighbors: NDArray[np.integer]
+) -> tuple[NDArray[np.int64], NDArray[np.bool_], NDArray[np.bool_]]:
+    """:func:`_merge_facets` over Qhull's ridges: labels (F,), each group's first facet
+    (F,) and the facets merged with another (F,) (masks)."""
+    nb = np.asarray(neighbors, dtype=np.int64)  # int64: gathers with intc indices cost 3x
+    nf = len(equations)
+    off = np.ascontiguousarray(equations[:, -1])
+    # the offsets' squared difference is one term of the sum below (all terms >= 0, and
+    # rounding is monotone): pairs it rules out could not pass, so only the rest are summed;
+    # each ridge once (the facet with the smaller index first). Gathers by ``take``: at these
+    # sizes a fifth of the cost of fancy indexing for rows.
+    dd = off.take(nb)
+    dd -= off[:, None]
+    dd *= dd
+    flat = np.flatnonzero(dd <= tol * tol)
+    f, g = flat // nb.shape[1], nb.reshape(-1).take(flat)
+    once = g > f
+    f, g = f[once], g[once]
+    diff = equations.take(f, axis=0) - equations.take(g, axis=0)
+    close = np.einsum("ij,ij->i", diff, diff) <= tol * tol
+    f, g = f[close], g[close]
+    labels, first = _components(np.stack([f, g], axis=1), nf)
+    merged = np.zeros(nf, dtype=bool)
+    merged[f] = True
+    merged[g] = True
+    return labels, first, merged
+
+
+def _group_sums(rows: NDArray[np.float64], labels: NDArray[np.int64],
+                first: NDArray[np.bool_], merged: NDArray[np.bool_]) -> NDArray[np.float64]:
+    """Sums of ``rows`` (F, D) by ``labels`` (F,), numbered by each group's first row, (G, D).
+
+    ``first``: each group's first row; ``merged``: the rows of groups of more than one.
+    ``np.add.reduceat`` over the rows sorted by label (stable), made only for the groups
+    of more than one row; a group of one is its row. The same numbers as the reduceat
+    over all rows (each group's sum is its own reduction), at half the cost when most
+    groups are single facets.
+    """
+    out = np.compress(first, rows, axis=0)
+    shared = np.flatnonzero(merged)
+    if len(shared):
+        order = shared[np.argsort(labels[shared], kind="stable")]
+        lab = labels[order]
+        new = np.empty(len(lab), dtype=bool)  # where a group begins
+        new[0] = True
+        np.not_equal(lab[1:], lab[:-1], out=new[1:])
+        starts = np.flatnonzero(new)
+        out[lab[starts]] = np.add.reduceat(rows.take(order, axis=0), starts, axis=0)
+    return out
 
 
 MAX_HULL_POINTS: dict[int, int] = {5: 1000, 6: 1000}
@@ -169,14 +225,70 @@ def _first_line(exc: BaseException) -> str:
     return first if len(first) <= 160 else first[:157] + "..."
 
 
-def _drift(hull: ConvexHull, p: NDArray[np.float64]) -> float:
+class QhullTriangulation(NamedTuple):
+    """Qhull's triangulated hull: the three arrays the certification reads of it.
+
+    Attributes
+    ----------
+    simplices : ndarray of int, shape (F, D)
+        Vertex indices (rows of the points) of each simplicial facet.
+    neighbors : ndarray of int, shape (F, D)
+        The facet across the ridge opposite each vertex.
+    equations : ndarray, shape (F, D + 1)
+        ``[n_f, b_f]`` with ``n_f . x + b_f = 0`` on the facet, ``n_f`` unit, outward.
+    """
+
+    simplices: NDArray[np.intc]
+    neighbors: NDArray[np.intc]
+    equations: NDArray[np.float64]
+
+
+def _qhull_triangulation(points: NDArray[np.float64], options: str) -> QhullTriangulation:
+    """Qhull's triangulated hull of ``points`` (M, D) with ``options`` (``Qt`` added).
+
+    The Qhull run of ``ConvexHull(points, qhull_options=options)``, the same call with the
+    same options, without the volume and area that ConvexHull always computes and nothing
+    here reads (0.4 ms of its 3.8 ms on the octahedron's 50 points in 6-D). The wrapper
+    it calls, ``scipy.spatial._qhull._Qhull``, is private to scipy (its first four
+    arguments and the first three arrays of ``get_simplex_facet_array`` are the same in
+    every release from before 1.0 to 1.17): when it is missing, or takes or returns
+    anything other than what is expected (AttributeError, TypeError, arrays of other
+    shapes), ConvexHull itself is used, with the same facets. Qhull's own errors
+    (:class:`QhullError`, ValueError) propagate either way.
+    """
+    p = np.ascontiguousarray(points, dtype=np.float64)
+    low = getattr(scipy_qhull, "_Qhull", None)
+    if low is not None:
+        try:
+            qhull = low(b"i", p, options.encode("ascii"), required_options=b"Qt")
+        except (AttributeError, TypeError):
+            qhull = None
+        if qhull is not None:
+            try:
+                qhull.triangulate()
+                arrays = qhull.get_simplex_facet_array()
+                simplices, neighbors, equations = (np.asarray(a) for a in arrays[:3])
+            except (AttributeError, TypeError, ValueError, IndexError):
+                simplices = None
+            finally:
+                qhull.close()
+            dim = p.shape[1]
+            if (simplices is not None and simplices.ndim == 2 and simplices.shape[1] == dim
+                    and neighbors.shape == simplices.shape
+                    and equations.shape == (len(simplices), dim + 1)):
+                return QhullTriangulation(simplices, neighbors, equations)
+    hull = ConvexHull(p, qhull_options=options)
+    return QhullTriangulation(hull.simplices, hull.neighbors, hull.equations)
+
+
+def _drift(hull: QhullTriangulation, p: NDArray[np.float64]) -> float:
     """How far Qhull's own facets miss the points: ``max_f |max_i n_f . p_i + b_f|``."""
     dim = p.shape[1]
     return float(np.abs(support(p, hull.equations[:, :dim]) + hull.equations[:, dim]).max())
 
 
 def _certified_facets(
-    hull: ConvexHull, p: NDArray[np.float64], scale: float, origin: int | None,
+    hull: QhullTriangulation, p: NDArray[np.float64], scale: float, origin: int | None,
     check_drift: bool = True,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None] | str:
     """Merged facets of a Qhull result, checked against the points; a reason string if not.
@@ -205,33 +317,36 @@ def _certified_facets(
     incidence of :func:`incidence` contains the combinatorial one.
     """
     dim = p.shape[1]
-    eq = hull.equations
-    labels = _merge_facets(eq, TOL.facet_merge, np.asarray(hull.neighbors, dtype=np.int64))
-    order = np.argsort(labels, kind="stable")
-    first = np.flatnonzero(np.diff(labels[order], prepend=-1))
-    summed = np.add.reduceat(eq[order, :dim], first, axis=0)  # (groups, D), labels 0, 1, ...
+    eq = np.asarray(hull.equations, dtype=np.float64)
+    labels, first, merged = _facet_groups(eq, TOL.facet_merge, hull.neighbors)
+    summed = _group_sums(eq[:, :dim], labels, first, merged)  # (groups, D), labels 0, 1, ...
     normals = summed / np.sqrt(np.einsum("gd,gd->g", summed, summed))[:, None]
-    simplices = np.asarray(hull.simplices, dtype=np.int64)
+    simplices = np.asarray(hull.simplices)
     prod = None
     if len(p) * len(normals) <= _BLOCK:
         # one product gives the offsets (its column maxima), every vertex's gap and,
         # kept, the incidence sets
         prod = p @ normals.T  # (M, groups)
         offsets = prod.max(axis=0)
-        gap = (np.take(prod, simplices * prod.shape[1] + labels[:, None])
-               - np.take(offsets, labels)[:, None])
+        facet_offsets = offsets.take(labels)
+        at = np.multiply(simplices, prod.shape[1], dtype=np.int64)  # flat (vertex, facet)
+        at += labels[:, None]
+        gap = prod.reshape(-1).take(at)
+        gap -= facet_offsets[:, None]
     else:
         offsets = support(p, normals)
+        facet_offsets = offsets.take(labels)
         gap = np.empty(simplices.shape)
         step = max(1, _BLOCK // (dim * dim))
         for a in range(0, len(simplices), step):
             f = slice(a, a + step)
             gap[f] = (np.einsum("fkd,fd->fk", p[simplices[f]], normals[labels[f]])
-                      - offsets[labels[f]][:, None])
+                      - facet_offsets[f][:, None])
     if check_drift:
-        raw = eq[:, :dim] - np.take(normals, labels, axis=0)
+        raw = normals.take(labels, axis=0)
+        np.subtract(eq[:, :dim], raw, out=raw)
         radius = float(np.sqrt(np.einsum("md,md->m", p, p).max())) / scale if len(p) else 0.0
-        bound = (np.abs(np.take(offsets, labels) / scale + eq[:, dim])
+        bound = (np.abs(facet_offsets / scale + eq[:, dim])
                  + np.sqrt(np.einsum("fd,fd->f", raw, raw)) * radius)
         if not bound.max() <= 0.5 * TOL.incidence:  # a NaN fails too
             drift = _drift(hull, p / scale)
@@ -320,9 +435,11 @@ def hull_facets(
     if include_origin:
         origin = len(p)
         p = np.vstack([p, np.zeros((1, dim))])
-    missing = missing_directions(p)
-    if len(missing):
-        raise DegenerateExampleError(describe_missing(missing, p))
+    sv = np.linalg.svd(p, compute_uv=False)  # the rank test of missing_directions, without
+    if not (len(sv) == dim and sv[-1] > TOL.rank * sv[0]):  # vectors unless it may fail
+        missing = missing_directions(p)
+        if len(missing):
+            raise DegenerateExampleError(describe_missing(missing, p))
     scale = wrench_scale(p)
     ps = p / scale
     reasons = []
@@ -333,7 +450,7 @@ def hull_facets(
         # a failed fast attempt is only a detour: its reason is not reported
         why = fast_reasons if options == _FAST_OPTIONS and k == 0 else reasons
         try:
-            hull = ConvexHull(ps, qhull_options=options)
+            hull = _qhull_triangulation(ps, options)
         except (QhullError, ValueError) as exc:
             why.append(f"Qhull failed: {_first_line(exc)}")
             continue
@@ -428,11 +545,13 @@ def incidence_from_products(
     gap = products
     gap -= d[None, :]  # in place: a fresh (M, H) temporary costs more than the product
     # flat indices, row-major: by point, facets ascending (a 1-D nonzero is ~5x faster)
-    flat = np.flatnonzero(gap >= -TOL.incidence * scale)
-    cols = (flat % h).astype(np.int64, copy=False) if h else flat.astype(np.int64)
+    flat = np.flatnonzero(gap >= -TOL.incidence * scale).astype(np.int64, copy=False)
+    starts = np.arange(len(gap) + 1, dtype=np.int64) * h  # where each point's row begins
+    bounds = np.searchsorted(flat, starts)
+    cols = flat - np.repeat(starts[:-1], np.diff(bounds))  # the column: the flat index's rest
     cols.flags.writeable = False
-    bounds = np.searchsorted(flat, np.arange(len(gap) + 1) * h).tolist()
-    return [cols[a:b] for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+    b = bounds.tolist()
+    return [cols[i:j] for i, j in zip(b[:-1], b[1:], strict=True)]
 
 
 @dataclass(frozen=True, eq=False)
