@@ -40,3 +40,69 @@ def test_landing_far_from_the_origin_keeps_every_triangle_that_can_win(offset):
     want, dist, _ = closest_points(obj.vertices, obj.faces, pts)
     np.testing.assert_array_equal(got.points, want)
     np.testing.assert_array_equal(got.distance, dist)
+
+
+def _icosphere_mesh(subdivisions: int, radius: float = 0.05):
+    import trimesh
+
+    from exgrasp.mesh.objects import ObjectMesh
+
+    m = trimesh.creation.icosphere(subdivisions=subdivisions, radius=radius)
+    return ObjectMesh(np.asarray(m.vertices), np.asarray(m.faces, dtype=np.int64),
+                      f"icosphere({subdivisions})", np.zeros(3), True)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_landing_equals_trimesh_closest_point_on_random_points(seed):
+    """Independent side: trimesh's own closest-point search (distance to 1e-12 m)."""
+    import trimesh
+
+    obj = _icosphere_mesh(3)
+    rng = np.random.default_rng(seed)
+    # 21 points: more than one block of 8 contacts, inside, on and off the sphere
+    pts = rng.normal(size=(21, 3))
+    pts *= (rng.uniform(0.02, 0.08, size=21) / np.linalg.norm(pts, axis=1))[:, None]
+    got = land(pts, obj)
+    _, dist, _ = trimesh.proximity.closest_point(obj.to_trimesh(), pts)
+    np.testing.assert_allclose(got.distance, dist, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(got.points - pts, axis=1), got.distance,
+                               rtol=0, atol=1e-15)
+
+
+def test_landing_on_a_mesh_of_very_uneven_triangles():
+    """A long thin triangle next to small ones: the bound with the mesh's longest edge
+    keeps them all, the triangle's own edge prunes, and the answer stays exact."""
+    import trimesh
+
+    from exgrasp.mesh.objects import ObjectMesh
+
+    base = trimesh.creation.box(extents=(0.01, 0.01, 0.01))
+    # a sliver far longer than the box's edges, away from it
+    sliver_v = np.array([[0.1, 0.0, 0.0], [0.1, 0.001, 0.0], [1.1, 0.0005, 0.0]])
+    v = np.vstack([base.vertices, sliver_v])
+    f = np.vstack([base.faces, np.array([[8, 9, 10]])])
+    obj = ObjectMesh(v, f, "box and sliver", np.zeros(3), False)
+    rng = np.random.default_rng(3)
+    pts = np.vstack([rng.uniform(-0.02, 0.02, size=(10, 3)),
+                     [[0.6, 0.0005, 0.01], [1.2, 0.0, 0.0], [0.05, 0.0, 0.0]]])
+    got = land(pts, obj)
+    want, dist, _ = closest_points(obj.vertices, obj.faces, pts)
+    np.testing.assert_array_equal(got.points, want)
+    np.testing.assert_array_equal(got.distance, dist)
+
+
+def test_a_vertex_of_no_face_is_not_a_landing_point():
+    """A vertex referenced by no face is not on the surface: a contact next to it lands
+    on the faces (as the full search says), not on it."""
+    from exgrasp.mesh.objects import ObjectMesh
+
+    base = builtin_object("octahedron")
+    lone = np.array([[0.0, 0.0, 0.2]])
+    obj = ObjectMesh(np.vstack([base.vertices, lone]), base.faces, "octahedron + lone vertex",
+                     base.center_of_mass, False)
+    pts = lone + np.array([[0.0, 0.0, 1e-4], [1e-4, 0.0, 0.0]])
+    got = land(pts, obj)
+    want, dist, _ = closest_points(obj.vertices, obj.faces, pts)
+    np.testing.assert_array_equal(got.points, want)
+    np.testing.assert_array_equal(got.distance, dist)
+    assert np.all(got.distance > 0.05)  # the lone vertex is 1e-4 m away; the faces are not

@@ -93,44 +93,69 @@ def _closest(obj: ObjectMesh, contacts: NDArray[np.float64]
     """:func:`~exgrasp.mesh.closest.closest_points` of ``contacts`` on ``obj``, testing only
     the triangles that can win.
 
-    A triangle whose bounding sphere (centroid, farthest corner) lies farther
-    from the contact than the nearest vertex cannot hold a closer point, so
-    the exact test runs on the others only (same answer, in the same order).
-    The squared distances of both bounds come from one product each,
-    ``|a|^2 - 2 a.c + |c|^2``, widened by a bound on its rounding
-    (``16 eps (|a| + |c|)^2``), so the kept triangles include every one that
-    can win.
+    With ``u`` the distance from a contact to the nearest vertex of any face (a
+    point of the surface), a triangle holds a point within ``u`` only if each of
+    its corners lies within ``u + e_f`` of the contact, ``e_f`` its longest edge
+    (every point of a triangle is within ``e_f`` of each corner). The exact test
+    runs only on the triangles that pass, found from the distances to the
+    vertices alone: first with the longest edge of the mesh (a bit per contact
+    and vertex, so a triangle's three corners are one ``&``), then with the
+    triangle's own. Same answer, in the same order: every triangle of least
+    distance is kept, and the first of them wins. The squared distances come
+    from one product, ``|v|^2 - 2 v.c + |c|^2``, widened by a bound on its
+    rounding (``16 eps (|v| + |c|)^2``), and the thresholds by ``64 eps``
+    relative, so the kept triangles include every one that can win.
     """
     v, f = obj.vertices, obj.faces
-    tri = v[f]
-    centre = tri.mean(axis=1)
-    arm = tri - centre[:, None, :]
-    radius = np.sqrt(np.einsum("fki,fki->fk", arm, arm).max(axis=1))
     eps = np.finfo(np.float64).eps
-    v_len, c_len = np.sqrt(np.einsum("vi,vi->v", v, v)), np.sqrt(np.einsum("fi,fi->f", centre, centre))
+    ft = np.ascontiguousarray(f.T)  # (3, F); np.take on rows is far faster than v[f]
+    vt = np.ascontiguousarray(v.T)  # (3, V)
+    corner = [np.take(vt, ft[i], axis=1) for i in range(3)]  # (3, F) each
+    edge2 = np.zeros(len(f))  # each triangle's longest edge, squared
+    for i, j in ((0, 1), (1, 2), (2, 0)):
+        e = corner[j] - corner[i]
+        e *= e
+        np.maximum(edge2, e[0] + e[1] + e[2], out=edge2)
+    widen = 1.0 + 64 * eps
+    longest_all = float(np.sqrt(edge2.max())) * widen
+    used = np.bincount(ft.reshape(-1), minlength=len(v)) > 0  # a vertex of no face is off the surface
+    v_sq = vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2]
+    v_max = float(np.sqrt(v_sq.max()))
     points = np.zeros_like(contacts)
     distance = np.zeros(len(contacts))
-    step = max(1, _LAND_BLOCK // max(1, len(f) + len(v)))
-    for a in range(0, len(contacts), step):
-        c = contacts[a : a + step]  # (k, 3): the bounds of k contacts at once
-        k_len = np.sqrt(np.einsum("ki,ki->k", c, c))
-        sq_v = v_len[None, :] ** 2 - 2.0 * (c @ v.T) + k_len[:, None] ** 2  # (k, V)
-        sq_v += 16 * eps * (v_len[None, :] + k_len[:, None]) ** 2
-        upper = np.sqrt(sq_v.min(axis=1))  # >= the distance to the nearest vertex
-        sq_c = c_len[None, :] ** 2 - 2.0 * (c @ centre.T) + k_len[:, None] ** 2  # (k, F)
-        sq_c -= 16 * eps * (c_len[None, :] + k_len[:, None]) ** 2
-        lower = np.sqrt(np.maximum(sq_c, 0.0)) - radius  # <= the distance to the triangle
-        # the radius's own rounding: a few ulps of the coordinates
-        lower -= 16 * eps * (c_len[None, :] + radius[None, :])
-        who, maybe = np.nonzero(lower <= upper[:, None])  # pairs, faces ascending
+    step = max(1, min(8, _LAND_BLOCK // max(1, len(f) + len(v))))  # 8 contacts: a byte a vertex
+    bit = (1 << np.arange(step)).astype(np.uint8)
+    for lo in range(0, len(contacts), step):
+        c = contacts[lo : lo + step]  # (k, 3): the bounds of k contacts at once
+        k = len(c)
+        k_sq = np.einsum("ki,ki->k", c, c)
+        sq = v_sq[None, :] - 2.0 * (c @ vt) + k_sq[:, None]  # (k, V)
+        err = 16 * eps * (v_max + np.sqrt(k_sq)) ** 2  # (k,): bounds the rounding of sq
+        least_sq = (sq.min(axis=1) if used.all() else np.where(used[None, :], sq, np.inf).min(axis=1))
+        upper = np.sqrt(least_sq + err)  # >= the distance to the nearest vertex on the surface
+        reach = (upper + longest_all) * widen  # (k,)
+        code = bit[:k] @ (sq <= (reach**2 + err)[:, None]).astype(np.uint8)  # (V,): a bit a contact
+        whole = np.take(code, ft[0]) & np.take(code, ft[1]) & np.take(code, ft[2])  # (F,)
+        faces = np.flatnonzero(whole)
+        # (contact, triangle) pairs, by contact, faces ascending within each
+        who, j = np.nonzero(whole[faces][None, :] & bit[:k, None])
+        maybe = faces[j]
+        # then each triangle's own longest edge
+        corner_sq = np.maximum(np.maximum(sq[who, ft[0, maybe]], sq[who, ft[1, maybe]]),
+                               sq[who, ft[2, maybe]])
+        far = np.sqrt(np.maximum(corner_sq - err[who], 0.0))  # <= the farthest corner's distance
+        keep = far <= (upper[who] + np.sqrt(edge2[maybe]) * widen) * widen
+        who, maybe = who[keep], maybe[keep]
         # the exact test on every (contact, triangle) pair left, in one call
-        t = tri[maybe]
+        t = v[f[maybe]]
         q = closest_on_triangles(c[who], t[:, 0], t[:, 1], t[:, 2])
         d = np.linalg.norm(q - c[who], axis=1)
-        for k in range(len(c)):
-            lo, hi = np.searchsorted(who, [k, k + 1])
-            best = lo + int(np.argmin(d[lo:hi]))  # the first of equal distance, as closest_points
-            points[a + k], distance[a + k] = q[best], d[best]
+        # per contact, the first pair of least distance (as closest_points)
+        start = np.searchsorted(who, np.arange(k))
+        least = np.minimum.reduceat(d, start)
+        hit = np.flatnonzero(d == least[who])
+        best = hit[np.searchsorted(who[hit], np.arange(k))]
+        points[lo : lo + k], distance[lo : lo + k] = q[best], d[best]
     return points, distance
 
 
