@@ -196,3 +196,54 @@ def test_sample_surface_million_shape():
 # --------------------------------------------------------------------------------------
 
 
+
+
+def test_translated_keeps_the_normals_and_areas_and_they_match_recomputed_ones():
+    """A translation changes no normal and no area: the moved mesh holds its original's
+    (exactly), which agree with the ones recomputed from the moved vertices to rounding."""
+    mesh = builtin_object("mug")
+    offset = np.array([12.5, -3.25, 0.125])
+    moved = mesh.translated(offset)
+    assert np.array_equal(moved.face_normals, mesh.face_normals)
+    assert np.array_equal(moved.face_areas, mesh.face_areas)
+    assert np.array_equal(moved.vertex_normals, mesh.vertex_normals)
+    # recomputed from vertices 12 m from the origin, the small faces' normals lose digits
+    # (1e-12 here): the kept ones are the more accurate
+    fresh = ObjectMesh(moved.vertices, moved.faces, "fresh", moved.center_of_mass, True)
+    np.testing.assert_allclose(moved.face_normals, fresh.face_normals, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(moved.face_areas, fresh.face_areas, rtol=1e-6, atol=0)
+    np.testing.assert_allclose(moved.vertex_normals, fresh.vertex_normals, rtol=0, atol=1e-9)
+    for a in (moved.vertices, moved.faces, moved.center_of_mass, moved.face_normals,
+              moved.face_areas, moved.vertex_normals):
+        assert not a.flags.writeable
+    # the original is untouched and moving back gives its vertices to rounding
+    back = moved.translated(-offset)
+    np.testing.assert_allclose(back.vertices, mesh.vertices, rtol=0, atol=1e-14)
+    np.testing.assert_array_equal(mesh.bounds, np.stack([mesh.vertices.min(axis=0),
+                                                         mesh.vertices.max(axis=0)]))
+
+
+def test_translated_out_of_the_float_range_is_an_input_error():
+    mesh = builtin_object("box")
+    with pytest.raises(InputError, match=r"builtin:box: translated: offset .* out of the "
+                                         r"floating-point range"):
+        mesh.translated([1.7e308, 1.7e308, 0.0]).translated([1.7e308, 0.0, 0.0])
+
+
+def test_pickle_of_a_translated_mesh_keeps_its_normals_and_areas():
+    moved = builtin_object("bowl").translated([0.3, 0.2, -0.1])
+    back = pickle.loads(pickle.dumps(moved))
+    for name in ("vertices", "faces", "center_of_mass", "face_normals", "face_areas",
+                 "vertex_normals"):
+        assert np.array_equal(getattr(back, name), getattr(moved, name)), name
+        assert not getattr(back, name).flags.writeable, name
+    assert back.source == moved.source and back.watertight == moved.watertight
+
+
+def test_unpickling_normals_of_the_wrong_shape_is_an_input_error():
+    mesh = builtin_object("box")
+    fn, args = mesh.__reduce__()
+    bad = list(args)
+    bad[5] = np.zeros((3, 3))  # face normals of 3 faces for a 12-face box
+    with pytest.raises(InputError, match="builtin:box: pickled normals and areas do not fit"):
+        fn(*bad)

@@ -38,7 +38,8 @@ class ObjectMesh:
     """An immutable triangle mesh of an object, in metres, with outward normals.
 
     Construction copies and validates the arrays, makes them read-only, and
-    precomputes face normals, face areas and vertex normals. Equality is identity
+    precomputes face normals, face areas and vertex normals (:meth:`translated`
+    keeps its original's, which a translation leaves unchanged). Equality is identity
     (``eq=False``): two meshes are not compared array by array.
 
     Parameters
@@ -123,11 +124,34 @@ class ObjectMesh:
         )
 
     def __reduce__(self) -> tuple[Any, ...]:
-        # rebuild through __init__ so that unpickled arrays are read-only again
+        # rebuilt read-only, with the normals and areas it holds (a translated mesh keeps
+        # its original's, which recomputing from the moved vertices would round differently)
         return (
-            type(self),
-            (self.vertices, self.faces, self.source, self.center_of_mass, self.watertight),
+            _unpickle,
+            (self.vertices, self.faces, self.source, self.center_of_mass, self.watertight,
+             self._face_normals, self._face_areas, self._vertex_normals),
         )
+
+    @classmethod
+    def _assemble(
+        cls, vertices: NDArray[np.float64], faces: NDArray[np.int64], source: str,
+        center_of_mass: NDArray[np.float64], watertight: bool,
+        face_normals: NDArray[np.float64], face_areas: NDArray[np.float64],
+        vertex_normals: NDArray[np.float64],
+    ) -> ObjectMesh:
+        """A mesh from parts that are valid already (float64 / int64, right shapes), made
+        read-only in place; no copy, no check, nothing recomputed."""
+        out = object.__new__(cls)
+        setattr_ = object.__setattr__
+        setattr_(out, "vertices", readonly(vertices))
+        setattr_(out, "faces", readonly(faces))
+        setattr_(out, "source", source)
+        setattr_(out, "center_of_mass", readonly(center_of_mass))
+        setattr_(out, "watertight", watertight)
+        setattr_(out, "_face_normals", readonly(face_normals))
+        setattr_(out, "_face_areas", readonly(face_areas))
+        setattr_(out, "_vertex_normals", readonly(vertex_normals))
+        return out
 
     @property
     def face_normals(self) -> NDArray[np.float64]:
@@ -152,7 +176,8 @@ class ObjectMesh:
     @property
     def bounds(self) -> NDArray[np.float64]:
         """(2, 3) lower and upper corner of the axis-aligned bounding box, m."""
-        return np.stack([self.vertices.min(axis=0), self.vertices.max(axis=0)])
+        vt = np.ascontiguousarray(self.vertices.T)  # (3, V): ~10 x faster than along axis 0
+        return np.stack([vt.min(axis=1), vt.max(axis=1)])
 
     def translated(self, offset: ArrayLike) -> ObjectMesh:
         """The same mesh moved by ``offset``.
@@ -166,18 +191,23 @@ class ObjectMesh:
         -------
         ObjectMesh
             Vertices and center of mass moved by ``offset``; faces, source and
-            watertightness unchanged.
+            watertightness unchanged. The face normals, face areas and vertex
+            normals are this mesh's (a translation leaves them unchanged; they
+            are not recomputed from the moved vertices, which would change only
+            their rounding), so placing a mesh costs one addition.
         """
         off = np.asarray(offset, dtype=np.float64)
         if off.shape != (3,) or not np.isfinite(off).all():
             raise InputError(f"{self.source}: translated: offset must be 3 finite numbers")
-        return ObjectMesh(
-            vertices=self.vertices + off,
-            faces=self.faces,
-            source=self.source,
-            center_of_mass=self.center_of_mass + off,
-            watertight=self.watertight,
-        )
+        with np.errstate(over="ignore"):  # an overflow is the error below
+            vertices = self.vertices + off
+            com = self.center_of_mass + off
+        if not (np.isfinite(vertices).all() and np.isfinite(com).all()):
+            raise InputError(f"{self.source}: translated: offset {off.tolist()} moves the "
+                             "vertices out of the floating-point range")
+        # a translation changes no normal and no area: the read-only arrays are shared
+        return ObjectMesh._assemble(vertices, self.faces, self.source, com, self.watertight,
+                                    self._face_normals, self._face_areas, self._vertex_normals)
 
     def to_trimesh(self) -> trimesh.Trimesh:
         """A new :class:`trimesh.Trimesh` with copies of the vertices and faces."""
@@ -186,6 +216,23 @@ class ObjectMesh:
         return trimesh.Trimesh(
             vertices=np.array(self.vertices), faces=np.array(self.faces), process=False
         )
+
+
+def _unpickle(
+    vertices: NDArray[np.float64], faces: NDArray[np.int64], source: str,
+    center_of_mass: NDArray[np.float64], watertight: bool, face_normals: NDArray[np.float64],
+    face_areas: NDArray[np.float64], vertex_normals: NDArray[np.float64],
+) -> ObjectMesh:
+    """An :class:`ObjectMesh` back from :meth:`ObjectMesh.__reduce__`: validated as any new
+    mesh, then given the normals and areas it was pickled with."""
+    mesh = ObjectMesh(vertices, faces, source, center_of_mass, watertight)
+    geometry = [np.array(a, dtype=np.float64, copy=True)
+                for a in (face_normals, face_areas, vertex_normals)]
+    if [a.shape for a in geometry] != [mesh.face_normals.shape, mesh.face_areas.shape,
+                                       mesh.vertex_normals.shape]:
+        raise InputError(f"{source}: pickled normals and areas do not fit the mesh")
+    return ObjectMesh._assemble(mesh.vertices, mesh.faces, mesh.source, mesh.center_of_mass,
+                                mesh.watertight, *geometry)
 
 
 # --------------------------------------------------------------------------------------
