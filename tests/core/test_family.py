@@ -373,3 +373,23 @@ def test_incidence_sets_stay_read_only_whether_shared_or_copied():
     again = Family(fam.example, fam.task, fam.goal, fam.beta, fam.hull, fam.epsilon,
                    ((mine,),) + fam.rho[1:], fam.example_quality, fam.guaranteed_quality)
     assert again.rho[0][0] is not mine and mine.flags.writeable and not again.rho[0][0].flags.writeable
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_constraints_are_the_sorted_union_of_rho_and_each_set_s_places_in_it(seed):
+    """Against the plain definition (np.unique of the sets, np.searchsorted into it), on
+    seeded random examples: the same arrays, values and dtypes."""
+    rng = np.random.default_rng(seed)
+    model = random_model(rng) if seed % 2 else ContactModel("hard", 0.5, 6)
+    example = random_example(rng, "sphere", 4 + seed, model, force_closure=True)
+    fam = Family.build(example, gravity_task(), "quality", 0.5)
+    for n in range(example.n_contacts):
+        union, groups = fam.constraints(n)
+        sets = [r for r in fam.rho[n] if len(r)]
+        want = np.unique(np.concatenate(sets)) if sets else np.zeros(0, dtype=np.int64)
+        assert union.dtype == np.int64 and np.array_equal(union, want)
+        assert len(groups) == len(sets)
+        for g, r in zip(groups, sets, strict=True):
+            assert g.dtype == np.int64
+            assert np.array_equal(g, np.searchsorted(want, r))
+            assert np.array_equal(union[g], r)  # each place points at its facet

@@ -247,8 +247,15 @@ class Family:
         sets = [r for r in self.rho[n] if len(r)]
         if not sets:
             return np.zeros(0, dtype=np.int64), []
-        union = np.unique(np.concatenate(sets))
-        return union, [np.searchsorted(union, r) for r in sets]
+        # the sorted union by a mark per facet, and each facet's place in it by a lookup
+        # table (what np.unique and np.searchsorted give, at a fraction of their cost)
+        mark = np.zeros(self.hull.n_facets, dtype=bool)
+        for r in sets:
+            mark[r] = True
+        union = np.flatnonzero(mark)
+        place = np.empty(len(mark), dtype=np.int64)
+        place[union] = np.arange(len(union), dtype=np.int64)
+        return union, [place[r] for r in sets]
 
     def candidate_wrenches(
         self, n: int, positions: ArrayLike, normals: ArrayLike
