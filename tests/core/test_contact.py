@@ -9,7 +9,9 @@ from exgrasp.core.contact import (
     contact_forces,
     contact_wrenches,
     cross3,
+    point_wrenches,
     tangent_basis,
+    wrench_components,
 )
 from exgrasp.errors import InputError
 
@@ -71,3 +73,55 @@ def test_cross3_is_numpys_cross_bit_for_bit(seed, shapes):
     rng = np.random.default_rng(seed)
     a, b = rng.normal(size=shapes[0]) * 10.0 ** rng.integers(-8, 8), rng.normal(size=shapes[1])
     np.testing.assert_array_equal(cross3(a, b), np.cross(a, b))
+
+
+def _bits_equal(a: np.ndarray, b: np.ndarray) -> bool:
+    """Bit for bit (the sign of zero included; NaN where both are NaN)."""
+    return a.shape == b.shape and bool(np.all((a.view(np.uint64) == b.view(np.uint64))
+                                              | (np.isnan(a) & np.isnan(b))))
+
+
+MODELS = [ContactModel("hard", 0.5, 6), ContactModel("hard", 1.0, 3), ContactModel("hard", 0.0, 4),
+          ContactModel("soft", 0.7, 5, torsion=0.01), ContactModel("soft", 0.3, 8, torsion=0.0),
+          ContactModel("frictionless", 0.0, 1)]
+
+
+@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("model", MODELS, ids=lambda m: f"{m.type}-{m.edges}")
+def test_contact_wrenches_are_point_wrenches_of_contact_forces_bit_for_bit(seed, model):
+    """The component-major computation against the 3-vector formulas it replaces, on normals
+    that hit both tangent rules, axis-aligned ones with signed zeros, and a zero normal."""
+    rng = np.random.default_rng(seed)
+    s = 700
+    n = rng.normal(size=(s, 3))
+    n[:100] = np.round(n[:100])  # axis-aligned and zero components
+    n[100:200, 0] = 0.0
+    n[200:300, 0] = rng.choice([-1.0, 1.0], 100) * rng.uniform(0.85, 0.95, 100)  # near |d_x| 0.9
+    length = np.linalg.norm(n, axis=1, keepdims=True)
+    n = np.where(length > 0, n / np.where(length > 0, length, 1.0), 0.0)
+    zero = n == 0
+    n[zero] = rng.choice([0.0, -0.0], size=int(zero.sum()))
+    p = rng.normal(size=(s, 3)) * 0.1
+    com = rng.normal(size=3) * 0.05
+    for scale in (1.0, 0.05):
+        with np.errstate(invalid="ignore", divide="ignore"):  # the zero normals give NaN
+            forces, moments = contact_forces(n, model)
+            want = point_wrenches(p, forces, com, scale, moments)
+            got = contact_wrenches(p, n, model, com, scale)
+            major = wrench_components(p, n, model, com, scale)
+        assert got.flags.c_contiguous and major.flags.c_contiguous
+        assert _bits_equal(got, want)
+        assert _bits_equal(major, np.ascontiguousarray(np.transpose(want, (2, 1, 0))))
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.sampled_from(MODELS), st.integers(1, 30))
+def test_wrench_components_equal_the_formulas_on_any_unit_normals(seed, model, s):
+    rng = np.random.default_rng(seed)
+    n = rng.normal(size=(s, 3))
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    p = rng.uniform(-1.0, 1.0, size=(s, 3))
+    forces, moments = contact_forces(n, model)
+    want = point_wrenches(p, forces, (0.1, -0.2, 0.3), 0.5, moments)
+    got = wrench_components(p, n, model, (0.1, -0.2, 0.3), 0.5)
+    assert _bits_equal(got, np.ascontiguousarray(np.transpose(want, (2, 1, 0))))

@@ -10,12 +10,18 @@ from exgrasp.core.contact import ContactModel
 from exgrasp.core.family import Family
 from exgrasp.core.grasp import Grasp
 from exgrasp.core.membership.kernel import HAVE_NUMBA, use_kernel
+from exgrasp.core.membership.screen import component_major
 from exgrasp.core.task import ball_task, gravity_task
 from exgrasp.mesh.builtin import builtin_object
 from exgrasp.mesh.examples import builtin_example
 from exgrasp.mesh.objects import vertex_candidates
 from exgrasp.regions.base import place_object
-from exgrasp.regions.sample import contact_classes, sample_regions, vertex_areas
+from exgrasp.regions.sample import (
+    candidate_components,
+    contact_classes,
+    sample_regions,
+    vertex_areas,
+)
 
 
 @pytest.fixture(scope="module")
@@ -116,3 +122,29 @@ def test_results_are_read_only(mug) -> None:
     for key in ("positions", "normals", "weights", "members"):
         with pytest.raises(ValueError):
             r[key][0] = 0
+
+
+class _ShiftedGrasp(Grasp):
+    """A grasp whose candidates' wrenches are its own (a subclass's override)."""
+
+    def candidate_wrenches(self, n, positions, normals):
+        return 2.0 * super().candidate_wrenches(n, positions, normals)
+
+
+def test_candidate_components_are_the_family_s_wrenches_component_major(mug) -> None:
+    """Bit for bit what ``component_major(family.candidate_wrenches(...))`` gives, for a plain
+    grasp (computed directly) and for one that overrides its wrenches (asked for them)."""
+    fam, obj = mug
+    pos, nor = vertex_candidates(obj)
+    for n in range(fam.n_contacts):
+        got = candidate_components(fam, n, pos, nor)
+        want = component_major(fam.candidate_wrenches(n, pos, nor))
+        assert got.flags.c_contiguous and np.array_equal(got.view(np.uint64),
+                                                         want.view(np.uint64))
+    ex = fam.example
+    other = _ShiftedGrasp(ex.positions, ex.normals, ex.models, ex.center_of_mass,
+                          ex.torque_scale)
+    fam2 = Family.build(other, gravity_task(), "quality", 0.8)
+    got = candidate_components(fam2, 0, pos, nor)
+    assert np.array_equal(got, component_major(other.candidate_wrenches(0, pos, nor)))
+    assert np.array_equal(got, 2.0 * candidate_components(fam, 0, pos, nor))

@@ -282,7 +282,84 @@ def contact_wrenches(
     Returns
     -------
     ndarray, shape (S, L, 6)
-        Rows ``[f, ((p - com) x f + m) / torque_scale]``.
+        Rows ``[f, ((p - com) x f + m) / torque_scale]``: the numbers of
+        :func:`point_wrenches` of :func:`contact_forces`, computed by
+        :func:`wrench_components` (C-contiguous).
     """
-    forces, moments = contact_forces(normals, model)
-    return point_wrenches(positions, forces, center_of_mass, torque_scale, moments)
+    w = wrench_components(positions, normals, model, center_of_mass, torque_scale)
+    return np.ascontiguousarray(np.transpose(w, (2, 1, 0)))
+
+
+def wrench_components(
+    positions: ArrayLike,
+    normals: ArrayLike,
+    model: ContactModel,
+    center_of_mass: ArrayLike = (0.0, 0.0, 0.0),
+    torque_scale: float = 1.0,
+) -> NDArray[np.float64]:
+    """:func:`contact_wrenches` component-major: shape (6, L, S), C-contiguous.
+
+    Every number is the one :func:`point_wrenches` of :func:`contact_forces`
+    gives (the same products, sums and quotients in the same order, element by
+    element, down to the sign of zero), but each step works on whole rows of
+    ``S`` candidates instead of 3-vectors, which is several times faster.
+    """
+    d = -np.ascontiguousarray(np.asarray(normals, dtype=np.float64).reshape(-1, 3).T)  # (3, S)
+    p = np.ascontiguousarray(np.asarray(positions, dtype=np.float64).reshape(-1, 3).T)
+    com = np.asarray(center_of_mass, dtype=np.float64).reshape(3)
+    s = d.shape[1]
+    big_l = model.n_extremes
+    out = np.empty((6, big_l, s))
+    f = out[:3]  # (3, L, S): the forces
+    if model.type == "frictionless":
+        f[:, 0] = d
+    else:
+        edges = int(model.edges)
+        t1, t2 = _tangents(d)
+        u = model.tangent_directions()
+        mu = float(model.friction)
+        tmp = np.empty((edges, s))
+        for i in range(3):
+            # friction_forces: d + mu ((u_0 t1) + (u_1 t2)), edge by edge, in place
+            along = f[i, :edges]
+            np.multiply(u[:, 0, None], t1[i][None, :], out=along)
+            np.multiply(u[:, 1, None], t2[i][None, :], out=tmp)
+            along += tmp
+            along *= mu
+            along += d[i][None, :]
+        if model.type == "soft":
+            f[:, edges:] = d[:, None, :]
+    r = p - com[:, None]  # (3, S)
+    scale = float(torque_scale)
+    tmp = np.empty((big_l, s))
+    for i, (j, k) in enumerate(((1, 2), (2, 0), (0, 1))):
+        torque = out[3 + i]  # (r x f)_i, as cross3, in place
+        np.multiply(r[j][None, :], f[k], out=torque)
+        np.multiply(r[k][None, :], f[j], out=tmp)
+        torque -= tmp
+        # + the moments: contact_forces' zeros (which turn -0.0 into 0.0), but a soft
+        # contact's two torsion rows
+        if model.type == "soft":
+            torque[:edges] += 0.0
+            torque[edges] += model.torsion * d[i]
+            torque[edges + 1] += -model.torsion * d[i]
+        else:
+            torque += 0.0
+        if scale != 1.0:  # x / 1 is x, exactly
+            torque /= scale
+    return out
+
+
+def _tangents(d: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """:func:`tangent_basis` of component-major pushing directions ``d`` (3, S): t1, t2 (3, S),
+    by the same operations."""
+    use_x = np.abs(d[0]) < 0.9
+    a0 = use_x.astype(np.float64)
+    a1 = (~use_x).astype(np.float64)
+    # cross3(d, a) with a = (a0, a1, 0)
+    t1 = np.stack([d[1] * 0.0 - d[2] * a1, d[2] * a0 - d[0] * 0.0, d[0] * a1 - d[1] * a0])
+    sq = t1 * t1
+    t1 /= np.sqrt((sq[0] + sq[1]) + sq[2])  # np.linalg.norm's order of the sum
+    t2 = np.stack([d[1] * t1[2] - d[2] * t1[1], d[2] * t1[0] - d[0] * t1[2],
+                   d[0] * t1[1] - d[1] * t1[0]])
+    return t1, t2

@@ -24,7 +24,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..core.contact import wrench_components
 from ..core.family import Family, MembershipStats
+from ..core.grasp import Grasp
 from ..core.membership.blas import single_threaded_blas
 from ..core.membership.cells_kernel import rejected_whole
 from ..core.membership.decide import decide_cells, decide_prepared
@@ -58,6 +60,23 @@ def contact_classes(family: Family) -> list[list[int]]:
     scale), the contacts with equal models.
     """
     return family.example.candidate_classes()
+
+
+def candidate_components(family: Family, n: int, positions: NDArray[np.float64],
+                         normals: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``component_major(family.candidate_wrenches(n, positions, normals))``, shape (D, L, S).
+
+    For a plain :class:`~exgrasp.core.grasp.Grasp` (whose candidate wrenches are
+    :func:`~exgrasp.core.contact.contact_wrenches` of contact ``n``'s model, its centre of
+    mass and torque scale) they are computed component-major directly
+    (:func:`~exgrasp.core.contact.wrench_components`, the same numbers), which saves the
+    two transpositions; any other example goes through its own ``candidate_wrenches``.
+    """
+    ex = family.example
+    if type(ex) is Grasp and type(family).candidate_wrenches is Family.candidate_wrenches:
+        return wrench_components(positions, normals, ex.models[n], ex.center_of_mass,
+                                 ex.torque_scale)
+    return component_major(family.candidate_wrenches(n, positions, normals))
 
 
 class _Constraints:
@@ -205,8 +224,8 @@ def _decide_by_cells(
     stats.rejected_fast += by_cells - accepted
     if direct:
         idx = np.concatenate(direct)
-        y = family.candidate_wrenches(n, positions[idx], normals[idx])
-        out[idx] = decide_prepared(component_major(y), con.sets[n], 0.0, stats,
+        yt = candidate_components(family, n, positions[idx], normals[idx])
+        out[idx] = decide_prepared(yt, con.sets[n], 0.0, stats,
                                    con.screen.setdefault(n, Screen()))
     return out
 
@@ -235,7 +254,7 @@ def _decide_by_faces(family: Family, con: _Constraints, contacts: list[int], obj
                      for n in contacts])
     need = np.flatnonzero(keep.any(axis=0))
     out = np.zeros((len(contacts), len(positions)), dtype=bool)
-    yt = component_major(family.candidate_wrenches(contacts[0], positions[need], normals[need]))
+    yt = candidate_components(family, contacts[0], positions[need], normals[need])
     for i, n in enumerate(contacts):
         rows = np.flatnonzero(keep[i, need])
         skipped = len(positions) - len(rows)
@@ -265,8 +284,8 @@ def _decide_all(family, con, obj, positions, normals, face, uv, members, stats, 
                 if progress is not None:
                     progress(done)
                 continue
-            yt = None if use_cells else component_major(
-                family.candidate_wrenches(contacts[0], positions[sl], normals[sl]))
+            yt = None if use_cells else candidate_components(
+                family, contacts[0], positions[sl], normals[sl])
             for n in contacts:
                 if use_cells:
                     members[n, sl] = _decide_by_cells(
@@ -292,7 +311,7 @@ def _grow_all(family, con, positions, normals, adjacency, landing, members, stat
     for contacts in contact_classes(family):
         con.train(contacts, positions, normals, seed)
         # few candidates: their wrenches once for the class (one call beats one per batch)
-        yt_all = (component_major(family.candidate_wrenches(contacts[0], positions, normals))
+        yt_all = (candidate_components(family, contacts[0], positions, normals)
                   if len(positions) <= _GROW_WRENCHES_AT_ONCE else None)
         for n in contacts:
             screen = con.screen.setdefault(n, Screen())
@@ -301,8 +320,7 @@ def _grow_all(family, con, positions, normals, adjacency, landing, members, stat
                 if yt_all is not None:
                     yt = np.ascontiguousarray(yt_all[:, :, rows])
                 else:
-                    yt = component_major(family.candidate_wrenches(n, positions[rows],
-                                                                   normals[rows]))
+                    yt = candidate_components(family, n, positions[rows], normals[rows])
                 return decide_prepared(yt, con.sets[n], 0.0, stats, screen)
 
             known = None
