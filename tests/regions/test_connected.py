@@ -32,7 +32,16 @@ from exgrasp.mesh.examples import builtin_example
 from exgrasp.mesh.objects import ObjectMesh, sample_surface
 from exgrasp.regions import compute_regions
 from exgrasp.regions.base import place_object
-from exgrasp.regions.connected import EMPTY, SEED_OUTSIDE, land, polygon_distance
+from exgrasp.regions.connected import (
+    EMPTY,
+    SEED_OUTSIDE,
+    by_distance,
+    distances,
+    land,
+    nearest,
+    nearest_each,
+    polygon_distance,
+)
 from exgrasp.regions.sample import sample_regions
 from exgrasp.tol import TOL
 
@@ -319,3 +328,24 @@ def test_grown_regions_and_their_rims_agree_with_the_lp():
             assert np.array_equal(margin[clear] >= 0, np.full(clear.sum(), want))
             checked[want] += int(clear.sum())
     assert checked[True] and checked[False]  # members and rims were both compared
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_distances_and_nearest_are_numpys_norm_bit_for_bit(seed):
+    """Against ``np.linalg.norm(positions - point, axis=1)``, argmin and a stable argsort,
+    with repeated positions so that ties must go to the lowest index."""
+    rng = np.random.default_rng(seed)
+    pos = rng.normal(size=(500, 3)) * 0.05
+    pos[250:] = pos[rng.integers(0, 250, size=250)]  # every distance twice, at least
+    points = np.vstack([rng.normal(size=(6, 3)) * 0.05, pos[[3, 260]]])
+    want = np.array([np.linalg.norm(pos - p, axis=1) for p in points])
+    got = distances(pos, points)
+    assert np.array_equal(got.view(np.uint64), want.view(np.uint64))
+    assert np.array_equal(nearest_each(pos, points), np.argmin(want, axis=1))
+    for k, p in enumerate(points):
+        assert nearest(pos, p) == int(np.argmin(want[k]))
+        assert np.array_equal(by_distance(pos, p), np.argsort(want[k], kind="stable"))
+    # 2-D positions (the planar twin's) take the same path
+    flat = pos[:, :2]
+    assert np.array_equal(distances(flat, points[:, :2])[0], np.linalg.norm(flat - points[0, :2],
+                                                                            axis=1))

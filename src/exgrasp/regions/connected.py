@@ -159,15 +159,38 @@ def _closest(obj: ObjectMesh, contacts: NDArray[np.float64]
     return points, distance
 
 
+def distances(positions: NDArray[np.float64], points: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``|positions_s - points_k|`` (m), shape (K, S), for positions (S, d) and points (K, d).
+
+    The arithmetic of ``np.linalg.norm(positions - point, axis=1)`` (the squares
+    summed in coordinate order, then the root), so the same numbers, but on
+    coordinate rows: several times faster for a few points.
+    """
+    pt = np.ascontiguousarray(np.asarray(positions, dtype=np.float64).T)  # (d, S)
+    pts = np.atleast_2d(np.asarray(points, dtype=np.float64))  # (K, d)
+    total = None
+    for i in range(pt.shape[0]):
+        d = pt[i][None, :] - pts[:, i, None]
+        d *= d
+        total = d if total is None else total + d
+    if total is None:
+        return np.zeros((len(pts), pt.shape[1]))
+    return np.sqrt(total)
+
+
 def nearest(positions: NDArray[np.float64], point: NDArray[np.float64]) -> int:
     """Index of the candidate nearest to ``point`` (the first of equal distance)."""
-    d = np.linalg.norm(positions - point, axis=1)
-    return int(np.argmin(d))
+    return int(np.argmin(distances(positions, point)[0]))
+
+
+def nearest_each(positions: NDArray[np.float64], points: NDArray[np.float64]) -> NDArray[np.int64]:
+    """:func:`nearest` of each of ``points`` (K, d) at once, shape (K,)."""
+    return np.argmin(distances(positions, points), axis=1).astype(np.int64)
 
 
 def by_distance(positions: NDArray[np.float64], point: NDArray[np.float64]) -> NDArray[np.int64]:
     """Candidates ordered by distance to ``point`` (stable: equal distances by index)."""
-    return np.argsort(np.linalg.norm(positions - point, axis=1), kind="stable").astype(np.int64)
+    return np.argsort(distances(positions, point)[0], kind="stable").astype(np.int64)
 
 
 def connected_members(
@@ -195,9 +218,10 @@ def connected_members(
     out = np.zeros_like(members, dtype=bool)
     seeds: list[int | None] = []
     reasons: list[str | None] = []
+    closest = nearest_each(positions, landing.points)
     for n in range(members.shape[0]):
         if landing.on_object[n]:
-            seed = nearest(positions, landing.points[n])
+            seed: int | None = int(closest[n])
         else:
             inside = np.flatnonzero(members[n])
             seed = (int(inside[nearest(positions[inside], landing.points[n])])

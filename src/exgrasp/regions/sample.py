@@ -303,11 +303,12 @@ def _grow_all(family, con, positions, normals, adjacency, landing, members, stat
               seed) -> tuple[list[int | None], list[str | None]]:
     """Fill ``members`` (N, S) with each contact's connected region, grown from its seed
     (:mod:`exgrasp.regions.connected`); returns the seeds and why a region is empty."""
-    from .connected import EMPTY, SEED_OUTSIDE, by_distance, nearest
+    from .connected import EMPTY, SEED_OUTSIDE, by_distance, nearest_each
     from .grow import grow_component
 
     seeds: list[int | None] = []
     reasons: list[str | None] = []
+    closest = nearest_each(positions, landing.points)  # each contact's seed on the object
     for contacts in contact_classes(family):
         con.train(contacts, positions, normals, seed)
         # few candidates: their wrenches once for the class (one call beats one per batch)
@@ -325,7 +326,7 @@ def _grow_all(family, con, positions, normals, adjacency, landing, members, stat
 
             known = None
             if landing.on_object[n]:
-                start: int | None = nearest(positions, landing.points[n])
+                start: int | None = int(closest[n])
             else:  # the member nearest to the landing point: decide outwards until one is found
                 order, start = by_distance(positions, landing.points[n]), None
                 known = np.full(len(positions), -1, dtype=np.int8)
