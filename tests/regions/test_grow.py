@@ -7,12 +7,15 @@ the connected component of the global answer (scipy's ``connected_components``).
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import scipy.sparse as sp
 from hypothesis import given
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 from scipy.sparse.csgraph import connected_components
 
+from exgrasp.core.membership.kernel import HAVE_NUMBA, use_kernel
+from exgrasp.errors import InputError
 from exgrasp.regions.grow import (
     component_of,
     default_radius,
@@ -20,6 +23,7 @@ from exgrasp.regions.grow import (
     mesh_adjacency,
     neighbours,
     radius_adjacency,
+    scipy_mesh_adjacency,
 )
 
 
@@ -53,6 +57,43 @@ def test_mesh_adjacency_of_a_tetrahedron_is_complete() -> None:
     want = np.ones((5, 5), dtype=np.int8) - np.eye(5, dtype=np.int8)
     want[4, :] = want[:, 4] = 0
     np.testing.assert_array_equal(a, want)
+
+
+def _edge_matrix(faces: np.ndarray, n: int) -> np.ndarray:
+    """Dense adjacency from the faces' edges, one by one (the definition)."""
+    want = np.zeros((n, n), dtype=np.int8)
+    for a, b, c in faces.tolist():
+        for i, j in ((a, b), (b, c), (c, a)):
+            want[i, j] = want[j, i] = 1
+    return want
+
+
+@given(seed=st.integers(0, 2**31 - 1), n=st.integers(3, 40), f=st.integers(1, 60))
+def test_mesh_adjacency_is_the_faces_edges_on_both_paths(seed: int, n: int, f: int) -> None:
+    """Random faces (repeated faces, faces that repeat a vertex, vertices of no face): the
+    compiled path and the scipy one give the same CSR arrays, and both the definition."""
+    rng = np.random.default_rng(seed)
+    faces = rng.integers(0, n, size=(f, 3))
+    repeat = rng.random(f) < 0.2
+    faces[repeat, 2] = faces[repeat, 0]  # a face that joins a vertex to itself
+    faces[-1] = faces[0]  # a face twice
+    want = _edge_matrix(faces, n)
+    ref = scipy_mesh_adjacency(faces, n)
+    paths = [True, False] if HAVE_NUMBA else [False]
+    for compiled in paths:
+        with use_kernel(compiled):
+            a = mesh_adjacency(faces, n)
+        np.testing.assert_array_equal(a.toarray(), want)
+        assert a.data.dtype == np.int8 and a.has_canonical_format
+        for x, y in ((a.indptr, ref.indptr), (a.indices, ref.indices), (a.data, ref.data)):
+            assert x.dtype == y.dtype and np.array_equal(x, y)
+
+
+def test_mesh_adjacency_refuses_a_face_index_out_of_range() -> None:
+    with pytest.raises(InputError, match=r"faces: index out of range \[0, 4\): min 0, max 4"):
+        mesh_adjacency(np.array([[0, 1, 4]]), 4)
+    with pytest.raises(InputError, match="min -1"):
+        mesh_adjacency(np.array([[0, -1, 2]]), 4)
 
 
 @given(seed=st.integers(0, 2**31 - 1), radius=st.sampled_from([0.05, 0.2, 0.5]))

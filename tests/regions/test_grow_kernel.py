@@ -20,8 +20,14 @@ from exgrasp.core.grasp import Grasp
 from exgrasp.core.membership.kernel import HAVE_NUMBA, use_kernel
 from exgrasp.core.task import ball_task
 from exgrasp.mesh.objects import ObjectMesh
-from exgrasp.regions.grow import component_of, grow_component, mesh_adjacency, neighbours
-from exgrasp.regions.grow_kernel import flood, growth_compiled, next_batch
+from exgrasp.regions.grow import (
+    component_of,
+    grow_component,
+    mesh_adjacency,
+    neighbours,
+    scipy_mesh_adjacency,
+)
+from exgrasp.regions.grow_kernel import edge_csr, flood, growth_compiled, next_batch
 from exgrasp.regions.sample import sample_regions
 
 pytestmark = pytest.mark.skipif(not HAVE_NUMBA, reason="numba not installed (the 'fast' extra); "
@@ -138,3 +144,17 @@ def test_sphere_regions_grown_on_both_paths_equal_the_global_components() -> Non
     for n, seed in enumerate(out[True]["params"]["connected"]["seeds"]):
         np.testing.assert_array_equal(
             out[True]["members"][n], component_of(adjacency, out[True]["members"][n], seed))
+
+
+@pytest.mark.parametrize("subdivisions", [0, 2, 4])
+def test_edge_csr_of_an_icosphere_is_scipys_build(subdivisions: int) -> None:
+    """Every vertex of an icosphere has 5 or 6 neighbours; the arrays are scipy's."""
+    m = trimesh.creation.icosphere(subdivisions=subdivisions)
+    faces = np.asarray(m.faces, dtype=np.int64)
+    indptr, indices = edge_csr(faces, len(m.vertices))
+    ref = scipy_mesh_adjacency(faces, len(m.vertices))
+    assert indptr.dtype == ref.indptr.dtype and np.array_equal(indptr, ref.indptr)
+    assert indices.dtype == ref.indices.dtype and np.array_equal(indices, ref.indices)
+    assert set(np.diff(indptr).tolist()) <= {5, 6}
+    edges = {tuple(sorted(e)) for e in np.asarray(m.edges_unique).tolist()}
+    assert len(indices) == 2 * len(edges)

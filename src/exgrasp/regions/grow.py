@@ -27,8 +27,9 @@ from numpy.typing import NDArray
 from scipy.sparse.csgraph import breadth_first_order
 from scipy.spatial import cKDTree
 
+from ..errors import InputError
+from .grow_kernel import edge_csr, growth_compiled, next_batch
 from .grow_kernel import flood as compiled_flood
-from .grow_kernel import growth_compiled, next_batch
 
 MIN_BATCH = 256
 """Candidates decided together while growing: the frontier, widened by further
@@ -36,8 +37,34 @@ rings of undecided neighbours until it holds at least this many."""
 
 
 def mesh_adjacency(faces: NDArray[np.int64], n_vertices: int) -> sp.csr_matrix:
-    """Vertex adjacency of a triangle mesh (its edges), symmetric CSR, shape (V, V)."""
-    faces = np.asarray(faces, dtype=np.int64)
+    """Vertex adjacency of a triangle mesh (its edges), symmetric CSR, shape (V, V).
+
+    Entries are ``int8`` ones, indices sorted and unique in each row. With the
+    compiled growth (:func:`~exgrasp.regions.grow_kernel.growth_compiled`) the
+    arrays come straight from the faces (:func:`~exgrasp.regions.grow_kernel.edge_csr`),
+    otherwise from a scipy.sparse build of the same edges; the two are equal.
+
+    Raises
+    ------
+    InputError
+        A face index outside ``[0, n_vertices)``.
+    """
+    faces = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+    if len(faces) and (faces.min() < 0 or faces.max() >= n_vertices):
+        raise InputError(f"faces: index out of range [0, {n_vertices}): min {faces.min()}, "
+                         f"max {faces.max()}")
+    if growth_compiled():
+        indptr, indices = edge_csr(faces, n_vertices)
+        data = np.ones(len(indices), dtype=np.int8)
+        m = sp.csr_matrix((data, indices, indptr), shape=(n_vertices, n_vertices))
+        m.has_canonical_format = True  # sorted, unique: as edge_csr returns them
+        return m
+    return scipy_mesh_adjacency(faces, n_vertices)
+
+
+def scipy_mesh_adjacency(faces: NDArray[np.int64], n_vertices: int) -> sp.csr_matrix:
+    """:func:`mesh_adjacency` by a general scipy.sparse build (the path without numba)."""
+    faces = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
     i = np.concatenate([faces[:, 0], faces[:, 1], faces[:, 2]])
     j = np.concatenate([faces[:, 1], faces[:, 2], faces[:, 0]])
     return _symmetric(i, j, n_vertices)

@@ -13,7 +13,10 @@ on the adjacency's CSR arrays (``indptr``, ``indices``) and a status array
 * :func:`next_batch`: the frontier (undecided neighbours of the newly added
   members), widened by further rings of undecided neighbours while it holds
   fewer than ``min_batch`` candidates; both returned sorted, as sets equal to
-  the numpy version's.
+  the numpy version's;
+* :func:`edge_csr`: the CSR arrays of a triangle mesh's edge graph, straight
+  from the faces (a count, a fill and a small sort per row), the arrays
+  scipy.sparse builds from the same edges.
 
 Pure bookkeeping: the decisions stay with the caller, so the grown component
 is the one the numpy path grows (the tests compare the batches of both).
@@ -81,6 +84,47 @@ def _batch_py(indptr, indices, status, added, min_batch, mark, stamp, out):  # n
                     n += 1
         lo = hi
     return n_front, n
+
+
+def _edges_py(faces, n, indptr, indices):  # noqa: ANN001, ANN202
+    """Symmetric edge graph of triangles ``faces`` (F, 3) on ``n`` vertices, in CSR: fills
+    ``indptr`` (n + 1) and ``indices`` (at least 6 F) with each row's neighbours sorted and
+    unique; returns their number."""
+    start = np.zeros(n + 1, dtype=np.int64)
+    for t in range(faces.shape[0]):
+        for c in range(3):
+            start[faces[t, c] + 1] += 2  # edges (c, c+1) and (c-1, c) both touch corner c
+    for i in range(n):
+        start[i + 1] += start[i]
+    fill = start[:-1].copy()
+    buf = np.empty(start[n], dtype=np.int64)
+    for t in range(faces.shape[0]):
+        for c in range(3):
+            a = faces[t, c]
+            b = faces[t, (c + 1) % 3]
+            buf[fill[a]] = b
+            fill[a] += 1
+            buf[fill[b]] = a
+            fill[b] += 1
+    # rows sorted without a sort: the graph is symmetric, so going through the vertices j
+    # in order and appending j to each of its neighbours' rows fills every row ascending,
+    # with repeats side by side
+    row = np.empty(start[n], dtype=np.int64)
+    end = start[:-1].copy()
+    for j in range(n):
+        for e in range(start[j], start[j + 1]):
+            i = buf[e]
+            if end[i] == start[i] or row[end[i] - 1] != j:
+                row[end[i]] = j
+                end[i] += 1
+    count = 0
+    indptr[0] = 0
+    for i in range(n):
+        for e in range(start[i], end[i]):
+            indices[count] = row[e]
+            count += 1
+        indptr[i + 1] = count
+    return count
 
 
 _compiled: dict = {}
@@ -152,3 +196,31 @@ def next_batch(indptr: NDArray[np.int32], indices: NDArray[np.int32], status: ND
                                  np.ascontiguousarray(added, dtype=np.int64), int(min_batch),
                                  mark, int(stamp), out)
     return np.sort(out[:n_front]), np.sort(out[:n])
+
+
+def edge_csr(faces: NDArray[np.int64], n_vertices: int) -> tuple[NDArray[np.int32], NDArray[np.int32]]:
+    """CSR arrays ``(indptr, indices)`` of the edge graph of triangles ``faces``.
+
+    Parameters
+    ----------
+    faces : ndarray of int, shape (F, 3)
+        Vertex indices in ``[0, n_vertices)`` (not checked here).
+    n_vertices : int
+
+    Returns
+    -------
+    indptr : ndarray of int32, shape (V + 1,)
+    indices : ndarray of int32, shape (E,)
+        Row ``i``'s neighbours ``indices[indptr[i]:indptr[i + 1]]``, ascending and
+        unique: every ``j`` with an edge ``(i, j)`` or ``(j, i)`` in a face (a face
+        that repeats a vertex joins it to itself, as scipy.sparse keeps it). int64
+        instead of int32 where the counts do not fit.
+    """
+    faces = np.ascontiguousarray(faces, dtype=np.int64)
+    n = int(n_vertices)
+    wide = max(n, 6 * len(faces)) >= np.iinfo(np.int32).max
+    dtype = np.int64 if wide else np.int32
+    indptr = np.empty(n + 1, dtype=dtype)
+    indices = np.empty(6 * len(faces), dtype=dtype)
+    count = _jit(_edges_py)(faces, n, indptr, indices)
+    return indptr, indices[:count].copy()
