@@ -159,7 +159,10 @@ def grow_component(
     min_batch : int
         Each call gets the frontier (undecided neighbours of the newly added
         members), widened by more rings of undecided candidates while it
-        holds fewer than ``min_batch``.
+        holds fewer than ``min_batch``. The first frontier is the seed itself
+        (when undecided): one call decides it with the rings around it, which
+        the next calls would ask for if it is a member (wasted only when it is
+        not; ``min_batch=1`` decides the seed alone).
     known : ndarray of int8, shape (S,), optional
         Decisions made already: -1 undecided, 0 outside, 1 member.
 
@@ -177,34 +180,40 @@ def grow_component(
     comp = np.zeros(s, dtype=bool)
     first = np.array([seed], dtype=np.int64)
     decided = 0
+    compiled = growth_compiled()
+    ptr, ind = adjacency.indptr, adjacency.indices
+    mark = np.zeros(s, dtype=np.int64) if compiled else None
+
+    def rings(added: NDArray[np.int64], stamp: int, size: int
+              ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+        if compiled:  # the same sets, by the loops of grow_kernel
+            return next_batch(ptr, ind, status, added, size, mark, stamp)
+        return _batch(adjacency, added, status, size)
+
+    stamp = 0
     if status[seed] == -1:
-        status[first] = decide(first).astype(np.int8)
-        decided = 1
+        # the seed is the first frontier: decided with the rings around it, up to min_batch
+        # candidates in one call (the calls after it need them if the seed is a member)
+        batch = first
+        if min_batch > 1:
+            stamp += 1
+            _, around = rings(first, stamp, min_batch - 1)
+            batch = np.union1d(first, around)
+        status[batch] = decide(batch).astype(np.int8)
+        decided = len(batch)
     if status[seed] != 1:
         return comp, decided
     comp[seed] = True
-    if growth_compiled():  # the same sets, by the loops of grow_kernel
-        ptr, ind = adjacency.indptr, adjacency.indices
-        mark = np.zeros(s, dtype=np.int64)
 
-        def flood(layer: NDArray[np.int64]) -> NDArray[np.int64]:
+    def flood(layer: NDArray[np.int64]) -> NDArray[np.int64]:
+        if compiled:
             return compiled_flood(ptr, ind, status, comp, layer)
+        return _flood(adjacency, layer, status, comp)
 
-        def batch_of(added: NDArray[np.int64], stamp: int
-                     ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-            return next_batch(ptr, ind, status, added, min_batch, mark, stamp)
-    else:
-        def flood(layer: NDArray[np.int64]) -> NDArray[np.int64]:
-            return _flood(adjacency, layer, status, comp)
-
-        def batch_of(added: NDArray[np.int64], stamp: int
-                     ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-            return _batch(adjacency, added, status, min_batch)
     added = flood(first)
-    stamp = 0
     while True:
         stamp += 1
-        frontier, batch = batch_of(added, stamp)
+        frontier, batch = rings(added, stamp, min_batch)
         if not len(frontier):
             break
         status[batch] = decide(batch).astype(np.int8)
