@@ -171,3 +171,27 @@ def test_growth_uses_known_decisions_and_a_seed_outside_is_empty() -> None:
     comp, count = grow_component(a, 3, decide, min_batch=1)
     assert not comp.any() and count == 1
     assert not component_of(a, members, 3).any()
+
+
+def test_the_seed_is_decided_with_the_rings_around_it_in_one_call() -> None:
+    """On a path 0-1-2-...-9 grown from 0 with min_batch 4: the first call holds the seed
+    and its next three neighbours; a seed outside W_n still gives an empty component."""
+    n = 10
+    faces = np.array([[i, i + 1, i + 1] for i in range(n - 1)])  # edges i-(i+1) only
+    a = mesh_adjacency(faces, n)
+    members = np.array([True] * 6 + [False] * 4)
+    for compiled in ([True, False] if HAVE_NUMBA else [False]):
+        calls: list[list[int]] = []
+
+        def decide(rows: np.ndarray, calls: list[list[int]] = calls) -> np.ndarray:
+            calls.append(rows.tolist())
+            return members[rows]
+
+        with use_kernel(compiled):
+            comp, count = grow_component(a, 0, decide, min_batch=4)
+            np.testing.assert_array_equal(comp, members)
+            assert calls == [[0, 1, 2, 3], [4, 5, 6, 7]]  # then the frontier {4}, widened
+            assert count == 8
+            calls.clear()
+            comp, count = grow_component(a, 8, decide, min_batch=4)
+        assert not comp.any() and calls == [[6, 7, 8, 9]] and count == 4

@@ -197,7 +197,9 @@ def grow_component(
         batch = first
         if min_batch > 1:
             stamp += 1
+            status[seed] = 0  # not among its own rings
             _, around = rings(first, stamp, min_batch - 1)
+            status[seed] = -1
             batch = np.union1d(first, around)
         status[batch] = decide(batch).astype(np.int8)
         decided = len(batch)
