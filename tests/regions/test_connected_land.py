@@ -1,11 +1,22 @@
-"""Landing by bounding-sphere pruning gives the closest points of the full search."""
+"""Landing with pruned triangles gives the closest points of the full search, on both
+pruning paths (the compiled loops of ``land_kernel`` and numpy)."""
 
 import numpy as np
 import pytest
 
+from exgrasp.core.membership.kernel import HAVE_NUMBA, use_kernel
 from exgrasp.mesh.builtin import builtin_object
 from exgrasp.mesh.closest import closest_points
 from exgrasp.regions.connected import land
+
+
+@pytest.fixture(autouse=True, params=["compiled", "numpy"])
+def pruning(request):
+    """Every test here runs on both paths (the compiled one only with numba)."""
+    if request.param == "compiled" and not HAVE_NUMBA:
+        pytest.skip("numba not installed (the 'fast' extra): only the numpy pruning runs")
+    with use_kernel(request.param == "compiled"):
+        yield request.param
 
 
 @pytest.mark.parametrize("name", ["mug", "bowl", "octahedron", "cylinder"])

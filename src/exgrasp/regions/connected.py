@@ -37,6 +37,7 @@ from ..mesh.closest import closest_on_triangles
 from ..mesh.objects import ObjectMesh
 from ..tol import TOL
 from .grow import component_of
+from .land_kernel import face_reach, landing_compiled, near_faces
 
 _LAND_BLOCK = 2**20
 """(contact x triangle) and (contact x vertex) pairs bounded at once while landing."""
@@ -98,15 +99,20 @@ def _closest(obj: ObjectMesh, contacts: NDArray[np.float64]
     its corners lies within ``u + e_f`` of the contact, ``e_f`` its longest edge
     (every point of a triangle is within ``e_f`` of each corner). The exact test
     runs only on the triangles that pass, found from the distances to the
-    vertices alone: first with the longest edge of the mesh (a bit per contact
-    and vertex, so a triangle's three corners are one ``&``), then with the
-    triangle's own. Same answer, in the same order: every triangle of least
-    distance is kept, and the first of them wins. The squared distances come
-    from one product, ``|v|^2 - 2 v.c + |c|^2``, widened by a bound on its
-    rounding (``16 eps (|v| + |c|)^2``), and the thresholds by ``64 eps``
-    relative, so the kept triangles include every one that can win.
+    vertices alone: by the compiled loops of :mod:`~exgrasp.regions.land_kernel`
+    where they run, else in numpy, first with the longest edge of the mesh (a
+    bit per contact and vertex, so a triangle's three corners are one ``&``),
+    then with the triangle's own. Same answer, in the same order: every
+    triangle of least distance is kept, and the first of them wins. In numpy
+    the squared distances come from one product, ``|v|^2 - 2 v.c + |c|^2``,
+    widened by a bound on its rounding (``16 eps (|v| + |c|)^2``), and the
+    thresholds by ``64 eps`` relative, so the kept triangles include every one
+    that can win.
     """
     v, f = obj.vertices, obj.faces
+    if landing_compiled():
+        who, maybe = near_faces(v, f, face_reach(v, f), contacts)
+        return _least(v, f, contacts, who, maybe)
     eps = np.finfo(np.float64).eps
     ft = np.ascontiguousarray(f.T)  # (3, F); np.take on rows is far faster than v[f]
     vt = np.ascontiguousarray(v.T)  # (3, V)
@@ -145,18 +151,25 @@ def _closest(obj: ObjectMesh, contacts: NDArray[np.float64]
                                sq[who, ft[2, maybe]])
         far = np.sqrt(np.maximum(corner_sq - err[who], 0.0))  # <= the farthest corner's distance
         keep = far <= (upper[who] + np.sqrt(edge2[maybe]) * widen) * widen
-        who, maybe = who[keep], maybe[keep]
-        # the exact test on every (contact, triangle) pair left, in one call
-        t = v[f[maybe]]
-        q = closest_on_triangles(c[who], t[:, 0], t[:, 1], t[:, 2])
-        d = np.linalg.norm(q - c[who], axis=1)
-        # per contact, the first pair of least distance (as closest_points)
-        start = np.searchsorted(who, np.arange(k))
-        least = np.minimum.reduceat(d, start)
-        hit = np.flatnonzero(d == least[who])
-        best = hit[np.searchsorted(who[hit], np.arange(k))]
-        points[lo : lo + k], distance[lo : lo + k] = q[best], d[best]
+        points[lo : lo + k], distance[lo : lo + k] = _least(v, f, c, who[keep], maybe[keep])
     return points, distance
+
+
+def _least(v: NDArray[np.float64], f: NDArray[np.int64], c: NDArray[np.float64],
+           who: NDArray[np.int64], maybe: NDArray[np.int64]
+           ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The exact test on (contact ``who``, triangle ``maybe``) pairs (by contact, faces
+    ascending; every contact has one), in one call; per contact the first pair of least
+    distance (as :func:`~exgrasp.mesh.closest.closest_points`): points (k, 3), distances (k,)."""
+    t = v[f[maybe]]
+    q = closest_on_triangles(c[who], t[:, 0], t[:, 1], t[:, 2])
+    d = np.linalg.norm(q - c[who], axis=1)
+    k = len(c)
+    start = np.searchsorted(who, np.arange(k))
+    least = np.minimum.reduceat(d, start)
+    hit = np.flatnonzero(d == least[who])
+    best = hit[np.searchsorted(who[hit], np.arange(k))]
+    return q[best], d[best]
 
 
 def distances(positions: NDArray[np.float64], points: NDArray[np.float64]) -> NDArray[np.float64]:

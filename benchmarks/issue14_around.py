@@ -1,0 +1,97 @@
+"""CPU ms of the Python around the membership kernel in issue 14's `--connected` vertices row.
+
+For before/after comparisons (docs/performance.md, issue 14 seventh pass): export the old
+tree with `git archive <commit> src | tar -x -C /tmp/old`, then alternate, each run a fresh
+process::
+
+    for r in 1 2 3; do
+      PYTHONPATH=/tmp/old/src .venv/bin/python benchmarks/issue14_around.py
+      PYTHONPATH=src .venv/bin/python benchmarks/issue14_around.py
+    done
+
+The case: 8 hard contacts on a Fibonacci sphere, a 2,562-vertex icosphere, one family,
+``compute_regions(fam, obj, at="vertices", samples=1, connected=...)`` 40 times after 3
+warm-up calls. The parts are timed where they run (each wrapped in ``time.process_time``
+while the whole call runs, so with the caches the kernel leaves them), per
+``compute_regions`` call; a part missing from a tree is left out. ``around`` is the total less
+the time inside ``decide_prepared`` (the kernel and its wrapper). Prints one JSON line.
+"""
+import json
+import time
+
+import numpy as np
+import trimesh
+
+import exgrasp
+from exgrasp.core.contact import ContactModel
+from exgrasp.core.family import Family
+from exgrasp.core.grasp import Grasp
+from exgrasp.core.task import ball_task
+from exgrasp.mesh.objects import ObjectMesh
+from exgrasp.regions import base, compute_regions, connected, grow, sample
+
+HARD = ContactModel("hard", 0.5, 6)
+PARTS = [(sample, "decide_prepared"), (base, "place_object"), (sample, "_Constraints"),
+         (connected, "land"), (grow, "mesh_adjacency"), (sample, "candidate_components"),
+         (connected, "nearest_each"), (sample, "vertex_areas"), (grow, "grow_component")]
+
+
+def sphere_example(n: int, radius: float = 0.05) -> Grasp:
+    """``n`` hard contacts on a Fibonacci sphere (as ``run.sphere_example``)."""
+    i = np.arange(n) + 0.5
+    phi = np.arccos(1 - 2 * i / n)
+    th = np.pi * (1 + 5**0.5) * i
+    d = np.stack([np.cos(th) * np.sin(phi), np.sin(th) * np.sin(phi), np.cos(phi)], axis=1)
+    return Grasp(d * radius, d, (HARD,))
+
+
+def _wrap(module, name: str, spent: dict) -> None:
+    real = getattr(module, name, None)
+    if real is None:
+        return
+
+    def timed(*args, **kwargs):
+        c = time.process_time()
+        try:
+            return real(*args, **kwargs)
+        finally:
+            spent[name] = spent.get(name, 0.0) + time.process_time() - c
+            spent[name + " calls"] = spent.get(name + " calls", 0) + 1
+
+    setattr(module, name, timed)
+
+
+def main() -> None:
+    m = trimesh.creation.icosphere(subdivisions=4, radius=0.05)
+    obj = ObjectMesh(np.asarray(m.vertices), np.asarray(m.faces, dtype=np.int64), "icosphere(4)",
+                     np.zeros(3), True)
+    fam = Family.build(sphere_example(8), ball_task(), "quality", 0.5)
+    spent: dict = {}
+    for module, name in PARTS:
+        _wrap(module, name, spent)
+    out: dict = {"tree": exgrasp.__file__}
+    runs = 40
+    for conn in (True, False):
+        def call(conn=conn):
+            compute_regions(fam, obj, at="vertices", samples=1, connected=conn)
+
+        for _ in range(3):
+            call()
+        spent.clear()
+        totals, inside = [], []
+        for _ in range(runs):
+            before = spent.get("decide_prepared", 0.0)
+            c = time.process_time()
+            call()
+            totals.append(time.process_time() - c)
+            inside.append(spent.get("decide_prepared", 0.0) - before)
+        row = {"total": float(np.median(totals)), "around": float(np.median(np.subtract(totals,
+                                                                                    inside)))}
+        row.update({k: v / runs for k, v in spent.items()})
+        out["connected" if conn else "global"] = {
+            k: (round(1e3 * v, 3) if not k.endswith("calls") else v) for k, v in row.items()}
+    print(json.dumps(out))
+
+
+if __name__ == "__main__":
+    main()
