@@ -125,3 +125,14 @@ def test_wrench_components_equal_the_formulas_on_any_unit_normals(seed, model, s
     want = point_wrenches(p, forces, (0.1, -0.2, 0.3), 0.5, moments)
     got = wrench_components(p, n, model, (0.1, -0.2, 0.3), 0.5)
     assert _bits_equal(got, np.ascontiguousarray(np.transpose(want, (2, 1, 0))))
+
+
+def test_contact_wrenches_name_positions_and_normals_of_the_wrong_shape():
+    m = ContactModel("hard", 0.5, 6)
+    with pytest.raises(InputError, match=r"positions and normals: expected \(S, 3\) each, got "
+                                         r"shapes \(6, 2\) and \(6, 2\)"):
+        contact_wrenches(np.zeros((6, 2)), np.ones((6, 2)), m)
+    with pytest.raises(InputError, match=r"shapes \(4, 3\) and \(3, 3\)"):
+        wrench_components(np.zeros((4, 3)), np.eye(3), m)
+    # one contact's position may come as a flat 3-vector, as before
+    assert contact_wrenches(np.zeros(3), np.eye(3)[:1], m).shape == (1, 6, 6)

@@ -304,8 +304,13 @@ def wrench_components(
     element, down to the sign of zero), but each step works on whole rows of
     ``S`` candidates instead of 3-vectors, which is several times faster.
     """
-    d = -np.ascontiguousarray(np.asarray(normals, dtype=np.float64).reshape(-1, 3).T)  # (3, S)
-    p = np.ascontiguousarray(np.asarray(positions, dtype=np.float64).reshape(-1, 3).T)
+    normals = np.asarray(normals, dtype=np.float64)
+    positions = np.asarray(positions, dtype=np.float64)
+    if normals.ndim != 2 or normals.shape[1] != 3 or positions.size != normals.size:
+        raise InputError(f"contact wrenches: positions and normals: expected (S, 3) each, got "
+                         f"shapes {positions.shape} and {normals.shape}")
+    d = -np.ascontiguousarray(normals.T)  # (3, S)
+    p = np.ascontiguousarray(positions.reshape(-1, 3).T)
     com = np.asarray(center_of_mass, dtype=np.float64).reshape(3)
     s = d.shape[1]
     big_l = model.n_extremes
