@@ -200,7 +200,7 @@ def grow_component(
             status[seed] = 0  # not among its own rings
             _, around = rings(first, stamp, min_batch - 1)
             status[seed] = -1
-            batch = np.union1d(first, around)
+            batch = np.insert(around, np.searchsorted(around, seed), seed)  # sorted, unique
         status[batch] = decide(batch).astype(np.int8)
         decided = len(batch)
     if status[seed] != 1:
