@@ -129,10 +129,10 @@ def test_wrench_components_equal_the_formulas_on_any_unit_normals(seed, model, s
 
 def test_contact_wrenches_name_positions_and_normals_of_the_wrong_shape():
     m = ContactModel("hard", 0.5, 6)
-    with pytest.raises(InputError, match=r"positions and normals: expected \(S, 3\) each, got "
+    with pytest.raises(ValueError, match=r"positions and normals: expected \(S, 3\) each, got "
                                          r"shapes \(6, 2\) and \(6, 2\)"):
         contact_wrenches(np.zeros((6, 2)), np.ones((6, 2)), m)
-    with pytest.raises(InputError, match=r"shapes \(4, 3\) and \(3, 3\)"):
+    with pytest.raises(ValueError, match=r"shapes \(4, 3\) and \(3, 3\)"):
         wrench_components(np.zeros((4, 3)), np.eye(3), m)
     # one contact's position may come as a flat 3-vector, as before
     assert contact_wrenches(np.zeros(3), np.eye(3)[:1], m).shape == (1, 6, 6)

@@ -307,7 +307,9 @@ def wrench_components(
     normals = np.asarray(normals, dtype=np.float64)
     positions = np.asarray(positions, dtype=np.float64)
     if normals.ndim != 2 or normals.shape[1] != 3 or positions.size != normals.size:
-        raise InputError(f"contact wrenches: positions and normals: expected (S, 3) each, got "
+        # the library's own candidate arrays, never a file's: a bug, not bad input (as the
+        # numpy errors the old 3-vector formulas raised here)
+        raise ValueError(f"contact wrenches: positions and normals: expected (S, 3) each, got "
                          f"shapes {positions.shape} and {normals.shape}")
     d = -np.ascontiguousarray(normals.T)  # (3, S)
     p = np.ascontiguousarray(positions.reshape(-1, 3).T)
