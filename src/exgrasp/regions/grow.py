@@ -27,8 +27,9 @@ from numpy.typing import NDArray
 from scipy.sparse.csgraph import breadth_first_order
 from scipy.spatial import cKDTree
 
+from ..errors import InputError
+from .grow_kernel import edge_csr, growth_compiled, next_batch
 from .grow_kernel import flood as compiled_flood
-from .grow_kernel import growth_compiled, next_batch
 
 MIN_BATCH = 256
 """Candidates decided together while growing: the frontier, widened by further
@@ -36,8 +37,34 @@ rings of undecided neighbours until it holds at least this many."""
 
 
 def mesh_adjacency(faces: NDArray[np.int64], n_vertices: int) -> sp.csr_matrix:
-    """Vertex adjacency of a triangle mesh (its edges), symmetric CSR, shape (V, V)."""
-    faces = np.asarray(faces, dtype=np.int64)
+    """Vertex adjacency of a triangle mesh (its edges), symmetric CSR, shape (V, V).
+
+    Entries are ``int8`` ones, indices sorted and unique in each row. With the
+    compiled growth (:func:`~exgrasp.regions.grow_kernel.growth_compiled`) the
+    arrays come straight from the faces (:func:`~exgrasp.regions.grow_kernel.edge_csr`),
+    otherwise from a scipy.sparse build of the same edges; the two are equal.
+
+    Raises
+    ------
+    InputError
+        A face index outside ``[0, n_vertices)``.
+    """
+    faces = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+    if len(faces) and (faces.min() < 0 or faces.max() >= n_vertices):
+        raise InputError(f"faces: index out of range [0, {n_vertices}): min {faces.min()}, "
+                         f"max {faces.max()}")
+    if growth_compiled():
+        indptr, indices = edge_csr(faces, n_vertices)
+        data = np.ones(len(indices), dtype=np.int8)
+        m = sp.csr_matrix((data, indices, indptr), shape=(n_vertices, n_vertices))
+        m.has_canonical_format = True  # sorted, unique: as edge_csr returns them
+        return m
+    return scipy_mesh_adjacency(faces, n_vertices)
+
+
+def scipy_mesh_adjacency(faces: NDArray[np.int64], n_vertices: int) -> sp.csr_matrix:
+    """:func:`mesh_adjacency` by a general scipy.sparse build (the path without numba)."""
+    faces = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
     i = np.concatenate([faces[:, 0], faces[:, 1], faces[:, 2]])
     j = np.concatenate([faces[:, 1], faces[:, 2], faces[:, 0]])
     return _symmetric(i, j, n_vertices)
@@ -132,7 +159,10 @@ def grow_component(
     min_batch : int
         Each call gets the frontier (undecided neighbours of the newly added
         members), widened by more rings of undecided candidates while it
-        holds fewer than ``min_batch``.
+        holds fewer than ``min_batch``. The first frontier is the seed itself
+        (when undecided): one call decides it with the rings around it, which
+        the next calls would ask for if it is a member (wasted only when it is
+        not; ``min_batch=1`` decides the seed alone).
     known : ndarray of int8, shape (S,), optional
         Decisions made already: -1 undecided, 0 outside, 1 member.
 
@@ -150,34 +180,42 @@ def grow_component(
     comp = np.zeros(s, dtype=bool)
     first = np.array([seed], dtype=np.int64)
     decided = 0
+    compiled = growth_compiled()
+    ptr, ind = adjacency.indptr, adjacency.indices
+    mark = np.zeros(s, dtype=np.int64) if compiled else None
+
+    def rings(added: NDArray[np.int64], stamp: int, size: int
+              ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+        if compiled:  # the same sets, by the loops of grow_kernel
+            return next_batch(ptr, ind, status, added, size, mark, stamp)
+        return _batch(adjacency, added, status, size)
+
+    stamp = 0
     if status[seed] == -1:
-        status[first] = decide(first).astype(np.int8)
-        decided = 1
+        # the seed is the first frontier: decided with the rings around it, up to min_batch
+        # candidates in one call (the calls after it need them if the seed is a member)
+        batch = first
+        if min_batch > 1:
+            stamp += 1
+            status[seed] = 0  # not among its own rings
+            _, around = rings(first, stamp, min_batch - 1)
+            status[seed] = -1
+            batch = np.insert(around, np.searchsorted(around, seed), seed)  # sorted, unique
+        status[batch] = decide(batch).astype(np.int8)
+        decided = len(batch)
     if status[seed] != 1:
         return comp, decided
     comp[seed] = True
-    if growth_compiled():  # the same sets, by the loops of grow_kernel
-        ptr, ind = adjacency.indptr, adjacency.indices
-        mark = np.zeros(s, dtype=np.int64)
 
-        def flood(layer: NDArray[np.int64]) -> NDArray[np.int64]:
+    def flood(layer: NDArray[np.int64]) -> NDArray[np.int64]:
+        if compiled:
             return compiled_flood(ptr, ind, status, comp, layer)
+        return _flood(adjacency, layer, status, comp)
 
-        def batch_of(added: NDArray[np.int64], stamp: int
-                     ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-            return next_batch(ptr, ind, status, added, min_batch, mark, stamp)
-    else:
-        def flood(layer: NDArray[np.int64]) -> NDArray[np.int64]:
-            return _flood(adjacency, layer, status, comp)
-
-        def batch_of(added: NDArray[np.int64], stamp: int
-                     ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-            return _batch(adjacency, added, status, min_batch)
     added = flood(first)
-    stamp = 0
     while True:
         stamp += 1
-        frontier, batch = batch_of(added, stamp)
+        frontier, batch = rings(added, stamp, min_batch)
         if not len(frontier):
             break
         status[batch] = decide(batch).astype(np.int8)
