@@ -348,18 +348,24 @@ def grow_prepared(
                 screen.recent, screen.games,
                 GAME_PIVOTS if max_pivots is None else max_pivots, cs.ordered_normals_t)
             made = status != 3
-            decided += int(made.sum())
+            sm = status[made]
+            n_made = len(sm)
             comp[queue[status > 0]] = True
-            result = np.zeros(s, dtype=bool)
-            result[queue[status > 0]] = True
+            acc = sm > 0
             open_ = np.flatnonzero(status == 0)
-            _open_games(yt, cs, bnd, queue[open_], need[open_], result, stats)
-            won = queue[open_][result[queue[open_]]]
-            state[queue[open_]] = np.where(result[queue[open_]], 1, 0).astype(np.int8)
-            stats.candidates += int(made.sum())
-            games = made & ((status == 0) | (status == 2) | (status == -2))
-            _count(stats, result[queue[made]], np.flatnonzero(games[made]), int(made.sum()))
-            start = won  # members found by the games: their neighbours are grown next
+            start = open_[:0]
+            if len(open_):  # the games the kernel left open, played by the numpy path
+                rows = queue[open_]
+                result = np.zeros(s, dtype=bool)
+                _open_games(yt, cs, bnd, rows, need[open_], result, stats)
+                ok = result[rows]
+                state[rows] = ok.astype(np.int8)
+                comp[rows[ok]] = True
+                acc[sm == 0] = ok
+                start = rows[ok]  # members found by the games: their neighbours grow next
+            decided += n_made
+            stats.candidates += n_made
+            _count(stats, acc, np.flatnonzero((sm == 0) | (sm == 2) | (sm == -2)), n_made)
     return comp, decided
 
 
