@@ -801,25 +801,36 @@ def decide_candidates(
     need : ndarray of bool, shape (n, G)
         For the open candidates, the groups whose game is undecided.
     """
+    rows = np.ascontiguousarray(rows, dtype=np.int64)
+    status = np.zeros(len(rows), dtype=np.int8)
+    need = np.zeros((len(rows), len(starts)), dtype=np.bool_)
+    none = np.zeros(0, dtype=np.int64)
+    _run_loop(yt, rows, len(rows), status, need, none, none, np.zeros(0, dtype=np.int8),
+              screen_normals, screen_bounds, normals, bounds, starts, ends, hint, recent, cache,
+              max_pivots, normals_t)
+    return status, need
+
+
+def _run_loop(yt, queue, n_start, status, need, indptr, indices, state, screen_normals,  # noqa: ANN001, ANN202, PLR0913
+              screen_bounds, normals, bounds, starts, ends, hint, recent, cache, max_pivots,
+              normals_t):
+    """The compiled loop (:func:`_decide_py`) on contiguous arrays of the right types and the
+    contact's cache (a fresh one when none fits); returns the queue's final length."""
     dim, big_l, _ = yt.shape
     if cache is None or not cache.fits(len(starts), big_l, dim):
         cache = GameCache.empty(len(starts), big_l, dim)
-    status = np.zeros(len(rows), dtype=np.int8)
-    need = np.zeros((len(rows), len(starts)), dtype=np.bool_)
-    rows = np.ascontiguousarray(rows, dtype=np.int64)
-    none = np.zeros(0, dtype=np.int64)
-    _jit(_decide_py)(np.ascontiguousarray(yt, dtype=np.float64), rows, len(rows),
-                     np.ascontiguousarray(screen_normals, dtype=np.float64),
-                     np.ascontiguousarray(screen_bounds, dtype=np.float64),
-                     np.ascontiguousarray(normals, dtype=np.float64),
-                     np.ascontiguousarray(np.transpose(normals) if normals_t is None else normals_t,
-                                          dtype=np.float64),
-                     np.ascontiguousarray(bounds, dtype=np.float64),
-                     np.ascontiguousarray(starts, dtype=np.int64),
-                     np.ascontiguousarray(ends, dtype=np.int64), hint, recent, int(max_pivots),
-                     cache.warm, cache.warm_set, cache.cuts, cache.cut_bounds, cache.cut_next,
-                     status, need, none, none, np.zeros(0, dtype=np.int8))
-    return status, need
+    normals = np.ascontiguousarray(normals, dtype=np.float64)
+    return _jit(_decide_py)(
+        np.ascontiguousarray(yt, dtype=np.float64), queue, n_start,
+        np.ascontiguousarray(screen_normals, dtype=np.float64),
+        np.ascontiguousarray(screen_bounds, dtype=np.float64), normals,
+        np.ascontiguousarray(np.transpose(normals) if normals_t is None else normals_t,
+                             dtype=np.float64),
+        np.ascontiguousarray(bounds, dtype=np.float64),
+        np.ascontiguousarray(starts, dtype=np.int64), np.ascontiguousarray(ends, dtype=np.int64),
+        hint, recent, int(max_pivots), cache.warm, cache.warm_set, cache.cuts, cache.cut_bounds,
+        cache.cut_next, status, need, np.ascontiguousarray(indptr, dtype=np.int64),
+        np.ascontiguousarray(indices, dtype=np.int64), state)
 
 
 def grow_candidates(
@@ -872,25 +883,14 @@ def grow_candidates(
     need : ndarray of bool, shape (n, G)
         For the open candidates, the groups whose game is undecided.
     """
-    dim, big_l, s = yt.shape
-    if cache is None or not cache.fits(len(starts), big_l, dim):
-        cache = GameCache.empty(len(starts), big_l, dim)
+    s = yt.shape[2]
     queue = np.empty(s, dtype=np.int64)
     queue[: len(start)] = start
     status = np.zeros(s, dtype=np.int8)
     need = np.zeros((s, len(starts)), dtype=np.bool_)
-    n = _jit(_decide_py)(np.ascontiguousarray(yt, dtype=np.float64), queue, len(start),
-                         np.ascontiguousarray(screen_normals, dtype=np.float64),
-                         np.ascontiguousarray(screen_bounds, dtype=np.float64),
-                         np.ascontiguousarray(normals, dtype=np.float64),
-                         np.ascontiguousarray(np.transpose(normals) if normals_t is None
-                                              else normals_t, dtype=np.float64),
-                         np.ascontiguousarray(bounds, dtype=np.float64),
-                         np.ascontiguousarray(starts, dtype=np.int64),
-                         np.ascontiguousarray(ends, dtype=np.int64), hint, recent, int(max_pivots),
-                         cache.warm, cache.warm_set, cache.cuts, cache.cut_bounds, cache.cut_next,
-                         status, need, np.ascontiguousarray(indptr, dtype=np.int64),
-                         np.ascontiguousarray(indices, dtype=np.int64), state)
+    n = _run_loop(yt, queue, len(start), status, need, indptr, indices, state, screen_normals,
+                  screen_bounds, normals, bounds, starts, ends, hint, recent, cache, max_pivots,
+                  normals_t)
     queue, status, need = queue[:n], status[:n], need[:n]
     state[queue] = np.where(status > 0, 1, np.where(status < 0, 0, 2)).astype(np.int8)
     return queue, status, need
