@@ -85,24 +85,27 @@ def _move_to_front(recent, h):  # noqa: ANN001, ANN202
     recent[0] = h
 
 
-def _facet_rejects(y, facet, bound):  # noqa: ANN001, ANN202
-    """Whether every extreme (rows of ``y``, shape (L, D)) has ``facet . y_j < bound``."""
+def _facet_rejects(y, rows, h, bound):  # noqa: ANN001, ANN202
+    """Whether every extreme (rows of ``y``, shape (L, D)) has ``rows[h] . y_j < bound``.
+
+    The facet comes as its array and row: no view is made per call (a view of a counted
+    array takes a reference count, see :func:`_borrowed_intrinsic`)."""
     for j in range(y.shape[0]):
         v = 0.0
         for k in range(y.shape[1]):
-            v += facet[k] * y[j, k]
+            v += rows[h, k] * y[j, k]
         if v >= bound:
             return False
     return True
 
 
-def _cheap_accept(y, normals, normt, bnd, h0, r, warm_row, use_warm, ym, spare):  # noqa: ANN001, ANN202
+def _cheap_accept(y, normals, normt, bnd, h0, r, warm, g, use_warm, ym, spare):  # noqa: ANN001, ANN202, PLR0913
     """A group certified by a guessed mixture of the extremes, checked on the wrenches.
 
-    The guesses: ``warm_row`` (the last ``alpha`` that certified this group) when
+    The guesses: ``warm[g]`` (the last ``alpha`` that certified group ``g``) when
     ``use_warm``, the midpoints of neighbouring extremes, then the centre; each is
     accepted when ``n_h . (sum_j alpha_j y_j) >= bnd_h`` for every facet of the group
-    (rows ``h0:h0 + r``), checked until one fails.
+    (rows ``h0:h0 + r``), checked until one fails. ``ym`` (1, D) holds the mixed wrench.
     """
     big_l, dim = y.shape
     if big_l == 1:
@@ -110,17 +113,18 @@ def _cheap_accept(y, normals, normt, bnd, h0, r, warm_row, use_warm, ym, spare):
     for t in range(-1 if use_warm else 0, big_l + 1):
         for k in range(dim):
             if t < 0:
-                ym[k] = 0.0
+                v = 0.0
                 for j in range(big_l):
-                    ym[k] += warm_row[j] * y[j, k]
+                    v += warm[g, j] * y[j, k]
+                ym[0, k] = v
             elif t < big_l:
-                ym[k] = 0.5 * (y[t, k] + y[(t + 1) % big_l, k])
+                ym[0, k] = 0.5 * (y[t, k] + y[(t + 1) % big_l, k])
             else:
-                ym[k] = 0.0
+                v = 0.0
                 for j in range(big_l):
-                    ym[k] += y[j, k]
-                ym[k] /= big_l
-        if _meets_group(ym, normals, normt, bnd, h0, h0 + r, spare, 0):
+                    v += y[j, k]
+                ym[0, k] = v / big_l
+        if _meets_group(ym, 0, normals, normt, bnd, h0, h0 + r, spare, 0):
             return True
     return False
 
@@ -319,21 +323,27 @@ def _active_game(y, normals, normt, bnd, h0, r, seeds, act, a, tab, rhs, obj, ba
         if dec <= 0:
             return dec, m
         for k in range(dim):
-            ym[k] = 0.0
+            v = 0.0
             for j in range(big_l):
-                ym[k] += alpha[j] * y[j, k]
+                v += alpha[j] * y[j, k]
+            ym[0, k] = v
         if dim == 6:  # every margin first (a loop that vectorises), then the selection
-            y0, y1, y2, y3, y4, y5 = ym[0], ym[1], ym[2], ym[3], ym[4], ym[5]
-            off = np.uint64(h0)  # unsigned: no negative-index checks (see _meets_group6)
+            y0, y1, y2, y3, y4, y5 = ym[0, 0], ym[0, 1], ym[0, 2], ym[0, 3], ym[0, 4], ym[0, 5]
+            off = np.uint64(h0)  # unsigned: no negative-index checks (see _meets_group)
             for c in range(r):
                 h = off + np.uint64(c)
-                v = _dot6(normt, h, y0, y1, y2, y3, y4, y5)
+                v = 0.0 + normt[0, h] * y0  # component order, as the vertex test
+                v += normt[1, h] * y1
+                v += normt[2, h] * y2
+                v += normt[3, h] * y3
+                v += normt[4, h] * y4
+                v += normt[5, h] * y5
                 margin[c] = v - bnd[h]
         else:
             for c in range(r):
                 v = 0.0
                 for k in range(dim):
-                    v += normals[h0 + c, k] * ym[k]
+                    v += normals[h0 + c, k] * ym[0, k]
                 margin[c] = v - bnd[h0 + c]
         n_bad = 0
         for c in range(r):
@@ -365,87 +375,78 @@ def _active_game(y, normals, normt, bnd, h0, r, seeds, act, a, tab, rhs, obj, ba
             m += 1
 
 
-def _dot6(normt, h, y0, y1, y2, y3, y4, y5):  # noqa: ANN001, ANN202, PLR0913
-    """``n_h . y`` for 6-D ``y`` given by components, ``normt`` (6, R) component major,
-    summed in component order from 0.0 like the generic loops (numba inlines it)."""
-    v = 0.0 + normt[0, h] * y0
-    v += normt[1, h] * y1
-    v += normt[2, h] * y2
-    v += normt[3, h] * y3
-    v += normt[4, h] * y4
-    v += normt[5, h] * y5
-    return v
-
-
 _CHUNK = 16
-"""Facets per step of the 6-D vertex test (:func:`_meets_group6`): tested without a branch
+"""Facets per step of the 6-D vertex test (:func:`_meets_group`): tested without a branch
 (so that the loop vectorises), then the next chunk only when all were met."""
 
 
-def _meets_group6(yj, normt, bnd, h0, h1, failed, t):  # noqa: ANN001, ANN202
-    """Whether the 6-D extreme ``yj`` meets facets ``h0:h1`` (``normt`` (6, R), component
-    major); if not, ``failed[t]`` is the first it fails.
+def _meets_group(y, j, normals, normt, bnd, h0, h1, failed, t):  # noqa: ANN001, ANN202, PLR0912, PLR0913
+    """Whether row ``j`` of ``y`` (an extreme, or a mixed wrench) meets facets ``h0:h1``; if
+    not, ``failed[t]`` is the first it fails. Both branches sum each product in component
+    order, as the loops above, so the answer and the facet are the same.
 
-    Each product is summed in component order, as in the loops above, so the answer and
-    the facet are the same; only the early exit is per chunk of :data:`_CHUNK` facets.
-    Whole chunks run a constant trip count on unsigned indices: numba then drops its
-    negative-index checks and vectorises them (about 0.75 ns per facet, against 2-3 ns
-    for a signed ``h0 + c``).
+    6-D (``normt`` (6, R), component major): whole chunks of :data:`_CHUNK` facets with a
+    constant trip count on unsigned indices, so that numba drops its negative-index checks
+    and vectorises them (about 0.75 ns per facet, against 2-3 ns for a signed ``h0 + c``),
+    then the rest; only the early exit is per chunk. Any other dimension: the plain loop on
+    ``normals``. The wrench comes as its array and row (no view per call), and the test
+    calls no other compiled function.
     """
-    y0, y1, y2, y3, y4, y5 = yj[0], yj[1], yj[2], yj[3], yj[4], yj[5]
-    whole = (h1 - h0) // _CHUNK
-    for c in range(whole):
-        off = np.uint64(h0 + c * _CHUNK)
-        bad = 0
-        for u in range(_CHUNK):
-            q = off + np.uint64(u)
-            v = 0.0 + normt[0, q] * y0
-            v += normt[1, q] * y1
-            v += normt[2, q] * y2
-            v += normt[3, q] * y3
-            v += normt[4, q] * y4
-            v += normt[5, q] * y5
-            bad += v < bnd[q]
-        if bad:
-            break
+    dim = y.shape[1]
+    ok = True  # one return at the end: numba's reference-count pruning then drops the
+    # counts of the arrays passed in (with a return per branch it keeps them)
+    if dim != 6:
+        for h in range(h0, h1):
+            v = 0.0
+            for k in range(dim):
+                v += normals[h, k] * y[j, k]
+            if v < bnd[h]:
+                failed[t] = h
+                ok = False
+                break
     else:
-        c = whole
+        y0, y1, y2, y3, y4, y5 = y[j, 0], y[j, 1], y[j, 2], y[j, 3], y[j, 4], y[j, 5]
+        whole = (h1 - h0) // _CHUNK
         bad = 0
-        for q in range(h0 + whole * _CHUNK, h1):
-            v = _dot6(normt, q, y0, y1, y2, y3, y4, y5)
-            bad += v < bnd[q]
+        c = 0
+        while c < whole:
+            off = np.uint64(h0 + c * _CHUNK)
+            for u in range(_CHUNK):
+                q = off + np.uint64(u)
+                v = 0.0 + normt[0, q] * y0
+                v += normt[1, q] * y1
+                v += normt[2, q] * y2
+                v += normt[3, q] * y3
+                v += normt[4, q] * y4
+                v += normt[5, q] * y5
+                bad += v < bnd[q]
+            if bad:
+                break
+            c += 1
         if not bad:
-            return True
-    # the chunk c holds a failed facet: the first one
-    off = np.uint64(h0 + c * _CHUNK)
-    for u in range(min(_CHUNK, h1 - h0 - c * _CHUNK)):
-        q = off + np.uint64(u)
-        v = 0.0 + normt[0, q] * y0
-        v += normt[1, q] * y1
-        v += normt[2, q] * y2
-        v += normt[3, q] * y3
-        v += normt[4, q] * y4
-        v += normt[5, q] * y5
-        if v < bnd[q]:
-            failed[t] = h0 + c * _CHUNK + u
-            break
-    return False
-
-
-def _meets_group(yj, normals, normt, bnd, h0, h1, failed, t):  # noqa: ANN001, ANN202
-    """Whether the extreme (or mixed wrench) ``yj`` meets facets ``h0:h1``; if not,
-    ``failed[t]`` is the first it fails. 6-D by :func:`_meets_group6` (``normt``), any
-    other dimension by the plain loop on ``normals``; both sum in component order."""
-    if len(yj) == 6:
-        return _meets_group6(yj, normt, bnd, h0, h1, failed, t)
-    for h in range(h0, h1):
-        v = 0.0
-        for k in range(len(yj)):
-            v += normals[h, k] * yj[k]
-        if v < bnd[h]:
-            failed[t] = h
-            return False
-    return True
+            for q in range(h0 + whole * _CHUNK, h1):
+                v = 0.0 + normt[0, q] * y0
+                v += normt[1, q] * y1
+                v += normt[2, q] * y2
+                v += normt[3, q] * y3
+                v += normt[4, q] * y4
+                v += normt[5, q] * y5
+                bad += v < bnd[q]
+        if bad:  # the chunk c holds a failed facet (c = whole: the rest): the first one
+            ok = False
+            off = np.uint64(h0 + c * _CHUNK)
+            for u in range(min(_CHUNK, h1 - h0 - c * _CHUNK)):
+                q = off + np.uint64(u)
+                v = 0.0 + normt[0, q] * y0
+                v += normt[1, q] * y1
+                v += normt[2, q] * y2
+                v += normt[3, q] * y3
+                v += normt[4, q] * y4
+                v += normt[5, q] * y5
+                if v < bnd[q]:
+                    failed[t] = h0 + c * _CHUNK + u
+                    break
+    return ok
 
 
 def _game_buffers(big_l, dim, width):  # noqa: ANN001, ANN202
@@ -456,12 +457,25 @@ def _game_buffers(big_l, dim, width):  # noqa: ANN001, ANN202
     return (np.empty((big_l, width)), np.empty(width), np.empty(1, dtype=np.int64),
             np.empty(cap, dtype=np.int64), np.empty((big_l, cap)),
             np.empty((big_l, width + big_l)), np.empty(big_l), np.empty(width + big_l),
-            np.empty(big_l, dtype=np.int64), np.empty(big_l), np.empty(dim))
+            np.empty(big_l, dtype=np.int64), np.empty(big_l), np.empty((1, dim)))
+
+
+def _decide_work(big_l, dim, starts, ends):  # noqa: ANN001, ANN202
+    """The work arrays of :func:`_decide_py` (made by its Python caller, which holds them for
+    the call): one candidate's wrenches, the failed facets, the groups left and their
+    seeds, column indices, and the games' buffers (:func:`_game_buffers`)."""
+    n_groups = len(starts)
+    width = 1
+    for g in range(n_groups):
+        width = max(width, ends[g] - starts[g])
+    return (np.empty((big_l, dim)), np.empty(big_l, dtype=np.int64),
+            np.empty(n_groups, dtype=np.int64), np.empty((n_groups, big_l), dtype=np.int64),
+            np.arange(width)) + _CALLEES["_game_buffers"](big_l, dim, width)  # the Python one
 
 
 def _decide_py(yt, queue, n_start, snorm, sbnd, norm, normt, bnd, starts, ends, hint, recent,  # noqa: PLR0912, PLR0913, PLR0915
                max_pivots, warm, warm_set, cuts, cut_bounds, cut_next, status, need, ptr, ind,
-               state):
+               state, work):
     """The loop of :func:`decide_candidates` and :func:`grow_candidates` (plain Python source;
     compiled by numba below); returns how many candidates ``queue`` ends with.
 
@@ -476,16 +490,19 @@ def _decide_py(yt, queue, n_start, snorm, sbnd, norm, normt, bnd, starts, ends, 
     """
     dim, big_l, _ = yt.shape
     n_groups = len(starts)
-    width = 1
-    for g in range(n_groups):
-        width = max(width, ends[g] - starts[g])
-    y = np.empty((big_l, dim))
-    failed = np.empty(big_l, dtype=np.int64)
-    needed = np.empty(n_groups, dtype=np.int64)
-    seeds = np.empty((n_groups, big_l), dtype=np.int64)
-    ident = np.arange(width)
-    full, margin, spare, act, small, tab, rhs, obj, basis, alpha, ym = _game_buffers(
-        big_l, dim, width)
+    # every array passed on to other compiled loops is borrowed (no reference counts): the
+    # arguments, work buffers included, are held by the Python caller for the whole call
+    norm, normt, bnd, snorm, recent = (_borrowed(norm), _borrowed(normt), _borrowed(bnd),
+                                       _borrowed(snorm), _borrowed(recent))
+    cuts, warm = _borrowed(cuts), _borrowed(warm)
+    y, failed, needed, seeds, ident = (_borrowed(work[0]), _borrowed(work[1]),
+                                       _borrowed(work[2]), _borrowed(work[3]),
+                                       _borrowed(work[4]))
+    full, margin, spare, act, small, tab = (_borrowed(work[5]), _borrowed(work[6]),
+                                            _borrowed(work[7]), _borrowed(work[8]),
+                                            _borrowed(work[9]), _borrowed(work[10]))
+    rhs, obj, basis, alpha, ym = (_borrowed(work[11]), _borrowed(work[12]),
+                                  _borrowed(work[13]), _borrowed(work[14]), _borrowed(work[15]))
     grow = len(ptr) > 0
     n = n_start
     if grow:
@@ -513,7 +530,7 @@ def _decide_py(yt, queue, n_start, snorm, sbnd, norm, normt, bnd, starts, ends, 
                 y[j, k] = yt[k, j, s]
         dead = False
         for h in range(len(sbnd)):
-            if _facet_rejects(y, snorm[h], sbnd[h]):
+            if _facet_rejects(y, snorm, h, sbnd[h]):
                 dead = True
                 break
         if not dead:  # the facets that rejected the last candidates (neighbours often share one)
@@ -521,13 +538,13 @@ def _decide_py(yt, queue, n_start, snorm, sbnd, norm, normt, bnd, starts, ends, 
                 h = recent[m]
                 if h < 0:
                     break
-                if _facet_rejects(y, norm[h], bnd[h]):
+                if _facet_rejects(y, norm, h, bnd[h]):
                     dead = True
                     _move_to_front(recent, h)
                     break
         if not dead:  # the facet mixtures of the latest game rejections
             for m in range(cut_next[1]):
-                if _facet_rejects(y, cuts[m], cut_bounds[m]):
+                if _facet_rejects(y, cuts, m, cut_bounds[m]):
                     dead = True
                     break
         if dead:
@@ -539,7 +556,7 @@ def _decide_py(yt, queue, n_start, snorm, sbnd, norm, normt, bnd, starts, ends, 
             found = False
             for t in range(big_l):
                 j = (hint[g] + t) % big_l
-                if _meets_group(y[j], norm, normt, bnd, starts[g], ends[g], failed, t):
+                if _meets_group(y, j, norm, normt, bnd, starts[g], ends[g], failed, t):
                     found = True
                     hint[g] = j
                     break
@@ -547,7 +564,7 @@ def _decide_py(yt, queue, n_start, snorm, sbnd, norm, normt, bnd, starts, ends, 
                 continue
             # no vertex certifies the group: a facet that stopped a vertex test may reject
             for t in range(big_l):
-                if _facet_rejects(y, norm[failed[t]], bnd[failed[t]]):
+                if _facet_rejects(y, norm, failed[t], bnd[failed[t]]):
                     dead = True
                     _move_to_front(recent, failed[t])
                     break
@@ -571,7 +588,7 @@ def _decide_py(yt, queue, n_start, snorm, sbnd, norm, normt, bnd, starts, ends, 
             g = needed[t]
             h0 = starts[g]
             r = ends[g] - h0
-            if _cheap_accept(y, norm, normt, bnd, h0, r, warm[g], warm_set[g], ym, spare):
+            if _cheap_accept(y, norm, normt, bnd, h0, r, warm, g, warm_set[g], ym, spare):
                 continue
             dec, m = _active_game(y, norm, normt, bnd, h0, r, seeds[t], act, small, tab, rhs,
                                   obj, basis, alpha, ym, margin, max_pivots)
@@ -637,11 +654,11 @@ def _games_py(yt, rows, gidx, normals, normt, bnd, starts, ends, max_pivots, out
         # the facet each extreme fails first (an extreme that fails none certifies the group)
         vertex = False
         for j in range(big_l):
-            if _meets_group(y[j], normals, normt, bnd, h0, h0 + r, seeds, j):
+            if _meets_group(y, j, normals, normt, bnd, h0, h0 + r, seeds, j):
                 vertex = True
                 break
             seeds[j] -= h0
-        if vertex or _cheap_accept(y, normals, normt, bnd, h0, r, alpha, False, ym, spare):
+        if vertex or _cheap_accept(y, normals, normt, bnd, h0, r, full, 0, False, ym, spare):
             out[q] = 1
             continue
         dec, _ = _active_game(y, normals, normt, bnd, h0, r, seeds, act, small, tab, rhs, obj,
@@ -665,10 +682,13 @@ _ROUNDS = 8
 GAME_CUTS = 8
 """Facet mixtures of the latest game rejections kept per contact (:class:`GameCache`)."""
 _compiled: dict = {}
+_INLINED = ("_facet_rejects", "_meets_group")
+"""Loops called several times per candidate, inlined where they are called (numba IR): 10 %
+faster on the ``--connected`` vertices case than calls (with the arrays borrowed)."""
 _CALLEES = {"_facet_rejects": _facet_rejects, "_move_to_front": _move_to_front,
             "_cheap_accept": _cheap_accept, "_game_matrix": _game_matrix,
             "game_simplex": game_simplex, "_keep_cut": _keep_cut, "_active_game": _active_game,
-            "_meets_group6": _meets_group6, "_meets_group": _meets_group, "_dot6": _dot6,
+            "_meets_group": _meets_group,
             "_game_buffers": _game_buffers}
 """The loops the two entry loops call: numba resolves these module globals when it compiles a
 caller, so :func:`_jit` first rebinds each to its compiled dispatcher."""
@@ -683,13 +703,52 @@ def _jit(py_function):  # noqa: ANN001, ANN202
         import numba
 
         if py_function.__name__ in ("_decide_py", "_games_py"):
+            globals()["_borrowed"] = _borrowed_intrinsic()
             for name, callee in _CALLEES.items():
                 globals()[name] = _jit(callee)
         # the loops other loops call need no Python entry point (compiles faster)
         inner = py_function.__name__ in _CALLEES
-        fn = numba.njit(cache=True, nogil=True, no_cpython_wrapper=inner)(py_function)
+        inline = "always" if py_function.__name__ in _INLINED else "never"
+        fn = numba.njit(cache=True, nogil=True, no_cpython_wrapper=inner, inline=inline)(
+            py_function)
         _compiled[py_function.__name__] = fn
     return fn
+
+
+def _borrowed(a):  # noqa: ANN001, ANN202
+    """``a`` itself (plain Python); compiled, the same array without its reference count
+    (:func:`_borrowed_intrinsic`)."""
+    return a
+
+
+def _borrowed_intrinsic():  # noqa: ANN202
+    """A numba intrinsic: the array it is given, with no meminfo (no reference count).
+
+    A compiled function takes a reference on every array it is passed, two atomic
+    operations per array and call, which were a fifth of the loop's time with the small
+    loops called for every candidate. The entry loops pass their arrays through this
+    once: the callees' counts on them are then null checks that LLVM removes. Sound
+    because the caller holds the real arrays for the whole call and nothing keeps a
+    borrowed one beyond it.
+    """
+    from numba import types
+    from numba.extending import intrinsic
+
+    @intrinsic
+    def borrowed(typingctx, arr):  # noqa: ANN001, ANN202, ARG001
+        if not isinstance(arr, types.Array):
+            return None
+
+        def codegen(context, builder, signature, args):  # noqa: ANN001, ANN202, ARG001
+            src = context.make_array(arr)(context, builder, args[0])
+            out = context.make_array(arr)(context, builder)
+            context.populate_array(out, data=src.data, shape=src.shape, strides=src.strides,
+                                   itemsize=src.itemsize, meminfo=None)
+            return out._getvalue()
+
+        return arr(arr), codegen
+
+    return borrowed
 
 
 @dataclass
@@ -830,7 +889,8 @@ def _run_loop(yt, queue, n_start, status, need, indptr, indices, state, screen_n
         np.ascontiguousarray(starts, dtype=np.int64), np.ascontiguousarray(ends, dtype=np.int64),
         hint, recent, int(max_pivots), cache.warm, cache.warm_set, cache.cuts, cache.cut_bounds,
         cache.cut_next, status, need, np.ascontiguousarray(indptr, dtype=np.int64),
-        np.ascontiguousarray(indices, dtype=np.int64), state)
+        np.ascontiguousarray(indices, dtype=np.int64), state,
+        _decide_work(big_l, dim, np.asarray(starts), np.asarray(ends)))
 
 
 def grow_candidates(
