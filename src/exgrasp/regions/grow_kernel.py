@@ -30,8 +30,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ..core.membership.kernel import HAVE_NUMBA, kernel_enabled
-from ..errors import install_hint
+from ..core.membership.kernel import HAVE_NUMBA, compiled_loop, kernel_enabled
 
 
 def growth_compiled() -> bool:
@@ -127,19 +126,8 @@ def _edges_py(faces, n, indptr, indices):  # noqa: ANN001, ANN202
     return count
 
 
-_compiled: dict = {}
-
-
 def _jit(py_function):  # noqa: ANN001, ANN202
-    fn = _compiled.get(py_function.__name__)
-    if fn is None:
-        if not HAVE_NUMBA:
-            raise RuntimeError(f"the compiled growth needs numba; {install_hint('fast')}")
-        import numba
-
-        fn = numba.njit(cache=True, nogil=True)(py_function)
-        _compiled[py_function.__name__] = fn
-    return fn
+    return compiled_loop(py_function, "growth")
 
 
 def flood(indptr: NDArray[np.int32], indices: NDArray[np.int32], status: NDArray[np.int8],

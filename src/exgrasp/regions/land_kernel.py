@@ -25,8 +25,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from ..core.membership.kernel import HAVE_NUMBA, kernel_enabled
-from ..errors import install_hint
+from ..core.membership.kernel import HAVE_NUMBA, compiled_loop, kernel_enabled
 
 _EPS = float(np.finfo(np.float64).eps)
 
@@ -84,19 +83,8 @@ def _near_faces_py(v, faces, longest, used, point, slack, dist, out):  # noqa: A
     return count
 
 
-_compiled: dict = {}
-
-
 def _jit(py_function):  # noqa: ANN001, ANN202
-    fn = _compiled.get(py_function.__name__)
-    if fn is None:
-        if not HAVE_NUMBA:
-            raise RuntimeError(f"the compiled landing needs numba; {install_hint('fast')}")
-        import numba
-
-        fn = numba.njit(cache=True, nogil=True)(py_function)
-        _compiled[py_function.__name__] = fn
-    return fn
+    return compiled_loop(py_function, "landing")
 
 
 def face_reach(vertices: NDArray[np.float64], faces: NDArray[np.int64]

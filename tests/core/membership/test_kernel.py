@@ -230,3 +230,23 @@ def test_environment_switch_selects_the_numpy_path():
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
                          check=True)
     assert out.stdout.strip() == "False"
+
+
+def _sum_loop(a):  # a module-level loop for compiled_loop (numba caches by file)
+    s = 0.0
+    for v in a:
+        s += v
+    return s
+
+
+def test_compiled_loop_is_one_dispatcher_per_function_and_names_what_needs_numba(monkeypatch):
+    from exgrasp.core.membership import kernel
+
+    if kernel.HAVE_NUMBA:
+        fn = kernel.compiled_loop(_sum_loop, "test loop")
+        assert fn is kernel.compiled_loop(_sum_loop, "test loop")
+        assert fn(np.arange(5.0)) == 10.0
+    monkeypatch.setattr(kernel, "HAVE_NUMBA", False)
+    monkeypatch.setattr(kernel, "_loops", {})
+    with pytest.raises(RuntimeError, match="the compiled test loop needs numba"):
+        kernel.compiled_loop(_sum_loop, "test loop")

@@ -988,6 +988,24 @@ def solve_games(
     return out
 
 
+_loops: dict = {}
+
+
+def compiled_loop(py_function, what: str):  # noqa: ANN001, ANN201
+    """``py_function``, a self-contained loop of another module (it calls no other compiled
+    function), compiled by numba without the GIL and cached on disk; one dispatcher per
+    module and name. Without numba raises :class:`RuntimeError` naming ``what``."""
+    key = (py_function.__module__, py_function.__qualname__)
+    fn = _loops.get(key)
+    if fn is None:
+        if not HAVE_NUMBA:
+            raise RuntimeError(f"the compiled {what} needs numba; {install_hint('fast')}")
+        import numba
+
+        fn = _loops[key] = numba.njit(cache=True, nogil=True)(py_function)
+    return fn
+
+
 def compiled(py_function):  # noqa: ANN001, ANN201
     """``py_function`` compiled by numba like this module's loops (on first use, cached on disk).
 
