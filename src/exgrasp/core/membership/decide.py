@@ -255,7 +255,7 @@ def _decide_compiled(
 
 def _kernel_setup(
     cs: ConstraintSet, threshold: float, big_l: int, dim: int, screen: Screen
-) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]:
+) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
     """What the compiled loop needs from a contact's facets and its Screen: the screening
     facets picked, the bounds with ``threshold``, each group's end, and the Screen's
     hint, recent facets and game cache made to fit (the cache keyed to the bounds)."""
