@@ -14,35 +14,27 @@ The case: 8 hard contacts on a Fibonacci sphere, a 2,562-vertex icosphere, one f
 warm-up calls. The parts are timed where they run (each wrapped in ``time.process_time``
 while the whole call runs, so with the caches the kernel leaves them), per
 ``compute_regions`` call; a part missing from a tree is left out. ``around`` is the total less
-the time inside ``decide_prepared`` (the kernel and its wrapper). Prints one JSON line.
+the time inside the kernel's entry points and their wrappers: ``decide_prepared`` and, where
+the tree grows regions in the compiled loop, ``grow_prepared``. Prints one JSON line.
 """
 import json
 import time
 
 import numpy as np
 import trimesh
+from issue14_ab import sphere_example  # this folder is first on sys.path when run as a script
 
 import exgrasp
-from exgrasp.core.contact import ContactModel
 from exgrasp.core.family import Family
-from exgrasp.core.grasp import Grasp
 from exgrasp.core.task import ball_task
 from exgrasp.mesh.objects import ObjectMesh
 from exgrasp.regions import base, compute_regions, connected, grow, sample
 
-HARD = ContactModel("hard", 0.5, 6)
-PARTS = [(sample, "decide_prepared"), (base, "place_object"), (sample, "_Constraints"),
-         (connected, "land"), (grow, "mesh_adjacency"), (sample, "candidate_components"),
-         (connected, "nearest_each"), (sample, "vertex_areas"), (grow, "grow_component")]
-
-
-def sphere_example(n: int, radius: float = 0.05) -> Grasp:
-    """``n`` hard contacts on a Fibonacci sphere (as ``run.sphere_example``)."""
-    i = np.arange(n) + 0.5
-    phi = np.arccos(1 - 2 * i / n)
-    th = np.pi * (1 + 5**0.5) * i
-    d = np.stack([np.cos(th) * np.sin(phi), np.sin(th) * np.sin(phi), np.cos(phi)], axis=1)
-    return Grasp(d * radius, d, (HARD,))
+KERNEL = ("decide_prepared", "grow_prepared")
+PARTS = [(sample, "decide_prepared"), (sample, "grow_prepared"), (base, "place_object"),
+         (sample, "_Constraints"), (connected, "land"), (grow, "mesh_adjacency"),
+         (sample, "candidate_components"), (connected, "nearest_each"), (sample, "vertex_areas"),
+         (grow, "grow_component")]
 
 
 def _wrap(module, name: str, spent: dict) -> None:
@@ -80,11 +72,11 @@ def main() -> None:
         spent.clear()
         totals, inside = [], []
         for _ in range(runs):
-            before = spent.get("decide_prepared", 0.0)
+            before = sum(spent.get(k, 0.0) for k in KERNEL)
             c = time.process_time()
             call()
             totals.append(time.process_time() - c)
-            inside.append(spent.get("decide_prepared", 0.0) - before)
+            inside.append(sum(spent.get(k, 0.0) for k in KERNEL) - before)
         row = {"total": float(np.median(totals)), "around": float(np.median(np.subtract(totals,
                                                                                     inside)))}
         row.update({k: v / runs for k, v in spent.items()})
