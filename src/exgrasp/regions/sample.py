@@ -29,9 +29,19 @@ from ..core.family import Family, MembershipStats
 from ..core.grasp import Grasp
 from ..core.membership.blas import single_threaded_blas
 from ..core.membership.cells_kernel import rejected_whole
-from ..core.membership.decide import decide_cells, decide_prepared, grow_prepared
+from ..core.membership.decide import (
+    decide_cells,
+    decide_prepared,
+    grow_all_prepared,
+)
 from ..core.membership.kernel import kernel_enabled
-from ..core.membership.screen import ConstraintSet, Screen, component_major, greedy_cover
+from ..core.membership.screen import (
+    ConstraintSet,
+    JointConstraints,
+    Screen,
+    component_major,
+    greedy_cover,
+)
 from ..errors import InputError
 from ..mesh.objects import ObjectMesh, sample_surface, vertex_candidates
 from ..tol import TOL
@@ -80,46 +90,64 @@ def candidate_components(family: Family, n: int, positions: NDArray[np.float64],
 
 
 class _Constraints:
-    """Facets, bounds, groups and screening facets of each contact of a family."""
+    """Facets, bounds, groups and screening facets of each contact of a family (each
+    contact's made on first use)."""
 
     def __init__(self, family: Family) -> None:
         self.family = family
         self.acceptance = family.acceptance
-        self.union: list[NDArray[np.int64]] = []
-        self.groups: list[list[NDArray[np.int64]]] = []
-        for n in range(family.n_contacts):
-            u, g = family.constraints(n)
-            self.union.append(u)
-            self.groups.append(g)
         self.screen: dict[int, Screen] = {}
-        self.sets = [ConstraintSet.of(self.normals(n), self.bounds(n), self.groups[n])
-                     for n in range(family.n_contacts)]
         self.margin = TOL.membership * family.hull.scale
+        self._parts: dict[int, tuple[NDArray[np.int64], list[NDArray[np.int64]], ConstraintSet]] = {}
+
+    def _part(self, n: int) -> tuple[NDArray[np.int64], list[NDArray[np.int64]], ConstraintSet]:
+        part = self._parts.get(n)
+        if part is None:
+            u, g = self.family.constraints(n)
+            part = (u, g, ConstraintSet.of(self.family.hull.normals[u], self.acceptance[u], g))
+            self._parts[n] = part
+        return part
+
+    def union(self, n: int) -> NDArray[np.int64]:
+        """Facets of contact ``n`` (indices into the hull's)."""
+        return self._part(n)[0]
+
+    def groups(self, n: int) -> list[NDArray[np.int64]]:
+        """Each group's positions among :meth:`union`'s facets."""
+        return self._part(n)[1]
+
+    def set(self, n: int) -> ConstraintSet:
+        return self._part(n)[2]
+
+    def joint(self, contacts: list[int]) -> JointConstraints:
+        """The facets of ``contacts`` in one array (one gather from the hull's)."""
+        return JointConstraints.of(self.family.hull.normals, self.acceptance,
+                                   [self.family.rho[n] for n in contacts])
 
     def normals(self, n: int) -> NDArray[np.float64]:
-        return self.family.hull.normals[self.union[n]]
+        return self.set(n).normals
 
     def bounds(self, n: int) -> NDArray[np.float64]:
-        return self.acceptance[self.union[n]]
+        return self.set(n).bounds
 
     def train(self, contacts: list[int], positions: NDArray[np.float64],
               normals: NDArray[np.float64], seed: int) -> None:
         """Screening facets for ``contacts`` (one class) from one shared subset of candidates."""
         if kernel_enabled():  # the compiled kernel needs no screening facets
             return
-        todo = [n for n in contacts if n not in self.screen and len(self.union[n])]
+        todo = [n for n in contacts if n not in self.screen and len(self.union(n))]
         if not todo or not len(positions):
             return
         rng = np.random.default_rng(seed)
         size = min(len(positions), _TRAIN, max(64, len(positions) // 16))
         pick = np.sort(rng.choice(len(positions), size=size, replace=False))
         y = self.family.candidate_wrenches(todo[0], positions[pick], normals[pick])
-        used = np.unique(np.concatenate([self.union[n] for n in todo]))
+        used = np.unique(np.concatenate([self.union(n) for n in todo]))
         best = np.full((len(pick), self.family.hull.n_facets), np.inf)
         best[:, used] = (np.matmul(y, self.family.hull.normals[used].T).max(axis=1)
                          - self.acceptance[used])
         for n in todo:
-            self.screen[n] = Screen(first=greedy_cover(best[:, self.union[n]] < 0.0))
+            self.screen[n] = Screen(first=greedy_cover(best[:, self.union(n)] < 0.0))
 
 
 def _barycentric(obj: ObjectMesh, positions: NDArray[np.float64], face: NDArray[np.int64]):
@@ -177,7 +205,7 @@ def _decide_by_cells(
     """Members of region ``n`` among area samples, deciding planar cells first."""
     s = len(positions)
     out = np.zeros(s, dtype=bool)
-    nrm, bnd, groups = con.normals(n), con.bounds(n), con.groups[n]
+    nrm, bnd, groups = con.normals(n), con.bounds(n), con.groups(n)
     screen = con.screen.get(n)
     cell_face, cell_of = np.unique(face, return_inverse=True)
     corners = obj.vertices[obj.faces[cell_face]]  # (C, 3, 3)
@@ -225,7 +253,7 @@ def _decide_by_cells(
     if direct:
         idx = np.concatenate(direct)
         yt = candidate_components(family, n, positions[idx], normals[idx])
-        out[idx] = decide_prepared(yt, con.sets[n], 0.0, stats,
+        out[idx] = decide_prepared(yt, con.set(n), 0.0, stats,
                                    con.screen.setdefault(n, Screen()))
     return out
 
@@ -260,7 +288,7 @@ def _decide_by_faces(family: Family, con: _Constraints, contacts: list[int], obj
         skipped = len(positions) - len(rows)
         stats.candidates += skipped
         stats.rejected_fast += skipped
-        out[i, need[rows]] = decide_prepared(np.ascontiguousarray(yt[:, :, rows]), con.sets[n],
+        out[i, need[rows]] = decide_prepared(np.ascontiguousarray(yt[:, :, rows]), con.set(n),
                                              0.0, stats, con.screen.setdefault(n, Screen()))
     return out
 
@@ -292,7 +320,7 @@ def _decide_all(family, con, obj, positions, normals, face, uv, members, stats, 
                         family, con, n, obj, positions[sl], normals[sl], face[sl],
                         (uv[0][sl], uv[1][sl]), stats)
                 else:
-                    members[n, sl] = decide_prepared(yt, con.sets[n], 0.0, stats,
+                    members[n, sl] = decide_prepared(yt, con.set(n), 0.0, stats,
                                                      con.screen.setdefault(n, Screen()))
                 done += stop - start
                 if progress is not None:
@@ -302,18 +330,21 @@ def _decide_all(family, con, obj, positions, normals, face, uv, members, stats, 
 def _grow_all(family, con, positions, normals, adjacency, landing, members, stats,
               seed) -> tuple[list[int | None], list[str | None]]:
     """Fill ``members`` (N, S) with each contact's connected region, grown from its seed
-    (:mod:`exgrasp.regions.connected`); returns the seeds and why a region is empty."""
+    (:mod:`exgrasp.regions.connected`); returns the seeds and why a region is empty, per
+    contact."""
     from .connected import EMPTY, SEED_OUTSIDE, by_distance, nearest_each
     from .grow import grow_component
 
-    seeds: list[int | None] = []
-    reasons: list[str | None] = []
+    seeds: list[int | None] = [None] * family.n_contacts
+    reasons: list[str | None] = [None] * family.n_contacts
     closest = nearest_each(positions, landing.points)  # each contact's seed on the object
     for contacts in contact_classes(family):
         con.train(contacts, positions, normals, seed)
         # few candidates: their wrenches once for the class (one call beats one per batch)
         yt_all = (candidate_components(family, contacts[0], positions, normals)
                   if len(positions) <= _GROW_WRENCHES_AT_ONCE else None)
+        compiled = yt_all is not None and kernel_enabled()
+        knowns: list[np.ndarray | None] = []
         for n in contacts:
             screen = con.screen.setdefault(n, Screen())
 
@@ -322,7 +353,7 @@ def _grow_all(family, con, positions, normals, adjacency, landing, members, stat
                     yt = np.ascontiguousarray(yt_all[:, :, rows])
                 else:
                     yt = candidate_components(family, n, positions[rows], normals[rows])
-                return decide_prepared(yt, con.sets[n], 0.0, stats, screen)
+                return decide_prepared(yt, con.set(n), 0.0, stats, screen)
 
             known = None
             if landing.on_object[n]:
@@ -337,17 +368,23 @@ def _grow_all(family, con, positions, normals, adjacency, landing, members, stat
                     hit = order[lo : lo + size][known[order[lo : lo + size]] == 1]
                     start = int(hit[0]) if len(hit) else None
                     lo, size = lo + size, 4 * size
-            seeds.append(start)
+            seeds[n] = start
+            knowns.append(known)
             if start is None:
-                reasons.append(EMPTY)
-                continue
-            if yt_all is not None and kernel_enabled():  # the growth in the compiled loop
-                comp, _ = grow_prepared(yt_all, con.sets[n], 0.0, stats, screen,
-                                        adjacency.indptr, adjacency.indices, start, known)
-            else:
+                reasons[n] = EMPTY
+            elif not compiled:
                 comp, _ = grow_component(adjacency, start, decide, known=known)
-            members[n] = comp
-            reasons.append(None if comp[start] else SEED_OUTSIDE)
+                members[n] = comp
+                reasons[n] = None if comp[start] else SEED_OUTSIDE
+        if compiled:  # every contact of the class grown in one compiled call
+            starts = np.array([-1 if seeds[n] is None else seeds[n] for n in contacts],
+                              dtype=np.int64)
+            comps, _ = grow_all_prepared(yt_all, con.joint(contacts), 0.0, stats,
+                                         adjacency.indptr, adjacency.indices, starts, knowns)
+            for i, n in enumerate(contacts):
+                if seeds[n] is not None:
+                    members[n] = comps[i]
+                    reasons[n] = None if comps[i, seeds[n]] else SEED_OUTSIDE
     return seeds, reasons
 
 

@@ -248,17 +248,29 @@ def test_a_screen_reused_with_other_bounds_gives_the_fresh_answer(kernel):
 GROW_CASES = [(seed, obj) for seed in range(5) for obj in ("bowl", "sphere", "mug")]
 
 
-@pytest.mark.parametrize("seed,obj", GROW_CASES)
-def test_grown_component_equals_the_component_of_every_decision(seed, obj):
-    """grow_prepared (the kernel's breadth-first growth: only members and their neighbours
-    decided) gives the connected component holding the seed of the global answer
-    (decide_membership on every vertex), over the mesh's vertex graph; a seed outside gives
-    an empty component."""
+def _components(adj, every):
+    """Labels of the member components of ``every`` over ``adj`` (-1 outside)."""
     from scipy.sparse.csgraph import connected_components
 
-    from exgrasp.core.membership.decide import grow_prepared
+    labels = np.full(len(every), -1)
+    _, labels[every] = connected_components(adj[every][:, every], directed=False)
+    return labels
+
+
+def _want(labels, start):
+    return (labels == labels[start]) & (labels >= 0)
+
+
+@pytest.mark.parametrize("seed,obj", GROW_CASES)
+def test_grown_components_equal_the_components_of_every_decision(seed, obj):
+    """grow_all_prepared (the kernel's breadth-first growth of every contact in one call:
+    only members and their neighbours decided) gives, per contact, the connected component
+    holding its seed of the global answer (decide_membership on every vertex), over the
+    mesh's vertex graph; a seed outside, or none (-1), gives an empty component. Each
+    contact grown alone gives the same."""
+    from exgrasp.core.membership.decide import grow_all_prepared
     from exgrasp.core.membership.kernel import HAVE_NUMBA
-    from exgrasp.core.membership.screen import ConstraintSet, Screen, component_major
+    from exgrasp.core.membership.screen import JointConstraints, component_major
     from exgrasp.regions.grow import mesh_adjacency
 
     if not HAVE_NUMBA:
@@ -269,42 +281,60 @@ def test_grown_component_equals_the_component_of_every_decision(seed, obj):
     o = place_object(builtin_object(obj), fam)
     adj = mesh_adjacency(o.faces, len(o.vertices))
     pos, nor = o.vertices, o.vertex_normals
+    y = fam.candidate_wrenches(0, pos, nor)  # one model: the contacts share the candidates
+    assert len(set(fam.example.models)) == 1
+    yt = component_major(y)
+    joint = JointConstraints.of(fam.hull.normals, fam.acceptance, fam.rho)
     grown = 0
-    for n in range(fam.n_contacts):
-        union, groups = fam.constraints(n)
-        normals, bounds = fam.hull.normals[union], fam.acceptance[union]
-        y = fam.candidate_wrenches(n, pos, nor)
-        every = decide_membership(y, normals, bounds, groups, 0.0)
-        members, outside = np.flatnonzero(every), np.flatnonzero(~every)
-        _, labels = connected_components(adj[every][:, every], directed=False)
-        starts = [int(rng.choice(a)) for a in (members, outside) if len(a)]
-        cs = ConstraintSet.of(normals, bounds, groups)
-        screen = Screen()  # shared by the starts of one contact, as regions share it
-        for start in starts:
-            stats = MembershipStats()
-            comp, decided = grow_prepared(component_major(y), cs, 0.0, stats, screen,
-                                          adj.indptr, adj.indices, start)
-            want = np.zeros(len(pos), dtype=bool)
-            if every[start]:
-                k = labels[np.searchsorted(members, start)]
-                want[members[labels == k]] = True
-                grown += 1
-            assert np.array_equal(comp, want), (n, start)
-            assert decided == stats.candidates <= len(pos)
-            assert stats.accepted_fast + stats.lp_accepted >= comp.sum()
+    for round_ in range(2):
+        seeds, want = [], []
+        for n in range(fam.n_contacts):
+            union, groups = fam.constraints(n)
+            every = decide_membership(y, fam.hull.normals[union], fam.acceptance[union], groups,
+                                      0.0)
+            pick = every if (round_ + n) % 2 == 0 and every.any() else ~every
+            if not pick.any() or (round_ == 1 and n == 0):
+                seeds.append(-1)
+                want.append(np.zeros(len(pos), dtype=bool))
+                continue
+            start = int(rng.choice(np.flatnonzero(pick)))
+            seeds.append(start)
+            want.append(_want(_components(adj, every), start) if every[start]
+                        else np.zeros(len(pos), dtype=bool))
+        stats = MembershipStats()
+        comps, decided = grow_all_prepared(yt, joint, 0.0, stats, adj.indptr, adj.indices,
+                                           np.array(seeds))
+        assert np.array_equal(comps, np.array(want))
+        assert decided.sum() == stats.candidates <= fam.n_contacts * len(pos)
+        assert stats.accepted_fast + stats.lp_accepted >= comps.sum()
+        assert all(decided[n] == 0 for n in range(fam.n_contacts) if seeds[n] < 0)
+        grown += int(comps.any(axis=1).sum())
+        for n in range(fam.n_contacts):  # alone: the same component
+            alone = JointConstraints.of(fam.hull.normals, fam.acceptance, [fam.rho[n]])
+            one, _ = grow_all_prepared(yt, alone, 0.0, MembershipStats(), adj.indptr,
+                                       adj.indices, np.array([seeds[n]]))
+            assert np.array_equal(one[0], comps[n])
     assert grown > 0  # some contact had members to grow from
 
 
-@pytest.mark.parametrize("seed", range(4))
-def test_grown_component_on_scattered_members_and_known_decisions(seed):
-    """Random wrenches per vertex of the sphere (members scattered in many components, many
-    games): every start's grown component is its component of the global answer, also when
-    part of the decisions is passed in as known (those are not decided again)."""
-    from scipy.sparse.csgraph import connected_components
+def _synthetic_contact(rng, sizes, bound=(-0.5, -0.2)):
+    normals = rng.normal(size=(sum(sizes), 6))
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    bounds = rng.uniform(*bound, size=sum(sizes))
+    ends = np.cumsum(sizes)
+    return normals, bounds, [np.arange(e - k, e) for k, e in zip(sizes, ends, strict=True)]
 
-    from exgrasp.core.membership.decide import grow_prepared
+
+@pytest.mark.parametrize("seed", range(4))
+def test_grown_components_on_scattered_members_and_known_decisions(seed):
+    """Random wrenches per vertex of the sphere (members scattered in many components, many
+    games), three contacts with 3, 1 and 2 groups of random facets grown in one call: every
+    seed's grown component is its component of the global answer, also when part of the
+    decisions is passed in as known (those are not decided again), and when the kernel
+    plays no pivot (its open games go to the numpy path, and growth goes on from them)."""
+    from exgrasp.core.membership.decide import grow_all_prepared
     from exgrasp.core.membership.kernel import HAVE_NUMBA
-    from exgrasp.core.membership.screen import ConstraintSet, Screen, component_major
+    from exgrasp.core.membership.screen import JointConstraints, component_major
     from exgrasp.regions.grow import mesh_adjacency
 
     if not HAVE_NUMBA:
@@ -312,44 +342,44 @@ def test_grown_component_on_scattered_members_and_known_decisions(seed):
     rng = np.random.default_rng(100 + seed)
     o = builtin_object("sphere")
     adj = mesh_adjacency(o.faces, len(o.vertices))
-    sizes = [30, 50, 20]
-    normals = rng.normal(size=(sum(sizes), 6))
-    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-    bounds = rng.uniform(-0.5, -0.2, size=sum(sizes))
-    groups = [np.arange(0, 30), np.arange(30, 80), np.arange(80, 100)]
+    contacts = [_synthetic_contact(rng, sizes) for sizes in ([30, 50, 20], [40], [25, 35])]
+    # one array of facets, each contact's groups indexing it (as a family's rho does)
+    offsets = np.cumsum([0] + [len(c[0]) for c in contacts])
+    normals = np.vstack([c[0] for c in contacts])
+    bounds = np.concatenate([c[1] for c in contacts])
+    rho = [[g + off for g in c[2]] for c, off in zip(contacts, offsets[:-1], strict=True)]
+    joint = JointConstraints.of(normals, bounds, rho)
     y = rng.normal(size=(len(o.vertices), 6, 6))
-    every = decide_membership(y, normals, bounds, groups, 0.0)
-    members = np.flatnonzero(every)
-    n_comp, labels = connected_components(adj[every][:, every], directed=False)
-    assert 0.2 < every.mean() < 0.8 and n_comp > 5  # a patchy answer, as intended
-    cs = ConstraintSet.of(normals, bounds, groups)
     yt = component_major(y)
-    known = np.where(rng.random(len(every)) < 0.3, every.astype(np.int8), np.int8(-1))
+    every = [decide_membership(y, *c, 0.0) for c in contacts]
+    labels = [_components(adj, e) for e in every]
+    assert all(0.2 < e.mean() < 0.8 and lab.max() > 5 for e, lab in zip(every, labels, strict=True))
+    known = [np.where(rng.random(len(e)) < 0.3, e.astype(np.int8), np.int8(-1)) for e in every]
     played = 0
-    for start in rng.choice(members, size=4, replace=False):
-        want = np.zeros(len(every), dtype=bool)
-        want[members[labels == labels[np.searchsorted(members, start)]]] = True
-        for kn, pivots in ((None, None), (known, None), (None, 0)):
-            # no pivots: the kernel leaves every game it cannot guess open, for the numpy
-            # path, and growth goes on from the members those games find
+    for _ in range(3):
+        seeds = np.array([int(rng.choice(np.flatnonzero(e))) for e in every])
+        want = np.array([_want(lab, s) for lab, s in zip(labels, seeds, strict=True)])
+        for kn, pivots in ((None, None), (known, None), (None, 0), (known, 0)):
             stats = MembershipStats()
-            comp, decided = grow_prepared(yt, cs, 0.0, stats, Screen(), adj.indptr, adj.indices,
-                                          int(start), known=kn, max_pivots=pivots)
-            assert np.array_equal(comp, want)
-            assert decided == stats.candidates
+            comps, decided = grow_all_prepared(yt, joint, 0.0, stats, adj.indptr, adj.indices,
+                                               seeds, known=kn, max_pivots=pivots)
+            assert np.array_equal(comps, want)
+            assert decided.sum() == stats.candidates
             played += stats.lp if pivots == 0 else 0
             if kn is not None:
-                reached = want | np.isin(np.arange(len(every)), adj[want].indices)
-                assert decided <= int((reached & (kn == -1)).sum())
+                for n in range(3):
+                    reached = want[n] | np.isin(np.arange(len(y)), adj[want[n]].indices)
+                    assert decided[n] <= int((reached & (kn[n] == -1)).sum())
     assert played > 0
 
 
 def test_grown_component_of_a_contact_without_facets_is_the_seeds_mesh_component():
-    """A contact with no facets (every candidate a member, as decide_prepared says) grows
-    over the whole connected mesh; two separate spheres keep the seed's one."""
-    from exgrasp.core.membership.decide import grow_prepared
+    """A contact with no facets (every candidate a member, as decide_prepared says), grown
+    beside one with facets (its groups pad the other's), grows over the whole connected
+    mesh; two separate spheres keep the seed's one."""
+    from exgrasp.core.membership.decide import grow_all_prepared
     from exgrasp.core.membership.kernel import HAVE_NUMBA
-    from exgrasp.core.membership.screen import ConstraintSet, Screen, component_major
+    from exgrasp.core.membership.screen import JointConstraints, component_major
     from exgrasp.regions.grow import mesh_adjacency
 
     if not HAVE_NUMBA:
@@ -358,10 +388,17 @@ def test_grown_component_of_a_contact_without_facets_is_the_seeds_mesh_component
     v = len(o.vertices)
     faces = np.vstack([o.faces, o.faces + v])  # two copies: two components
     adj = mesh_adjacency(faces, 2 * v)
-    y = np.random.default_rng(0).normal(size=(2 * v, 6, 6))
-    stats = MembershipStats()
-    comp, decided = grow_prepared(component_major(y), ConstraintSet.of(np.zeros((0, 6)),
-                                  np.zeros(0), []), 0.0, stats, Screen(), adj.indptr,
-                                  adj.indices, v + 3)
-    assert np.array_equal(comp, np.arange(2 * v) >= v)
-    assert decided == stats.accepted_fast == v
+    rng = np.random.default_rng(0)
+    y = rng.normal(size=(2 * v, 6, 6))
+    normals, bounds, groups = _synthetic_contact(rng, [20, 30])
+    for rho in ([[]], [groups, []], [[], groups]):
+        joint = JointConstraints.of(normals, bounds, rho)
+        empty = [n for n, r in enumerate(rho) if not r]
+        stats = MembershipStats()
+        comps, decided = grow_all_prepared(component_major(y), joint, 0.0, stats, adj.indptr,
+                                           adj.indices, np.full(len(rho), v + 3))
+        for n in empty:
+            assert np.array_equal(comps[n], np.arange(2 * v) >= v)
+            assert decided[n] == v
+        if len(rho) == 1:
+            assert stats.accepted_fast == v

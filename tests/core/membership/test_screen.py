@@ -151,3 +151,33 @@ def test_screening_facets_each_reject_some_candidate_exactly():
     counts = [_rejected_by(y[pick], normals, bounds, 0.0, [h]).sum() for h in range(len(normals))]
     assert counts[facets[0]] == max(counts)
 
+
+
+@pytest.mark.parametrize("name", ["octahedron-8-hard", "octahedron-12-frictionless", "mug-5-hard"])
+def test_joint_constraints_hold_each_contacts_constraint_set(name):
+    """JointConstraints.of: contact n's groups are the rows of its ConstraintSet (same
+    normals and bounds, in the same order), padded with empty groups at the end of its
+    rows up to the most groups of any contact."""
+    from exgrasp.core.membership.screen import JointConstraints
+    from exgrasp.core.task import gravity_task
+    from exgrasp.mesh.examples import builtin_example
+
+    fam = Family.build(builtin_example(name), gravity_task(), "quality", 0.5)
+    joint = JointConstraints.of(fam.hull.normals, fam.acceptance, fam.rho)
+    assert joint.normals_t.flags.c_contiguous
+    assert np.array_equal(joint.normals_t, joint.normals.T)
+    width = joint.starts.shape[1]
+    for n in range(fam.n_contacts):
+        union, groups = fam.constraints(n)
+        cs = ConstraintSet.of(fam.hull.normals[union], fam.acceptance[union], groups)
+        g = int(joint.groups[n])
+        assert g == len(groups) and g <= width
+        for k in range(g):
+            rows = slice(joint.starts[n, k], joint.ends[n, k])
+            assert np.array_equal(joint.normals[rows], cs.ordered_normals[cs.block(k)])
+            assert np.array_equal(joint.bounds[rows], cs.ordered_bounds[cs.block(k)])
+        pad = joint.starts[n, g:]
+        assert np.array_equal(pad, joint.ends[n, g:])
+        assert np.all(pad == (joint.ends[n, g - 1] if g else pad))
+    assert joint.ends.max() == len(joint.normals) == sum(
+        len(r) for per in fam.rho for r in per)

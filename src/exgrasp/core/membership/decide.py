@@ -60,6 +60,7 @@ from .screen import (
     TRAIN,
     TRAIN2,
     ConstraintSet,
+    JointConstraints,
     Screen,
     cascade,
     component_major,
@@ -249,7 +250,8 @@ def _decide_compiled(
                                      cs.starts, ends, hint, screen.recent, screen.games,
                                      normals_t=cs.ordered_normals_t)
     result[status > 0] = True
-    _open_games(yt, cs, bnd, np.arange(yt.shape[2]), need, result, st)
+    _open_games(yt, cs.ordered_normals, bnd, cs.starts, ends, np.arange(yt.shape[2]), need,
+                result, st)
     return np.flatnonzero((status == 0) | (status == 2) | (status == -2))
 
 
@@ -274,99 +276,116 @@ def _kernel_setup(
     return picked, bnd, ends, screen.guess
 
 
-def _open_games(yt: NDArray[np.float64], cs: ConstraintSet, bnd: NDArray[np.float64],
-                cols: NDArray[np.int64], need: NDArray[np.bool_], result: NDArray[np.bool_],
-                st: MembershipStats) -> None:
+def _open_games(yt: NDArray[np.float64], normals: NDArray[np.float64], bnd: NDArray[np.float64],
+                starts: NDArray[np.int64], ends: NDArray[np.int64], cols: NDArray[np.int64],
+                need: NDArray[np.bool_], result: NDArray[np.bool_], st: MembershipStats) -> None:
     """The games the kernel left open (``need[q, g]`` for candidate ``cols[q]``, a column of
-    ``yt``), as the numpy path plays them; sets ``result`` (indexed by column)."""
-    pending: list[list[tuple[NDArray[np.int64], NDArray[np.float64]]]] = [[] for _ in cs.groups]
-    for g in range(len(cs.groups)):
+    ``yt``; group ``g`` is rows ``starts[g]:ends[g]`` of ``normals`` and ``bnd``), as the
+    numpy path plays them; sets ``result`` (indexed by column)."""
+    pending: list[list[tuple[NDArray[np.int64], NDArray[np.float64]]]] = [[] for _ in starts]
+    for g in range(len(starts)):
         und = cols[np.flatnonzero(need[:, g])]
         if len(und):
-            blk = cs.block(g)
-            p = products(cs.ordered_normals[blk], yt[:, :, und])  # (R_g, L, u)
+            blk = slice(int(starts[g]), int(ends[g]))
+            p = products(normals[blk], yt[:, :, und])  # (R_g, L, u)
             p -= bnd[blk, None, None]
             pending[g].append((und, np.transpose(p, (2, 1, 0))))
     if any(pending):
         _resolve_games(pending, result, st, yt.shape[1])
 
 
-def grow_prepared(
+def grow_all_prepared(
     yt: NDArray[np.float64],
-    cs: ConstraintSet,
+    joint: JointConstraints,
     threshold: float,
     stats: MembershipStats,
-    screen: Screen,
     indptr: NDArray[np.int64],
     indices: NDArray[np.int64],
-    seed: int,
-    known: NDArray[np.int8] | None = None,
+    seeds: NDArray[np.int64],
+    known: list[NDArray[np.int8] | None] | None = None,
     max_pivots: int | None = None,
-) -> tuple[NDArray[np.bool_], int]:
-    """The member component holding ``seed``, grown breadth-first by the compiled kernel.
+) -> tuple[NDArray[np.bool_], NDArray[np.int64]]:
+    """Each contact's member component holding its seed, grown breadth-first by the kernel.
 
     The answer of :func:`exgrasp.regions.grow.grow_component` with
-    :func:`decide_prepared` as its decisions (the connected component of the members
-    that holds ``seed``, over the graph ``indptr``/``indices``, CSR, symmetric), found
-    by :func:`~.kernel.grow_candidates`: the decisions are those of the same loop, made
-    one candidate at a time in breadth-first order (the members and their neighbours
-    only); games the kernel leaves open are played by the numpy path, and growth goes
-    on from the members among them. Needs the kernel (:func:`kernel_enabled`).
+    :func:`decide_prepared` as its decisions, for every contact ``n`` (its facets: the
+    rows of ``joint`` for ``n``): the connected component of the members that holds
+    ``seeds[n]``, over the graph ``indptr``/``indices`` (CSR, symmetric). All contacts
+    share the candidates ``yt`` and the graph, and the kernel grows them one after
+    another in one call (:func:`~.kernel.grow_all_candidates`): only the members and
+    their neighbours are decided, one candidate at a time in breadth-first order, by the
+    loop of :func:`decide_prepared`'s kernel. Games the kernel leaves open are played by
+    the numpy path, and growth goes on from the members among them. Needs the kernel
+    (:func:`kernel_enabled`).
 
     Parameters
     ----------
     yt : ndarray, shape (D, L, S)
         Component-major wrenches of every candidate (graph node).
-    known : ndarray of int8, shape (S,), optional
-        Decisions made already: -1 undecided, 0 outside, 1 member.
+    joint : JointConstraints
+        The N contacts' facets and bounds.
+    seeds : ndarray of int, shape (N,)
+        Each contact's seed; -1 for none (its component is empty).
+    known : list of (ndarray of int8, shape (S,), or None), optional
+        Per contact, decisions made already (-1 undecided, 0 outside, 1 member).
     max_pivots : int, optional
-        The kernel's simplex pivots per game (:data:`~.kernel.GAME_PIVOTS`); fewer
-        leave more games to the numpy path (tests use 0).
+        The kernel's simplex pivots per game (tests use 0).
 
     Returns
     -------
-    component : ndarray of bool, shape (S,)
-        All False when the seed is not a member.
-    decided : int
-        Candidates decided here.
+    members : ndarray of bool, shape (N, S)
+        All False for a contact whose seed is -1 or not a member.
+    decided : ndarray of int, shape (N,)
+        Candidates decided per contact.
     """
-    from .kernel import GAME_PIVOTS, grow_candidates
+    from .kernel import GAME_PIVOTS, JointGrowth, grow_all_candidates
 
     d, big_l, s = yt.shape
-    state = np.full(s, -1, dtype=np.int8) if known is None else np.array(known, dtype=np.int8)
-    comp = np.zeros(s, dtype=bool)
-    if state[seed] == 0:
-        return comp, 0
-    picked, bnd, ends, hint = _kernel_setup(cs, threshold, big_l, d, screen)
-    start = np.array([seed], dtype=np.int64)
-    decided = 0
+    n = len(joint.groups)
+    growth = JointGrowth.empty(n, s, joint.starts.shape[1], big_l, d, RECENT)
+    n_start = np.zeros(n, dtype=np.int64)
+    for c in range(n):
+        if known is not None and known[c] is not None:
+            growth.states[c] = known[c]
+        seed = int(seeds[c])
+        if seed >= 0 and growth.states[c, seed] != 0:
+            growth.queues[c, 0] = seed
+            n_start[c] = 1
+    bnd = joint.bounds + threshold
+    pivots = GAME_PIVOTS if max_pivots is None else max_pivots
+    ok_open = 0
     with single_threaded_blas():
-        while len(start):
-            queue, status, need = grow_candidates(
-                yt, start, indptr, indices, state, cs.normals[picked],
-                cs.bounds[picked] + threshold, cs.ordered_normals, bnd, cs.starts, ends, hint,
-                screen.recent, screen.games,
-                GAME_PIVOTS if max_pivots is None else max_pivots, cs.ordered_normals_t)
-            made = status != 3
-            sm = status[made]
-            n_made = len(sm)
-            comp[queue[status > 0]] = True
-            acc = sm > 0
-            open_ = np.flatnonzero(status == 0)
-            start = open_[:0]
-            if len(open_):  # the games the kernel left open, played by the numpy path
-                rows = queue[open_]
+        while n_start.any():
+            need = grow_all_candidates(yt, n_start, indptr, indices, joint.normals,
+                                       joint.normals_t, bnd, joint.starts, joint.ends, growth,
+                                       pivots)
+            n_start[:] = 0
+            for c in np.flatnonzero(growth.counts):
+                m = int(growth.counts[c])
+                open_ = np.flatnonzero(growth.statuses[c, :m] == 0)
+                if not len(open_):
+                    continue
+                # the games the kernel left open, played by the numpy path
+                rows = growth.queues[c, open_]
+                g = int(joint.groups[c])
                 result = np.zeros(s, dtype=bool)
-                _open_games(yt, cs, bnd, rows, need[open_], result, stats)
+                _open_games(yt, joint.normals, bnd, joint.starts[c, :g], joint.ends[c, :g], rows,
+                            need[c, open_, :g], result, stats)
                 ok = result[rows]
-                state[rows] = ok.astype(np.int8)
-                comp[rows[ok]] = True
-                acc[sm == 0] = ok
-                start = rows[ok]  # members found by the games: their neighbours grow next
-            decided += n_made
-            stats.candidates += n_made
-            _count(stats, acc, np.flatnonzero((sm == 0) | (sm == 2) | (sm == -2)), n_made)
-    return comp, decided
+                growth.states[c, rows] = ok.astype(np.int8)
+                growth.members[c, rows[ok]] = True
+                ok_open += int(ok.sum())
+                new = rows[ok]  # members found by the games: their neighbours grow next
+                growth.queues[c, : len(new)] = new
+                n_start[c] = len(new)
+    h = growth.hist
+    decided = h[:, :5].sum(axis=1)
+    stats.candidates += int(decided.sum())
+    stats.lp += int(h[:, 0].sum() + h[:, 2].sum() + h[:, 4].sum())
+    stats.lp_accepted += int(h[:, 4].sum()) + ok_open
+    stats.accepted_fast += int(h[:, 3].sum())
+    stats.rejected_fast += int(h[:, 1].sum())
+    return growth.members, decided
 
 
 def _decide_candidates(

@@ -476,7 +476,7 @@ def _decide_work(big_l, dim, starts, ends):  # noqa: ANN001, ANN202
 def _decide_py(yt, queue, n_start, snorm, sbnd, norm, normt, bnd, starts, ends, hint, recent,  # noqa: PLR0912, PLR0913, PLR0915
                max_pivots, warm, warm_set, cuts, cut_bounds, cut_next, status, need, ptr, ind,
                state, work):
-    """The loop of :func:`decide_candidates` and :func:`grow_candidates` (plain Python source;
+    """The loop of :func:`decide_candidates` and :func:`grow_all_candidates` (plain Python source;
     compiled by numba below); returns how many candidates ``queue`` ends with.
 
     Decides ``queue[i]`` for ``i`` from 0: ``status[i]`` is 1 accepted by vertices, 2
@@ -674,6 +674,43 @@ def _games_py(yt, rows, gidx, normals, normt, bnd, starts, ends, max_pivots, out
             rejected = s
 
 
+
+def _grow_all_py(yt, n_start, ptr, ind, states, queues, statuses, needs, members, counts, hist,  # noqa: ANN001, ANN202, PLR0913
+                 norm, normt, bnd, starts, ends, hints, recents, max_pivots, warms, warm_sets,
+                 cuts, cut_bounds, cut_nexts, work):
+    """The loop of :func:`grow_all_candidates` (plain Python source; compiled by numba below):
+    :func:`_decide_py` once per contact ``n``, on its rows of the per-contact arrays, from
+    its ``n_start[n]`` first entries of ``queues[n]`` (none: nothing is done for it); then
+    each candidate reached gets its ``states`` (1 member, 0 outside, 2 open), its
+    ``members`` entry (True for members) and a count in ``hist[n, status + 2]``."""
+    snorm = np.zeros((0, yt.shape[0]))
+    sbnd = np.zeros(0)
+    for n in range(len(n_start)):
+        if n_start[n] == 0:
+            counts[n] = 0
+            continue
+        q, st, state = queues[n], statuses[n], states[n]
+        m = _decide_one(yt, q, n_start[n], snorm, sbnd, norm, normt, bnd, starts[n], ends[n],
+                        hints[n], recents[n], max_pivots, warms[n], warm_sets[n], cuts[n],
+                        cut_bounds[n], cut_nexts[n], st, needs[n], ptr, ind, state, work)
+        counts[n] = m
+        for i in range(m):
+            v = st[i]
+            hist[n, v + 2] += 1
+            if v > 0:
+                state[q[i]] = 1
+                members[n, q[i]] = True
+            elif v < 0:
+                state[q[i]] = 0
+            else:
+                state[q[i]] = 2
+
+
+_decide_one = _decide_py
+"""What :func:`_grow_all_py` calls per contact: :func:`_decide_py`, rebound to its compiled
+dispatcher before :func:`_grow_all_py` is compiled (by :func:`_jit`)."""
+
+
 GAME_PIVOTS = 60
 _ADD = 3
 """Facets that join a group's partial game per round (the most violated by its ``alpha``)."""
@@ -702,6 +739,8 @@ def _jit(py_function):  # noqa: ANN001, ANN202
             raise RuntimeError(f"the compiled kernel needs numba; {install_hint('fast')}")
         import numba
 
+        if py_function.__name__ == "_grow_all_py":
+            globals()["_decide_one"] = _jit(_decide_py)
         if py_function.__name__ in ("_decide_py", "_games_py"):
             globals()["_borrowed"] = _borrowed_intrinsic()
             for name, callee in _CALLEES.items():
@@ -893,67 +932,127 @@ def _run_loop(yt, queue, n_start, status, need, indptr, indices, state, screen_n
         _decide_work(big_l, dim, np.asarray(starts), np.asarray(ends)))
 
 
-def grow_candidates(
+@dataclass
+class JointGrowth:
+    """What :func:`grow_all_candidates` keeps per contact between its calls (one growth of
+    ``N`` contacts over ``S`` candidates, ``G`` groups at most per contact, ``L`` extremes).
+
+    Attributes
+    ----------
+    states : ndarray of int8, shape (N, S)
+        -1 undecided, 0 outside, 1 member, 2 open (games left undecided).
+    members : ndarray of bool, shape (N, S)
+        The members reached.
+    queues : ndarray of int, shape (N, S)
+        Each call's candidates, in the order decided (``counts[n]`` of row ``n``).
+    statuses : ndarray of int8, shape (N, S)
+        Their statuses, as :func:`decide_candidates` gives them (3: a known member).
+    counts : ndarray of int, shape (N,)
+    hist : ndarray of int, shape (N, 6)
+        Candidates reached per status ``-2 .. 3`` (column ``status + 2``), over all calls.
+    hints, recents, warms, warm_sets, cuts, cut_bounds, cut_nexts : ndarray
+        Each contact's hint, recent facets and :class:`GameCache` arrays (speed only).
+    """
+
+    states: NDArray[np.int8]
+    members: NDArray[np.bool_]
+    queues: NDArray[np.int64]
+    statuses: NDArray[np.int8]
+    counts: NDArray[np.int64]
+    hist: NDArray[np.int64]
+    hints: NDArray[np.int64]
+    recents: NDArray[np.int64]
+    warms: NDArray[np.float64]
+    warm_sets: NDArray[np.bool_]
+    cuts: NDArray[np.float64]
+    cut_bounds: NDArray[np.float64]
+    cut_nexts: NDArray[np.int64]
+
+    @classmethod
+    def empty(cls, contacts: int, candidates: int, groups: int, extremes: int, dim: int,
+              recent: int) -> JointGrowth:
+        """Nothing decided or learnt yet, for these sizes (``recent`` facets kept per contact)."""
+        n, s = contacts, candidates
+        return cls(np.full((n, s), -1, dtype=np.int8), np.zeros((n, s), dtype=np.bool_),
+                   np.empty((n, s), dtype=np.int64), np.zeros((n, s), dtype=np.int8),
+                   np.zeros(n, dtype=np.int64), np.zeros((n, 6), dtype=np.int64),
+                   np.zeros((n, groups), dtype=np.int64), np.full((n, recent), -1, dtype=np.int64),
+                   np.zeros((n, groups, extremes)), np.zeros((n, groups), dtype=np.bool_),
+                   np.zeros((n, GAME_CUTS, dim)), np.zeros((n, GAME_CUTS)),
+                   np.zeros((n, 2), dtype=np.int64))
+
+
+def grow_all_candidates(
     yt: NDArray[np.float64],
-    start: NDArray[np.int64],
+    n_start: NDArray[np.int64],
     indptr: NDArray[np.int64],
     indices: NDArray[np.int64],
-    state: NDArray[np.int8],
-    screen_normals: NDArray[np.float64],
-    screen_bounds: NDArray[np.float64],
     normals: NDArray[np.float64],
+    normals_t: NDArray[np.float64],
     bounds: NDArray[np.float64],
     starts: NDArray[np.int64],
     ends: NDArray[np.int64],
-    hint: NDArray[np.int64],
-    recent: NDArray[np.int64],
-    cache: GameCache | None = None,
+    growth: JointGrowth,
     max_pivots: int = GAME_PIVOTS,
-    normals_t: NDArray[np.float64] | None = None,
-) -> tuple[NDArray[np.int64], NDArray[np.int8], NDArray[np.bool_]]:
-    """Decide candidates breadth-first from ``start`` over a graph, compiled: only the
-    members reached and their neighbours are decided, one at a time in the order found.
+) -> NDArray[np.bool_]:
+    """Decide candidates breadth-first over a graph for every contact, in one compiled call:
+    only the members reached and their neighbours are decided, one at a time in the order
+    found.
 
-    The decisions are those of :func:`decide_candidates` (the same loop). Every member
-    decided (or known, ``state`` 1) adds its neighbours: undecided ones (``state`` -1)
-    are decided, known members are added undecided; neighbours of candidates left open
-    (games undecided) are not added, so the caller resolves those and grows again from
-    the members among them.
+    Contact ``n`` grows from the first ``n_start[n]`` entries of ``growth.queues[n]`` (none:
+    nothing is done for it), with its own facets: groups ``starts[n, g]:ends[n, g]`` of the
+    rows of ``normals`` (an empty group, ``starts == ends``, pads a contact with fewer groups
+    and is met by every candidate), its own hint, recent facets and game cache (rows of
+    ``growth``). The decisions are those of :func:`decide_candidates` (the same loop) on
+    the contact's own facets. Every member decided (or known, state 1) adds its
+    neighbours: undecided ones (state -1) are decided, known members are added undecided
+    (status 3); neighbours of candidates left open (games undecided, state 2) are not
+    added, so the caller resolves those and grows again from the members among them.
+    ``growth`` is updated in place (states, members, queues, statuses, counts, hist).
 
     Parameters
     ----------
     yt : ndarray, shape (D, L, S)
-        Component-major wrenches of every candidate (columns are graph nodes).
-    start : ndarray of int, shape (k,)
-        Candidates to begin with (``state`` -1: decided; 1: known members).
+        Component-major wrenches of every candidate (graph node), shared by the contacts.
+    n_start : ndarray of int, shape (N,)
     indptr, indices : ndarray of int
         The graph on the S candidates, CSR (symmetric).
-    state : ndarray of int8, shape (S,)
-        -1 undecided, 0 outside, 1 member, 2 open; updated in place for every
-        candidate of the returned queue (-1 stays for none of them).
-    others
-        As for :func:`decide_candidates`.
+    normals : ndarray, shape (R, D)
+        Every contact's groups of facets, one after another.
+    normals_t : ndarray, shape (D, R)
+        The same, component major (contiguous).
+    bounds : ndarray, shape (R,)
+        Their bounds ``b_h + threshold``.
+    starts, ends : ndarray of int, shape (N, G)
+    growth : JointGrowth
+    max_pivots : int
+        Simplex pivots per game.
 
     Returns
     -------
-    queue : ndarray of int, shape (n,)
-        The candidates reached, in the order decided (``start`` first).
-    status : ndarray of int8, shape (n,)
-        As for :func:`decide_candidates`, and 3 for a known member (not decided).
-    need : ndarray of bool, shape (n, G)
-        For the open candidates, the groups whose game is undecided.
+    need : ndarray of bool, shape (N, S, G)
+        For the open candidates of this call (status 0, row ``n`` of ``growth.queues``), the
+        groups whose game is undecided.
     """
-    s = yt.shape[2]
-    queue = np.empty(s, dtype=np.int64)
-    queue[: len(start)] = start
-    status = np.zeros(s, dtype=np.int8)
-    need = np.zeros((s, len(starts)), dtype=np.bool_)
-    n = _run_loop(yt, queue, len(start), status, need, indptr, indices, state, screen_normals,
-                  screen_bounds, normals, bounds, starts, ends, hint, recent, cache, max_pivots,
-                  normals_t)
-    queue, status, need = queue[:n], status[:n], need[:n]
-    state[queue] = np.where(status > 0, 1, np.where(status < 0, 0, 2)).astype(np.int8)
-    return queue, status, need
+    dim, big_l, s = yt.shape
+    n = len(n_start)
+    need = np.zeros((n, s, starts.shape[1]), dtype=np.bool_)
+    # sized for G groups of the widest group's facets
+    width = max(1, int((ends - starts).max()) if ends.size else 1)
+    work = _decide_work(big_l, dim, np.zeros(starts.shape[1], dtype=np.int64),
+                        np.full(starts.shape[1], width, dtype=np.int64))
+    _jit(_grow_all_py)(
+        np.ascontiguousarray(yt, dtype=np.float64), np.ascontiguousarray(n_start, dtype=np.int64),
+        np.ascontiguousarray(indptr, dtype=np.int64),
+        np.ascontiguousarray(indices, dtype=np.int64), growth.states, growth.queues,
+        growth.statuses, need, growth.members, growth.counts, growth.hist,
+        np.ascontiguousarray(normals, dtype=np.float64),
+        np.ascontiguousarray(normals_t, dtype=np.float64),
+        np.ascontiguousarray(bounds, dtype=np.float64),
+        np.ascontiguousarray(starts, dtype=np.int64), np.ascontiguousarray(ends, dtype=np.int64),
+        growth.hints, growth.recents, int(max_pivots), growth.warms, growth.warm_sets,
+        growth.cuts, growth.cut_bounds, growth.cut_nexts, work)
+    return need
 
 
 def solve_games(

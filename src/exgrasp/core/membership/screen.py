@@ -106,6 +106,67 @@ class ConstraintSet:
         return slice(start, start + len(self.groups[g]))
 
 
+@dataclass(frozen=True, eq=False)
+class JointConstraints:
+    """Every contact's facets in one array, contact after contact and group after group.
+
+    Contact ``n``'s rows are those of its :class:`ConstraintSet` (``ordered_normals``):
+    the facets of each extreme with nonempty ``rho_{n,l}`` in turn. For the compiled
+    growth of all contacts in one call (:func:`~.decide.grow_all_prepared`).
+
+    Attributes
+    ----------
+    normals : ndarray, shape (R, D)
+    normals_t : ndarray, shape (D, R)
+        ``normals`` component major (contiguous).
+    bounds : ndarray, shape (R,)
+        ``b_h`` (acceptance bounds).
+    starts, ends : ndarray of int, shape (N, G)
+        Rows ``starts[n, g]:ends[n, g]`` are contact ``n``'s group ``g``; ``G`` is the most
+        groups of any contact, and a contact with fewer has empty groups after its own
+        (``starts == ends``, at the end of its rows).
+    groups : ndarray of int, shape (N,)
+        How many groups each contact has.
+    """
+
+    normals: NDArray[np.float64]
+    normals_t: NDArray[np.float64]
+    bounds: NDArray[np.float64]
+    starts: NDArray[np.int64]
+    ends: NDArray[np.int64]
+    groups: NDArray[np.int64]
+
+    @classmethod
+    def of(cls, normals: NDArray[np.float64], bounds: NDArray[np.float64],
+           rho: list[list[NDArray[np.int64]]]) -> JointConstraints:
+        """From the facets ``normals`` (H, D), their ``bounds`` (H,) and each contact's
+        ``rho[n][l]`` (facet indices per extreme; empty ones are left out)."""
+        sets = [[r for r in per if len(r)] for per in rho]
+        counts = np.array([len(g) for g in sets], dtype=np.int64)
+        width = max(1, int(counts.max()) if len(counts) else 1)
+        flat = [r for g in sets for r in g]
+        sizes = np.array([len(r) for r in flat], dtype=np.int64)
+        ends_flat = np.cumsum(sizes)
+        starts = np.empty((len(sets), width), dtype=np.int64)
+        ends = np.empty((len(sets), width), dtype=np.int64)
+        at = 0
+        row = 0
+        for n, c in enumerate(counts):
+            if c:
+                ends[n, :c] = ends_flat[at : at + c]
+                starts[n, :c] = ends[n, :c] - sizes[at : at + c]
+                row = int(ends_flat[at + c - 1])
+            starts[n, c:] = row
+            ends[n, c:] = row
+            at += c
+        rows = np.concatenate(flat) if flat else np.zeros(0, dtype=np.int64)
+        ordered = np.ascontiguousarray(np.asarray(normals, dtype=np.float64)[rows])
+        return cls(ordered, np.ascontiguousarray(ordered.T),
+                   np.ascontiguousarray(np.asarray(bounds, dtype=np.float64)[rows]), starts,
+                   ends, counts)
+
+
+
 def component_major(wrenches: NDArray[np.float64]) -> NDArray[np.float64]:
     """``(S, L, D)`` -> contiguous ``(D, L, S)``."""
     return np.ascontiguousarray(np.transpose(wrenches, (2, 1, 0)))
