@@ -250,3 +250,51 @@ def test_compiled_loop_is_one_dispatcher_per_function_and_names_what_needs_numba
     monkeypatch.setattr(kernel, "_loops", {})
     with pytest.raises(RuntimeError, match="the compiled test loop needs numba"):
         kernel.compiled_loop(_sum_loop, "test loop")
+
+
+def _component_order(normals, y):
+    """``sum_k n_k y_k`` in float64, one term after another (the kernel's order)."""
+    v = np.zeros((len(normals), len(y)))
+    for k in range(normals.shape[1]):
+        v = v + normals[:, k, None] * y[None, :, k]
+    return v
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_float32_test_leaves_every_tie_to_float64(seed):
+    """The vertex test's float32 pass certifies only what float64 certifies: with bounds set
+    at, just above and just below each candidate's float64 products (far inside float32's
+    rounding), every decision is the float64 one (component order), facet by facet."""
+    from exgrasp.core.membership.kernel import bounds_up, low_precision
+
+    if not HAVE_NUMBA:
+        pytest.skip("numba (the fast extra) is not installed: the float32 test is compiled")
+    rng = np.random.default_rng(seed)
+    r, s = 70, 400
+    normals = rng.normal(size=(r, 6))
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    y = rng.normal(size=(s, 6)) * rng.choice([1e-3, 1.0, 30.0], size=(s, 1))
+    v = _component_order(normals, y)  # (R, S)
+    for shift in ("at", "above", "below"):
+        # per candidate one facet with its bound at, or one float64 step above or below, the
+        # candidate's product; the others met with a margin (so only that one is a tie)
+        status = np.zeros(s, dtype=np.int8)
+        want = np.zeros(s, dtype=bool)
+        for c in range(s):
+            b = v[:, c] - np.abs(v[:, c]) * 1e-3 - 1e-3
+            h = int(rng.integers(r))
+            b[h] = {"at": v[h, c], "above": np.nextafter(v[h, c], np.inf),
+                    "below": np.nextafter(v[h, c], -np.inf)}[shift]
+            st, _ = decide_candidates(y[c][:, None, None].copy(), np.array([0]), np.zeros((0, 6)),
+                                      np.zeros(0), normals, b, np.array([0]), np.array([r]),
+                                      np.zeros(1, dtype=np.int64), np.full(4, -1, dtype=np.int64))
+            status[c] = st[0]
+            want[c] = bool(np.all(v[:, c] >= b))
+            assert np.all(bounds_up(b, normals.T).astype(np.float64) >= b)
+        assert np.array_equal(status == 1, want), shift
+        assert np.all((status == 1) | (status == -1))  # one extreme: a vertex test or a reject
+        assert want.all() if shift != "above" else not want.any()
+    # a normal longer than the slack covers is never certified in float32
+    long_ = np.ascontiguousarray((normals * 2.0).T)
+    assert np.all(np.isinf(bounds_up(np.zeros(r), long_)))
+    assert low_precision(normals.T).dtype == np.float32

@@ -248,7 +248,7 @@ def _decide_compiled(
     status, need = decide_candidates(yt, np.arange(yt.shape[2]), cs.normals[picked],
                                      cs.bounds[picked] + threshold, cs.ordered_normals, bnd,
                                      cs.starts, ends, hint, screen.recent, screen.games,
-                                     normals_t=cs.ordered_normals_t)
+                                     normals_t=cs.ordered_normals_t, low=cs.ordered_normals_t32)
     result[status > 0] = True
     _open_games(yt, cs.ordered_normals, bnd, cs.starts, ends, np.arange(yt.shape[2]), need,
                 result, st)
@@ -358,7 +358,7 @@ def grow_all_prepared(
         while n_start.any():
             need = grow_all_candidates(yt, n_start, indptr, indices, joint.normals,
                                        joint.normals_t, bnd, joint.starts, joint.ends, growth,
-                                       pivots)
+                                       pivots, joint.normals_t32)
             n_start[:] = 0
             for c in np.flatnonzero(growth.counts):
                 m = int(growth.counts[c])

@@ -99,7 +99,7 @@ def _facet_rejects(y, rows, h, bound):  # noqa: ANN001, ANN202
     return True
 
 
-def _cheap_accept(y, normals, normt, bnd, h0, r, warm, g, use_warm, ym, spare):  # noqa: ANN001, ANN202, PLR0913
+def _cheap_accept(y, normals, normt, low, lowb, bnd, h0, r, warm, g, use_warm, ym, spare):  # noqa: ANN001, ANN202, PLR0913
     """A group certified by a guessed mixture of the extremes, checked on the wrenches.
 
     The guesses: ``warm[g]`` (the last ``alpha`` that certified group ``g``) when
@@ -124,7 +124,7 @@ def _cheap_accept(y, normals, normt, bnd, h0, r, warm, g, use_warm, ym, spare): 
                 for j in range(big_l):
                     v += y[j, k]
                 ym[0, k] = v / big_l
-        if _meets_group(ym, 0, normals, normt, bnd, h0, h0 + r, spare, 0):
+        if _meets_group(ym, 0, normals, normt, low, lowb, bnd, h0, h0 + r, spare, 0):
             return True
     return False
 
@@ -380,15 +380,19 @@ _CHUNK = 16
 (so that the loop vectorises), then the next chunk only when all were met."""
 
 
-def _meets_group(y, j, normals, normt, bnd, h0, h1, failed, t):  # noqa: ANN001, ANN202, PLR0912, PLR0913
+def _meets_group(y, j, normals, normt, low, lowb, bnd, h0, h1, failed, t):  # noqa: ANN001, ANN202, PLR0912, PLR0913, PLR0915
     """Whether row ``j`` of ``y`` (an extreme, or a mixed wrench) meets facets ``h0:h1``; if
-    not, ``failed[t]`` is the first it fails. Both branches sum each product in component
-    order, as the loops above, so the answer and the facet are the same.
+    not, ``failed[t]`` is the first it fails. The answer and the facet are those of the
+    float64 products, each summed in component order, as the loops above.
 
     6-D (``normt`` (6, R), component major): whole chunks of :data:`_CHUNK` facets with a
     constant trip count on unsigned indices, so that numba drops its negative-index checks
-    and vectorises them (about 0.75 ns per facet, against 2-3 ns for a signed ``h0 + c``),
-    then the rest; only the early exit is per chunk. Any other dimension: the plain loop on
+    and vectorises them, then the rest; only the early exit is per chunk. Each chunk is
+    first tested in float32 (``low`` (6, R): the normals, component major, and ``lowb``
+    (R,): the bounds rounded up, :func:`low_precision` and :func:`bounds_up`), where a
+    chunk needs half the memory traffic: a float32 pass is
+    certified by its slack (:func:`_float32_slack`) and needs no float64 product, a float32
+    failure is decided again in float64. Any other dimension: the plain loop on
     ``normals``. The wrench comes as its array and row (no view per call), and the test
     calls no other compiled function.
     """
@@ -406,6 +410,9 @@ def _meets_group(y, j, normals, normt, bnd, h0, h1, failed, t):  # noqa: ANN001,
                 break
     else:
         y0, y1, y2, y3, y4, y5 = y[j, 0], y[j, 1], y[j, 2], y[j, 3], y[j, 4], y[j, 5]
+        z0, z1, z2 = np.float32(y0), np.float32(y1), np.float32(y2)
+        z3, z4, z5 = np.float32(y3), np.float32(y4), np.float32(y5)
+        e = -_float32_slack(y0, y1, y2, y3, y4, y5)
         whole = (h1 - h0) // _CHUNK
         bad = 0
         c = 0
@@ -413,15 +420,26 @@ def _meets_group(y, j, normals, normt, bnd, h0, h1, failed, t):  # noqa: ANN001,
             off = np.uint64(h0 + c * _CHUNK)
             for u in range(_CHUNK):
                 q = off + np.uint64(u)
-                v = 0.0 + normt[0, q] * y0
-                v += normt[1, q] * y1
-                v += normt[2, q] * y2
-                v += normt[3, q] * y3
-                v += normt[4, q] * y4
-                v += normt[5, q] * y5
-                bad += v < bnd[q]
-            if bad:
-                break
+                w = e + low[0, q] * z0
+                w += low[1, q] * z1
+                w += low[2, q] * z2
+                w += low[3, q] * z3
+                w += low[4, q] * z4
+                w += low[5, q] * z5
+                bad += w < lowb[q]
+            if bad:  # not certified in float32: the chunk in float64
+                bad = 0
+                for u in range(_CHUNK):
+                    q = off + np.uint64(u)
+                    v = 0.0 + normt[0, q] * y0
+                    v += normt[1, q] * y1
+                    v += normt[2, q] * y2
+                    v += normt[3, q] * y3
+                    v += normt[4, q] * y4
+                    v += normt[5, q] * y5
+                    bad += v < bnd[q]
+                if bad:
+                    break
             c += 1
         if not bad:
             for q in range(h0 + whole * _CHUNK, h1):
@@ -449,6 +467,48 @@ def _meets_group(y, j, normals, normt, bnd, h0, h1, failed, t):  # noqa: ANN001,
     return ok
 
 
+_UNIT32 = 2.0**-24
+"""The unit roundoff of float32."""
+
+
+def _float32_slack(y0, y1, y2, y3, y4, y5):  # noqa: ANN001, ANN202
+    """``e`` (float32) such that ``fl32(-e + sum_k fl32(n_k) fl32(y_k)) >= b32`` (summed in
+    component order, ``b32 >= b``: the bound rounded up) implies that the float64 product
+    ``fl64(sum_k n_k y_k)`` is ``>= b``, for any unit ``n``.
+
+    With ``u = 2^-24`` and ``S = sum_k |n_k y_k| <= |y|_2``: rounding ``n`` and ``y`` to
+    float32 moves the sum by at most ``(2u + u^2) S``, the seven float32 roundings of the
+    products and sums by ``gamma_7 (e + S (1 + 3u))``, and the float64 sum differs from
+    the exact one by ``gamma_6`` (float64) ``S < 1e-15 S``; ``e = 12 u |y|_2`` (rounded up,
+    plus the least normal float32 for underflow) exceeds the total.
+    """
+    n2 = y0 * y0 + y1 * y1 + y2 * y2 + y3 * y3 + y4 * y4 + y5 * y5
+    return np.float32(12.0 * _UNIT32 * np.sqrt(n2) * (1.0 + 2.0**-20) + 1.2e-38)
+
+
+def low_precision(normals_t: NDArray[np.float64]) -> NDArray[np.float32]:
+    """``normals_t`` (D, R) rounded to float32 (nearest), the first array of the float32
+    test in :func:`_meets_group`."""
+    return np.asarray(normals_t, dtype=np.float64).astype(np.float32)
+
+
+def bounds_up(bounds: NDArray[np.float64], normals_t: NDArray[np.float64]) -> NDArray[np.float32]:
+    """``bounds`` (R,) rounded up to float32 (each ``>=`` its float64 bound), the second
+    array of the float32 test in :func:`_meets_group`; ``+inf`` (never certified in float32,
+    always decided in float64) for a facet of ``normals_t`` (D, R) longer than 1.25, beyond
+    what :func:`_float32_slack` covers (hull normals are unit), and for every facet outside
+    6-D (where the test is float64 only)."""
+    b = np.asarray(bounds, dtype=np.float64)
+    b32 = b.astype(np.float32)
+    below = b32.astype(np.float64) < b
+    b32[below] = np.nextafter(b32[below], np.float32(np.inf))
+    if normals_t.shape[0] != 6:
+        b32[:] = np.inf
+    else:
+        b32[np.einsum("kh,kh->h", normals_t, normals_t) > 1.25**2] = np.inf
+    return b32
+
+
 def _game_buffers(big_l, dim, width):  # noqa: ANN001, ANN202
     """Work arrays of the games of groups of up to ``width`` facets: the whole game, its
     margins, a spare index, the column-generation facets and game, the tableau, its right
@@ -460,20 +520,23 @@ def _game_buffers(big_l, dim, width):  # noqa: ANN001, ANN202
             np.empty(big_l, dtype=np.int64), np.empty(big_l), np.empty((1, dim)))
 
 
-def _decide_work(big_l, dim, starts, ends):  # noqa: ANN001, ANN202
+def _decide_work(big_l, dim, starts, ends, s=0):  # noqa: ANN001, ANN202
     """The work arrays of :func:`_decide_py` (made by its Python caller, which holds them for
     the call): one candidate's wrenches, the failed facets, the groups left and their
-    seeds, column indices, and the games' buffers (:func:`_game_buffers`)."""
+    seeds, column indices, the games' buffers (:func:`_game_buffers`), and for a growth
+    over ``s`` candidates each queue entry's parent and each member's certifying extreme
+    per group."""
     n_groups = len(starts)
     width = 1
     for g in range(n_groups):
         width = max(width, ends[g] - starts[g])
-    return (np.empty((big_l, dim)), np.empty(big_l, dtype=np.int64),
-            np.empty(n_groups, dtype=np.int64), np.empty((n_groups, big_l), dtype=np.int64),
-            np.arange(width)) + _CALLEES["_game_buffers"](big_l, dim, width)  # the Python one
+    return ((np.empty((big_l, dim)), np.empty(big_l, dtype=np.int64),
+             np.empty(n_groups, dtype=np.int64), np.empty((n_groups, big_l), dtype=np.int64),
+             np.arange(width)) + _CALLEES["_game_buffers"](big_l, dim, width)  # the Python one
+            + (np.empty(s, dtype=np.int64), np.empty((s, n_groups), dtype=np.int8)))
 
 
-def _decide_py(yt, queue, n_start, snorm, sbnd, norm, normt, bnd, starts, ends, hint, recent,  # noqa: PLR0912, PLR0913, PLR0915
+def _decide_py(yt, queue, n_start, snorm, sbnd, norm, normt, low, lowb, bnd, starts, ends, hint, recent,  # noqa: PLR0912, PLR0913, PLR0915
                max_pivots, warm, warm_set, cuts, cut_bounds, cut_next, status, need, ptr, ind,
                state, work):
     """The loop of :func:`decide_candidates` and :func:`grow_all_candidates` (plain Python source;
@@ -494,6 +557,7 @@ def _decide_py(yt, queue, n_start, snorm, sbnd, norm, normt, bnd, starts, ends, 
     # arguments, work buffers included, are held by the Python caller for the whole call
     norm, normt, bnd, snorm, recent = (_borrowed(norm), _borrowed(normt), _borrowed(bnd),
                                        _borrowed(snorm), _borrowed(recent))
+    low, lowb = _borrowed(low), _borrowed(lowb)
     cuts, warm = _borrowed(cuts), _borrowed(warm)
     y, failed, needed, seeds, ident = (_borrowed(work[0]), _borrowed(work[1]),
                                        _borrowed(work[2]), _borrowed(work[3]),
@@ -503,20 +567,26 @@ def _decide_py(yt, queue, n_start, snorm, sbnd, norm, normt, bnd, starts, ends, 
                                             _borrowed(work[9]), _borrowed(work[10]))
     rhs, obj, basis, alpha, ym = (_borrowed(work[11]), _borrowed(work[12]),
                                   _borrowed(work[13]), _borrowed(work[14]), _borrowed(work[15]))
+    parent, jof = _borrowed(work[16]), _borrowed(work[17])
     grow = len(ptr) > 0
     n = n_start
     if grow:
         for i in range(n):
             state[queue[i]] = 4 if state[queue[i]] == 1 else 3
+            parent[i] = -1
     i = -1
     while True:
         if grow and i >= 0 and status[i] > 0:  # the member just decided: its neighbours join
             v = queue[i]
+            if status[i] < 3:  # decided here: its extremes are the hints of its neighbours
+                for g in range(n_groups):
+                    jof[v, g] = hint[g]
             for e in range(ptr[v], ptr[v + 1]):
                 w = ind[e]
                 if state[w] == -1 or state[w] == 1:
                     state[w] = 3 if state[w] == -1 else 4
                     queue[n] = w
+                    parent[n] = v if status[i] < 3 else -1
                     n += 1
         i += 1
         if i >= n:
@@ -525,6 +595,9 @@ def _decide_py(yt, queue, n_start, snorm, sbnd, norm, normt, bnd, starts, ends, 
         if grow and state[s] == 4:
             status[i] = 3
             continue
+        if grow and parent[i] >= 0:  # a neighbour's extremes first (the frames turn slowly)
+            for g in range(n_groups):
+                hint[g] = jof[parent[i], g]
         for j in range(big_l):
             for k in range(dim):
                 y[j, k] = yt[k, j, s]
@@ -555,11 +628,28 @@ def _decide_py(yt, queue, n_start, snorm, sbnd, norm, normt, bnd, starts, ends, 
         for g in range(n_groups):
             found = False
             for t in range(big_l):
-                j = (hint[g] + t) % big_l
-                if _meets_group(y, j, norm, normt, bnd, starts[g], ends[g], failed, t):
+                failed[t] = -1
+            j = hint[g]
+            while j >= 0:
+                if _meets_group(y, j, norm, normt, low, lowb, bnd, starts[g], ends[g], failed, j):
                     found = True
                     hint[g] = j
                     break
+                # the next extreme: of those not tried, the one that meets the facet j failed
+                # best; those that fail it are not tried (it is their failed facet)
+                h = failed[j]
+                best = -np.inf
+                j = -1
+                for t in range(big_l):
+                    if failed[t] < 0:
+                        v = 0.0
+                        for k in range(dim):
+                            v += norm[h, k] * y[t, k]
+                        if v < bnd[h]:
+                            failed[t] = h
+                        elif v > best:
+                            best = v
+                            j = t
             if found:
                 continue
             # no vertex certifies the group: a facet that stopped a vertex test may reject
@@ -588,7 +678,8 @@ def _decide_py(yt, queue, n_start, snorm, sbnd, norm, normt, bnd, starts, ends, 
             g = needed[t]
             h0 = starts[g]
             r = ends[g] - h0
-            if _cheap_accept(y, norm, normt, bnd, h0, r, warm, g, warm_set[g], ym, spare):
+            if _cheap_accept(y, norm, normt, low, lowb, bnd, h0, r, warm, g, warm_set[g], ym,
+                             spare):
                 continue
             dec, m = _active_game(y, norm, normt, bnd, h0, r, seeds[t], act, small, tab, rhs,
                                   obj, basis, alpha, ym, margin, max_pivots)
@@ -630,7 +721,7 @@ def _decide_py(yt, queue, n_start, snorm, sbnd, norm, normt, bnd, starts, ends, 
     return n
 
 
-def _games_py(yt, rows, gidx, normals, normt, bnd, starts, ends, max_pivots, out):  # noqa: ANN001, ANN202, PLR0912
+def _games_py(yt, rows, gidx, normals, normt, low, lowb, bnd, starts, ends, max_pivots, out):  # noqa: ANN001, ANN202, PLR0912
     """The loop of :func:`solve_games` (plain Python source; compiled by numba below)."""
     dim, big_l, _ = yt.shape
     width = 1
@@ -654,11 +745,12 @@ def _games_py(yt, rows, gidx, normals, normt, bnd, starts, ends, max_pivots, out
         # the facet each extreme fails first (an extreme that fails none certifies the group)
         vertex = False
         for j in range(big_l):
-            if _meets_group(y, j, normals, normt, bnd, h0, h0 + r, seeds, j):
+            if _meets_group(y, j, normals, normt, low, lowb, bnd, h0, h0 + r, seeds, j):
                 vertex = True
                 break
             seeds[j] -= h0
-        if vertex or _cheap_accept(y, normals, normt, bnd, h0, r, full, 0, False, ym, spare):
+        if vertex or _cheap_accept(y, normals, normt, low, lowb, bnd, h0, r, full, 0, False, ym,
+                                   spare):
             out[q] = 1
             continue
         dec, _ = _active_game(y, normals, normt, bnd, h0, r, seeds, act, small, tab, rhs, obj,
@@ -676,7 +768,7 @@ def _games_py(yt, rows, gidx, normals, normt, bnd, starts, ends, max_pivots, out
 
 
 def _grow_all_py(yt, n_start, ptr, ind, states, queues, statuses, needs, members, counts, hist,  # noqa: ANN001, ANN202, PLR0913
-                 norm, normt, bnd, starts, ends, hints, recents, max_pivots, warms, warm_sets,
+                 norm, normt, low, lowb, bnd, starts, ends, hints, recents, max_pivots, warms, warm_sets,
                  cuts, cut_bounds, cut_nexts, work):
     """The loop of :func:`grow_all_candidates` (plain Python source; compiled by numba below):
     :func:`_decide_py` once per contact ``n``, on its rows of the per-contact arrays, from
@@ -690,7 +782,8 @@ def _grow_all_py(yt, n_start, ptr, ind, states, queues, statuses, needs, members
             counts[n] = 0
             continue
         q, st, state = queues[n], statuses[n], states[n]
-        m = _decide_one(yt, q, n_start[n], snorm, sbnd, norm, normt, bnd, starts[n], ends[n],
+        m = _decide_one(yt, q, n_start[n], snorm, sbnd, norm, normt, low, lowb, bnd, starts[n],
+                        ends[n],
                         hints[n], recents[n], max_pivots, warms[n], warm_sets[n], cuts[n],
                         cut_bounds[n], cut_nexts[n], st, needs[n], ptr, ind, state, work)
         counts[n] = m
@@ -719,10 +812,11 @@ _ROUNDS = 8
 GAME_CUTS = 8
 """Facet mixtures of the latest game rejections kept per contact (:class:`GameCache`)."""
 _compiled: dict = {}
-_INLINED = ("_facet_rejects", "_meets_group")
+_INLINED = ("_facet_rejects", "_meets_group", "_float32_slack")
 """Loops called several times per candidate, inlined where they are called (numba IR): 10 %
 faster on the ``--connected`` vertices case than calls (with the arrays borrowed)."""
 _CALLEES = {"_facet_rejects": _facet_rejects, "_move_to_front": _move_to_front,
+            "_float32_slack": _float32_slack,
             "_cheap_accept": _cheap_accept, "_game_matrix": _game_matrix,
             "game_simplex": game_simplex, "_keep_cut": _keep_cut, "_active_game": _active_game,
             "_meets_group": _meets_group,
@@ -853,6 +947,7 @@ def decide_candidates(
     cache: GameCache | None = None,
     max_pivots: int = GAME_PIVOTS,
     normals_t: NDArray[np.float64] | None = None,
+    low: NDArray[np.float32] | None = None,
 ) -> tuple[NDArray[np.int8], NDArray[np.bool_]]:
     """Membership of candidates ``rows``, compiled: screening, vertex certificates, games.
 
@@ -890,6 +985,8 @@ def decide_candidates(
         Simplex pivots per game.
     normals_t : ndarray, shape (D, R), optional
         ``normals`` component major (made here when not given).
+    low : ndarray of float32, shape (D, R), optional
+        :func:`low_precision` of ``normals_t`` (made here when not given).
 
     Returns
     -------
@@ -903,33 +1000,23 @@ def decide_candidates(
     status = np.zeros(len(rows), dtype=np.int8)
     need = np.zeros((len(rows), len(starts)), dtype=np.bool_)
     none = np.zeros(0, dtype=np.int64)
-    _run_loop(yt, rows, len(rows), status, need, none, none, np.zeros(0, dtype=np.int8),
-              screen_normals, screen_bounds, normals, bounds, starts, ends, hint, recent, cache,
-              max_pivots, normals_t)
-    return status, need
-
-
-def _run_loop(yt, queue, n_start, status, need, indptr, indices, state, screen_normals,  # noqa: ANN001, ANN202, PLR0913
-              screen_bounds, normals, bounds, starts, ends, hint, recent, cache, max_pivots,
-              normals_t):
-    """The compiled loop (:func:`_decide_py`) on contiguous arrays of the right types and the
-    contact's cache (a fresh one when none fits); returns the queue's final length."""
     dim, big_l, _ = yt.shape
     if cache is None or not cache.fits(len(starts), big_l, dim):
         cache = GameCache.empty(len(starts), big_l, dim)
     normals = np.ascontiguousarray(normals, dtype=np.float64)
-    return _jit(_decide_py)(
-        np.ascontiguousarray(yt, dtype=np.float64), queue, n_start,
+    normals_t = np.ascontiguousarray(np.transpose(normals) if normals_t is None else normals_t,
+                                     dtype=np.float64)
+    bounds = np.ascontiguousarray(bounds, dtype=np.float64)
+    _jit(_decide_py)(
+        np.ascontiguousarray(yt, dtype=np.float64), rows, len(rows),
         np.ascontiguousarray(screen_normals, dtype=np.float64),
-        np.ascontiguousarray(screen_bounds, dtype=np.float64), normals,
-        np.ascontiguousarray(np.transpose(normals) if normals_t is None else normals_t,
-                             dtype=np.float64),
-        np.ascontiguousarray(bounds, dtype=np.float64),
+        np.ascontiguousarray(screen_bounds, dtype=np.float64), normals, normals_t,
+        low_precision(normals_t) if low is None else low, bounds_up(bounds, normals_t), bounds,
         np.ascontiguousarray(starts, dtype=np.int64), np.ascontiguousarray(ends, dtype=np.int64),
         hint, recent, int(max_pivots), cache.warm, cache.warm_set, cache.cuts, cache.cut_bounds,
-        cache.cut_next, status, need, np.ascontiguousarray(indptr, dtype=np.int64),
-        np.ascontiguousarray(indices, dtype=np.int64), state,
+        cache.cut_next, status, need, none, none, np.zeros(0, dtype=np.int8),
         _decide_work(big_l, dim, np.asarray(starts), np.asarray(ends)))
+    return status, need
 
 
 @dataclass
@@ -994,6 +1081,7 @@ def grow_all_candidates(
     ends: NDArray[np.int64],
     growth: JointGrowth,
     max_pivots: int = GAME_PIVOTS,
+    low: NDArray[np.float32] | None = None,
 ) -> NDArray[np.bool_]:
     """Decide candidates breadth-first over a graph for every contact, in one compiled call:
     only the members reached and their neighbours are decided, one at a time in the order
@@ -1027,6 +1115,8 @@ def grow_all_candidates(
     growth : JointGrowth
     max_pivots : int
         Simplex pivots per game.
+    low : ndarray of float32, shape (D, R), optional
+        :func:`low_precision` of ``normals_t`` (made here when not given).
 
     Returns
     -------
@@ -1037,18 +1127,19 @@ def grow_all_candidates(
     dim, big_l, s = yt.shape
     n = len(n_start)
     need = np.zeros((n, s, starts.shape[1]), dtype=np.bool_)
+    normals_t = np.ascontiguousarray(normals_t, dtype=np.float64)
+    bounds = np.ascontiguousarray(bounds, dtype=np.float64)
     # sized for G groups of the widest group's facets
     width = max(1, int((ends - starts).max()) if ends.size else 1)
     work = _decide_work(big_l, dim, np.zeros(starts.shape[1], dtype=np.int64),
-                        np.full(starts.shape[1], width, dtype=np.int64))
+                        np.full(starts.shape[1], width, dtype=np.int64), s)
     _jit(_grow_all_py)(
         np.ascontiguousarray(yt, dtype=np.float64), np.ascontiguousarray(n_start, dtype=np.int64),
         np.ascontiguousarray(indptr, dtype=np.int64),
         np.ascontiguousarray(indices, dtype=np.int64), growth.states, growth.queues,
         growth.statuses, need, growth.members, growth.counts, growth.hist,
-        np.ascontiguousarray(normals, dtype=np.float64),
-        np.ascontiguousarray(normals_t, dtype=np.float64),
-        np.ascontiguousarray(bounds, dtype=np.float64),
+        np.ascontiguousarray(normals, dtype=np.float64), normals_t,
+        low_precision(normals_t) if low is None else low, bounds_up(bounds, normals_t), bounds,
         np.ascontiguousarray(starts, dtype=np.int64), np.ascontiguousarray(ends, dtype=np.int64),
         growth.hints, growth.recents, int(max_pivots), growth.warms, growth.warm_sets,
         growth.cuts, growth.cut_bounds, growth.cut_nexts, work)
@@ -1077,11 +1168,13 @@ def solve_games(
     ``max_pivots`` pivots (an optimum within rounding of 0, or a stall).
     """
     out = np.zeros(len(rows), dtype=np.int8)
+    normals = np.asarray(normals, dtype=np.float64)
+    normals_t = np.ascontiguousarray(np.transpose(normals))
+    bounds = np.ascontiguousarray(bounds, dtype=np.float64)
     _jit(_games_py)(np.ascontiguousarray(yt, dtype=np.float64), np.ascontiguousarray(rows, dtype=np.int64),
            np.ascontiguousarray(groups, dtype=np.int64),
-           np.ascontiguousarray(normals, dtype=np.float64),
-           np.ascontiguousarray(np.transpose(normals), dtype=np.float64),
-           np.ascontiguousarray(bounds, dtype=np.float64),
+           np.ascontiguousarray(normals, dtype=np.float64), normals_t,
+           low_precision(normals_t), bounds_up(bounds, normals_t), bounds,
            np.ascontiguousarray(starts, dtype=np.int64), np.ascontiguousarray(ends, dtype=np.int64),
            int(max_pivots), out)
     return out

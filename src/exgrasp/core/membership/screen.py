@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .blas import single_threaded_blas
-from .kernel import GameCache
+from .kernel import GameCache, low_precision
 
 TRAIN = 256
 TRAIN2 = 128
@@ -77,6 +77,8 @@ class ConstraintSet:
         Where each group begins among the R rows.
     ordered_normals_t : ndarray, shape (D, R)
         ``ordered_normals`` component major (contiguous), for the compiled kernel.
+    ordered_normals_t32 : ndarray of float32, shape (D, R)
+        The same rounded to float32, for the kernel's float32 test.
     """
 
     normals: NDArray[np.float64]
@@ -86,6 +88,7 @@ class ConstraintSet:
     ordered_bounds: NDArray[np.float64]
     starts: NDArray[np.int64]
     ordered_normals_t: NDArray[np.float64]
+    ordered_normals_t32: NDArray[np.float32]
 
     @classmethod
     def of(cls, normals: NDArray[np.float64], bounds: NDArray[np.float64],
@@ -97,8 +100,9 @@ class ConstraintSet:
         starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64) if groups else \
             np.zeros(0, dtype=np.int64)
         ordered = np.ascontiguousarray(normals[order])
-        return cls(normals, bounds, list(groups), ordered, bounds[order], starts,
-                   np.ascontiguousarray(ordered.T))
+        ordered_t = np.ascontiguousarray(ordered.T)
+        return cls(normals, bounds, list(groups), ordered, bounds[order], starts, ordered_t,
+                   low_precision(ordered_t))
 
     def block(self, g: int) -> slice:
         """Rows of group ``g`` among the ordered rows."""
@@ -119,6 +123,8 @@ class JointConstraints:
     normals : ndarray, shape (R, D)
     normals_t : ndarray, shape (D, R)
         ``normals`` component major (contiguous).
+    normals_t32 : ndarray of float32, shape (D, R)
+        The same rounded to float32, for the kernel's float32 test.
     bounds : ndarray, shape (R,)
         ``b_h`` (acceptance bounds).
     starts, ends : ndarray of int, shape (N, G)
@@ -131,6 +137,7 @@ class JointConstraints:
 
     normals: NDArray[np.float64]
     normals_t: NDArray[np.float64]
+    normals_t32: NDArray[np.float32]
     bounds: NDArray[np.float64]
     starts: NDArray[np.int64]
     ends: NDArray[np.int64]
@@ -161,7 +168,8 @@ class JointConstraints:
             at += c
         rows = np.concatenate(flat) if flat else np.zeros(0, dtype=np.int64)
         ordered = np.ascontiguousarray(np.asarray(normals, dtype=np.float64)[rows])
-        return cls(ordered, np.ascontiguousarray(ordered.T),
+        ordered_t = np.ascontiguousarray(ordered.T)
+        return cls(ordered, ordered_t, low_precision(ordered_t),
                    np.ascontiguousarray(np.asarray(bounds, dtype=np.float64)[rows]), starts,
                    ends, counts)
 
