@@ -104,7 +104,8 @@ class _Constraints:
         part = self._parts.get(n)
         if part is None:
             u, g = self.family.constraints(n)
-            part = (u, g, ConstraintSet.of(self.family.hull.normals[u], self.acceptance[u], g))
+            part = (u, g, ConstraintSet.of(np.take(self.family.hull.normals, u, axis=0),
+                                           self.acceptance[u], g))
             self._parts[n] = part
         return part
 

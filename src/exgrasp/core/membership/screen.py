@@ -99,7 +99,7 @@ class ConstraintSet:
         sizes = [len(g) for g in groups]
         starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64) if groups else \
             np.zeros(0, dtype=np.int64)
-        ordered = np.ascontiguousarray(normals[order])
+        ordered = np.take(normals, order, axis=0)  # faster than normals[order] (see below)
         ordered_t = np.ascontiguousarray(ordered.T)
         return cls(normals, bounds, list(groups), ordered, bounds[order], starts, ordered_t,
                    low_precision(ordered_t))
@@ -149,29 +149,29 @@ class JointConstraints:
         """From the facets ``normals`` (H, D), their ``bounds`` (H,) and each contact's
         ``rho[n][l]`` (facet indices per extreme; empty ones are left out)."""
         sets = [[r for r in per if len(r)] for per in rho]
-        counts = np.array([len(g) for g in sets], dtype=np.int64)
-        width = max(1, int(counts.max()) if len(counts) else 1)
-        flat = [r for g in sets for r in g]
-        sizes = np.array([len(r) for r in flat], dtype=np.int64)
-        ends_flat = np.cumsum(sizes)
-        starts = np.empty((len(sets), width), dtype=np.int64)
-        ends = np.empty((len(sets), width), dtype=np.int64)
-        at = 0
+        width = max([1] + [len(g) for g in sets])
+        first: list[list[int]] = []
+        last: list[list[int]] = []
         row = 0
-        for n, c in enumerate(counts):
-            if c:
-                ends[n, :c] = ends_flat[at : at + c]
-                starts[n, :c] = ends[n, :c] - sizes[at : at + c]
-                row = int(ends_flat[at + c - 1])
-            starts[n, c:] = row
-            ends[n, c:] = row
-            at += c
+        for g in sets:  # plain lists: a few dozen groups
+            first.append([])
+            last.append([])
+            for r in g:
+                first[-1].append(row)
+                row += len(r)
+                last[-1].append(row)
+            first[-1] += [row] * (width - len(g))
+            last[-1] += [row] * (width - len(g))
+        flat = [r for g in sets for r in g]
         rows = np.concatenate(flat) if flat else np.zeros(0, dtype=np.int64)
-        ordered = np.ascontiguousarray(np.asarray(normals, dtype=np.float64)[rows])
+        # np.take: several times faster than fancy indexing of (R, 6) rows in numpy 2
+        ordered = np.take(np.asarray(normals, dtype=np.float64), rows, axis=0)
         ordered_t = np.ascontiguousarray(ordered.T)
-        return cls(ordered, ordered_t, low_precision(ordered_t),
-                   np.ascontiguousarray(np.asarray(bounds, dtype=np.float64)[rows]), starts,
-                   ends, counts)
+        low = low_precision(ordered_t)
+        ordered_b = np.take(np.asarray(bounds, dtype=np.float64), rows)
+        return cls(ordered, ordered_t, low, ordered_b, np.array(first, dtype=np.int64),
+                   np.array(last, dtype=np.int64),
+                   np.array([len(g) for g in sets], dtype=np.int64))
 
 
 
