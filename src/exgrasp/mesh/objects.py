@@ -15,8 +15,9 @@ Nothing is built at import time; trimesh is imported inside the functions that n
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -26,6 +27,8 @@ from .geometry import face_geometry, readonly, vertex_normals
 
 if TYPE_CHECKING:
     import trimesh
+
+T = TypeVar("T")
 
 
 # --------------------------------------------------------------------------------------
@@ -41,6 +44,15 @@ class ObjectMesh:
     precomputes face normals, face areas and vertex normals (:meth:`translated`
     keeps its original's, which a translation leaves unchanged). Equality is identity
     (``eq=False``): two meshes are not compared array by array.
+
+    What the algorithms derive from the mesh alone (its bounds, vertex areas, edge
+    graph, landing's per-face reach) is computed on first use and kept on the
+    object (:meth:`derived`), as trimesh caches on its meshes: the first call on a
+    mesh pays for it, later calls on the same mesh do not. :meth:`translated` shares
+    what a translation leaves unchanged, and remembers the last translation it made
+    (``translated(offset)`` twice with the same offset gives the same object), so a
+    mesh placed the same way again (every ``compute_regions`` call with the same
+    family) finds its placed copy warm.
 
     Parameters
     ----------
@@ -81,6 +93,8 @@ class ObjectMesh:
     _face_normals: NDArray[np.float64] = field(init=False, repr=False)
     _face_areas: NDArray[np.float64] = field(init=False, repr=False)
     _vertex_normals: NDArray[np.float64] = field(init=False, repr=False)
+    _own: dict = field(init=False, repr=False)  # derived from this mesh's vertices
+    _kept: dict = field(init=False, repr=False)  # translation-invariant: shared by translated
 
     def __post_init__(self) -> None:
         src = str(self.source)
@@ -116,6 +130,8 @@ class ObjectMesh:
         setattr_(self, "_face_normals", readonly(normals))
         setattr_(self, "_face_areas", readonly(areas))
         setattr_(self, "_vertex_normals", readonly(vnormals))
+        setattr_(self, "_own", {})
+        setattr_(self, "_kept", {})
 
     def __repr__(self) -> str:
         return (
@@ -137,10 +153,11 @@ class ObjectMesh:
         cls, vertices: NDArray[np.float64], faces: NDArray[np.int64], source: str,
         center_of_mass: NDArray[np.float64], watertight: bool,
         face_normals: NDArray[np.float64], face_areas: NDArray[np.float64],
-        vertex_normals: NDArray[np.float64],
+        vertex_normals: NDArray[np.float64], kept: dict | None = None,
     ) -> ObjectMesh:
         """A mesh from parts that are valid already (float64 / int64, right shapes), made
-        read-only in place; no copy, no check, nothing recomputed."""
+        read-only in place; no copy, no check, nothing recomputed. ``kept``: the
+        translation-invariant derived data to share (a translated mesh's original's)."""
         out = object.__new__(cls)
         setattr_ = object.__setattr__
         setattr_(out, "vertices", readonly(vertices))
@@ -151,7 +168,35 @@ class ObjectMesh:
         setattr_(out, "_face_normals", readonly(face_normals))
         setattr_(out, "_face_areas", readonly(face_areas))
         setattr_(out, "_vertex_normals", readonly(vertex_normals))
+        setattr_(out, "_own", {})
+        setattr_(out, "_kept", {} if kept is None else kept)
         return out
+
+    def derived(self, key: str, compute: Callable[[], T], translation_invariant: bool = False
+                ) -> T:
+        """``compute()``, computed once for this mesh and kept on it.
+
+        Parameters
+        ----------
+        key : str
+            Names what is computed; one key, one computation, everywhere (the callers
+            use their module's name in it).
+        compute : callable
+            A function of this mesh alone (its arrays are immutable), returning
+            read-only arrays or immutable values: every caller gets the same object.
+        translation_invariant : bool
+            The value is the same for every translated copy of the mesh (it depends on
+            the faces, the face areas or the normals, never on the vertices'
+            coordinates): it is shared with them (:meth:`translated`).
+
+        Two threads asking at once may both compute it (the same value); one is kept.
+        """
+        store = self._kept if translation_invariant else self._own
+        try:
+            return store[key]
+        except KeyError:
+            value = compute()
+            return store.setdefault(key, value)
 
     @property
     def face_normals(self) -> NDArray[np.float64]:
@@ -175,9 +220,13 @@ class ObjectMesh:
 
     @property
     def bounds(self) -> NDArray[np.float64]:
-        """(2, 3) lower and upper corner of the axis-aligned bounding box, m."""
+        """(2, 3) lower and upper corner of the axis-aligned bounding box, m (read-only;
+        computed once per mesh)."""
+        return self.derived("objects.bounds", self._bounds)
+
+    def _bounds(self) -> NDArray[np.float64]:
         vt = np.ascontiguousarray(self.vertices.T)  # (3, V): ~10 x faster than along axis 0
-        return np.stack([vt.min(axis=1), vt.max(axis=1)])
+        return readonly(np.stack([vt.min(axis=1), vt.max(axis=1)]))
 
     def translated(self, offset: ArrayLike) -> ObjectMesh:
         """The same mesh moved by ``offset``.
@@ -194,11 +243,17 @@ class ObjectMesh:
             watertightness unchanged. The face normals, face areas and vertex
             normals are this mesh's (a translation leaves them unchanged; they
             are not recomputed from the moved vertices, which would change only
-            their rounding), so placing a mesh costs one addition.
+            their rounding), so placing a mesh costs one addition, and so is the
+            translation-invariant data of :meth:`derived`. The last mesh made is
+            remembered: the same offset (bit for bit) again returns that object.
         """
         off = np.asarray(offset, dtype=np.float64)
         if off.shape != (3,) or not np.isfinite(off).all():
             raise InputError(f"{self.source}: translated: offset must be 3 finite numbers")
+        key = off.tobytes()
+        last = self._own.get("objects.translated")
+        if last is not None and last[0] == key:
+            return last[1]
         with np.errstate(over="ignore"):  # an overflow is the error below
             vertices = self.vertices + off
             com = self.center_of_mass + off
@@ -206,8 +261,11 @@ class ObjectMesh:
             raise InputError(f"{self.source}: translated: offset {off.tolist()} moves the "
                              "vertices out of the floating-point range")
         # a translation changes no normal and no area: the read-only arrays are shared
-        return ObjectMesh._assemble(vertices, self.faces, self.source, com, self.watertight,
-                                    self._face_normals, self._face_areas, self._vertex_normals)
+        moved = ObjectMesh._assemble(vertices, self.faces, self.source, com, self.watertight,
+                                     self._face_normals, self._face_areas,
+                                     self._vertex_normals, self._kept)
+        self._own["objects.translated"] = (key, moved)  # one assignment: thread-safe enough
+        return moved
 
     def to_trimesh(self) -> trimesh.Trimesh:
         """A new :class:`trimesh.Trimesh` with copies of the vertices and faces."""

@@ -37,7 +37,14 @@ from ..mesh.closest import closest_on_triangles
 from ..mesh.objects import ObjectMesh
 from ..tol import TOL
 from .grow import component_of
-from .land_kernel import face_reach, landing_compiled, near_faces
+from .land_kernel import (
+    exact_test_compiled,
+    face_reach,
+    land_points,
+    landing_compiled,
+    near_faces,
+    nearest_rows,
+)
 
 _LAND_BLOCK = 2**20
 """(contact x triangle) and (contact x vertex) pairs bounded at once while landing."""
@@ -107,11 +114,19 @@ def _closest(obj: ObjectMesh, contacts: NDArray[np.float64]
     the squared distances come from one product, ``|v|^2 - 2 v.c + |c|^2``,
     widened by a bound on its rounding (``16 eps (|v| + |c|)^2``), and the
     thresholds by ``64 eps`` relative, so the kept triangles include every one
-    that can win.
+    that can win. The compiled path prunes and runs the exact test in one loop
+    (:func:`~exgrasp.regions.land_kernel.land_points`, the same arithmetic as
+    :func:`_least`, where :func:`~exgrasp.regions.land_kernel.einsum_agrees`), and
+    keeps each face's longest edge on the mesh
+    (:meth:`~exgrasp.mesh.objects.ObjectMesh.derived`: the first landing on a mesh
+    pays for it).
     """
     v, f = obj.vertices, obj.faces
     if landing_compiled():
-        who, maybe = near_faces(v, f, face_reach(v, f), contacts)
+        reach = obj.derived("connected.face_reach", lambda: _frozen(face_reach(v, f)))
+        if exact_test_compiled():
+            return land_points(v, f, reach, contacts)
+        who, maybe = near_faces(v, f, reach, contacts)
         return _least(v, f, contacts, who, maybe)
     eps = np.finfo(np.float64).eps
     ft = np.ascontiguousarray(f.T)  # (3, F); np.take on rows is far faster than v[f]
@@ -153,6 +168,13 @@ def _closest(obj: ObjectMesh, contacts: NDArray[np.float64]
         keep = far <= (upper[who] + np.sqrt(edge2[maybe]) * widen) * widen
         points[lo : lo + k], distance[lo : lo + k] = _least(v, f, c, who[keep], maybe[keep])
     return points, distance
+
+
+def _frozen(reach: tuple[NDArray[np.float64], NDArray[np.bool_], float]
+            ) -> tuple[NDArray[np.float64], NDArray[np.bool_], float]:
+    for a in reach[:2]:
+        a.flags.writeable = False
+    return reach
 
 
 def _least(v: NDArray[np.float64], f: NDArray[np.int64], c: NDArray[np.float64],
@@ -197,7 +219,14 @@ def nearest(positions: NDArray[np.float64], point: NDArray[np.float64]) -> int:
 
 
 def nearest_each(positions: NDArray[np.float64], points: NDArray[np.float64]) -> NDArray[np.int64]:
-    """:func:`nearest` of each of ``points`` (K, d) at once, shape (K,)."""
+    """:func:`nearest` of each of ``points`` (K, d) at once, shape (K,).
+
+    By the compiled loop :func:`~exgrasp.regions.land_kernel.nearest_rows` where it
+    runs (:func:`~exgrasp.regions.land_kernel.landing_compiled`; the same distances,
+    so the same indices), else ``argmin`` of :func:`distances`.
+    """
+    if landing_compiled():
+        return nearest_rows(positions, points)
     return np.argmin(distances(positions, points), axis=1).astype(np.int64)
 
 

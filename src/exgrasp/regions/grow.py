@@ -19,6 +19,7 @@ depend on which other candidates are decided with it.
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Callable
 
 import numpy as np
@@ -44,11 +45,41 @@ def mesh_adjacency(faces: NDArray[np.int64], n_vertices: int) -> sp.csr_matrix:
     arrays come straight from the faces (:func:`~exgrasp.regions.grow_kernel.edge_csr`),
     otherwise from a scipy.sparse build of the same edges; the two are equal.
 
+    For an immutable faces array (read-only and owning its memory, as an
+    :class:`~exgrasp.mesh.objects.ObjectMesh`'s faces, which its translated copies
+    share) the graph is built on the first call and kept while that array lives:
+    later calls with the same array return the same matrix, whose arrays are then
+    read-only.
+
     Raises
     ------
     InputError
         A face index outside ``[0, n_vertices)``.
     """
+    kept = _KEPT.get(id(faces))
+    if kept is not None and kept[0]() is faces and kept[1] == n_vertices and _immutable(faces):
+        return kept[2]
+    m = _build_mesh_adjacency(faces, n_vertices)
+    if _immutable(faces):
+        for a in (m.data, m.indices, m.indptr):
+            a.flags.writeable = False
+        key = id(faces)
+        # dropped when the faces array goes (a benign race at worst builds it twice)
+        ref = weakref.ref(faces, lambda _, key=key: _KEPT.pop(key, None))
+        _KEPT[key] = (ref, int(n_vertices), m)
+    return m
+
+
+_KEPT: dict[int, tuple[weakref.ref, int, sp.csr_matrix]] = {}
+""":func:`mesh_adjacency` of immutable faces arrays, by the array's id."""
+
+
+def _immutable(faces: object) -> bool:
+    return (type(faces) is np.ndarray and not faces.flags.writeable and faces.base is None
+            and faces.dtype == np.int64)
+
+
+def _build_mesh_adjacency(faces: NDArray[np.int64], n_vertices: int) -> sp.csr_matrix:
     faces = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
     if len(faces) and (faces.min() < 0 or faces.max() >= n_vertices):
         raise InputError(f"faces: index out of range [0, {n_vertices}): min {faces.min()}, "

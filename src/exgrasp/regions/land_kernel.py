@@ -26,13 +26,76 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..core.membership.kernel import HAVE_NUMBA, compiled_loop, kernel_enabled
+from ..mesh.closest import closest_on_triangles
 
 _EPS = float(np.finfo(np.float64).eps)
+_AGREES: dict[str, bool] = {}
 
 
 def landing_compiled() -> bool:
     """Whether :func:`~exgrasp.regions.connected.land` prunes with these compiled loops."""
     return HAVE_NUMBA and kernel_enabled()
+
+
+def exact_test_compiled() -> bool:
+    """Whether :func:`land_points` may run (the compiled loops run and
+    :func:`einsum_agrees`); else landing runs the exact test in numpy on the pruned pairs."""
+    return landing_compiled() and einsum_agrees()
+
+
+def einsum_agrees() -> bool:
+    """Whether :func:`land_points` computes this numpy's
+    :func:`~exgrasp.mesh.closest.closest_on_triangles` bit for bit (checked once per process).
+
+    That function's dot products are ``np.einsum("ij,ij->i")`` sums of three products,
+    whose order and rounding (lanes, fused multiply-adds) belong to numpy's build, not
+    to the formula; the compiled loop writes out the order of the x86-64 builds (two
+    lanes from zero). The check lands 738 points on each of sixteen triangles
+    (random, right-angled, needle-thin, collinear, with a repeated corner, far from
+    the origin): a grid that reaches every region of the closest-point test, the
+    corners, the edges' midpoints and zero coordinates (where the sign of a zero
+    shows); it compares points (signs of zeros included)
+    and distances with numpy's. Where any differs, landing keeps the numpy exact test.
+    """
+    if "einsum" not in _AGREES:
+        _AGREES["einsum"] = _probe()
+    return _AGREES["einsum"]
+
+
+def probe_cases() -> list[tuple[NDArray[np.float64], NDArray[np.float64]]]:
+    """The (triangle (3, 3), points (k, 3)) cases of :func:`einsum_agrees`."""
+    rng = np.random.default_rng(20261216)
+    triangles = [rng.normal(size=(3, 3)) for _ in range(10)]
+    triangles += [np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]),
+                  np.array([[-0.0, 0.0, -0.0], [0.0, -2.0, 0.0], [0.0, 0.0, 3.0]]),
+                  np.array([[0.0, 0.0, 0.0], [1.0, 1e-9, 0.0], [2.0, 0.0, 1e-12]]),
+                  np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0], [2.0, 2.0, 2.0]]),
+                  np.array([[1.0, 2.0, 3.0], [1.0, 2.0, 3.0], [0.0, -1.0, 0.5]]),
+                  0.05 * rng.normal(size=(3, 3)) + 1e3]
+    grid = np.array([-1.5, -1.0, -0.5, -0.0, 0.0, 0.25, 0.5, 1.0, 2.0])
+    lattice = np.stack(np.meshgrid(grid, grid, grid, indexing="ij"), axis=-1).reshape(-1, 3)
+    cases = []
+    for t in triangles:
+        centre = t.mean(axis=0)
+        size = float(np.abs(t - centre).max()) or 1.0
+        cases.append((t, np.vstack([centre + size * lattice, t, 0.5 * (t + np.roll(t, 1, axis=0)),
+                                    centre + size * rng.normal(size=(1, 3)), np.zeros((1, 3)),
+                                    -np.zeros((1, 3))])))
+    return cases
+
+
+def _probe() -> bool:
+    faces = np.array([[0, 1, 2]], dtype=np.int64)
+    for t, pts in probe_cases():
+        got, dist = land_points(t, faces, face_reach(t, faces), pts)
+        k = len(pts)
+        want = closest_on_triangles(pts, np.repeat(t[:1], k, axis=0),
+                                    np.repeat(t[1:2], k, axis=0), np.repeat(t[2:], k, axis=0))
+        want_d = np.linalg.norm(want - pts, axis=1)
+        if not (np.array_equal(got, want) and np.array_equal(np.signbit(got), np.signbit(want))
+                and np.array_equal(dist, want_d)):
+            return False
+    return True
 
 
 def _face_reach_py(v, faces, longest, used):  # noqa: ANN001, ANN202
@@ -81,6 +144,107 @@ def _near_faces_py(v, faces, longest, used, point, slack, dist, out):  # noqa: A
             out[count] = f
             count += 1
     return count
+
+
+def _land_py(v, faces, longest, used, points, size, dist, closest, distance):  # noqa: ANN001, ANN202
+    """For each point: the pruning of :func:`_near_faces_py`, and on each face that passes
+    the exact test of :func:`~exgrasp.mesh.closest.closest_on_triangles` (its arithmetic,
+    operation by operation) and the distance ``|q - p|`` of ``np.linalg.norm``; the first
+    face of least distance wins. Writes ``closest`` (K, 3) and ``distance`` (K,)."""
+    widen = 1.0 + 64.0 * 2.220446049250313e-16
+    for k in range(points.shape[0]):
+        p0, p1, p2 = points[k, 0], points[k, 1], points[k, 2]
+        slack = 64.0 * 2.220446049250313e-16 * (size + ((abs(p0) + abs(p1)) + abs(p2)))
+        best = np.inf
+        for i in range(v.shape[0]):
+            dx = v[i, 0] - p0
+            dy = v[i, 1] - p1
+            dz = v[i, 2] - p2
+            d = math.sqrt(dx * dx + dy * dy + dz * dz)
+            dist[i] = d
+            if used[i] and d < best:
+                best = d
+        least = np.inf
+        q0 = q1 = q2 = 0.0
+        for f in range(faces.shape[0]):
+            ia, ib, ic = faces[f, 0], faces[f, 1], faces[f, 2]
+            reach = (best + longest[f]) * widen + slack
+            if not (dist[ia] <= reach and dist[ib] <= reach and dist[ic] <= reach):
+                continue
+            a0, a1, a2 = v[ia, 0], v[ia, 1], v[ia, 2]
+            b0, b1, b2 = v[ib, 0], v[ib, 1], v[ib, 2]
+            c0, c1, c2 = v[ic, 0], v[ic, 1], v[ic, 2]
+            ab0, ab1, ab2 = b0 - a0, b1 - a1, b2 - a2
+            ac0, ac1, ac2 = c0 - a0, c1 - a1, c2 - a2
+            ap0, ap1, ap2 = p0 - a0, p1 - a1, p2 - a2
+            bp0, bp1, bp2 = p0 - b0, p1 - b1, p2 - b2
+            cp0, cp1, cp2 = p0 - c0, p1 - c1, p2 - c2
+            # np.einsum("ij,ij->i") of 3 columns as numpy's SIMD kernel sums them (two
+            # lanes from zero, then the lanes added; checked by einsum_agrees)
+            d1 = ((0.0 + ab0 * ap0) + ab2 * ap2) + ((0.0 + ab1 * ap1) + 0.0)
+            d2 = ((0.0 + ac0 * ap0) + ac2 * ap2) + ((0.0 + ac1 * ap1) + 0.0)
+            d3 = ((0.0 + ab0 * bp0) + ab2 * bp2) + ((0.0 + ab1 * bp1) + 0.0)
+            d4 = ((0.0 + ac0 * bp0) + ac2 * bp2) + ((0.0 + ac1 * bp1) + 0.0)
+            d5 = ((0.0 + ab0 * cp0) + ab2 * cp2) + ((0.0 + ab1 * cp1) + 0.0)
+            d6 = ((0.0 + ac0 * cp0) + ac2 * cp2) + ((0.0 + ac1 * cp1) + 0.0)
+            va = d3 * d6 - d5 * d4
+            vb = d5 * d2 - d1 * d6
+            vc = d1 * d4 - d3 * d2
+            # the last of closest_on_triangles' overrides that holds wins
+            if d6 >= 0 and d5 <= d6:
+                x0, x1, x2 = c0, c1, c2
+            elif d3 >= 0 and d4 <= d3:
+                x0, x1, x2 = b0, b1, b2
+            elif d1 <= 0 and d2 <= 0:
+                x0, x1, x2 = a0, a1, a2
+            elif va <= 0 and d4 - d3 >= 0 and d5 - d6 >= 0:
+                e43, e56 = d4 - d3, d5 - d6
+                t = e43 / (e43 + e56) if e43 + e56 != 0 else 0.0
+                x0, x1, x2 = b0 + t * (c0 - b0), b1 + t * (c1 - b1), b2 + t * (c2 - b2)
+            elif vb <= 0 and d2 >= 0 and d6 <= 0:
+                t = d2 / (d2 - d6) if d2 - d6 != 0 else 0.0
+                x0, x1, x2 = a0 + t * ac0, a1 + t * ac1, a2 + t * ac2
+            elif vc <= 0 and d1 >= 0 and d3 <= 0:
+                t = d1 / (d1 - d3) if d1 - d3 != 0 else 0.0
+                x0, x1, x2 = a0 + t * ab0, a1 + t * ab1, a2 + t * ab2
+            else:
+                denom = (va + vb) + vc
+                sv = vb / denom if denom != 0 else 0.0
+                sw = vc / denom if denom != 0 else 0.0
+                x0 = (a0 + sv * ab0) + sw * ac0
+                x1 = (a1 + sv * ab1) + sw * ac1
+                x2 = (a2 + sv * ab2) + sw * ac2
+            e0, e1, e2 = x0 - p0, x1 - p1, x2 - p2
+            d = math.sqrt((e0 * e0 + e1 * e1) + e2 * e2)
+            if d < least:
+                least = d
+                q0, q1, q2 = x0, x1, x2
+        closest[k, 0] = q0
+        closest[k, 1] = q1
+        closest[k, 2] = q2
+        distance[k] = least
+
+
+def _nearest_py(positions, points, out):  # noqa: ANN001, ANN202
+    """Per point, the first position of least distance (``np.argmin`` of the distances of
+    :func:`~exgrasp.regions.connected.distances`: squares summed in coordinate order, the
+    root; the first NaN wins, as argmin's)."""
+    for k in range(points.shape[0]):
+        best = np.inf
+        at = 0
+        for s in range(positions.shape[0]):
+            total = 0.0
+            for i in range(positions.shape[1]):
+                e = positions[s, i] - points[k, i]
+                total = e * e if i == 0 else total + e * e
+            d = math.sqrt(total)
+            if d != d:
+                at = s
+                break
+            if d < best:
+                best = d
+                at = s
+        out[k] = at
 
 
 def _jit(py_function):  # noqa: ANN001, ANN202
@@ -151,3 +315,54 @@ def near_faces(vertices: NDArray[np.float64], faces: NDArray[np.int64],
     if not who:
         return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
     return np.concatenate(who), np.concatenate(which)
+
+
+def land_points(vertices: NDArray[np.float64], faces: NDArray[np.int64],
+                reach: tuple[NDArray[np.float64], NDArray[np.bool_], float],
+                points: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The closest surface point of each of ``points`` and its distance, in one compiled loop.
+
+    The pruning of :func:`near_faces`, then on the faces that pass the exact test of
+    :func:`~exgrasp.mesh.closest.closest_on_triangles` (the same operations in the same
+    order, so the same numbers) and the distance of ``np.linalg.norm``; per point the
+    first face of least distance wins, as in
+    :func:`~exgrasp.mesh.closest.closest_points`.
+
+    Parameters
+    ----------
+    vertices, faces
+        As for :func:`face_reach`.
+    reach
+        :func:`face_reach` of the mesh.
+    points : ndarray, shape (K, 3)
+        m.
+
+    Returns
+    -------
+    closest : ndarray, shape (K, 3)
+        m.
+    distance : ndarray, shape (K,)
+        m.
+    """
+    v = np.ascontiguousarray(vertices, dtype=np.float64)
+    f = np.ascontiguousarray(faces, dtype=np.int64)
+    longest, used, size = reach
+    pts = np.ascontiguousarray(np.atleast_2d(points), dtype=np.float64)
+    closest = np.empty((len(pts), 3))
+    distance = np.empty(len(pts))
+    _jit(_land_py)(v, f, longest, used, pts, float(size), np.empty(len(v)), closest, distance)
+    return closest, distance
+
+
+def nearest_rows(positions: NDArray[np.float64], points: NDArray[np.float64]
+                 ) -> NDArray[np.int64]:
+    """Index of the position nearest to each point (the first of equal distance), shape (K,).
+
+    :func:`~exgrasp.regions.connected.nearest_each` compiled: the same distances, so
+    the same indices. ``positions`` (S, d), ``points`` (K, d), m.
+    """
+    pos = np.ascontiguousarray(positions, dtype=np.float64)
+    pts = np.ascontiguousarray(np.atleast_2d(points), dtype=np.float64)
+    out = np.empty(len(pts), dtype=np.int64)
+    _jit(_nearest_py)(pos, pts, out)
+    return out
