@@ -21,6 +21,7 @@ restriction to the plane: force ``(fx, fy)``, torque ``rx fy - ry fx``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal, Protocol
 
@@ -28,9 +29,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
+from .membership.kernel import HAVE_NUMBA, compiled_loop, kernel_enabled
 
 ContactType = Literal["frictionless", "hard", "soft"]
 CONTACT_TYPES: tuple[str, ...] = ("frictionless", "hard", "soft")
+COMPILED_MIN = 64
+"""Candidates from which :func:`wrench_components` runs its compiled loop (fewer: numpy,
+whose per-call cost is then small, and no numba import for a few contacts)."""
 
 
 @dataclass(frozen=True)
@@ -302,7 +307,10 @@ def wrench_components(
     Every number is the one :func:`point_wrenches` of :func:`contact_forces`
     gives (the same products, sums and quotients in the same order, element by
     element, down to the sign of zero), but each step works on whole rows of
-    ``S`` candidates instead of 3-vectors, which is several times faster.
+    ``S`` candidates instead of 3-vectors, which is several times faster. From
+    :data:`COMPILED_MIN` candidates, where the compiled kernel runs
+    (:func:`~exgrasp.core.membership.kernel.kernel_enabled`), one compiled loop does
+    the same operations candidate by candidate (no temporaries; the same numbers).
     """
     normals = np.asarray(normals, dtype=np.float64)
     positions = np.asarray(positions, dtype=np.float64)
@@ -311,6 +319,23 @@ def wrench_components(
         # numpy errors the old 3-vector formulas raised here)
         raise ValueError(f"contact wrenches: positions and normals: expected (S, 3) each, got "
                          f"shapes {positions.shape} and {normals.shape}")
+    if len(normals) >= COMPILED_MIN and HAVE_NUMBA and kernel_enabled():
+        return compiled_wrench_components(positions, normals, model, center_of_mass,
+                                          torque_scale)
+    return numpy_wrench_components(positions, normals, model, center_of_mass, torque_scale)
+
+
+def numpy_wrench_components(
+    positions: NDArray[np.float64],
+    normals: NDArray[np.float64],
+    model: ContactModel,
+    center_of_mass: ArrayLike = (0.0, 0.0, 0.0),
+    torque_scale: float = 1.0,
+) -> NDArray[np.float64]:
+    """:func:`wrench_components` in numpy, a few operations on whole rows of candidates.
+
+    ``positions`` (S, 3) or (3 S,) and ``normals`` (S, 3), float64, checked by the caller.
+    """
     d = -np.ascontiguousarray(normals.T)  # (3, S)
     p = np.ascontiguousarray(positions.reshape(-1, 3).T)
     com = np.asarray(center_of_mass, dtype=np.float64).reshape(3)
@@ -354,6 +379,96 @@ def wrench_components(
             torque += 0.0
         if scale != 1.0:  # x / 1 is x, exactly
             torque /= scale
+    return out
+
+
+_KINDS = {"frictionless": 0, "hard": 1, "soft": 2}
+
+
+def _wrenches_py(normals, positions, com, u, mu, kind, edges, torsion, scale, out):  # noqa: ANN001, ANN202
+    """The operations of :func:`numpy_wrench_components`, candidate by candidate, into
+    ``out`` (6, L, S). ``kind``: 0 frictionless, 1 hard, 2 soft."""
+    big_l = out.shape[1]
+    for s in range(normals.shape[0]):
+        d0, d1, d2 = -normals[s, 0], -normals[s, 1], -normals[s, 2]
+        if kind == 0:
+            out[0, 0, s] = d0
+            out[1, 0, s] = d1
+            out[2, 0, s] = d2
+        else:
+            # _tangents: cross3(d, a) with a = (a0, a1, 0), normalised, then cross3(d, t1)
+            a0 = 1.0 if abs(d0) < 0.9 else 0.0
+            a1 = 1.0 - a0
+            x0 = d1 * 0.0 - d2 * a1
+            x1 = d2 * a0 - d0 * 0.0
+            x2 = d0 * a1 - d1 * a0
+            length = math.sqrt((x0 * x0 + x1 * x1) + x2 * x2)
+            x0 /= length
+            x1 /= length
+            x2 /= length
+            y0 = d1 * x2 - d2 * x1
+            y1 = d2 * x0 - d0 * x2
+            y2 = d0 * x1 - d1 * x0
+            for e in range(edges):
+                out[0, e, s] = (u[e, 0] * x0 + u[e, 1] * y0) * mu + d0
+                out[1, e, s] = (u[e, 0] * x1 + u[e, 1] * y1) * mu + d1
+                out[2, e, s] = (u[e, 0] * x2 + u[e, 1] * y2) * mu + d2
+            for e in range(edges, big_l):
+                out[0, e, s] = d0
+                out[1, e, s] = d1
+                out[2, e, s] = d2
+        r0 = positions[s, 0] - com[0]
+        r1 = positions[s, 1] - com[1]
+        r2 = positions[s, 2] - com[2]
+        for e in range(big_l):
+            f0, f1, f2 = out[0, e, s], out[1, e, s], out[2, e, s]
+            m0 = r1 * f2 - r2 * f1
+            m1 = r2 * f0 - r0 * f2
+            m2 = r0 * f1 - r1 * f0
+            if kind == 2 and e == edges:
+                m0 += torsion * d0
+                m1 += torsion * d1
+                m2 += torsion * d2
+            elif kind == 2 and e == edges + 1:
+                m0 += -torsion * d0
+                m1 += -torsion * d1
+                m2 += -torsion * d2
+            else:
+                m0 += 0.0
+                m1 += 0.0
+                m2 += 0.0
+            if scale != 1.0:
+                m0 /= scale
+                m1 /= scale
+                m2 /= scale
+            out[3, e, s] = m0
+            out[4, e, s] = m1
+            out[5, e, s] = m2
+
+
+def compiled_wrench_components(
+    positions: NDArray[np.float64],
+    normals: NDArray[np.float64],
+    model: ContactModel,
+    center_of_mass: ArrayLike = (0.0, 0.0, 0.0),
+    torque_scale: float = 1.0,
+) -> NDArray[np.float64]:
+    """:func:`wrench_components` by one compiled loop (numba): the same numbers.
+
+    ``positions`` (S, 3) or (3 S,) and ``normals`` (S, 3), float64, checked by the
+    caller. Raises :class:`RuntimeError` without numba.
+    """
+    nrm = np.ascontiguousarray(normals, dtype=np.float64)
+    pos = np.ascontiguousarray(positions, dtype=np.float64).reshape(-1, 3)
+    com = np.ascontiguousarray(center_of_mass, dtype=np.float64).reshape(3)
+    kind = _KINDS[model.type]
+    edges = 0 if kind == 0 else int(model.edges)
+    u = (np.zeros((0, 2)) if kind == 0
+         else np.ascontiguousarray(model.tangent_directions(), dtype=np.float64))
+    out = np.empty((6, model.n_extremes, len(nrm)))
+    compiled_loop(_wrenches_py, "contact wrenches")(
+        nrm, pos, com, u, float(model.friction), kind, edges, float(model.torsion),
+        float(torque_scale), out)
     return out
 
 

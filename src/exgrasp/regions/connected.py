@@ -40,6 +40,7 @@ from .grow import component_of
 from .land_kernel import (
     exact_test_compiled,
     face_reach,
+    first_corners,
     land_points,
     landing_compiled,
     near_faces,
@@ -125,7 +126,10 @@ def _closest(obj: ObjectMesh, contacts: NDArray[np.float64]
     if landing_compiled():
         reach = obj.derived("connected.face_reach", lambda: _frozen(face_reach(v, f)))
         if exact_test_compiled():
-            return land_points(v, f, reach, contacts)
+            corners = obj.derived("connected.first_corners",
+                                  lambda: _frozen(first_corners(f, len(v))),
+                                  translation_invariant=True)
+            return land_points(v, f, reach, contacts, corners)
         who, maybe = near_faces(v, f, reach, contacts)
         return _least(v, f, contacts, who, maybe)
     eps = np.finfo(np.float64).eps
@@ -170,11 +174,12 @@ def _closest(obj: ObjectMesh, contacts: NDArray[np.float64]
     return points, distance
 
 
-def _frozen(reach: tuple[NDArray[np.float64], NDArray[np.bool_], float]
-            ) -> tuple[NDArray[np.float64], NDArray[np.bool_], float]:
-    for a in reach[:2]:
-        a.flags.writeable = False
-    return reach
+def _frozen(arrays: tuple) -> tuple:
+    """``arrays`` with each of its arrays made read-only (kept on a mesh)."""
+    for a in arrays:
+        if isinstance(a, np.ndarray):
+            a.flags.writeable = False
+    return arrays
 
 
 def _least(v: NDArray[np.float64], f: NDArray[np.int64], c: NDArray[np.float64],

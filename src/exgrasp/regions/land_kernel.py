@@ -146,79 +146,104 @@ def _near_faces_py(v, faces, longest, used, point, slack, dist, out):  # noqa: A
     return count
 
 
-def _land_py(v, faces, longest, used, points, size, dist, closest, distance):  # noqa: ANN001, ANN202
+def _land_py(v, faces, longest, used, first, by_first, points, size, dist, closest, distance):  # noqa: ANN001, ANN202, E501
     """For each point: the pruning of :func:`_near_faces_py`, and on each face that passes
     the exact test of :func:`~exgrasp.mesh.closest.closest_on_triangles` (its arithmetic,
     operation by operation) and the distance ``|q - p|`` of ``np.linalg.norm``; the first
-    face of least distance wins. Writes ``closest`` (K, 3) and ``distance`` (K,)."""
+    face of least distance wins. The faces are visited from their first corner
+    (``by_first[first[i]:first[i + 1]]``, the faces whose corner 0 is vertex ``i``, of
+    :func:`first_corners`), only at vertices within the largest reach: a face is kept
+    only if all three corners are within its reach. Writes ``closest`` (K, 3) and
+    ``distance`` (K,)."""
     widen = 1.0 + 64.0 * 2.220446049250313e-16
+    longest_all = 0.0
+    for f in range(longest.shape[0]):
+        if longest[f] > longest_all:
+            longest_all = longest[f]
     for k in range(points.shape[0]):
         p0, p1, p2 = points[k, 0], points[k, 1], points[k, 2]
         slack = 64.0 * 2.220446049250313e-16 * (size + ((abs(p0) + abs(p1)) + abs(p2)))
-        best = np.inf
+        # squared distances: the test sqrt(s) <= reach widened to s <= reach^2 (1 + 16 eps),
+        # which keeps every face the unsquared test keeps (the roundings of the root and
+        # of the square are an ulp each)
+        best_sq = np.inf
         for i in range(v.shape[0]):
             dx = v[i, 0] - p0
             dy = v[i, 1] - p1
             dz = v[i, 2] - p2
-            d = math.sqrt(dx * dx + dy * dy + dz * dz)
+            d = dx * dx + dy * dy + dz * dz
             dist[i] = d
-            if used[i] and d < best:
-                best = d
+            if used[i] and d < best_sq:
+                best_sq = d
+        best = math.sqrt(best_sq)
+        # every face's reach is at most this one (rounding is monotonic)
+        outer = (best + longest_all) * widen + slack
+        outer_sq = outer * outer * (1.0 + 16.0 * 2.220446049250313e-16)
         least = np.inf
+        winner = -1
         q0 = q1 = q2 = 0.0
-        for f in range(faces.shape[0]):
-            ia, ib, ic = faces[f, 0], faces[f, 1], faces[f, 2]
-            reach = (best + longest[f]) * widen + slack
-            if not (dist[ia] <= reach and dist[ib] <= reach and dist[ic] <= reach):
+        for i0 in range(v.shape[0]):
+            if not dist[i0] <= outer_sq:
                 continue
-            a0, a1, a2 = v[ia, 0], v[ia, 1], v[ia, 2]
-            b0, b1, b2 = v[ib, 0], v[ib, 1], v[ib, 2]
-            c0, c1, c2 = v[ic, 0], v[ic, 1], v[ic, 2]
-            ab0, ab1, ab2 = b0 - a0, b1 - a1, b2 - a2
-            ac0, ac1, ac2 = c0 - a0, c1 - a1, c2 - a2
-            ap0, ap1, ap2 = p0 - a0, p1 - a1, p2 - a2
-            bp0, bp1, bp2 = p0 - b0, p1 - b1, p2 - b2
-            cp0, cp1, cp2 = p0 - c0, p1 - c1, p2 - c2
-            # np.einsum("ij,ij->i") of 3 columns as numpy's SIMD kernel sums them (two
-            # lanes from zero, then the lanes added; checked by einsum_agrees)
-            d1 = ((0.0 + ab0 * ap0) + ab2 * ap2) + ((0.0 + ab1 * ap1) + 0.0)
-            d2 = ((0.0 + ac0 * ap0) + ac2 * ap2) + ((0.0 + ac1 * ap1) + 0.0)
-            d3 = ((0.0 + ab0 * bp0) + ab2 * bp2) + ((0.0 + ab1 * bp1) + 0.0)
-            d4 = ((0.0 + ac0 * bp0) + ac2 * bp2) + ((0.0 + ac1 * bp1) + 0.0)
-            d5 = ((0.0 + ab0 * cp0) + ab2 * cp2) + ((0.0 + ab1 * cp1) + 0.0)
-            d6 = ((0.0 + ac0 * cp0) + ac2 * cp2) + ((0.0 + ac1 * cp1) + 0.0)
-            va = d3 * d6 - d5 * d4
-            vb = d5 * d2 - d1 * d6
-            vc = d1 * d4 - d3 * d2
-            # the last of closest_on_triangles' overrides that holds wins
-            if d6 >= 0 and d5 <= d6:
-                x0, x1, x2 = c0, c1, c2
-            elif d3 >= 0 and d4 <= d3:
-                x0, x1, x2 = b0, b1, b2
-            elif d1 <= 0 and d2 <= 0:
-                x0, x1, x2 = a0, a1, a2
-            elif va <= 0 and d4 - d3 >= 0 and d5 - d6 >= 0:
-                e43, e56 = d4 - d3, d5 - d6
-                t = e43 / (e43 + e56) if e43 + e56 != 0 else 0.0
-                x0, x1, x2 = b0 + t * (c0 - b0), b1 + t * (c1 - b1), b2 + t * (c2 - b2)
-            elif vb <= 0 and d2 >= 0 and d6 <= 0:
-                t = d2 / (d2 - d6) if d2 - d6 != 0 else 0.0
-                x0, x1, x2 = a0 + t * ac0, a1 + t * ac1, a2 + t * ac2
-            elif vc <= 0 and d1 >= 0 and d3 <= 0:
-                t = d1 / (d1 - d3) if d1 - d3 != 0 else 0.0
-                x0, x1, x2 = a0 + t * ab0, a1 + t * ab1, a2 + t * ab2
-            else:
-                denom = (va + vb) + vc
-                sv = vb / denom if denom != 0 else 0.0
-                sw = vc / denom if denom != 0 else 0.0
-                x0 = (a0 + sv * ab0) + sw * ac0
-                x1 = (a1 + sv * ab1) + sw * ac1
-                x2 = (a2 + sv * ab2) + sw * ac2
-            e0, e1, e2 = x0 - p0, x1 - p1, x2 - p2
-            d = math.sqrt((e0 * e0 + e1 * e1) + e2 * e2)
-            if d < least:
-                least = d
-                q0, q1, q2 = x0, x1, x2
+            for e in range(first[i0], first[i0 + 1]):
+                f = by_first[e]
+                ia, ib, ic = faces[f, 0], faces[f, 1], faces[f, 2]
+                reach = (best + longest[f]) * widen + slack
+                reach_sq = reach * reach * (1.0 + 16.0 * 2.220446049250313e-16)
+                if not (dist[ia] <= reach_sq and dist[ib] <= reach_sq
+                        and dist[ic] <= reach_sq):
+                    continue
+                a0, a1, a2 = v[ia, 0], v[ia, 1], v[ia, 2]
+                b0, b1, b2 = v[ib, 0], v[ib, 1], v[ib, 2]
+                c0, c1, c2 = v[ic, 0], v[ic, 1], v[ic, 2]
+                ab0, ab1, ab2 = b0 - a0, b1 - a1, b2 - a2
+                ac0, ac1, ac2 = c0 - a0, c1 - a1, c2 - a2
+                ap0, ap1, ap2 = p0 - a0, p1 - a1, p2 - a2
+                bp0, bp1, bp2 = p0 - b0, p1 - b1, p2 - b2
+                cp0, cp1, cp2 = p0 - c0, p1 - c1, p2 - c2
+                # np.einsum("ij,ij->i") of 3 columns as numpy's SIMD kernel sums them (two
+                # lanes from zero, then the lanes added; checked by einsum_agrees)
+                d1 = ((0.0 + ab0 * ap0) + ab2 * ap2) + ((0.0 + ab1 * ap1) + 0.0)
+                d2 = ((0.0 + ac0 * ap0) + ac2 * ap2) + ((0.0 + ac1 * ap1) + 0.0)
+                d3 = ((0.0 + ab0 * bp0) + ab2 * bp2) + ((0.0 + ab1 * bp1) + 0.0)
+                d4 = ((0.0 + ac0 * bp0) + ac2 * bp2) + ((0.0 + ac1 * bp1) + 0.0)
+                d5 = ((0.0 + ab0 * cp0) + ab2 * cp2) + ((0.0 + ab1 * cp1) + 0.0)
+                d6 = ((0.0 + ac0 * cp0) + ac2 * cp2) + ((0.0 + ac1 * cp1) + 0.0)
+                va = d3 * d6 - d5 * d4
+                vb = d5 * d2 - d1 * d6
+                vc = d1 * d4 - d3 * d2
+                # the last of closest_on_triangles' overrides that holds wins
+                if d6 >= 0 and d5 <= d6:
+                    x0, x1, x2 = c0, c1, c2
+                elif d3 >= 0 and d4 <= d3:
+                    x0, x1, x2 = b0, b1, b2
+                elif d1 <= 0 and d2 <= 0:
+                    x0, x1, x2 = a0, a1, a2
+                elif va <= 0 and d4 - d3 >= 0 and d5 - d6 >= 0:
+                    e43, e56 = d4 - d3, d5 - d6
+                    t = e43 / (e43 + e56) if e43 + e56 != 0 else 0.0
+                    x0, x1, x2 = b0 + t * (c0 - b0), b1 + t * (c1 - b1), b2 + t * (c2 - b2)
+                elif vb <= 0 and d2 >= 0 and d6 <= 0:
+                    t = d2 / (d2 - d6) if d2 - d6 != 0 else 0.0
+                    x0, x1, x2 = a0 + t * ac0, a1 + t * ac1, a2 + t * ac2
+                elif vc <= 0 and d1 >= 0 and d3 <= 0:
+                    t = d1 / (d1 - d3) if d1 - d3 != 0 else 0.0
+                    x0, x1, x2 = a0 + t * ab0, a1 + t * ab1, a2 + t * ab2
+                else:
+                    denom = (va + vb) + vc
+                    sv = vb / denom if denom != 0 else 0.0
+                    sw = vc / denom if denom != 0 else 0.0
+                    x0 = (a0 + sv * ab0) + sw * ac0
+                    x1 = (a1 + sv * ab1) + sw * ac1
+                    x2 = (a2 + sv * ab2) + sw * ac2
+                e0, e1, e2 = x0 - p0, x1 - p1, x2 - p2
+                d = math.sqrt((e0 * e0 + e1 * e1) + e2 * e2)
+                # the faces come by first corner, not in order: the least distance, then
+                # the lowest face (closest_points' first of equal distance)
+                if d < least or (d == least and f < winner):
+                    least = d
+                    winner = f
+                    q0, q1, q2 = x0, x1, x2
         closest[k, 0] = q0
         closest[k, 1] = q1
         closest[k, 2] = q2
@@ -229,21 +254,27 @@ def _nearest_py(positions, points, out):  # noqa: ANN001, ANN202
     """Per point, the first position of least distance (``np.argmin`` of the distances of
     :func:`~exgrasp.regions.connected.distances`: squares summed in coordinate order, the
     root; the first NaN wins, as argmin's)."""
+    n, dim = positions.shape
     for k in range(points.shape[0]):
+        # a root only when the sum of squares falls: a smaller sum whose root rounds to
+        # the best root so far keeps the earlier position (argmin's first of equal)
+        least = np.inf
         best = np.inf
         at = 0
-        for s in range(positions.shape[0]):
+        for s in range(n):
             total = 0.0
-            for i in range(positions.shape[1]):
+            for i in range(dim):
                 e = positions[s, i] - points[k, i]
                 total = e * e if i == 0 else total + e * e
-            d = math.sqrt(total)
-            if d != d:
+            if total != total:  # argmin: the first NaN
                 at = s
                 break
-            if d < best:
-                best = d
-                at = s
+            if total < least:
+                least = total
+                root = math.sqrt(total)
+                if root < best:
+                    best = root
+                    at = s
         out[k] = at
 
 
@@ -319,7 +350,9 @@ def near_faces(vertices: NDArray[np.float64], faces: NDArray[np.int64],
 
 def land_points(vertices: NDArray[np.float64], faces: NDArray[np.int64],
                 reach: tuple[NDArray[np.float64], NDArray[np.bool_], float],
-                points: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+                points: NDArray[np.float64],
+                corners: tuple[NDArray[np.int64], NDArray[np.int64]] | None = None,
+                ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The closest surface point of each of ``points`` and its distance, in one compiled loop.
 
     The pruning of :func:`near_faces`, then on the faces that pass the exact test of
@@ -336,6 +369,8 @@ def land_points(vertices: NDArray[np.float64], faces: NDArray[np.int64],
         :func:`face_reach` of the mesh.
     points : ndarray, shape (K, 3)
         m.
+    corners
+        :func:`first_corners` of the faces (computed here when not given).
 
     Returns
     -------
@@ -347,11 +382,24 @@ def land_points(vertices: NDArray[np.float64], faces: NDArray[np.int64],
     v = np.ascontiguousarray(vertices, dtype=np.float64)
     f = np.ascontiguousarray(faces, dtype=np.int64)
     longest, used, size = reach
+    start, by_first = first_corners(f, len(v)) if corners is None else corners
     pts = np.ascontiguousarray(np.atleast_2d(points), dtype=np.float64)
     closest = np.empty((len(pts), 3))
     distance = np.empty(len(pts))
-    _jit(_land_py)(v, f, longest, used, pts, float(size), np.empty(len(v)), closest, distance)
+    _jit(_land_py)(v, f, longest, used, start, by_first, pts, float(size), np.empty(len(v)),
+                   closest, distance)
     return closest, distance
+
+
+def first_corners(faces: NDArray[np.int64], n_vertices: int
+                  ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """The faces grouped by their first corner: ``by_first[start[i]:start[i + 1]]`` are
+    the faces whose corner 0 is vertex ``i`` (ascending), shapes (V + 1,) and (F,)."""
+    f = np.ascontiguousarray(faces, dtype=np.int64)
+    by_first = np.argsort(f[:, 0], kind="stable").astype(np.int64)
+    start = np.zeros(int(n_vertices) + 1, dtype=np.int64)
+    np.cumsum(np.bincount(f[:, 0], minlength=int(n_vertices)), out=start[1:])
+    return start, by_first
 
 
 def nearest_rows(positions: NDArray[np.float64], points: NDArray[np.float64]
