@@ -5,14 +5,18 @@ from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
 from exgrasp.core.contact import (
+    COMPILED_MIN,
     ContactModel,
+    compiled_wrench_components,
     contact_forces,
     contact_wrenches,
     cross3,
+    numpy_wrench_components,
     point_wrenches,
     tangent_basis,
     wrench_components,
 )
+from exgrasp.core.membership.kernel import HAVE_NUMBA, use_kernel
 from exgrasp.errors import InputError
 
 
@@ -136,3 +140,65 @@ def test_contact_wrenches_name_positions_and_normals_of_the_wrong_shape():
         wrench_components(np.zeros((4, 3)), np.eye(3), m)
     # one contact's position may come as a flat 3-vector, as before
     assert contact_wrenches(np.zeros(3), np.eye(3)[:1], m).shape == (1, 6, 6)
+
+
+# ------------------------------------------------------------- the compiled loop (issue 14)
+
+
+def _odd_normals(rng: np.random.Generator, s: int) -> np.ndarray:
+    """Unit normals with axis-aligned rows and signed zeros, both tangent rules, |d_x| = 0.9."""
+    n = rng.normal(size=(s, 3))
+    n[: s // 5] = np.round(n[: s // 5])
+    n[s // 5 : 2 * s // 5, 0] = rng.choice([-0.9, 0.9, -0.9000000000000001, 0.8999999999999999],
+                                           2 * s // 5 - s // 5)
+    length = np.linalg.norm(n, axis=1, keepdims=True)
+    n = np.where(length > 0, n / np.where(length > 0, length, 1.0), 0.0)
+    zero = n == 0
+    n[zero] = rng.choice([0.0, -0.0], size=int(zero.sum()))
+    return n
+
+
+@pytest.mark.skipif(not HAVE_NUMBA, reason="numba not installed (the 'fast' extra): the "
+                    "compiled wrench loop cannot run; the numpy one is tested above")
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.sampled_from(MODELS), st.integers(1, 200),
+       st.sampled_from([1.0, 0.05, 3.0, 0.0]))
+def test_compiled_wrench_components_are_the_numpy_ones_bit_for_bit(seed, model, s, scale):
+    """Random positions, unit normals with signed zeros and both tangent rules, every model
+    kind, torque scales 1 (no division), others and 0 (numpy's x / 0); zero normals too."""
+    rng = np.random.default_rng(seed)
+    n = _odd_normals(rng, s)
+    if s > 3 and seed % 3 == 0:
+        n[rng.integers(s)] = rng.choice([0.0, -0.0], 3)  # a zero normal: numpy's 0 / 0
+    p = rng.normal(size=(s, 3)) * 0.1
+    p[rng.random(s) < 0.1] = 0.0
+    com = rng.normal(size=3) * 0.05 if seed % 2 else np.zeros(3)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        want = numpy_wrench_components(p, n, model, com, scale)
+        got = compiled_wrench_components(p, n, model, com, scale)
+    assert got.flags.c_contiguous and got.shape == (6, model.n_extremes, s)
+    assert _bits_equal(got, want)
+    assert np.array_equal(np.signbit(got), np.signbit(want))
+
+
+@pytest.mark.skipif(not HAVE_NUMBA, reason="numba not installed (the 'fast' extra): "
+                    "wrench_components has only its numpy path")
+def test_wrench_components_take_the_compiled_loop_from_compiled_min_candidates(monkeypatch):
+    """Below COMPILED_MIN, or with the kernel off, numpy; from it, the loop; same numbers."""
+    import exgrasp.core.contact as contact
+
+    calls = []
+    real = contact.compiled_wrench_components
+    monkeypatch.setattr(contact, "compiled_wrench_components",
+                        lambda *a: calls.append(len(a[1])) or real(*a))
+    rng = np.random.default_rng(3)
+    m = ContactModel("soft", 0.5, 6, torsion=0.02)
+    for s in (COMPILED_MIN - 1, COMPILED_MIN, 3000):
+        n = _odd_normals(rng, s)
+        p = rng.normal(size=(s, 3))
+        with use_kernel(True), np.errstate(invalid="ignore"):  # rounded to zero normals
+            on = wrench_components(p, n, m, (0.0, 0.1, 0.0), 0.2)
+        with use_kernel(False), np.errstate(invalid="ignore"):
+            off = wrench_components(p, n, m, (0.0, 0.1, 0.0), 0.2)
+        assert _bits_equal(on, off)
+    assert calls == [COMPILED_MIN, 3000]

@@ -247,3 +247,72 @@ def test_unpickling_normals_of_the_wrong_shape_is_an_input_error():
     bad[5] = np.zeros((3, 3))  # face normals of 3 faces for a 12-face box
     with pytest.raises(InputError, match="builtin:box: pickled normals and areas do not fit"):
         fn(*bad)
+
+
+# --------------------------------------------------------------------------------------
+# Derived data kept on the mesh (issue 14)
+# --------------------------------------------------------------------------------------
+
+
+def _fresh(name: str = "mug") -> ObjectMesh:
+    base = builtin_object(name)
+    return ObjectMesh(base.vertices, base.faces, base.source, base.center_of_mass,
+                      base.watertight)
+
+
+def test_derived_is_computed_once_per_mesh_and_shared_only_when_translation_invariant():
+    mesh = _fresh()
+    calls = []
+
+    def compute(tag):
+        def run():
+            calls.append(tag)
+            return np.array([len(calls)])
+        return run
+
+    own = mesh.derived("test.own", compute("own"))
+    assert mesh.derived("test.own", compute("own")) is own and calls == ["own"]
+    kept = mesh.derived("test.kept", compute("kept"), translation_invariant=True)
+    moved = mesh.translated([0.1, 0.0, -0.2])
+    # the invariant value is the original's; the other is computed again for the copy
+    assert moved.derived("test.kept", compute("kept"), translation_invariant=True) is kept
+    assert moved.derived("test.own", compute("own")) is not own
+    assert calls == ["own", "kept", "own"]
+    # what a copy computes first, invariant, its original sees too
+    late = moved.derived("test.late", compute("late"), translation_invariant=True)
+    assert mesh.derived("test.late", compute("late"), translation_invariant=True) is late
+    # a new mesh of the same arrays starts empty
+    assert _fresh().derived("test.kept", compute("kept"), translation_invariant=True) is not kept
+
+
+def test_translated_remembers_its_last_placement_bit_for_bit():
+    mesh = _fresh()
+    a = mesh.translated([0.3, -0.2, 0.1])
+    assert mesh.translated(np.array([0.3, -0.2, 0.1])) is a
+    b = mesh.translated([0.3, -0.2, np.nextafter(0.1, 1.0)])  # the next float up: a new mesh
+    assert b is not a and not np.array_equal(b.vertices, a.vertices)
+    c = mesh.translated([-0.0, 0.0, 0.0])
+    assert mesh.translated([0.0, 0.0, 0.0]) is not c  # -0.0 and 0.0 differ in their bits
+    np.testing.assert_array_equal(mesh.translated([0.3, -0.2, 0.1]).vertices,
+                                  mesh.vertices + np.array([0.3, -0.2, 0.1]))
+
+
+def test_bounds_are_computed_once_read_only_and_those_of_the_vertices():
+    mesh = _fresh("bowl")
+    b = mesh.bounds
+    assert mesh.bounds is b and not b.flags.writeable
+    np.testing.assert_array_equal(b, [mesh.vertices.min(axis=0), mesh.vertices.max(axis=0)])
+    moved = mesh.translated([1.0, 2.0, 3.0])
+    np.testing.assert_array_equal(moved.bounds, [moved.vertices.min(axis=0),
+                                                 moved.vertices.max(axis=0)])
+
+
+def test_a_pickled_mesh_comes_back_without_the_derived_data():
+    mesh = _fresh()
+    mesh.derived("test.kept", lambda: np.zeros(2), translation_invariant=True)
+    moved = mesh.translated([0.0, 1.0, 0.0])
+    back = pickle.loads(pickle.dumps(moved))
+    calls = []
+    back.derived("test.kept", lambda: calls.append(1) or np.ones(2), translation_invariant=True)
+    assert calls == [1]
+    np.testing.assert_array_equal(back.bounds, moved.bounds)

@@ -117,3 +117,47 @@ def test_a_vertex_of_no_face_is_not_a_landing_point():
     np.testing.assert_array_equal(got.points, want)
     np.testing.assert_array_equal(got.distance, dist)
     assert np.all(got.distance > 0.05)  # the lone vertex is 1e-4 m away; the faces are not
+
+
+@pytest.mark.parametrize("name", ["mug", "bowl"])
+def test_landing_with_the_exact_test_in_numpy_is_the_same(monkeypatch, pruning, name):
+    """Where numpy's einsum sums otherwise than the compiled exact test, landing runs that
+    test in numpy on the pruned pairs: the same answer, on a mesh whose pruning data (kept
+    on it) the compiled path computed first."""
+    from exgrasp.mesh.objects import ObjectMesh
+    from exgrasp.regions import connected
+
+    base = builtin_object(name)
+    obj = ObjectMesh(base.vertices, base.faces, base.source, base.center_of_mass, False)
+    rng = np.random.default_rng(2)
+    lo, hi = obj.bounds
+    pts = lo + rng.uniform(-0.01, 1.01, size=(30, 3)) * (hi - lo)
+    first = land(pts, obj)
+    monkeypatch.setattr(connected, "exact_test_compiled", lambda: False)
+    again = land(pts, obj)
+    want, dist, _ = closest_points(obj.vertices, obj.faces, pts)
+    for got in (first, again):
+        np.testing.assert_array_equal(got.points, want)
+        np.testing.assert_array_equal(got.distance, dist)
+
+
+def test_landing_on_a_placed_mesh_twice_reuses_its_pruning_data(pruning):
+    """The face reach is kept on the placed mesh, the placement on the original: a second
+    landing on the same placement gives the same answer from the kept data."""
+    from exgrasp.mesh.objects import ObjectMesh
+
+    base = builtin_object("mug")
+    obj = ObjectMesh(base.vertices, base.faces, base.source, base.center_of_mass, False)
+    placed = obj.translated([0.2, -0.1, 0.05])
+    pts = placed.vertices[::97] + 1e-4
+    a = land(pts, placed)
+    again = obj.translated([0.2, -0.1, 0.05])
+    assert again is placed
+    if pruning == "compiled":  # kept on the mesh: not computed again
+        again.derived("connected.face_reach", lambda: pytest.fail("face reach computed again"))
+    b = land(pts, again)
+    np.testing.assert_array_equal(a.points, b.points)
+    np.testing.assert_array_equal(a.distance, b.distance)
+    want, dist, _ = closest_points(placed.vertices, placed.faces, pts)
+    np.testing.assert_array_equal(a.points, want)
+    np.testing.assert_array_equal(a.distance, dist)

@@ -89,6 +89,35 @@ def test_mesh_adjacency_is_the_faces_edges_on_both_paths(seed: int, n: int, f: i
             assert x.dtype == y.dtype and np.array_equal(x, y)
 
 
+def test_mesh_adjacency_of_an_objects_faces_is_built_once_and_read_only() -> None:
+    """An ObjectMesh's faces (read-only, owning their memory, shared by translated copies):
+    one matrix, read-only, equal to a fresh build; writable faces are built every time."""
+    import gc
+
+    from exgrasp.mesh.builtin import builtin_object
+    from exgrasp.mesh.objects import ObjectMesh
+    from exgrasp.regions import grow
+
+    base = builtin_object("mug")
+    obj = ObjectMesh(base.vertices, base.faces, base.source, base.center_of_mass,
+                     base.watertight)
+    n = len(obj.vertices)
+    a = mesh_adjacency(obj.faces, n)
+    assert mesh_adjacency(obj.translated([1.0, 0.0, 0.0]).faces, n) is a
+    assert all(not x.flags.writeable for x in (a.data, a.indices, a.indptr))
+    fresh = scipy_mesh_adjacency(np.array(obj.faces), n)
+    for x, y in ((a.indptr, fresh.indptr), (a.indices, fresh.indices), (a.data, fresh.data)):
+        assert np.array_equal(x, y)
+    assert mesh_adjacency(obj.faces, n + 1) is not a  # another vertex count: built again
+    writable = np.array(obj.faces)
+    assert mesh_adjacency(writable, n) is not mesh_adjacency(writable, n)
+    key = id(obj.faces)
+    assert key in grow._KEPT
+    del obj, a
+    gc.collect()
+    assert key not in grow._KEPT  # dropped with its faces array
+
+
 def test_mesh_adjacency_refuses_a_face_index_out_of_range() -> None:
     with pytest.raises(InputError, match=r"faces: index out of range \[0, 4\): min 0, max 4"):
         mesh_adjacency(np.array([[0, 1, 4]]), 4)

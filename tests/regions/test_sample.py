@@ -37,6 +37,22 @@ def test_vertex_areas_share_out_the_surface() -> None:
     assert_allclose(areas, obj.area / 6, rtol=1e-12)  # six equal vertices, four faces each
 
 
+@pytest.mark.parametrize("name", ["mug", "bowl", "octahedron"])
+def test_vertex_areas_are_np_add_at_bit_for_bit_kept_and_shared_by_translated(name) -> None:
+    """The bincount adds the thirds in np.add.at's order: the same numbers; computed once per
+    mesh, read-only, and the translated copies (which keep the face areas) share them."""
+    from exgrasp.mesh.objects import ObjectMesh
+
+    base = builtin_object(name)
+    obj = ObjectMesh(base.vertices, base.faces, base.source, base.center_of_mass,
+                     base.watertight)
+    want = np.zeros(len(obj.vertices))
+    np.add.at(want, obj.faces.reshape(-1), np.repeat(obj.face_areas / 3.0, 3))
+    got = vertex_areas(obj)
+    assert np.array_equal(got, want) and not got.flags.writeable
+    assert vertex_areas(obj) is got and vertex_areas(obj.translated([0.5, 0.0, 0.0])) is got
+
+
 def test_contact_classes_group_equal_models() -> None:
     hard, soft = ContactModel("hard", 0.5, 6), ContactModel("soft", 0.5, 6, torsion=0.01)
     pos = np.eye(3) * 0.05

@@ -387,7 +387,8 @@ _KINDS = {"frictionless": 0, "hard": 1, "soft": 2}
 
 def _wrenches_py(normals, positions, com, u, mu, kind, edges, torsion, scale, out):  # noqa: ANN001, ANN202
     """The operations of :func:`numpy_wrench_components`, candidate by candidate, into
-    ``out`` (6, L, S). ``kind``: 0 frictionless, 1 hard, 2 soft."""
+    ``out`` (6, L, S). ``kind``: 0 frictionless, 1 hard, 2 soft. False (``out``
+    unfinished) at a zero normal, whose tangent numpy divides by zero."""
     big_l = out.shape[1]
     for s in range(normals.shape[0]):
         d0, d1, d2 = -normals[s, 0], -normals[s, 1], -normals[s, 2]
@@ -403,6 +404,8 @@ def _wrenches_py(normals, positions, com, u, mu, kind, edges, torsion, scale, ou
             x1 = d2 * a0 - d0 * 0.0
             x2 = d0 * a1 - d1 * a0
             length = math.sqrt((x0 * x0 + x1 * x1) + x2 * x2)
+            if length == 0.0:  # a zero normal: numpy's 0 / 0, which numba would raise on
+                return False
             x0 /= length
             x1 /= length
             x2 /= length
@@ -444,6 +447,7 @@ def _wrenches_py(normals, positions, com, u, mu, kind, edges, torsion, scale, ou
             out[3, e, s] = m0
             out[4, e, s] = m1
             out[5, e, s] = m2
+    return True
 
 
 def compiled_wrench_components(
@@ -456,7 +460,9 @@ def compiled_wrench_components(
     """:func:`wrench_components` by one compiled loop (numba): the same numbers.
 
     ``positions`` (S, 3) or (3 S,) and ``normals`` (S, 3), float64, checked by the
-    caller. Raises :class:`RuntimeError` without numba.
+    caller. A zero normal or a zero ``torque_scale`` (divisions by zero, which numba
+    raises on) go to :func:`numpy_wrench_components`. Raises :class:`RuntimeError`
+    without numba.
     """
     nrm = np.ascontiguousarray(normals, dtype=np.float64)
     pos = np.ascontiguousarray(positions, dtype=np.float64).reshape(-1, 3)
@@ -465,10 +471,14 @@ def compiled_wrench_components(
     edges = 0 if kind == 0 else int(model.edges)
     u = (np.zeros((0, 2)) if kind == 0
          else np.ascontiguousarray(model.tangent_directions(), dtype=np.float64))
+    scale = float(torque_scale)
+    if scale == 0.0:  # numpy's x / 0 (inf, NaN), which numba would raise on
+        return numpy_wrench_components(pos, nrm, model, com, scale)
     out = np.empty((6, model.n_extremes, len(nrm)))
-    compiled_loop(_wrenches_py, "contact wrenches")(
-        nrm, pos, com, u, float(model.friction), kind, edges, float(model.torsion),
-        float(torque_scale), out)
+    if not compiled_loop(_wrenches_py, "contact wrenches")(
+            nrm, pos, com, u, float(model.friction), kind, edges, float(model.torsion),
+            scale, out):
+        return numpy_wrench_components(pos, nrm, model, com, scale)  # a zero normal
     return out
 
 
