@@ -15,8 +15,13 @@ warm-up calls. The parts are timed where they run (each wrapped in ``time.proces
 while the whole call runs, so with the caches the kernel leaves them), per
 ``compute_regions`` call; a part missing from a tree is left out. ``around`` is the total less
 the time inside the kernel's entry points and their wrappers: ``decide_prepared`` and, where
-the tree grows regions in the compiled loop, ``grow_prepared``. Prints one JSON line.
+the tree grows regions in the compiled loop, ``grow_prepared``. ``around8`` sums the six
+parts of the eighth pass (issue 14: ``place_object``, ``land``, ``mesh_adjacency``,
+``nearest_each``, ``candidate_components``, ``vertex_areas``). ``--cold`` gives every call a
+new ``ObjectMesh`` (built before the clock starts), so nothing kept on a mesh
+(``ObjectMesh.derived``) is reused: the first call on a mesh. Prints one JSON line.
 """
+import argparse
 import json
 import time
 
@@ -35,6 +40,8 @@ PARTS = [(sample, "decide_prepared"), (sample, "grow_prepared"), (base, "place_o
          (sample, "_Constraints"), (connected, "land"), (grow, "mesh_adjacency"),
          (sample, "candidate_components"), (connected, "nearest_each"), (sample, "vertex_areas"),
          (grow, "grow_component")]
+AROUND8 = ("place_object", "land", "mesh_adjacency", "nearest_each", "candidate_components",
+           "vertex_areas")
 
 
 def _wrap(module, name: str, spent: dict) -> None:
@@ -54,18 +61,27 @@ def _wrap(module, name: str, spent: dict) -> None:
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--cold", action="store_true", help="a new ObjectMesh every call")
+    cold = parser.parse_args().cold
     m = trimesh.creation.icosphere(subdivisions=4, radius=0.05)
-    obj = ObjectMesh(np.asarray(m.vertices), np.asarray(m.faces, dtype=np.int64), "icosphere(4)",
-                     np.zeros(3), True)
+
+    def mesh() -> ObjectMesh:
+        return ObjectMesh(np.asarray(m.vertices), np.asarray(m.faces, dtype=np.int64),
+                          "icosphere(4)", np.zeros(3), True)
+
+    obj = mesh()
     fam = Family.build(sphere_example(8), ball_task(), "quality", 0.5)
     spent: dict = {}
     for module, name in PARTS:
         _wrap(module, name, spent)
-    out: dict = {"tree": exgrasp.__file__}
+    out: dict = {"tree": exgrasp.__file__, "cold": cold}
     runs = 40
+    fresh = [mesh() for _ in range(2 * (runs + 3))] if cold else []
     for conn in (True, False):
         def call(conn=conn):
-            compute_regions(fam, obj, at="vertices", samples=1, connected=conn)
+            compute_regions(fam, fresh.pop() if cold else obj, at="vertices", samples=1,
+                            connected=conn)
 
         for _ in range(3):
             call()
@@ -80,6 +96,7 @@ def main() -> None:
         row = {"total": float(np.median(totals)), "around": float(np.median(np.subtract(totals,
                                                                                     inside)))}
         row.update({k: v / runs for k, v in spent.items()})
+        row["around8"] = sum(row.get(k, 0.0) for k in AROUND8)
         out["connected" if conn else "global"] = {
             k: (round(1e3 * v, 3) if not k.endswith("calls") else v) for k, v in row.items()}
     print(json.dumps(out))

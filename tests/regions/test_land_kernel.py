@@ -181,3 +181,17 @@ def test_nearest_rows_keep_the_first_of_equal_roots_not_of_least_squares() -> No
         differ += int(np.argmin(total) != want)
         assert int(nearest_rows(pos, point)[0]) == want
     assert differ > 0
+
+
+def test_first_corners_group_the_faces_as_a_stable_argsort() -> None:
+    from exgrasp.core.membership.kernel import use_kernel
+    from exgrasp.regions.land_kernel import first_corners
+
+    rng = np.random.default_rng(4)
+    f = rng.integers(0, 30, size=(200, 3))  # vertex 30 and 31: no face starts there
+    for compiled in (True, False):
+        with use_kernel(compiled):
+            start, by_first = first_corners(f, 32)
+        assert np.array_equal(by_first, np.argsort(f[:, 0], kind="stable"))
+        assert np.array_equal(np.diff(start), np.bincount(f[:, 0], minlength=32))
+        assert start[0] == 0 and start[-1] == len(f)

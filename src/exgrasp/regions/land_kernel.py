@@ -396,10 +396,22 @@ def first_corners(faces: NDArray[np.int64], n_vertices: int
     """The faces grouped by their first corner: ``by_first[start[i]:start[i + 1]]`` are
     the faces whose corner 0 is vertex ``i`` (ascending), shapes (V + 1,) and (F,)."""
     f = np.ascontiguousarray(faces, dtype=np.int64)
-    by_first = np.argsort(f[:, 0], kind="stable").astype(np.int64)
     start = np.zeros(int(n_vertices) + 1, dtype=np.int64)
     np.cumsum(np.bincount(f[:, 0], minlength=int(n_vertices)), out=start[1:])
-    return start, by_first
+    if landing_compiled():  # a counting sort: the stable argsort's order
+        by_first = np.empty(len(f), dtype=np.int64)
+        _jit(_by_first_py)(f, start, by_first)
+        return start, by_first
+    return start, np.argsort(f[:, 0], kind="stable").astype(np.int64)
+
+
+def _by_first_py(faces, start, out):  # noqa: ANN001, ANN202
+    """Faces by first corner, ascending within each (``start`` the groups' offsets)."""
+    fill = start[:-1].copy()
+    for f in range(faces.shape[0]):
+        a = faces[f, 0]
+        out[fill[a]] = f
+        fill[a] += 1
 
 
 def nearest_rows(positions: NDArray[np.float64], points: NDArray[np.float64]
