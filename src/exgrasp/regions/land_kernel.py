@@ -87,7 +87,12 @@ def probe_cases() -> list[tuple[NDArray[np.float64], NDArray[np.float64]]]:
 def _probe() -> bool:
     faces = np.array([[0, 1, 2]], dtype=np.int64)
     for t, pts in probe_cases():
-        got, dist = land_points(t, faces, face_reach(t, faces), pts)
+        # read-only, as landing keeps them on a mesh: the same compiled specialization
+        longest, used, size = face_reach(t, faces)
+        corners = first_corners(faces, 3)
+        for a in (longest, used, *corners):
+            a.flags.writeable = False
+        got, dist = land_points(t, faces, (longest, used, size), pts, corners)
         k = len(pts)
         want = closest_on_triangles(pts, np.repeat(t[:1], k, axis=0),
                                     np.repeat(t[1:2], k, axis=0), np.repeat(t[2:], k, axis=0))
