@@ -18,7 +18,7 @@ the time inside the kernel's entry points and their wrappers: ``decide_prepared`
 the tree grows regions in the compiled loop, ``grow_prepared``. ``around8`` sums the six
 parts of the eighth pass (issue 14: ``place_object``, ``land``, ``mesh_adjacency``,
 ``nearest_each``, ``candidate_components``, ``vertex_areas``). ``--cold`` gives every call a
-new ``ObjectMesh`` (built before the clock starts), so nothing kept on a mesh
+new ``ObjectMesh`` (built just before the clock starts), so nothing kept on a mesh
 (``ObjectMesh.derived``) is reused: the first call on a mesh. Prints one JSON line.
 """
 import argparse
@@ -77,20 +77,19 @@ def main() -> None:
         _wrap(module, name, spent)
     out: dict = {"tree": exgrasp.__file__, "cold": cold}
     runs = 40
-    fresh = [mesh() for _ in range(2 * (runs + 3))] if cold else []
     for conn in (True, False):
-        def call(conn=conn):
-            compute_regions(fam, fresh.pop() if cold else obj, at="vertices", samples=1,
-                            connected=conn)
+        def call(target: ObjectMesh, conn=conn):
+            compute_regions(fam, target, at="vertices", samples=1, connected=conn)
 
         for _ in range(3):
-            call()
+            call(mesh() if cold else obj)
         spent.clear()
         totals, inside = [], []
         for _ in range(runs):
+            target = mesh() if cold else obj  # built before the clock starts
             before = sum(spent.get(k, 0.0) for k in KERNEL)
             c = time.process_time()
-            call()
+            call(target)
             totals.append(time.process_time() - c)
             inside.append(sum(spent.get(k, 0.0) for k in KERNEL) - before)
         row = {"total": float(np.median(totals)), "around": float(np.median(np.subtract(totals,

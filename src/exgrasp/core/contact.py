@@ -386,18 +386,29 @@ _KINDS = {"frictionless": 0, "hard": 1, "soft": 2}
 
 
 def _wrenches_py(normals, positions, com, u, mu, kind, edges, torsion, scale, out):  # noqa: ANN001, ANN202
-    """The operations of :func:`numpy_wrench_components`, candidate by candidate, into
-    ``out`` (6, L, S). ``kind``: 0 frictionless, 1 hard, 2 soft. False (``out``
+    """The operations of :func:`numpy_wrench_components` into ``out`` (6, L, S): the
+    tangents candidate by candidate, then each row of forces and torques over the
+    candidates (element-wise, so the compiler may vectorise it without reordering a
+    single operation). ``kind``: 0 frictionless, 1 hard, 2 soft. False (``out``
     unfinished) at a zero normal, whose tangent numpy divides by zero."""
+    n = normals.shape[0]
     big_l = out.shape[1]
-    for s in range(normals.shape[0]):
-        d0, d1, d2 = -normals[s, 0], -normals[s, 1], -normals[s, 2]
-        if kind == 0:
-            out[0, 0, s] = d0
-            out[1, 0, s] = d1
-            out[2, 0, s] = d2
-        else:
+    d = np.empty((3, n))
+    r = np.empty((3, n))
+    for s in range(n):
+        for i in range(3):
+            d[i, s] = -normals[s, i]
+            r[i, s] = positions[s, i] - com[i]
+    if kind == 0:
+        for i in range(3):
+            for s in range(n):
+                out[i, 0, s] = d[i, s]
+    else:
+        t1 = np.empty((3, n))
+        t2 = np.empty((3, n))
+        for s in range(n):
             # _tangents: cross3(d, a) with a = (a0, a1, 0), normalised, then cross3(d, t1)
+            d0, d1, d2 = d[0, s], d[1, s], d[2, s]
             a0 = 1.0 if abs(d0) < 0.9 else 0.0
             a1 = 1.0 - a0
             x0 = d1 * 0.0 - d2 * a1
@@ -409,44 +420,33 @@ def _wrenches_py(normals, positions, com, u, mu, kind, edges, torsion, scale, ou
             x0 /= length
             x1 /= length
             x2 /= length
-            y0 = d1 * x2 - d2 * x1
-            y1 = d2 * x0 - d0 * x2
-            y2 = d0 * x1 - d1 * x0
+            t1[0, s], t1[1, s], t1[2, s] = x0, x1, x2
+            t2[0, s] = d1 * x2 - d2 * x1
+            t2[1, s] = d2 * x0 - d0 * x2
+            t2[2, s] = d0 * x1 - d1 * x0
+        for i in range(3):
             for e in range(edges):
-                out[0, e, s] = (u[e, 0] * x0 + u[e, 1] * y0) * mu + d0
-                out[1, e, s] = (u[e, 0] * x1 + u[e, 1] * y1) * mu + d1
-                out[2, e, s] = (u[e, 0] * x2 + u[e, 1] * y2) * mu + d2
+                u0, u1 = u[e, 0], u[e, 1]
+                for s in range(n):
+                    out[i, e, s] = (u0 * t1[i, s] + u1 * t2[i, s]) * mu + d[i, s]
             for e in range(edges, big_l):
-                out[0, e, s] = d0
-                out[1, e, s] = d1
-                out[2, e, s] = d2
-        r0 = positions[s, 0] - com[0]
-        r1 = positions[s, 1] - com[1]
-        r2 = positions[s, 2] - com[2]
+                for s in range(n):
+                    out[i, e, s] = d[i, s]
+    for i in range(3):
+        j = (i + 1) % 3
+        k = (i + 2) % 3
         for e in range(big_l):
-            f0, f1, f2 = out[0, e, s], out[1, e, s], out[2, e, s]
-            m0 = r1 * f2 - r2 * f1
-            m1 = r2 * f0 - r0 * f2
-            m2 = r0 * f1 - r1 * f0
-            if kind == 2 and e == edges:
-                m0 += torsion * d0
-                m1 += torsion * d1
-                m2 += torsion * d2
-            elif kind == 2 and e == edges + 1:
-                m0 += -torsion * d0
-                m1 += -torsion * d1
-                m2 += -torsion * d2
+            if kind == 2 and e >= edges:  # the torsion rows: + (+-torsion) d_i
+                w = torsion if e == edges else -torsion
+                for s in range(n):
+                    out[3 + i, e, s] = (r[j, s] * out[k, e, s] - r[k, s] * out[j, e, s]
+                                        + w * d[i, s])
             else:
-                m0 += 0.0
-                m1 += 0.0
-                m2 += 0.0
+                for s in range(n):
+                    out[3 + i, e, s] = (r[j, s] * out[k, e, s] - r[k, s] * out[j, e, s]) + 0.0
             if scale != 1.0:
-                m0 /= scale
-                m1 /= scale
-                m2 /= scale
-            out[3, e, s] = m0
-            out[4, e, s] = m1
-            out[5, e, s] = m2
+                for s in range(n):
+                    out[3 + i, e, s] /= scale
     return True
 
 

@@ -267,10 +267,16 @@ def _nearest_py(positions, points, out):  # noqa: ANN001, ANN202
         best = np.inf
         at = 0
         for s in range(n):
-            total = 0.0
-            for i in range(dim):
-                e = positions[s, i] - points[k, i]
-                total = e * e if i == 0 else total + e * e
+            if dim == 3:  # the common case, unrolled
+                e0 = positions[s, 0] - points[k, 0]
+                e1 = positions[s, 1] - points[k, 1]
+                e2 = positions[s, 2] - points[k, 2]
+                total = (e0 * e0 + e1 * e1) + e2 * e2
+            else:
+                total = 0.0
+                for i in range(dim):
+                    e = positions[s, i] - points[k, i]
+                    total = e * e if i == 0 else total + e * e
             if total != total:  # argmin: the first NaN
                 at = s
                 break
