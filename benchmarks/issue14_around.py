@@ -15,8 +15,8 @@ warm-up calls. The parts are timed where they run (each wrapped in ``time.proces
 while the whole call runs, so with the caches the kernel leaves them), per
 ``compute_regions`` call; a part missing from a tree is left out. ``around`` is the total less
 the time inside the kernel's entry points and their wrappers: ``decide_prepared`` and, where
-the tree grows regions in the compiled loop, ``grow_prepared``. ``around8`` sums the six
-parts of the eighth pass (issue 14: ``place_object``, ``land``, ``mesh_adjacency``,
+the tree grows regions in the compiled loop, ``grow_prepared`` or ``grow_all_prepared``.
+``around8`` sums the six parts of the eighth pass (issue 14: ``place_object``, ``land``, ``mesh_adjacency``,
 ``nearest_each``, ``candidate_components``, ``vertex_areas``). ``--cold`` gives every call a
 new ``ObjectMesh`` (built just before the clock starts), so nothing kept on a mesh
 (``ObjectMesh.derived``) is reused: the first call on a mesh. Prints one JSON line.
@@ -35,8 +35,9 @@ from exgrasp.core.task import ball_task
 from exgrasp.mesh.objects import ObjectMesh
 from exgrasp.regions import base, compute_regions, connected, grow, sample
 
-KERNEL = ("decide_prepared", "grow_prepared")
-PARTS = [(sample, "decide_prepared"), (sample, "grow_prepared"), (base, "place_object"),
+KERNEL = ("decide_prepared", "grow_prepared", "grow_all_prepared")
+PARTS = [(sample, "decide_prepared"), (sample, "grow_prepared"), (sample, "grow_all_prepared"),
+         (base, "place_object"),
          (sample, "_Constraints"), (connected, "land"), (grow, "mesh_adjacency"),
          (sample, "candidate_components"), (connected, "nearest_each"), (sample, "vertex_areas"),
          (grow, "grow_component")]
