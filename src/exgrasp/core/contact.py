@@ -21,6 +21,7 @@ restriction to the plane: force ``(fx, fy)``, torque ``rx fy - ry fx``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal, Protocol
 
@@ -28,9 +29,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
+from .membership.kernel import HAVE_NUMBA, compiled_loop, kernel_enabled
 
 ContactType = Literal["frictionless", "hard", "soft"]
 CONTACT_TYPES: tuple[str, ...] = ("frictionless", "hard", "soft")
+COMPILED_MIN = 64
+"""Candidates from which :func:`wrench_components` runs its compiled loop (fewer: numpy,
+whose per-call cost is then small, and no numba import for a few contacts)."""
 
 
 @dataclass(frozen=True)
@@ -302,7 +307,10 @@ def wrench_components(
     Every number is the one :func:`point_wrenches` of :func:`contact_forces`
     gives (the same products, sums and quotients in the same order, element by
     element, down to the sign of zero), but each step works on whole rows of
-    ``S`` candidates instead of 3-vectors, which is several times faster.
+    ``S`` candidates instead of 3-vectors, which is several times faster. From
+    :data:`COMPILED_MIN` candidates, where the compiled kernel runs
+    (:func:`~exgrasp.core.membership.kernel.kernel_enabled`), one compiled loop does
+    the same operations candidate by candidate (no temporaries; the same numbers).
     """
     normals = np.asarray(normals, dtype=np.float64)
     positions = np.asarray(positions, dtype=np.float64)
@@ -311,6 +319,23 @@ def wrench_components(
         # numpy errors the old 3-vector formulas raised here)
         raise ValueError(f"contact wrenches: positions and normals: expected (S, 3) each, got "
                          f"shapes {positions.shape} and {normals.shape}")
+    if len(normals) >= COMPILED_MIN and HAVE_NUMBA and kernel_enabled():
+        return compiled_wrench_components(positions, normals, model, center_of_mass,
+                                          torque_scale)
+    return numpy_wrench_components(positions, normals, model, center_of_mass, torque_scale)
+
+
+def numpy_wrench_components(
+    positions: NDArray[np.float64],
+    normals: NDArray[np.float64],
+    model: ContactModel,
+    center_of_mass: ArrayLike = (0.0, 0.0, 0.0),
+    torque_scale: float = 1.0,
+) -> NDArray[np.float64]:
+    """:func:`wrench_components` in numpy, a few operations on whole rows of candidates.
+
+    ``positions`` (S, 3) or (3 S,) and ``normals`` (S, 3), float64, checked by the caller.
+    """
     d = -np.ascontiguousarray(normals.T)  # (3, S)
     p = np.ascontiguousarray(positions.reshape(-1, 3).T)
     com = np.asarray(center_of_mass, dtype=np.float64).reshape(3)
@@ -354,6 +379,106 @@ def wrench_components(
             torque += 0.0
         if scale != 1.0:  # x / 1 is x, exactly
             torque /= scale
+    return out
+
+
+_KINDS = {"frictionless": 0, "hard": 1, "soft": 2}
+
+
+def _wrenches_py(normals, positions, com, u, mu, kind, edges, torsion, scale, out):  # noqa: ANN001, ANN202
+    """The operations of :func:`numpy_wrench_components` into ``out`` (6, L, S): the
+    tangents candidate by candidate, then each row of forces and torques over the
+    candidates (element-wise, so the compiler may vectorise it without reordering a
+    single operation). ``kind``: 0 frictionless, 1 hard, 2 soft. False (``out``
+    unfinished) at a zero normal, whose tangent numpy divides by zero."""
+    n = normals.shape[0]
+    big_l = out.shape[1]
+    d = np.empty((3, n))
+    r = np.empty((3, n))
+    for s in range(n):
+        for i in range(3):
+            d[i, s] = -normals[s, i]
+            r[i, s] = positions[s, i] - com[i]
+    if kind == 0:
+        for i in range(3):
+            for s in range(n):
+                out[i, 0, s] = d[i, s]
+    else:
+        t1 = np.empty((3, n))
+        t2 = np.empty((3, n))
+        for s in range(n):
+            # _tangents: cross3(d, a) with a = (a0, a1, 0), normalised, then cross3(d, t1)
+            d0, d1, d2 = d[0, s], d[1, s], d[2, s]
+            a0 = 1.0 if abs(d0) < 0.9 else 0.0
+            a1 = 1.0 - a0
+            x0 = d1 * 0.0 - d2 * a1
+            x1 = d2 * a0 - d0 * 0.0
+            x2 = d0 * a1 - d1 * a0
+            length = math.sqrt((x0 * x0 + x1 * x1) + x2 * x2)
+            if length == 0.0:  # a zero normal: numpy's 0 / 0, which numba would raise on
+                return False
+            x0 /= length
+            x1 /= length
+            x2 /= length
+            t1[0, s], t1[1, s], t1[2, s] = x0, x1, x2
+            t2[0, s] = d1 * x2 - d2 * x1
+            t2[1, s] = d2 * x0 - d0 * x2
+            t2[2, s] = d0 * x1 - d1 * x0
+        for i in range(3):
+            for e in range(edges):
+                u0, u1 = u[e, 0], u[e, 1]
+                for s in range(n):
+                    out[i, e, s] = (u0 * t1[i, s] + u1 * t2[i, s]) * mu + d[i, s]
+            for e in range(edges, big_l):
+                for s in range(n):
+                    out[i, e, s] = d[i, s]
+    for i in range(3):
+        j = (i + 1) % 3
+        k = (i + 2) % 3
+        for e in range(big_l):
+            if kind == 2 and e >= edges:  # the torsion rows: + (+-torsion) d_i
+                w = torsion if e == edges else -torsion
+                for s in range(n):
+                    out[3 + i, e, s] = (r[j, s] * out[k, e, s] - r[k, s] * out[j, e, s]
+                                        + w * d[i, s])
+            else:
+                for s in range(n):
+                    out[3 + i, e, s] = (r[j, s] * out[k, e, s] - r[k, s] * out[j, e, s]) + 0.0
+            if scale != 1.0:
+                for s in range(n):
+                    out[3 + i, e, s] /= scale
+    return True
+
+
+def compiled_wrench_components(
+    positions: NDArray[np.float64],
+    normals: NDArray[np.float64],
+    model: ContactModel,
+    center_of_mass: ArrayLike = (0.0, 0.0, 0.0),
+    torque_scale: float = 1.0,
+) -> NDArray[np.float64]:
+    """:func:`wrench_components` by one compiled loop (numba): the same numbers.
+
+    ``positions`` (S, 3) or (3 S,) and ``normals`` (S, 3), float64, checked by the
+    caller. A zero normal or a zero ``torque_scale`` (divisions by zero, which numba
+    raises on) go to :func:`numpy_wrench_components`. Raises :class:`RuntimeError`
+    without numba.
+    """
+    nrm = np.ascontiguousarray(normals, dtype=np.float64)
+    pos = np.ascontiguousarray(positions, dtype=np.float64).reshape(-1, 3)
+    com = np.ascontiguousarray(center_of_mass, dtype=np.float64).reshape(3)
+    kind = _KINDS[model.type]
+    edges = 0 if kind == 0 else int(model.edges)
+    u = (np.zeros((0, 2)) if kind == 0
+         else np.ascontiguousarray(model.tangent_directions(), dtype=np.float64))
+    scale = float(torque_scale)
+    if scale == 0.0:  # numpy's x / 0 (inf, NaN), which numba would raise on
+        return numpy_wrench_components(pos, nrm, model, com, scale)
+    out = np.empty((6, model.n_extremes, len(nrm)))
+    if not compiled_loop(_wrenches_py, "contact wrenches")(
+            nrm, pos, com, u, float(model.friction), kind, edges, float(model.torsion),
+            scale, out):
+        return numpy_wrench_components(pos, nrm, model, com, scale)  # a zero normal
     return out
 
 
