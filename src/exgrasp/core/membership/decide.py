@@ -354,17 +354,16 @@ def grow_all_prepared(
     bnd = joint.bounds + threshold
     pivots = GAME_PIVOTS if max_pivots is None else max_pivots
     ok_open = 0
+    opened = np.zeros(n, dtype=np.int64)  # open candidates seen so far, per contact
     with single_threaded_blas():
         while n_start.any():
             need = grow_all_candidates(yt, n_start, indptr, indices, joint.normals,
                                        joint.normals_t, bnd, joint.starts, joint.ends, growth,
                                        pivots, joint.normals_t32)
             n_start[:] = 0
-            for c in np.flatnonzero(growth.counts):
-                m = int(growth.counts[c])
-                open_ = np.flatnonzero(growth.statuses[c, :m] == 0)
-                if not len(open_):
-                    continue
+            for c in np.flatnonzero(growth.hist[:, 2] > opened):  # contacts left with games
+                opened[c] = growth.hist[c, 2]
+                open_ = np.flatnonzero(growth.statuses[c, : growth.counts[c]] == 0)
                 # the games the kernel left open, played by the numpy path
                 rows = growth.queues[c, open_]
                 g = int(joint.groups[c])
