@@ -164,3 +164,26 @@ def test_candidate_components_are_the_family_s_wrenches_component_major(mug) -> 
     got = candidate_components(fam2, 0, pos, nor)
     assert np.array_equal(got, component_major(other.candidate_wrenches(0, pos, nor)))
     assert np.array_equal(got, 2.0 * candidate_components(fam, 0, pos, nor))
+
+
+@pytest.mark.parametrize("kernel", [False, True] if HAVE_NUMBA else [False])
+def test_grown_regions_of_interleaved_models_keep_each_contacts_seed_and_members(kernel) -> None:
+    """An example whose contact models interleave (mu 0.5, 0.7, 0.5, 0.7, ...: two classes,
+    each grown in turn) gives every contact its own seed, reason and members, in contact
+    order: the same as deciding everything and then taking the components (grow=False)."""
+    g0 = builtin_example("octahedron-8-hard")
+    hard = g0.models[0]
+    other = ContactModel("hard", 0.7, 6)  # another model: another class of candidates
+    models = tuple(hard if i % 2 == 0 else other for i in range(g0.n_contacts))
+    g = Grasp(g0.positions, g0.normals, models, g0.center_of_mass, g0.torque_scale)
+    fam = Family.build(g, gravity_task(), "quality", 0.3)
+    obj = place_object(builtin_object("octahedron"), fam)
+    with use_kernel(kernel):
+        grown = sample_regions(fam, obj, 3000, 0, connected=True)
+        every = sample_regions(fam, obj, 3000, 0, connected=True, grow=False)
+    assert len(contact_classes(fam)) == 2
+    a, b = grown["params"]["connected"], every["params"]["connected"]
+    assert a["seeds"] == b["seeds"] and a["empty_reasons"] == b["empty_reasons"]
+    assert len(set(a["seeds"])) == fam.n_contacts  # one seed per face: the order matters
+    assert np.array_equal(grown["members"], every["members"])
+    assert grown["members"].any(axis=1).sum() >= 4
