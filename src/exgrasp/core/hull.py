@@ -22,6 +22,7 @@ except ImportError:  # pragma: no cover - a scipy without it: ConvexHull is used
 
 from ..errors import DegenerateExampleError, ExgraspWarning
 from ..tol import TOL
+from .hull_kernel import facet_groups, hull_compiled, incidence_runs, ridge_pairs, vertex_checks
 
 
 def wrench_scale(points: ArrayLike) -> float:
@@ -163,8 +164,8 @@ def _group_sums(rows: NDArray[np.float64], labels: NDArray[np.int64],
     over all rows (each group's sum is its own reduction), at half the cost when most
     groups are single facets.
     """
-    out = np.compress(first, rows, axis=0)
     shared = np.flatnonzero(merged)
+    starts = order = shared
     if len(shared):
         order = shared[np.argsort(labels[shared], kind="stable")]
         lab = labels[order]
@@ -172,7 +173,18 @@ def _group_sums(rows: NDArray[np.float64], labels: NDArray[np.int64],
         new[0] = True
         np.not_equal(lab[1:], lab[:-1], out=new[1:])
         starts = np.flatnonzero(new)
-        out[lab[starts]] = np.add.reduceat(rows.take(order, axis=0), starts, axis=0)
+    return _sums_in_order(rows, labels, first, order, starts)
+
+
+def _sums_in_order(rows: NDArray[np.float64], labels: NDArray[np.int64],
+                   first: NDArray[np.bool_], order: NDArray[np.int64],
+                   starts: NDArray[np.int64]) -> NDArray[np.float64]:
+    """:func:`_group_sums` given ``order`` (the merged rows sorted by label, stable) and
+    ``starts`` (where each label's run begins in it)."""
+    out = np.compress(first, rows, axis=0)
+    if len(order):
+        out[labels.take(order.take(starts))] = np.add.reduceat(
+            rows.take(order, axis=0), starts, axis=0)
     return out
 
 
@@ -318,16 +330,40 @@ def _certified_facets(
     """
     dim = p.shape[1]
     eq = np.asarray(hull.equations, dtype=np.float64)
-    labels, first, merged = _facet_groups(eq, TOL.facet_merge, hull.neighbors)
-    summed = _group_sums(eq[:, :dim], labels, first, merged)  # (groups, D), labels 0, 1, ...
-    normals = summed / np.sqrt(np.einsum("gd,gd->g", summed, summed))[:, None]
     simplices = np.asarray(hull.simplices)
+    compiled = hull_compiled()
+    if compiled:  # the same groups and sums (hull_kernel's docstring)
+        tol = TOL.facet_merge
+        f, g = ridge_pairs(eq[:, -1], hull.neighbors, tol * tol)
+        diff = eq.take(f, axis=0) - eq.take(g, axis=0)
+        close = np.einsum("ij,ij->i", diff, diff) <= tol * tol
+        labels, first, _, order, starts = facet_groups(f[close], g[close], len(eq))
+        summed = _sums_in_order(eq[:, :dim], labels, first, order, starts)
+    else:
+        labels, first, merged = _facet_groups(eq, TOL.facet_merge, hull.neighbors)
+        summed = _group_sums(eq[:, :dim], labels, first, merged)  # (groups, D), labels 0, 1, ...
+    normals = summed / np.sqrt(np.einsum("gd,gd->g", summed, summed))[:, None]
+    radius = (float(np.sqrt(np.einsum("md,md->m", p, p).max())) / scale
+              if check_drift and len(p) else 0.0)
     prod = None
     if len(p) * len(normals) <= _BLOCK:
         # one product gives the offsets (its column maxima), every vertex's gap and,
         # kept, the incidence sets
         prod = p @ normals.T  # (M, groups)
         offsets = prod.max(axis=0)
+        if compiled:
+            least, bound_max, at_origin = vertex_checks(prod, offsets, labels, simplices, eq,
+                                                        normals, scale, radius, origin,
+                                                        check_drift)
+            if check_drift and not bound_max <= 0.5 * TOL.incidence:  # a NaN fails too
+                drift = _drift(hull, p / scale)
+                if not drift <= TOL.incidence:
+                    return f"Qhull's facets miss the points by {drift:.2g} (relative)"
+            worst = -least / scale
+            if not worst <= 0.5 * TOL.incidence:  # a NaN fails too
+                return _inside_reason(worst)
+            offsets[at_origin] = 0.0
+            return normals, offsets, prod
         facet_offsets = offsets.take(labels)
         at = np.multiply(simplices, prod.shape[1], dtype=np.int64)  # flat (vertex, facet)
         at += labels[:, None]
@@ -345,7 +381,6 @@ def _certified_facets(
     if check_drift:
         raw = normals.take(labels, axis=0)
         np.subtract(eq[:, :dim], raw, out=raw)
-        radius = float(np.sqrt(np.einsum("md,md->m", p, p).max())) / scale if len(p) else 0.0
         bound = (np.abs(facet_offsets / scale + eq[:, dim])
                  + np.sqrt(np.einsum("fd,fd->f", raw, raw)) * radius)
         if not bound.max() <= 0.5 * TOL.incidence:  # a NaN fails too
@@ -355,11 +390,16 @@ def _certified_facets(
     worst = float(-gap.min()) / scale if gap.size else 0.0
     # half the incidence tolerance: rounding in incidence() must not undo the check
     if not worst <= 0.5 * TOL.incidence:  # a NaN fails too
-        return (f"a facet vertex lies {worst:.2g} (relative) inside its facet, over half the "
-                f"incidence tolerance {TOL.incidence:g}")
+        return _inside_reason(worst)
     if origin is not None:
         offsets[labels[np.flatnonzero(simplices.reshape(-1) == origin) // dim]] = 0.0
     return normals, offsets, prod
+
+
+def _inside_reason(worst: float) -> str:
+    # half the incidence tolerance: rounding in incidence() must not undo the check
+    return (f"a facet vertex lies {worst:.2g} (relative) inside its facet, over half the "
+            f"incidence tolerance {TOL.incidence:g}")
 
 
 def hull_halfspaces(
@@ -536,12 +576,17 @@ def incidence(
 def incidence_from_products(
     products: NDArray[np.float64], offsets: ArrayLike, scale: float
 ) -> list[NDArray[np.int64]]:
-    """:func:`incidence` from the products ``n_h . p_i``, shape (M, H) (overwritten).
+    """:func:`incidence` from the products ``n_h . p_i``, shape (M, H) (may be overwritten).
 
     Read-only index arrays (views of one array), one per row.
     """
     d = np.asarray(offsets, dtype=np.float64)
     h = len(d)
+    if hull_compiled() and products.ndim == 2 and products.shape[1] == h:
+        # one pass, the same subtraction and test (products left as they are)
+        cols, b = incidence_runs(products, d, -TOL.incidence * scale)
+        cols.flags.writeable = False
+        return [cols[i:j] for i, j in zip(b[:-1], b[1:], strict=True)]
     gap = products
     gap -= d[None, :]  # in place: a fresh (M, H) temporary costs more than the product
     # flat indices, row-major: by point, facets ascending (a 1-D nonzero is ~5x faster)
