@@ -22,7 +22,6 @@ from .hull import Hull
 from .membership.blas import single_threaded_blas
 from .membership.decide import MembershipStats, decide_membership
 from .membership.game import lp_margins
-from .quality import quality_from_support
 from .task import Task
 
 GOALS: tuple[str, ...] = ("quality", "any-task", "closure")
@@ -32,15 +31,31 @@ GOALS: tuple[str, ...] = ("quality", "any-task", "closure")
 # --------------------------------------------------------------------------- epsilon
 
 
-def _read_only(a: ArrayLike) -> NDArray[np.int64]:
-    """A read-only copy of an index array (or the array itself when it is a read-only
-    int64 view of a read-only array, which nobody can make writable again)."""
-    if (isinstance(a, np.ndarray) and a.dtype == np.int64 and not a.flags.writeable
-            and isinstance(a.base, np.ndarray) and not a.base.flags.writeable):
+def _read_only(a: ArrayLike, dtype: type = np.int64) -> NDArray:
+    """A read-only copy of an array of ``dtype`` (or the array itself when it is a read-only
+    view of that dtype of a read-only array, which nobody can make writable again)."""
+    if (type(a) is np.ndarray and a.dtype == dtype and not a.flags.writeable
+            and type(a.base) is np.ndarray and not a.base.flags.writeable):
         return a
-    out = np.array(a, dtype=np.int64)
+    out = np.array(a, dtype=dtype)
     out.flags.writeable = False
     return out
+
+
+def _frozen_view(a: NDArray) -> NDArray:
+    """``a`` (an array nobody else holds: made here, or a fresh result of ``Task.support``)
+    made read-only, as a view that :func:`_read_only` keeps."""
+    a.flags.writeable = False
+    return a.view()
+
+
+def _quality_at(offsets: NDArray[np.float64], sigma_push: NDArray[np.float64],
+                push: NDArray[np.int64]) -> float:
+    """:func:`~exgrasp.core.quality.quality_from_support` given the facets ``push`` the task
+    pushes against and the task's support on them, ``sigma_push`` (the same numbers)."""
+    if not len(push):
+        return float("inf")
+    return float(np.min(np.maximum(offsets.take(push), 0.0) / sigma_push))
 
 
 def epsilon_quality(
@@ -126,9 +141,7 @@ class Family:
 
     def __post_init__(self) -> None:
         sigma = self.task.support(self.hull.normals) if self.task_support is None else self.task_support
-        sigma = np.array(sigma, dtype=np.float64)
-        sigma.flags.writeable = False
-        object.__setattr__(self, "task_support", sigma)
+        object.__setattr__(self, "task_support", _read_only(sigma, np.float64))
         object.__setattr__(self, "rho", tuple(
             tuple(_read_only(r) for r in per_contact) for per_contact in self.rho
         ))
@@ -178,9 +191,14 @@ class Family:
             t1 = time.perf_counter()
             sigma = task.support(hull.normals)  # once: quality, epsilon and acceptance use it
             task_scale = task.scale
-            q = quality_from_support(hull.offsets, sigma, task_scale)
+            # the facets the task pushes against, once: quality_from_support's test (and
+            # epsilon_from_support's), with its numbers
+            pushing = sigma > TOL.zero_offset * task_scale
+            push = np.flatnonzero(pushing)
+            sigma_push = sigma.take(push)
+            q = _quality_at(hull.offsets, sigma_push, push)
             zero = hull.zero_facets
-            blocked = zero[sigma[zero] > TOL.zero_offset * task_scale]
+            blocked = zero[pushing.take(zero)]
             if goal == "quality":
                 if len(blocked):
                     raise DegenerateExampleError(
@@ -192,7 +210,7 @@ class Family:
                     )
                 if not np.isfinite(q):
                     raise InputError("task: every task wrench is zero; there is nothing to guarantee")
-                eps = epsilon_from_support(sigma, task_scale, float(beta), q)
+                eps = float(beta) * q * np.where(pushing, sigma, 0.0)  # epsilon_from_support
             elif goal == "any-task":
                 eps = epsilon_any_task(hull.offsets, float(beta))
             else:
@@ -210,12 +228,12 @@ class Family:
                         f"facet distance {float(hull.offsets[hull.offsets > 0].min()):.6g}"
                     )
             eps.flags.writeable = False
-            guaranteed = quality_from_support(eps, sigma, task_scale)
+            guaranteed = _quality_at(eps, sigma_push, push)  # quality_from_support(eps, sigma)
             if goal == "closure" and len(blocked):
                 guaranteed = 0.0
             t2 = time.perf_counter()
             return cls(example, task, goal, float(beta), hull, eps, rho, q, guaranteed,
-                       {"hull": t1 - t0, "epsilon": t2 - t1}, sigma)
+                       {"hull": t1 - t0, "epsilon": t2 - t1}, _frozen_view(sigma))
 
     @property
     def n_contacts(self) -> int:
@@ -243,8 +261,9 @@ class Family:
             relax = self.epsilon == 0
             relax &= sigma < -TOL.zero_offset * self.task.scale
             at = np.flatnonzero(relax)
-            slack = self.beta * self.example_quality * np.abs(sigma[at]) / 2.0
-            bound[at] = -np.minimum(TOL.zero_facet_slack * scale, slack)
+            if len(at):
+                slack = self.beta * self.example_quality * np.abs(sigma[at]) / 2.0
+                bound[at] = -np.minimum(TOL.zero_facet_slack * scale, slack)
         return bound
 
     def constraints(self, n: int) -> tuple[NDArray[np.int64], list[NDArray[np.int64]]]:

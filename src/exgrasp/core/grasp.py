@@ -141,8 +141,15 @@ class Grasp:
             return stack_extremes([self.contact_extremes(n) for n in range(self.n_contacts)], 6)
         # one contact_wrenches call per distinct model: row by row the same arithmetic as
         # contact_extremes (every step is elementwise over contacts), so the same numbers
+        classes = classes_by_model(self.models)
+        if len(classes) == 1:  # one model: its (N, L, 6) block is already contact by contact
+            y = contact_wrenches(self.positions, self.normals, self.models[0],
+                                 self.center_of_mass, self.torque_scale)
+            n, big_l = y.shape[:2]
+            return (y.reshape(n * big_l, 6), np.repeat(np.arange(n, dtype=np.int64), big_l),
+                    np.tile(np.arange(big_l, dtype=np.int64), n))
         blocks: list[NDArray[np.float64]] = [np.zeros((0, 6))] * self.n_contacts
-        for members in classes_by_model(self.models):
+        for members in classes:
             y = contact_wrenches(self.positions[members], self.normals[members],
                                  self.models[members[0]], self.center_of_mass, self.torque_scale)
             for n, block in zip(members, y, strict=True):

@@ -22,7 +22,7 @@ except ImportError:  # pragma: no cover - a scipy without it: ConvexHull is used
 
 from ..errors import DegenerateExampleError, ExgraspWarning
 from ..tol import TOL
-from .hull_kernel import facet_groups, hull_compiled, incidence_runs, ridge_pairs, vertex_checks
+from .hull_kernel import hull_compiled, incidence_runs, merge_groups, vertex_checks
 
 
 def wrench_scale(points: ArrayLike) -> float:
@@ -164,8 +164,8 @@ def _group_sums(rows: NDArray[np.float64], labels: NDArray[np.int64],
     over all rows (each group's sum is its own reduction), at half the cost when most
     groups are single facets.
     """
+    out = np.compress(first, rows, axis=0)
     shared = np.flatnonzero(merged)
-    starts = order = shared
     if len(shared):
         order = shared[np.argsort(labels[shared], kind="stable")]
         lab = labels[order]
@@ -173,18 +173,7 @@ def _group_sums(rows: NDArray[np.float64], labels: NDArray[np.int64],
         new[0] = True
         np.not_equal(lab[1:], lab[:-1], out=new[1:])
         starts = np.flatnonzero(new)
-    return _sums_in_order(rows, labels, first, order, starts)
-
-
-def _sums_in_order(rows: NDArray[np.float64], labels: NDArray[np.int64],
-                   first: NDArray[np.bool_], order: NDArray[np.int64],
-                   starts: NDArray[np.int64]) -> NDArray[np.float64]:
-    """:func:`_group_sums` given ``order`` (the merged rows sorted by label, stable) and
-    ``starts`` (where each label's run begins in it)."""
-    out = np.compress(first, rows, axis=0)
-    if len(order):
-        out[labels.take(order.take(starts))] = np.add.reduceat(
-            rows.take(order, axis=0), starts, axis=0)
+        out[lab[starts]] = np.add.reduceat(rows.take(order, axis=0), starts, axis=0)
     return out
 
 
@@ -331,20 +320,17 @@ def _certified_facets(
     dim = p.shape[1]
     eq = np.asarray(hull.equations, dtype=np.float64)
     simplices = np.asarray(hull.simplices)
-    compiled = hull_compiled()
-    if compiled:  # the same groups and sums (hull_kernel's docstring)
-        tol = TOL.facet_merge
-        f, g = ridge_pairs(eq[:, -1], hull.neighbors, tol * tol)
-        diff = eq.take(f, axis=0) - eq.take(g, axis=0)
-        close = np.einsum("ij,ij->i", diff, diff) <= tol * tol
-        labels, first, _, order, starts = facet_groups(f[close], g[close], len(eq))
-        summed = _sums_in_order(eq[:, :dim], labels, first, order, starts)
+    groups = merge_groups(eq, hull.neighbors, TOL.facet_merge) if hull_compiled() else None
+    compiled = groups is not None
+    if compiled:  # the same groups, the same sums (hull_kernel's docstring)
+        labels, first, order, starts, dest = groups
+        summed = np.compress(first, eq[:, :dim], axis=0)
+        if len(order):
+            summed[dest] = np.add.reduceat(eq[:, :dim].take(order, axis=0), starts, axis=0)
     else:
         labels, first, merged = _facet_groups(eq, TOL.facet_merge, hull.neighbors)
         summed = _group_sums(eq[:, :dim], labels, first, merged)  # (groups, D), labels 0, 1, ...
     normals = summed / np.sqrt(np.einsum("gd,gd->g", summed, summed))[:, None]
-    radius = (float(np.sqrt(np.einsum("md,md->m", p, p).max())) / scale
-              if check_drift and len(p) else 0.0)
     prod = None
     if len(p) * len(normals) <= _BLOCK:
         # one product gives the offsets (its column maxima), every vertex's gap and,
@@ -353,8 +339,7 @@ def _certified_facets(
         offsets = prod.max(axis=0)
         if compiled:
             least, bound_max, at_origin = vertex_checks(prod, offsets, labels, simplices, eq,
-                                                        normals, scale, radius, origin,
-                                                        check_drift)
+                                                        normals, p, scale, origin, check_drift)
             if check_drift and not bound_max <= 0.5 * TOL.incidence:  # a NaN fails too
                 drift = _drift(hull, p / scale)
                 if not drift <= TOL.incidence:
@@ -379,6 +364,7 @@ def _certified_facets(
             gap[f] = (np.einsum("fkd,fd->fk", p[simplices[f]], normals[labels[f]])
                       - facet_offsets[f][:, None])
     if check_drift:
+        radius = float(np.sqrt(np.einsum("md,md->m", p, p).max())) / scale if len(p) else 0.0
         raw = normals.take(labels, axis=0)
         np.subtract(eq[:, :dim], raw, out=raw)
         bound = (np.abs(facet_offsets / scale + eq[:, dim])
@@ -455,6 +441,14 @@ def hull_facets(
         missing directions), are more than :data:`MAX_HULL_POINTS`, or no
         certified hull can be built.
     """
+    normals, offsets, prod, _ = _scaled_hull_facets(points, include_origin)
+    return normals, offsets, prod
+
+
+def _scaled_hull_facets(
+    points: ArrayLike, include_origin: bool
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None, float]:
+    """:func:`hull_facets` and the points' :func:`wrench_scale`."""
     p = np.ascontiguousarray(points, dtype=np.float64)
     if p.ndim != 2 or p.shape[0] == 0 or p.shape[1] < 1:
         raise DegenerateExampleError(f"expected a non-empty (M, D) array of wrenches, got shape {p.shape}")
@@ -474,7 +468,7 @@ def hull_facets(
     origin = None
     if include_origin:
         origin = len(p)
-        p = np.vstack([p, np.zeros((1, dim))])
+        p = np.concatenate([p, np.zeros((1, dim))])
     sv = np.linalg.svd(p, compute_uv=False)  # the rank test of missing_directions, without
     if not (len(sv) == dim and sv[-1] > TOL.rank * sv[0]):  # vectors unless it may fail
         missing = missing_directions(p)
@@ -508,7 +502,7 @@ def hull_facets(
         if include_origin:
             offsets[offsets <= TOL.zero_offset * scale] = 0.0  # rho_zero is exactly zero
             prod = None if prod is None else prod[:origin]
-        return normals, offsets, prod
+        return normals, offsets, prod, scale
     raise DegenerateExampleError(
         f"no certified {dim}-D hull of the example wrenches: exact Qhull: {reasons[0]}; "
         f"with joggle (QJ): {reasons[-1]}. A joggled hull is used only when its facets pass "
@@ -625,10 +619,9 @@ class Hull:
     @classmethod
     def of(cls, points: ArrayLike) -> Hull:
         p = np.array(points, dtype=np.float64)
-        normals, offsets, prod = hull_facets(p)
-        for a in (p, normals, offsets):
+        normals, offsets, prod, scale = _scaled_hull_facets(p, True)  # the scale of p: the
+        for a in (p, normals, offsets):  # origin's norm, 0, changes no maximum
             a.flags.writeable = False
-        scale = wrench_scale(p)
         sets = None if prod is None else tuple(incidence_from_products(prod, offsets, scale))
         return cls(p, normals, offsets, scale, sets)
 

@@ -38,50 +38,58 @@ def _jit(py_function):  # noqa: ANN001, ANN202
     return compiled_loop(py_function, "hull certification")
 
 
-def _ridge_pairs_py(off, nb, tol2, f_out, g_out):  # noqa: ANN001, ANN202
-    """Ridges ``(f, nb[f, k])`` with ``nb[f, k] > f`` whose offsets' squared difference is
-    at most ``tol2``, by ``f`` then ``k``, into ``f_out``, ``g_out``; returns their number."""
-    n = 0
-    for f in range(nb.shape[0]):
-        of = off[f]
-        for k in range(nb.shape[1]):
-            g = nb[f, k]
-            d = off[g] - of
-            # written always, kept when it passes: no branch to mispredict
-            f_out[n] = f
-            g_out[n] = g
-            n += (g > f) & (d * d <= tol2)
-    return n
+def _merge_py(eq, nb, tol2, lo, hi, parent, labels, first, merged, order, starts, dest):  # noqa: ANN001, ANN202, PLR0913
+    """The merge of :func:`exgrasp.core.hull._facet_groups` and the bookkeeping of its sums.
 
-
-def _groups_py(f, g, parent, labels, first, merged, order, starts):  # noqa: ANN001, ANN202
-    """Connected components of the graph with edges ``(f[e], g[e])`` on ``len(parent)`` nodes.
-
-    Union by the smaller root, so every root is its component's smallest node. Fills
-    ``labels`` (numbered by smallest node, ascending), ``first`` (each component's smallest
-    node), ``merged`` (the nodes of components of more than one); ``order`` gets the merged
-    nodes sorted by label, ascending within a label, and ``starts`` where each label's run
-    begins in it. Returns ``(groups, merged nodes, runs)``.
+    Ridges ``(f, g = nb[f, k])``, ``g > f``, whose offsets' squared difference is at most
+    ``tol2`` are compared in full: the sum ``s`` of the squared differences of the rows
+    ``eq[f] - eq[g]`` (the same differences and squares as numpy's; the sum in another
+    order than ``einsum``'s, so it is trusted only away from ``tol2``): ``s <= lo``
+    merges, ``s > hi`` does not, anything between stops the loop (returns -1; the caller
+    then runs the numpy path). Components by union with the smaller root (each root is
+    its component's smallest node, path halving keeps ``parent[i] <= i``), then numbered
+    by smallest node into ``labels``; ``first`` marks each component's smallest node,
+    ``merged`` the nodes of components of more than one. ``order`` gets the merged nodes
+    sorted by label (ascending within one), ``starts`` where each label's run begins in it
+    and ``dest`` that label. Returns ``(groups, merged nodes, runs)``.
     """
-    m = parent.shape[0]
+    m = nb.shape[0]
+    width = eq.shape[1]
+    last = width - 1
     for i in range(m):
         parent[i] = i
-    for e in range(f.shape[0]):
-        a = f[e]
-        while parent[a] != a:
-            parent[a] = parent[parent[a]]  # path halving
-            a = parent[a]
-        b = g[e]
-        while parent[b] != b:
-            parent[b] = parent[parent[b]]
-            b = parent[b]
-        if a < b:
-            parent[b] = a
-        elif b < a:
-            parent[a] = b
-    for e in range(f.shape[0]):
-        merged[f[e]] = True
-        merged[g[e]] = True
+        merged[i] = False
+    for f in range(m):
+        of = eq[f, last]
+        for k in range(nb.shape[1]):
+            g = nb[f, k]
+            if g <= f:
+                continue
+            d = eq[g, last] - of
+            if not d * d <= tol2:
+                continue
+            s = 0.0
+            for c in range(width):
+                t = eq[f, c] - eq[g, c]
+                s += t * t
+            if s > hi or s != s:
+                continue
+            if s > lo:
+                return -1, 0, 0
+            merged[f] = True
+            merged[g] = True
+            a = f
+            while parent[a] != a:
+                parent[a] = parent[parent[a]]
+                a = parent[a]
+            b = g
+            while parent[b] != b:
+                parent[b] = parent[parent[b]]
+                b = parent[b]
+            if a < b:
+                parent[b] = a
+            elif b < a:
+                parent[a] = b
     count = 0
     for i in range(m):
         r = parent[i]  # parent[i] <= i, and parent[parent[i]] is final already: its root
@@ -95,7 +103,7 @@ def _groups_py(f, g, parent, labels, first, merged, order, starts):  # noqa: ANN
         else:
             labels[i] = labels[r]  # r < i: already numbered
             first[i] = False
-    # merged nodes by label (a counting sort, stable): a label's size, then its run
+    # merged nodes by label (a counting sort, stable): each label's size, then its run
     size = np.zeros(count, dtype=np.int64)
     n_merged = 0
     for i in range(m):
@@ -107,6 +115,7 @@ def _groups_py(f, g, parent, labels, first, merged, order, starts):  # noqa: ANN
     for c in range(count):
         if size[c]:
             starts[runs] = at
+            dest[runs] = c
             runs += 1
             s = size[c]
             size[c] = at  # from here on: the next free place of label c
@@ -119,12 +128,21 @@ def _groups_py(f, g, parent, labels, first, merged, order, starts):  # noqa: ANN
     return count, n_merged, runs
 
 
-def _vertex_checks_py(prod, offsets, labels, simplices, eq, normals, scale, radius,  # noqa: ANN001, ANN202, PLR0913
+def _vertex_checks_py(prod, offsets, labels, simplices, eq, normals, p, scale,  # noqa: ANN001, ANN202, PLR0913
                       origin, check_drift, at_origin):
     """The least vertex gap ``min prod[v, l] - offsets[l]`` (v a vertex of simplex f, l its
     label) and the drift bound's largest value (0 without ``check_drift``; NaN when any
     term is NaN); marks ``at_origin[l]`` for the labels with ``origin`` as a vertex."""
     dim = simplices.shape[1]
+    radius = 0.0
+    if check_drift:
+        for i in range(p.shape[0]):
+            r = 0.0
+            for d in range(p.shape[1]):
+                r += p[i, d] * p[i, d]
+            if r > radius:
+                radius = r
+        radius = math.sqrt(radius) / scale
     least = np.inf
     bound = 0.0
     nan = False
@@ -170,52 +188,60 @@ def _incidence_py(prod, d, threshold, rows, cols, bounds):  # noqa: ANN001, ANN2
     return n
 
 
-def ridge_pairs(offsets: NDArray[np.float64], neighbors: NDArray[np.integer], tol2: float
-                ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-    """The ridges ``(f, g)``, ``g > f``, of Qhull's neighbour table (F, D) whose facets'
-    offsets (F,) differ by at most ``sqrt(tol2)`` (squared difference ``<= tol2``), ordered
-    by ``f`` then by the ridge's column; int64 arrays (P,)."""
-    off = np.ascontiguousarray(offsets, dtype=np.float64)
-    nb = np.ascontiguousarray(neighbors)
-    f = np.empty(nb.size + 1, dtype=np.int64)
-    g = np.empty(nb.size + 1, dtype=np.int64)
-    n = _jit(_ridge_pairs_py)(off, nb, float(tol2), f, g)
-    return f[:n], g[:n]
+def merge_groups(equations: NDArray[np.float64], neighbors: NDArray[np.integer], tol: float
+                 ) -> tuple[NDArray[np.int64], NDArray[np.bool_], NDArray[np.int64],
+                            NDArray[np.int64], NDArray[np.int64]] | None:
+    """Qhull's simplices grouped into facets, as :func:`exgrasp.core.hull._facet_groups` does.
 
-
-def facet_groups(f: NDArray[np.int64], g: NDArray[np.int64], m: int) -> tuple[
-        NDArray[np.int64], NDArray[np.bool_], NDArray[np.bool_], NDArray[np.int64],
-        NDArray[np.int64]]:
-    """Components of the graph on ``0 .. m - 1`` with edges ``(f[e], g[e])``.
+    Parameters
+    ----------
+    equations : ndarray, shape (F, D + 1)
+        Qhull's ``[n_f, b_f]``.
+    neighbors : ndarray of int, shape (F, D)
+        The simplices across each ridge.
+    tol : float
+        Rows closer than this (Euclidean) across a ridge are one facet.
 
     Returns
     -------
-    labels : ndarray of int, shape (m,)
-        Numbered by each component's smallest node, ascending.
-    first, merged : ndarray of bool, shape (m,)
-        Each component's smallest node; the nodes of components of more than one.
+    labels : ndarray of int, shape (F,)
+        Numbered by each group's first simplex, ascending.
+    first : ndarray of bool, shape (F,)
+        Each group's first simplex.
     order : ndarray of int, shape (K,)
-        The merged nodes sorted by label (stable).
-    starts : ndarray of int, shape (R,)
-        Where each label's run begins in ``order``.
+        The simplices of groups of more than one, sorted by label (stable).
+    starts, dest : ndarray of int, shape (R,)
+        Where each such group's run begins in ``order``, and its label.
+
+    None when a compared pair's squared distance lies within ``1e-12`` (relative) of
+    ``tol ** 2``, where the order of its sum could matter: the caller then groups with
+    numpy (never seen on real hulls: pieces of one facet differ by rounding, ~1e-16,
+    other facets by far more).
     """
-    parent = np.empty(m, dtype=np.int64)
-    labels = np.empty(m, dtype=np.int64)
-    first = np.empty(m, dtype=bool)
-    merged = np.zeros(m, dtype=bool)
-    order = np.empty(m, dtype=np.int64)
-    starts = np.empty(m, dtype=np.int64)
-    _, k, r = _jit(_groups_py)(np.ascontiguousarray(f, dtype=np.int64),
-                               np.ascontiguousarray(g, dtype=np.int64), parent, labels, first,
-                               merged, order, starts)
-    return labels, first, merged, order[:k], starts[:r]
+    eq = np.ascontiguousarray(equations, dtype=np.float64)
+    nb = np.ascontiguousarray(neighbors)
+    m = len(eq)
+    work = np.empty((5, m), dtype=np.int64)  # parent, labels, order, starts, dest
+    flags = np.empty((2, m), dtype=bool)  # first, merged
+    tol2 = tol * tol
+    count, k, r = _jit(_merge_py)(eq, nb, tol2, tol2 * (1.0 - _MARGIN), tol2 * (1.0 + _MARGIN),
+                                  work[0], work[1], flags[0], flags[1], work[2], work[3],
+                                  work[4])
+    if count < 0:
+        return None
+    return work[1], flags[0], work[2, :k], work[3, :r], work[4, :r]
+
+
+_MARGIN = 1e-12
+"""Relative band about ``tol ** 2`` where the merge's sum of squares is left to numpy: far
+above the rounding of a sum of D + 1 squares in any order (``(D + 2) eps``, ~2e-15)."""
 
 
 def vertex_checks(prod: NDArray[np.float64], offsets: NDArray[np.float64],
                   labels: NDArray[np.int64], simplices: NDArray[np.integer],
-                  equations: NDArray[np.float64], normals: NDArray[np.float64], scale: float,
-                  radius: float, origin: int | None, check_drift: bool
-                  ) -> tuple[float, float, NDArray[np.bool_]]:
+                  equations: NDArray[np.float64], normals: NDArray[np.float64],
+                  points: NDArray[np.float64], scale: float, origin: int | None,
+                  check_drift: bool) -> tuple[float, float, NDArray[np.bool_]]:
     """What the certification checks of the merged facets, in one pass over the simplices.
 
     Parameters
@@ -230,8 +256,10 @@ def vertex_checks(prod: NDArray[np.float64], offsets: NDArray[np.float64],
     equations : ndarray, shape (F, D + 1)
         Qhull's ``[n_f, b_f]`` (for the points divided by ``scale``).
     normals : ndarray, shape (G, D)
-    scale, radius : float
-        The points' scale and ``max_i |p_i| / scale``.
+    points : ndarray, shape (M, D)
+        The points (unscaled).
+    scale : float
+        What Qhull's points were divided by.
     origin : int or None
         The row of the origin among the points.
     check_drift : bool
@@ -243,10 +271,11 @@ def vertex_checks(prod: NDArray[np.float64], offsets: NDArray[np.float64],
         (NaN when any is NaN).
     bound : float
         With ``check_drift``, the largest ``|offsets[l_f] / scale + b_f| + |n_f -
-        normals[l_f]| radius``, a bound on the drift of Qhull's facet f (0 without; NaN
-        when any term is NaN). Its sum of squares runs in another order than numpy's
-        ``einsum``, so it may differ from the numpy path's bound by rounding; it only
-        decides whether the exact drift is computed, whose test decides either way.
+        normals[l_f]| radius`` (``radius = max_i |p_i| / scale``), a bound on the drift
+        of Qhull's facet f (0 without; NaN when any term is NaN). Its sums of squares run
+        in another order than numpy's ``einsum``, so it may differ from the numpy path's
+        bound by rounding; it only decides whether the exact drift is computed, whose
+        test decides either way.
     at_origin : ndarray of bool, shape (G,)
         The merged facets with ``origin`` as a vertex.
     """
@@ -254,7 +283,8 @@ def vertex_checks(prod: NDArray[np.float64], offsets: NDArray[np.float64],
     least, bound = _jit(_vertex_checks_py)(
         prod, offsets, np.ascontiguousarray(labels, dtype=np.int64),
         np.ascontiguousarray(simplices), np.ascontiguousarray(equations, dtype=np.float64),
-        np.ascontiguousarray(normals, dtype=np.float64), float(scale), float(radius),
+        np.ascontiguousarray(normals, dtype=np.float64),
+        np.ascontiguousarray(points, dtype=np.float64), float(scale),
         -1 if origin is None else int(origin), bool(check_drift), at_origin)
     return float(least), float(bound), at_origin
 
