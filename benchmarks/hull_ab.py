@@ -20,6 +20,13 @@ the two trees' families agree bit for bit (facets, incidence, rho, epsilon, acce
 old tree's modules are loaded first and set aside; this works because nothing on the
 build path imports an ``exgrasp`` module inside a function.)
 
+With ``--identity N`` nothing is timed: the built-in 3-D and planar examples under three
+tasks each and every goal, and N seeded random grasps (frictionless, hard and soft
+contacts, random tasks, goals and beta, every tenth nearly degenerate) are built by both
+trees and, where numba is installed, by the new tree with the compiled loops off; the
+JSON line lists the cases whose outcomes differ at all (families bit for bit, task
+support and warnings; or the same error and message).
+
 Prints one JSON line. Not a test: nothing is asserted.
 """
 
@@ -56,9 +63,13 @@ def load_tree(src: str | None) -> SimpleNamespace:
         blas = importlib.import_module("exgrasp.core.membership.blas")
         grasp = importlib.import_module("exgrasp.core.grasp")
         contact = importlib.import_module("exgrasp.core.contact")
+        planar = importlib.import_module("exgrasp.planar.model")
+        kernel = importlib.import_module("exgrasp.core.membership.kernel")
         tree = SimpleNamespace(
             root=str(Path(family.__file__).resolve().parents[3]),
             build=family.Family.build, blas=blas.single_threaded_blas,
+            task=task, examples=examples, grasp=grasp.Grasp, model=contact.ContactModel,
+            planar=planar, use_kernel=kernel.use_kernel, have_numba=kernel.HAVE_NUMBA,
             octahedron=(examples.builtin_example("octahedron-8-hard"), task.gravity_task(),
                         "quality", 0.8),
             vertices=(sphere_example(grasp.Grasp, contact.ContactModel, 8), task.ball_task(),
@@ -97,6 +108,123 @@ def same_family(a, b) -> bool:  # noqa: ANN001
                 and a.guaranteed_quality == b.guaranteed_quality)
 
 
+def outcome(tree: SimpleNamespace, case: tuple) -> tuple:
+    """``Family.build`` of one identity case on ``tree``: ``("ok", family, warnings)`` or
+    ``("error", type name, message)``."""
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            fam = tree.build(*case_args(tree, case))
+        except Exception as exc:  # noqa: BLE001 - compared, never hidden
+            return ("error", type(exc).__name__, str(exc))
+    return ("ok", fam, tuple(str(w.message) for w in caught))
+
+
+def same_outcome(a: tuple, b: tuple) -> bool:
+    """Both errors with the same type and message, or both families bit for bit (task
+    support and warnings included)."""
+    if a[0] != b[0]:
+        return False
+    if a[0] == "error":
+        return a[1:] == b[1:]
+    return (same_family(a[1], b[1]) and np.array_equal(a[1].task_support, b[1].task_support)
+            and a[2] == b[2])
+
+
+def case_args(tree: SimpleNamespace, case: tuple) -> tuple:
+    """The arguments of ``Family.build`` for an identity case, made with ``tree``'s classes."""
+    kind = case[0]
+    if kind == "builtin":
+        _, name, task, goal, beta = case
+        grasp = tree.examples.builtin_example(name)
+    elif kind == "planar":
+        _, name, task, goal, beta = case
+        grasp = tree.planar.planar_example(name)
+    else:  # ("random", positions, normals, model args, com, task, goal, beta)
+        _, pos, nor, margs, com, task, goal, beta = case
+        grasp = tree.grasp(pos, nor, (tree.model(*margs[:3], **margs[3]),), com, 1.0)
+    return grasp, make_task(tree, task, grasp.wrench_dim), goal, beta
+
+
+def make_task(tree: SimpleNamespace, task: tuple, dim: int):  # noqa: ANN201
+    name, arg = task
+    if name == "ball":
+        return tree.task.ball_task(arg)
+    if name == "gravity":
+        return tree.task.gravity_task(up=arg)
+    if name == "polytope":
+        return tree.task.polytope_task(arg)
+    if name == "planar-ball":
+        return tree.planar.planar_ball_task(arg, dim=dim)
+    return tree.planar.planar_gravity_task(up=arg, dim=dim)
+
+
+def identity_cases(tree: SimpleNamespace, randoms: int, seed: int = 14) -> list[tuple]:
+    """Built-in 3-D and planar examples under several tasks and every goal, then ``randoms``
+    seeded random grasps (2-8 contacts of one random model, frictionless, hard or soft, on
+    the built-in objects) with random tasks, goals and beta, some of them nearly
+    degenerate (contacts almost on top of each other)."""
+    goals = ("quality", "any-task", "closure")
+    cases: list[tuple] = []
+    for name in sorted(tree.examples.BUILTIN_EXAMPLES):
+        for task in (("gravity", (0.0, 0.0, 1.0)), ("ball", 1.0), ("gravity", (0.3, -0.5, 0.8))):
+            cases += [("builtin", name, task, goal, 0.8) for goal in goals]
+    for name in sorted(tree.planar.PLANAR_EXAMPLES):
+        for task in (("planar-gravity", (0.0, 1.0)), ("planar-ball", 1.0)):
+            cases += [("planar", name, task, goal, 0.7) for goal in goals]
+    rng = np.random.default_rng(seed)
+    objects = ("mug", "bowl", "cylinder", "box")
+    builtin_object = importlib.import_module("exgrasp.mesh.builtin").builtin_object
+    sample_surface = importlib.import_module("exgrasp.mesh.objects").sample_surface
+    for k in range(randoms):
+        obj = builtin_object(objects[k % len(objects)])
+        n = int(rng.integers(2, 9))
+        pos, nor, _ = sample_surface(obj, n, seed=int(rng.integers(1 << 31)))
+        if k % 10 == 9:  # nearly coincident contacts: Qhull's precision, joggle, refusals
+            pos[1:] = pos[0] + 10.0 ** -rng.uniform(4, 9) * rng.normal(size=(n - 1, 3))
+            nor[1:] = nor[0] + 10.0 ** -rng.uniform(4, 9) * rng.normal(size=(n - 1, 3))
+        kind = str(rng.choice(["frictionless", "hard", "hard", "soft"]))
+        margs: tuple = (("frictionless", 0.0, 1, {}) if kind == "frictionless" else
+                        (kind, float(rng.choice([0.2, 0.5, 1.0])), int(rng.choice([3, 4, 6, 8])),
+                         {"torsion": 0.01} if kind == "soft" else {}))
+        task = (("polytope", rng.normal(size=(int(rng.integers(1, 7)), 6)) * [1, 1, 1, .05, .05, .05])
+                if k % 3 == 0 else ("ball", 1.0) if k % 3 == 1 else
+                ("gravity", tuple(rng.normal(size=3))))
+        cases.append(("random", pos, nor, margs, obj.center_of_mass, task,
+                      goals[int(rng.integers(3))], float(rng.uniform(0.2, 1.0))))
+    return cases
+
+
+def identity(trees: dict, randoms: int) -> dict:
+    """Every identity case built by each tree (and by the new tree on its numpy path when
+    numba is there): how many agree bit for bit with the old tree's build."""
+    new = trees["new"]
+    cases = identity_cases(new, randoms)
+    out: dict = {"cases": len(cases)}
+    errors = 0
+    differ: dict[str, list[int]] = {"new": [], "new_numpy": []}
+    with new.blas():
+        for i, case in enumerate(cases):
+            ref = outcome(trees["old"], case) if "old" in trees else None
+            got = outcome(new, case)
+            errors += got[0] == "error"
+            if ref is not None and not same_outcome(ref, got):
+                differ["new"].append(i)
+            if new.have_numba:
+                with new.use_kernel(False):
+                    plain = outcome(new, case)
+                if not same_outcome(got, plain):
+                    differ["new_numpy"].append(i)
+    out["refused_or_invalid"] = errors
+    if "old" in trees:
+        out["new_differs_from_old"] = differ["new"]
+    if new.have_numba:
+        out["compiled_differs_from_numpy_path"] = differ["new_numpy"]
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=30)
@@ -106,6 +234,10 @@ def main() -> None:
     parser.add_argument("--fresh-malloc", action="store_true",
                         help="leave the C allocator as a fresh process has it (by default one "
                              "24 MB array is freed first, as make bench's earlier cases do)")
+    parser.add_argument("--identity", type=int, metavar="N", default=None,
+                        help="instead of timing: build the built-in examples and N seeded random "
+                             "ones with both trees (and the new tree's numpy path) and list the "
+                             "cases whose results differ at all")
     args = parser.parse_args()
     if not args.fresh_malloc:
         # glibc raises its mmap and trim thresholds to the size of a freed mmapped block: from
@@ -114,6 +246,9 @@ def main() -> None:
     trees = {"new": load_tree(None)}
     if args.old:
         trees = {"old": load_tree(args.old), **trees}
+    if args.identity is not None:
+        print(json.dumps(identity(trees, args.identity)))
+        return
     fams: dict = {}
     cpu: dict[str, list[float]] = {k: [] for k in trees}
     faults = dict.fromkeys(trees, 0)

@@ -323,10 +323,7 @@ def _certified_facets(
     groups = merge_groups(eq, hull.neighbors, TOL.facet_merge) if hull_compiled() else None
     compiled = groups is not None
     if compiled:  # the same groups, the same sums (hull_kernel's docstring)
-        labels, first, order, starts, dest = groups
-        summed = np.compress(first, eq[:, :dim], axis=0)
-        if len(order):
-            summed[dest] = np.add.reduceat(eq[:, :dim].take(order, axis=0), starts, axis=0)
+        labels, summed = groups
     else:
         labels, first, merged = _facet_groups(eq, TOL.facet_merge, hull.neighbors)
         summed = _group_sums(eq[:, :dim], labels, first, merged)  # (groups, D), labels 0, 1, ...

@@ -38,8 +38,9 @@ def _jit(py_function):  # noqa: ANN001, ANN202
     return compiled_loop(py_function, "hull certification")
 
 
-def _merge_py(eq, nb, tol2, lo, hi, parent, labels, first, merged, order, starts, dest):  # noqa: ANN001, ANN202, PLR0913
-    """The merge of :func:`exgrasp.core.hull._facet_groups` and the bookkeeping of its sums.
+def _merge_py(eq, nb, tol2, lo, hi, parent, labels, first, merged, order, summed):  # noqa: ANN001, ANN202, PLR0913
+    """The merge of :func:`exgrasp.core.hull._facet_groups` and the sums of
+    :func:`exgrasp.core.hull._group_sums`.
 
     Ridges ``(f, g = nb[f, k])``, ``g > f``, whose offsets' squared difference is at most
     ``tol2`` are compared in full: the sum ``s`` of the squared differences of the rows
@@ -49,23 +50,29 @@ def _merge_py(eq, nb, tol2, lo, hi, parent, labels, first, merged, order, starts
     then runs the numpy path). Components by union with the smaller root (each root is
     its component's smallest node, path halving keeps ``parent[i] <= i``), then numbered
     by smallest node into ``labels``; ``first`` marks each component's smallest node,
-    ``merged`` the nodes of components of more than one. ``order`` gets the merged nodes
-    sorted by label (ascending within one), ``starts`` where each label's run begins in it
-    and ``dest`` that label. Returns ``(groups, merged nodes, runs)``.
+    ``merged`` the nodes of components of more than one (``order`` is scratch). Then
+    ``summed[c]``, the sum of the rows ``eq[i, :-1]`` of group ``c``, as
+    ``np.add.reduceat`` makes it over the group's rows in ascending order: the first row
+    plus numpy's pairwise sum of the others (tested against it); a group of more than
+    ``_PAIRWISE_BLOCK + 1`` rows (where numpy's pairwise sum recurses) returns -1 too.
+    Returns the number of groups.
     """
     m = nb.shape[0]
     width = eq.shape[1]
     last = width - 1
+    off = labels  # the offsets, contiguous (one cache line holds 8), until labels are made
+    off_f = off.view(np.float64)
     for i in range(m):
         parent[i] = i
         merged[i] = False
+        off_f[i] = eq[i, last]
     for f in range(m):
-        of = eq[f, last]
+        of = off_f[f]
         for k in range(nb.shape[1]):
             g = nb[f, k]
             if g <= f:
                 continue
-            d = eq[g, last] - of
+            d = off_f[g] - of
             if not d * d <= tol2:
                 continue
             s = 0.0
@@ -75,7 +82,7 @@ def _merge_py(eq, nb, tol2, lo, hi, parent, labels, first, merged, order, starts
             if s > hi or s != s:
                 continue
             if s > lo:
-                return -1, 0, 0
+                return -1
             merged[f] = True
             merged[g] = True
             a = f
@@ -104,28 +111,69 @@ def _merge_py(eq, nb, tol2, lo, hi, parent, labels, first, merged, order, starts
             labels[i] = labels[r]  # r < i: already numbered
             first[i] = False
     # merged nodes by label (a counting sort, stable): each label's size, then its run
-    size = np.zeros(count, dtype=np.int64)
-    n_merged = 0
+    size = np.zeros(count + 1, dtype=np.int64)
     for i in range(m):
         if merged[i]:
-            size[labels[i]] += 1
-            n_merged += 1
-    runs = 0
-    at = 0
+            size[labels[i] + 1] += 1
     for c in range(count):
-        if size[c]:
-            starts[runs] = at
-            dest[runs] = c
-            runs += 1
-            s = size[c]
-            size[c] = at  # from here on: the next free place of label c
-            at += s
+        size[c + 1] += size[c]  # size[c]: where label c's run begins
+    dim = width - 1
     for i in range(m):
         if merged[i]:
             c = labels[i]
             order[size[c]] = i
-            size[c] += 1
-    return count, n_merged, runs
+            size[c] += 1  # now where it ends (the next label's beginning: runs are in order)
+        elif first[i]:
+            for d in range(dim):
+                summed[labels[i], d] = eq[i, d]
+    begin = 0
+    for c in range(count):
+        end = size[c]
+        if end - begin > 1:
+            if end - begin - 1 > _PAIRWISE_BLOCK:
+                return -1
+            head = order[begin]
+            rest = begin + 1
+            n = end - rest
+            for d in range(dim):
+                # numpy's pairwise sum (pairwise_sum in its loops_utils) of the other rows,
+                # at most _PAIRWISE_BLOCK terms: below 8 one running sum from -0.0, else
+                # eight running sums combined as a tree, then the remainder
+                if n < 8:
+                    res = -0.0
+                    for k in range(rest, end):
+                        res += eq[order[k], d]
+                else:
+                    r0 = eq[order[rest], d]
+                    r1 = eq[order[rest + 1], d]
+                    r2 = eq[order[rest + 2], d]
+                    r3 = eq[order[rest + 3], d]
+                    r4 = eq[order[rest + 4], d]
+                    r5 = eq[order[rest + 5], d]
+                    r6 = eq[order[rest + 6], d]
+                    r7 = eq[order[rest + 7], d]
+                    i = 8
+                    while i < n - n % 8:
+                        r0 += eq[order[rest + i], d]
+                        r1 += eq[order[rest + i + 1], d]
+                        r2 += eq[order[rest + i + 2], d]
+                        r3 += eq[order[rest + i + 3], d]
+                        r4 += eq[order[rest + i + 4], d]
+                        r5 += eq[order[rest + i + 5], d]
+                        r6 += eq[order[rest + i + 6], d]
+                        r7 += eq[order[rest + i + 7], d]
+                        i += 8
+                    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+                    while i < n:
+                        res += eq[order[rest + i], d]
+                        i += 1
+                summed[c, d] = eq[head, d] + res  # reduceat: the first row, plus the rest
+        begin = end
+    return count
+
+
+_PAIRWISE_BLOCK = 128
+"""numpy's ``PW_BLOCKSIZE``: the longest sum its pairwise summation makes without recursing."""
 
 
 def _vertex_checks_py(prod, offsets, labels, simplices, eq, normals, p, scale,  # noqa: ANN001, ANN202, PLR0913
@@ -189,9 +237,9 @@ def _incidence_py(prod, d, threshold, rows, cols, bounds):  # noqa: ANN001, ANN2
 
 
 def merge_groups(equations: NDArray[np.float64], neighbors: NDArray[np.integer], tol: float
-                 ) -> tuple[NDArray[np.int64], NDArray[np.bool_], NDArray[np.int64],
-                            NDArray[np.int64], NDArray[np.int64]] | None:
-    """Qhull's simplices grouped into facets, as :func:`exgrasp.core.hull._facet_groups` does.
+                 ) -> tuple[NDArray[np.int64], NDArray[np.float64]] | None:
+    """Qhull's simplices grouped into facets and summed, as ``hull._facet_groups`` and
+    ``hull._group_sums`` do.
 
     Parameters
     ----------
@@ -206,30 +254,27 @@ def merge_groups(equations: NDArray[np.float64], neighbors: NDArray[np.integer],
     -------
     labels : ndarray of int, shape (F,)
         Numbered by each group's first simplex, ascending.
-    first : ndarray of bool, shape (F,)
-        Each group's first simplex.
-    order : ndarray of int, shape (K,)
-        The simplices of groups of more than one, sorted by label (stable).
-    starts, dest : ndarray of int, shape (R,)
-        Where each such group's run begins in ``order``, and its label.
+    summed : ndarray, shape (G, D)
+        The sum of each group's ``n_f``, the numbers of ``np.add.reduceat`` over its
+        simplices in ascending order.
 
-    None when a compared pair's squared distance lies within ``1e-12`` (relative) of
-    ``tol ** 2``, where the order of its sum could matter: the caller then groups with
-    numpy (never seen on real hulls: pieces of one facet differ by rounding, ~1e-16,
-    other facets by far more).
+    None (the caller then uses numpy) when a compared pair's squared distance lies
+    within ``1e-12`` (relative) of ``tol ** 2``, where the order of its sum could matter
+    (never seen on real hulls: pieces of one facet differ by rounding, ~1e-16, other
+    facets by far more), or a group has more than 129 simplices.
     """
     eq = np.ascontiguousarray(equations, dtype=np.float64)
     nb = np.ascontiguousarray(neighbors)
     m = len(eq)
-    work = np.empty((5, m), dtype=np.int64)  # parent, labels, order, starts, dest
+    work = np.empty((3, m), dtype=np.int64)  # parent, labels, order
     flags = np.empty((2, m), dtype=bool)  # first, merged
+    summed = np.empty((m, eq.shape[1] - 1))
     tol2 = tol * tol
-    count, k, r = _jit(_merge_py)(eq, nb, tol2, tol2 * (1.0 - _MARGIN), tol2 * (1.0 + _MARGIN),
-                                  work[0], work[1], flags[0], flags[1], work[2], work[3],
-                                  work[4])
+    count = _jit(_merge_py)(eq, nb, tol2, tol2 * (1.0 - _MARGIN), tol2 * (1.0 + _MARGIN),
+                            work[0], work[1], flags[0], flags[1], work[2], summed)
     if count < 0:
         return None
-    return work[1], flags[0], work[2, :k], work[3, :r], work[4, :r]
+    return work[1], summed[:count]
 
 
 _MARGIN = 1e-12
