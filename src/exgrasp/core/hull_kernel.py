@@ -70,10 +70,11 @@ def _merge_py(eq, nb, tol2, lo, hi, parent, labels, first, merged, order, summed
         of = off_f[f]
         for k in range(nb.shape[1]):
             g = nb[f, k]
-            if g <= f:
-                continue
             d = off_f[g] - of
-            if not d * d <= tol2:
+            # one branch on both tests, rarely taken: half the ridges have g < f in no
+            # pattern, and a branch on that alone mispredicts half the time (in a build;
+            # a loop timing this on one hull learns the pattern and hides it)
+            if not (g > f) & (d * d <= tol2):
                 continue
             s = 0.0
             for c in range(width):
@@ -98,23 +99,18 @@ def _merge_py(eq, nb, tol2, lo, hi, parent, labels, first, merged, order, summed
             elif b < a:
                 parent[a] = b
     count = 0
-    for i in range(m):
-        r = parent[i]  # parent[i] <= i, and parent[parent[i]] is final already: its root
-        if r != i:
-            r = parent[r]
-            parent[i] = r
-        if r == i:
-            labels[i] = count
-            first[i] = True
-            count += 1
-        else:
-            labels[i] = labels[r]  # r < i: already numbered
-            first[i] = False
+    for i in range(m):  # without branches: which way they go follows no pattern
+        r = parent[parent[i]]  # parent[i] <= i, and parent[parent[i]] is final: the root
+        parent[i] = r
+        root = r == i
+        lab = labels[r]  # r < i: already numbered (r == i: not yet, and not used)
+        labels[i] = count if root else lab
+        first[i] = root
+        count += root
     # merged nodes by label (a counting sort, stable): each label's size, then its run
     size = np.zeros(count + 1, dtype=np.int64)
     for i in range(m):
-        if merged[i]:
-            size[labels[i] + 1] += 1
+        size[labels[i] + 1] += merged[i]
     for c in range(count):
         size[c + 1] += size[c]  # size[c]: where label c's run begins
     dim = width - 1
