@@ -22,7 +22,7 @@ except ImportError:  # pragma: no cover - a scipy without it: ConvexHull is used
 
 from ..errors import DegenerateExampleError, ExgraspWarning
 from ..tol import TOL
-from .hull_kernel import hull_compiled, incidence_runs, merge_groups, vertex_checks
+from .hull_kernel import hull_compiled, incidence_runs, merge_groups, surely_spans, vertex_checks
 
 
 def wrench_scale(points: ArrayLike) -> float:
@@ -466,13 +466,14 @@ def _scaled_hull_facets(
     if include_origin:
         origin = len(p)
         p = np.concatenate([p, np.zeros((1, dim))])
-    sv = np.linalg.svd(p, compute_uv=False)  # the rank test of missing_directions, without
-    if not (len(sv) == dim and sv[-1] > TOL.rank * sv[0]):  # vectors unless it may fail
-        missing = missing_directions(p)
-        if len(missing):
-            raise DegenerateExampleError(describe_missing(missing, p))
     scale = wrench_scale(p)
     ps = p / scale
+    if not (hull_compiled() and surely_spans(ps, TOL.rank)):  # the SVD unless it surely passes
+        sv = np.linalg.svd(p, compute_uv=False)  # the rank test of missing_directions, without
+        if not (len(sv) == dim and sv[-1] > TOL.rank * sv[0]):  # vectors unless it may fail
+            missing = missing_directions(p)
+            if len(missing):
+                raise DegenerateExampleError(describe_missing(missing, p))
     reasons = []
     fast_reasons = []
     attempts = ([(False, _FAST_OPTIONS)] if dim > 4 else []) + [

@@ -217,6 +217,46 @@ def _vertex_checks_py(prod, offsets, labels, simplices, eq, normals, p, scale,  
     return least, bound
 
 
+def _spans_py(p, ratio2):  # noqa: ANN001, ANN202
+    """Whether ``1 / (trace(G^-1) trace(G)) > ratio2`` for ``G = p^T p`` (a Cholesky
+    factorisation that fails, or a pivot that is not positive, gives False)."""
+    dim = p.shape[1]
+    g = np.zeros((dim, dim))
+    for i in range(p.shape[0]):
+        for a in range(dim):
+            pa = p[i, a]
+            for b in range(a + 1):
+                g[a, b] += pa * p[i, b]
+    trace = 0.0
+    for a in range(dim):
+        trace += g[a, a]
+    low = np.zeros((dim, dim))  # G = L L^T
+    for j in range(dim):
+        s = g[j, j]
+        for k in range(j):
+            s -= low[j, k] * low[j, k]
+        if not s > 0.0:
+            return False
+        low[j, j] = math.sqrt(s)
+        for i in range(j + 1, dim):
+            t = g[i, j]
+            for k in range(j):
+                t -= low[i, k] * low[j, k]
+            low[i, j] = t / low[j, j]
+    inv = np.zeros((dim, dim))  # L^-1, lower triangular, by forward substitution
+    inverse_trace = 0.0  # trace(G^-1) = |L^-1|_F^2
+    for j in range(dim):
+        inv[j, j] = 1.0 / low[j, j]
+        for i in range(j + 1, dim):
+            t = 0.0
+            for k in range(j, i):
+                t -= low[i, k] * inv[k, j]
+            inv[i, j] = t / low[i, i]
+        for i in range(j, dim):
+            inverse_trace += inv[i, j] * inv[i, j]
+    return 1.0 / (inverse_trace * trace) > ratio2
+
+
 def _incidence_py(prod, d, threshold, rows, cols, bounds):  # noqa: ANN001, ANN202
     """For each of the first ``rows`` rows ``i`` of ``prod``, the columns ``h`` with
     ``prod[i, h] - d[h] >= threshold`` (ascending) into ``cols``; row ``i``'s run is
@@ -328,6 +368,28 @@ def vertex_checks(prod: NDArray[np.float64], offsets: NDArray[np.float64],
         np.ascontiguousarray(points, dtype=np.float64), float(scale),
         -1 if origin is None else int(origin), bool(check_drift), at_origin)
     return float(least), float(bound), at_origin
+
+
+def surely_spans(points: NDArray[np.float64], rank_tol: float) -> bool:
+    """True only when the rows of ``points`` (M, D) span R^D so well that the rank test of
+    :func:`exgrasp.core.hull.hull_facets` (singular values of the points, the smallest
+    above ``rank_tol`` times the largest) passes; False says nothing.
+
+    For ``G = p^T p``, ``sigma_min^2 / sigma_max^2 = lambda_min(G) / lambda_max(G) >=
+    1 / (trace(G^-1) trace(G))`` (every eigenvalue is at most the trace, and
+    ``1 / lambda_min <= trace(G^-1)``), computed from a Cholesky factor in a few hundred
+    operations. It must exceed ``(1e5 rank_tol) ** 2``: a singular value ratio above
+    ``1e5`` times the tolerance, so that rounding (relative ``~kappa(G) eps``, at most
+    ``1e-6`` here, in the Gram matrix, the factor and its inverse, and in LAPACK's
+    singular values) cannot bring it below. ``points`` should have a largest row norm
+    of about 1 (no overflow or underflow in ``G``). Used when numba runs: the SVD costs
+    ~50 us in a build, this ~5 us; the SVD is still made whenever this says False.
+    """
+    fast = 1e5 * rank_tol
+    if not fast < 1.0 or points.shape[0] < points.shape[1]:
+        return False
+    p = np.ascontiguousarray(points, dtype=np.float64)
+    return bool(_jit(_spans_py)(p, fast * fast))
 
 
 def incidence_runs(prod: NDArray[np.float64], offsets: NDArray[np.float64], threshold: float
