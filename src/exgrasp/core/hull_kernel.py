@@ -53,9 +53,8 @@ def _merge_py(eq, nb, tol2, lo, hi, parent, labels, first, merged, order, summed
     ``merged`` the nodes of components of more than one (``order`` is scratch). Then
     ``summed[c]``, the sum of the rows ``eq[i, :-1]`` of group ``c``, as
     ``np.add.reduceat`` makes it over the group's rows in ascending order: the first row
-    plus numpy's pairwise sum of the others (tested against it); a group of more than
-    ``_PAIRWISE_BLOCK + 1`` rows (where numpy's pairwise sum recurses) returns -1 too.
-    Returns the number of groups.
+    plus numpy's pairwise sum of the others (tested against it). Returns the number of
+    groups.
     """
     m = nb.shape[0]
     width = eq.shape[1]
@@ -122,48 +121,80 @@ def _merge_py(eq, nb, tol2, lo, hi, parent, labels, first, merged, order, summed
         elif first[i]:
             for d in range(dim):
                 summed[labels[i], d] = eq[i, d]
+    # numpy's pairwise sum (pairwise_sum in its loops_utils) of the rows after a group's
+    # first, column by column: at most _PAIRWISE_BLOCK terms as one block (below 8 one
+    # running sum from -0.0, else eight running sums combined as a tree, then the
+    # remainder); more are split in two (the first part a multiple of 8, about half) and
+    # the parts' sums added, the recursion made here with a stack of (begin, terms, stage)
+    frame_begin = np.empty(64, dtype=np.int64)
+    frame_n = np.empty(64, dtype=np.int64)
+    frame_stage = np.empty(64, dtype=np.int64)
+    frame_left = np.empty(64)
     begin = 0
     for c in range(count):
         end = size[c]
         if end - begin > 1:
-            if end - begin - 1 > _PAIRWISE_BLOCK:
-                return -1
             head = order[begin]
-            rest = begin + 1
-            n = end - rest
             for d in range(dim):
-                # numpy's pairwise sum (pairwise_sum in its loops_utils) of the other rows,
-                # at most _PAIRWISE_BLOCK terms: below 8 one running sum from -0.0, else
-                # eight running sums combined as a tree, then the remainder
-                if n < 8:
-                    res = -0.0
-                    for k in range(rest, end):
-                        res += eq[order[k], d]
-                else:
-                    r0 = eq[order[rest], d]
-                    r1 = eq[order[rest + 1], d]
-                    r2 = eq[order[rest + 2], d]
-                    r3 = eq[order[rest + 3], d]
-                    r4 = eq[order[rest + 4], d]
-                    r5 = eq[order[rest + 5], d]
-                    r6 = eq[order[rest + 6], d]
-                    r7 = eq[order[rest + 7], d]
-                    i = 8
-                    while i < n - n % 8:
-                        r0 += eq[order[rest + i], d]
-                        r1 += eq[order[rest + i + 1], d]
-                        r2 += eq[order[rest + i + 2], d]
-                        r3 += eq[order[rest + i + 3], d]
-                        r4 += eq[order[rest + i + 4], d]
-                        r5 += eq[order[rest + i + 5], d]
-                        r6 += eq[order[rest + i + 6], d]
-                        r7 += eq[order[rest + i + 7], d]
-                        i += 8
-                    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-                    while i < n:
-                        res += eq[order[rest + i], d]
-                        i += 1
-                summed[c, d] = eq[head, d] + res  # reduceat: the first row, plus the rest
+                top = 0
+                frame_begin[0] = begin + 1
+                frame_n[0] = end - begin - 1
+                frame_stage[0] = 0
+                ret = 0.0
+                while top >= 0:
+                    b = frame_begin[top]
+                    n = frame_n[top]
+                    if n <= _PAIRWISE_BLOCK:
+                        if n < 8:
+                            res = -0.0
+                            for k in range(b, b + n):
+                                res += eq[order[k], d]
+                        else:
+                            r0 = eq[order[b], d]
+                            r1 = eq[order[b + 1], d]
+                            r2 = eq[order[b + 2], d]
+                            r3 = eq[order[b + 3], d]
+                            r4 = eq[order[b + 4], d]
+                            r5 = eq[order[b + 5], d]
+                            r6 = eq[order[b + 6], d]
+                            r7 = eq[order[b + 7], d]
+                            i = 8
+                            while i < n - n % 8:
+                                r0 += eq[order[b + i], d]
+                                r1 += eq[order[b + i + 1], d]
+                                r2 += eq[order[b + i + 2], d]
+                                r3 += eq[order[b + i + 3], d]
+                                r4 += eq[order[b + i + 4], d]
+                                r5 += eq[order[b + i + 5], d]
+                                r6 += eq[order[b + i + 6], d]
+                                r7 += eq[order[b + i + 7], d]
+                                i += 8
+                            res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+                            while i < n:
+                                res += eq[order[b + i], d]
+                                i += 1
+                        ret = res
+                        top -= 1
+                        continue
+                    half = n // 2
+                    half -= half % 8
+                    stage = frame_stage[top]
+                    if stage == 2:  # both halves summed: the left one, plus the right one
+                        ret = frame_left[top] + ret
+                        top -= 1
+                        continue
+                    if stage == 1:  # the left half's sum came back: now the right half
+                        frame_left[top] = ret
+                        b += half
+                        n -= half
+                    else:
+                        n = half
+                    frame_stage[top] = stage + 1
+                    top += 1
+                    frame_begin[top] = b
+                    frame_n[top] = n
+                    frame_stage[top] = 0
+                summed[c, d] = eq[head, d] + ret  # reduceat: the first row, plus the rest
         begin = end
     return count
 
@@ -297,7 +328,7 @@ def merge_groups(equations: NDArray[np.float64], neighbors: NDArray[np.integer],
     None (the caller then uses numpy) when a compared pair's squared distance lies
     within ``1e-12`` (relative) of ``tol ** 2``, where the order of its sum could matter
     (never seen on real hulls: pieces of one facet differ by rounding, ~1e-16, other
-    facets by far more), or a group has more than 129 simplices.
+    facets by far more).
     """
     eq = np.ascontiguousarray(equations, dtype=np.float64)
     nb = np.ascontiguousarray(neighbors)
