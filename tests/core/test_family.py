@@ -6,10 +6,10 @@ import pytest
 from numpy.testing import assert_allclose
 
 from exgrasp.core.contact import ContactModel
-from exgrasp.core.family import Family, epsilon_quality
+from exgrasp.core.family import Family, epsilon_from_support, epsilon_quality
 from exgrasp.core.grasp import Grasp
 from exgrasp.core.hull import Hull
-from exgrasp.core.quality import quality_from_hull, quality_lp
+from exgrasp.core.quality import quality_from_hull, quality_from_support, quality_lp
 from exgrasp.core.task import ball_task, gravity_task, polytope_task, rotation_task
 from exgrasp.errors import DegenerateExampleError, InputError
 from exgrasp.mesh.builtin import builtin_object
@@ -432,3 +432,38 @@ def test_constraints_are_the_sorted_union_of_rho_and_each_set_s_places_in_it(see
             assert g.dtype == np.int64
             assert np.array_equal(g, np.searchsorted(want, r))
             assert np.array_equal(union[g], r)  # each place points at its facet
+
+
+def test_task_support_is_kept_read_only_and_a_callers_array_is_copied():
+    """build() hands its own support over without a copy (a read-only view nobody can make
+    writable again); a caller's writable array is copied and stays the caller's."""
+    fam = Family.build(builtin_example("octahedron-8-hard"), gravity_task(), "quality", 0.8)
+    with pytest.raises(ValueError):
+        fam.task_support.flags.writeable = True
+    mine = fam.task.support(fam.hull.normals)
+    again = Family(fam.example, fam.task, fam.goal, fam.beta, fam.hull, fam.epsilon, fam.rho,
+                   fam.example_quality, fam.guaranteed_quality, task_support=mine)
+    assert again.task_support is not mine and mine.flags.writeable
+    assert not again.task_support.flags.writeable
+    np.testing.assert_array_equal(again.task_support, fam.task_support)
+    mine[0] += 1.0  # the caller's array moves, the family's does not
+    assert again.task_support[0] == fam.task_support[0]
+    np.testing.assert_array_equal(again.acceptance, fam.acceptance)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_quality_epsilon_and_guarantee_are_the_public_functions_on_random_tasks(seed):
+    """The pushing facets found once in build(): Q(G), eps and the guaranteed quality equal
+    quality_from_support / epsilon_from_support bit for bit, for every goal."""
+    rng = np.random.default_rng(100 + seed)
+    g = random_example(rng, "mug", 5, force_closure=True)
+    task = task_named("polytope", rng)
+    for goal in ("quality", "any-task", "closure"):
+        fam = Family.build(g, task, goal, 0.6)
+        sigma = task.support(fam.hull.normals)
+        q = quality_from_support(fam.hull.offsets, sigma, task.scale)
+        assert fam.example_quality == q
+        if goal == "quality":
+            np.testing.assert_array_equal(fam.epsilon,
+                                          epsilon_from_support(sigma, task.scale, 0.6, q))
+        assert fam.guaranteed_quality == quality_from_support(fam.epsilon, sigma, task.scale)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from numpy.testing import assert_allclose
 
 from exgrasp.core.contact import ContactModel
@@ -130,3 +131,21 @@ def test_stack_extremes_of_no_blocks_and_of_empty_blocks() -> None:
     assert w.shape == (0, 6) and contact.shape == extreme.shape == (0,)
     w, contact, extreme = stack_extremes([np.ones((2, 3)), np.zeros((0, 3)), np.ones((1, 3))], 3)
     assert w.shape == (3, 3) and contact.tolist() == [0, 0, 2] and extreme.tolist() == [0, 1, 0]
+
+
+@pytest.mark.parametrize("model", [HARD, FRICTIONLESS, ContactModel("soft", 0.3, 5, 0.02)])
+def test_one_model_extremes_are_the_stacked_contacts_bit_for_bit(model) -> None:
+    """A grasp of one model takes its (N, L, 6) block as it is: the same arrays, values and
+    dtypes as stacking each contact's own extremes."""
+    rng = np.random.default_rng(31)
+    normals = rng.normal(size=(7, 3))
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    g = Grasp(rng.normal(size=(7, 3)), normals, (model,), rng.normal(size=3), 0.7)
+    got = g.extremes()
+    want = stack_extremes([g.contact_extremes(n) for n in range(g.n_contacts)], 6)
+    for a, b in zip(got, want, strict=True):
+        assert a.dtype == b.dtype and a.shape == b.shape
+        np.testing.assert_array_equal(a, b)
+    assert np.array_equal(np.signbit(got[0]), np.signbit(want[0]))  # the signs of zeros too
+    one = Grasp(g.positions[:1], g.normals[:1], (model,), g.center_of_mass, 0.7)
+    np.testing.assert_array_equal(one.extremes()[0], one.contact_extremes(0))
