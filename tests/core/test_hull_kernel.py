@@ -340,3 +340,18 @@ def test_a_joggled_hull_is_certified_alike_on_both_paths(monkeypatch):
     assert wa == wb and len(wa) == 1 and issubclass(ExgraspWarning, Warning)
     for x, y in zip(a, b, strict=True):
         np.testing.assert_array_equal(x, y)
+
+
+def test_incidence_runs_read_every_pattern_of_eight_columns():
+    """Each block of eight columns holds one of the 256 patterns of incident columns (and
+    a ragged last block): the gathered bytes give every pattern's places."""
+    patterns = np.array([[b >> j & 1 for j in range(8)] for b in range(256)], dtype=bool)
+    rng = np.random.default_rng(4)
+    for h in (2048, 2045, 7, 1):
+        onto = np.resize(patterns, (2 + h // 8, 8)).reshape(-1)[:h]
+        rows = np.vstack([onto, rng.permutation(onto), ~onto])
+        d = rng.normal(size=h)
+        prod = np.where(rows, d[None, :], d[None, :] - 1.0)
+        cols, bounds = incidence_runs(prod, d, -1e-9)
+        for i in range(3):
+            np.testing.assert_array_equal(cols[bounds[i]:bounds[i + 1]], np.flatnonzero(rows[i]))

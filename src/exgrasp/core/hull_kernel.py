@@ -288,19 +288,46 @@ def _spans_py(p, ratio2):  # noqa: ANN001, ANN202
     return 1.0 / (inverse_trace * trace) > ratio2
 
 
-def _incidence_py(prod, d, threshold, rows, cols, bounds):  # noqa: ANN001, ANN202
+def _incidence_py(prod, d, threshold, rows, cols, bounds, mask, place, count):  # noqa: ANN001, ANN202, PLR0913
     """For each of the first ``rows`` rows ``i`` of ``prod``, the columns ``h`` with
     ``prod[i, h] - d[h] >= threshold`` (ascending) into ``cols``; row ``i``'s run is
-    ``cols[bounds[i]:bounds[i + 1]]``. Returns the number of entries."""
+    ``cols[bounds[i]:bounds[i + 1]]``. Returns the number of entries.
+
+    Row by row: the tests into the bytes of ``mask`` (0 or 1; a loop numba vectorises),
+    then eight bytes at a time, gathered into one byte ``b`` by a multiplication, whose
+    set bits' places ``place[b]`` (``count[b]`` of them) are written whole (eight
+    entries, the unused ones overwritten next) without a branch.
+    """
     n = 0
     h_count = d.shape[0]
+    words = mask.view(np.uint64)
     for i in range(rows):
         bounds[i] = n
         for h in range(h_count):
-            cols[n] = h  # written always, kept when it passes: no branch to mispredict
-            n += prod[i, h] - d[h] >= threshold
+            mask[h] = prod[i, h] - d[h] >= threshold
+        for q in range(words.shape[0]):
+            b = (words[q] * np.uint64(0x0102040810204080)) >> np.uint64(56)
+            base = q * 8
+            for j in range(8):
+                cols[n + j] = base + place[b, j]
+            n += count[b]
     bounds[rows] = n
     return n
+
+
+def _byte_places() -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """For each byte ``b``: the places of its set bits, in ``(256, 8)`` (then zeros), and
+    their number (256,)."""
+    place = np.zeros((256, 8), dtype=np.int64)
+    count = np.zeros(256, dtype=np.int64)
+    for b in range(256):
+        bits = [j for j in range(8) if b >> j & 1]
+        place[b, : len(bits)] = bits
+        count[b] = len(bits)
+    return place, count
+
+
+_PLACE, _COUNT = _byte_places()
 
 
 def merge_groups(equations: NDArray[np.float64], neighbors: NDArray[np.integer], tol: float
@@ -444,7 +471,9 @@ def incidence_runs(prod: NDArray[np.float64], offsets: NDArray[np.float64], thre
     p = np.ascontiguousarray(prod, dtype=np.float64)
     d = np.ascontiguousarray(offsets, dtype=np.float64)
     m = len(p)
-    cols = np.empty(m * len(d) + 1, dtype=np.int64)  # + 1: the last write may be dropped
+    words = -(-len(d) // 8)
+    cols = np.empty(m * len(d) + 8, dtype=np.int64)  # + 8: the last writes run over
     bounds = np.empty(m + 1, dtype=np.int64)
-    n = _jit(_incidence_py)(p, d, float(threshold), m, cols, bounds)
+    mask = np.zeros(8 * words, dtype=np.uint8)  # the bytes past len(d) stay 0
+    n = _jit(_incidence_py)(p, d, float(threshold), m, cols, bounds, mask, _PLACE, _COUNT)
     return cols[:n].copy(), bounds.tolist()
