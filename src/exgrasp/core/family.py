@@ -42,6 +42,26 @@ def _read_only(a: ArrayLike, dtype: type = np.int64) -> NDArray:
     return out
 
 
+def _read_only_sets(rho: tuple) -> tuple[tuple[NDArray[np.int64], ...], ...]:
+    """``rho`` with every set :func:`_read_only`; the base of the last view found read-only
+    is not looked at again (build's sets are views of one array)."""
+    out = []
+    checked = None
+    for per_contact in rho:
+        sets = []
+        for r in per_contact:
+            if (type(r) is np.ndarray and r.base is not None and r.base is checked
+                    and r.dtype == np.int64 and not r.flags.writeable):
+                sets.append(r)
+                continue
+            r = _read_only(r)
+            sets.append(r)
+            if r.base is not None:
+                checked = r.base  # a read-only ndarray: _read_only kept a view of it
+        out.append(tuple(sets))
+    return tuple(out)
+
+
 def _frozen_view(a: NDArray) -> NDArray:
     """``a`` (an array nobody else holds: made here, or a fresh result of ``Task.support``)
     made read-only, as a view that :func:`_read_only` keeps."""
@@ -142,9 +162,7 @@ class Family:
     def __post_init__(self) -> None:
         sigma = self.task.support(self.hull.normals) if self.task_support is None else self.task_support
         object.__setattr__(self, "task_support", _read_only(sigma, np.float64))
-        object.__setattr__(self, "rho", tuple(
-            tuple(_read_only(r) for r in per_contact) for per_contact in self.rho
-        ))
+        object.__setattr__(self, "rho", _read_only_sets(self.rho))
         acc = self.acceptance
         acc.flags.writeable = False
         object.__setattr__(self, "_acceptance", acc)

@@ -57,8 +57,10 @@ class Task:
             return prod.max(axis=-1)
         # a running maximum over the K columns: numpy's max along a short last axis
         # costs ~50 ns a row (97 us for 1,958 facets and K = 4), this ~2 us a column
-        out = prod[:, 0].copy()
-        for k in range(1, prod.shape[1]):
+        if prod.shape[1] == 1:
+            return prod[:, 0].copy()
+        out = np.maximum(prod[:, 0], prod[:, 1])
+        for k in range(2, prod.shape[1]):
             np.maximum(out, prod[:, k], out=out)
         return out
 
