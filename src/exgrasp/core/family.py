@@ -17,6 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import DegenerateExampleError, InputError
 from ..tol import TOL
+from .epsilon_kernel import epsilon_compiled, quality_goal
 from .grasplike import GraspLike
 from .hull import Hull
 from .membership.blas import single_threaded_blas
@@ -67,6 +68,21 @@ def _frozen_view(a: NDArray) -> NDArray:
     made read-only, as a view that :func:`_read_only` keeps."""
     a.flags.writeable = False
     return a.view()
+
+
+def _check_quality_goal(blocked: int, blocked_max: float, q: float) -> None:
+    """The quality goal's refusals: ``blocked`` facets through the origin face the task (eq.
+    28; the largest support on one, ``blocked_max``), or no facet does (``q`` infinite)."""
+    if blocked:
+        raise DegenerateExampleError(
+            "the example cannot perform the task (eq. 28): "
+            f"{blocked} hull facet(s) through the origin face the task "
+            f"(largest task component {blocked_max:.3g} along one); "
+            "the example is not force-closure and the task asks for wrenches it "
+            "cannot apply"
+        )
+    if not np.isfinite(q):
+        raise InputError("task: every task wrench is zero; there is nothing to guarantee")
 
 
 def _quality_at(offsets: NDArray[np.float64], sigma_push: NDArray[np.float64],
@@ -209,6 +225,17 @@ class Family:
             t1 = time.perf_counter()
             sigma = task.support(hull.normals)  # once: quality, epsilon and acceptance use it
             task_scale = task.scale
+            compiled = None
+            if goal == "quality" and epsilon_compiled():  # the same numbers in one pass
+                compiled = quality_goal(hull.offsets, sigma, TOL.zero_offset * task_scale,
+                                        TOL.zero_offset * hull.scale, float(beta))
+            if compiled is not None:
+                q, eps, guaranteed, n_blocked, blocked_max = compiled
+                _check_quality_goal(n_blocked, blocked_max, q)
+                eps.flags.writeable = False
+                t2 = time.perf_counter()
+                return cls(example, task, goal, float(beta), hull, eps, rho, q, guaranteed,
+                           {"hull": t1 - t0, "epsilon": t2 - t1}, _frozen_view(sigma))
             # the facets the task pushes against, once: quality_from_support's test (and
             # epsilon_from_support's), with its numbers
             pushing = sigma > TOL.zero_offset * task_scale
@@ -218,16 +245,8 @@ class Family:
             zero = hull.zero_facets
             blocked = zero[pushing.take(zero)]
             if goal == "quality":
-                if len(blocked):
-                    raise DegenerateExampleError(
-                        "the example cannot perform the task (eq. 28): "
-                        f"{len(blocked)} hull facet(s) through the origin face the task "
-                        f"(largest task component {float(sigma[blocked].max()):.3g} along one); "
-                        "the example is not force-closure and the task asks for wrenches it "
-                        "cannot apply"
-                    )
-                if not np.isfinite(q):
-                    raise InputError("task: every task wrench is zero; there is nothing to guarantee")
+                _check_quality_goal(len(blocked),
+                                    float(sigma[blocked].max()) if len(blocked) else 0.0, q)
                 eps = float(beta) * q * np.where(pushing, sigma, 0.0)  # epsilon_from_support
             elif goal == "any-task":
                 eps = epsilon_any_task(hull.offsets, float(beta))
