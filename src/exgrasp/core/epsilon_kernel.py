@@ -37,31 +37,27 @@ def _quality_goal_py(offsets, sigma, task_zero, hull_zero, beta, eps):  # noqa: 
     q = np.inf
     blocked = 0
     blocked_max = -np.inf
+    # selects, not branches: which facets the task pushes against follows no pattern
     for h in range(sigma.shape[0]):
         d = offsets[h]
         if not (d > 0.0 or (d == 0.0 and math.copysign(1.0, d) > 0.0)):
             return False, q, q, 0, blocked_max
         s = sigma[h]
-        if s > task_zero:
-            v = d / s  # max(d, 0) is d
-            if v < q:
-                q = v
-            if d <= hull_zero:
-                blocked += 1
-                if s > blocked_max:
-                    blocked_max = s
+        push = s > task_zero
+        v = d / s if push else np.inf  # max(d, 0) is d
+        q = v if v < q else q
+        through = push & (d <= hull_zero)
+        blocked += through
+        blocked_max = s if through & (s > blocked_max) else blocked_max
     c = beta * q
     guaranteed = np.inf
     for h in range(sigma.shape[0]):
         s = sigma[h]
-        if s > task_zero:
-            e = c * s
-            eps[h] = e
-            v = e / s  # e >= +0: max(e, 0) is e
-            if v < guaranteed:
-                guaranteed = v
-        else:
-            eps[h] = c * 0.0
+        push = s > task_zero
+        e = c * (s if push else 0.0)
+        eps[h] = e
+        v = e / s if push else np.inf  # e >= +0: max(e, 0) is e
+        guaranteed = v if v < guaranteed else guaranteed
     return True, q, guaranteed, blocked, blocked_max
 
 

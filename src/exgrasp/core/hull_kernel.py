@@ -65,19 +65,24 @@ def _merge_py(eq, nb, tol2, lo, hi, parent, labels, first, merged, order, summed
         parent[i] = i
         merged[i] = False
         off_f[i] = eq[i, last]
+    near = np.empty(nb.shape[1], dtype=np.int64)
     for f in range(m):
         of = off_f[f]
+        # the candidates of row f by arithmetic, not by a branch: half the ridges have
+        # g < f in no pattern, so a branch on that mispredicts half the time (in a build;
+        # a loop timing this on one hull learns the pattern and hides it), and LLVM turns
+        # a branch on "a & b" back into two branches
+        c = 0
         for k in range(nb.shape[1]):
             g = nb[f, k]
             d = off_f[g] - of
-            # one branch on both tests, rarely taken: half the ridges have g < f in no
-            # pattern, and a branch on that alone mispredicts half the time (in a build;
-            # a loop timing this on one hull learns the pattern and hides it)
-            if not (g > f) & (d * d <= tol2):
-                continue
+            near[c] = g
+            c += (g > f) & (d * d <= tol2)
+        for j in range(c):
+            g = near[j]
             s = 0.0
-            for c in range(width):
-                t = eq[f, c] - eq[g, c]
+            for e in range(width):
+                t = eq[f, e] - eq[g, e]
                 s += t * t
             if s > hi or s != s:
                 continue
@@ -113,14 +118,15 @@ def _merge_py(eq, nb, tol2, lo, hi, parent, labels, first, merged, order, summed
     for c in range(count):
         size[c + 1] += size[c]  # size[c]: where label c's run begins
     dim = width - 1
-    for i in range(m):
-        if merged[i]:
-            c = labels[i]
-            order[size[c]] = i
-            size[c] += 1  # now where it ends (the next label's beginning: runs are in order)
-        elif first[i]:
-            for d in range(dim):
-                summed[labels[i], d] = eq[i, d]
+    for i in range(m):  # no branch on merged[i] (no pattern either)
+        c = labels[i]
+        # kept when i is merged (size[c] then moves on, to the end of c's run: the next
+        # label's beginning); else the slot is one a node of a later label fills later
+        # (its nodes are all above i, the first node of c), or the one past the merged
+        order[size[c]] = i
+        size[c] += merged[i]
+        for d in range(dim):  # every row: a group of one keeps its own, the sums below
+            summed[c, d] = eq[i, d]  # replace those of the others
     # numpy's pairwise sum (pairwise_sum in its loops_utils) of the rows after a group's
     # first, column by column: at most _PAIRWISE_BLOCK terms as one block (below 8 one
     # running sum from -0.0, else eight running sums combined as a tree, then the
