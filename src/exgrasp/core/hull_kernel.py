@@ -321,19 +321,20 @@ def _incidence_py(prod, d, threshold, rows, cols, bounds, mask, place, count):  
     return n
 
 
+_BYTES: dict[str, NDArray[np.int64]] = {}
+
+
 def _byte_places() -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     """For each byte ``b``: the places of its set bits, in ``(256, 8)`` (then zeros), and
-    their number (256,)."""
-    place = np.zeros((256, 8), dtype=np.int64)
-    count = np.zeros(256, dtype=np.int64)
-    for b in range(256):
-        bits = [j for j in range(8) if b >> j & 1]
-        place[b, : len(bits)] = bits
-        count[b] = len(bits)
-    return place, count
-
-
-_PLACE, _COUNT = _byte_places()
+    their number (256,); made on first use."""
+    if not _BYTES:
+        bits = (np.arange(256)[:, None] >> np.arange(8)[None, :]) & 1  # (256, 8)
+        count = bits.sum(axis=1)
+        place = np.zeros((256, 8), dtype=np.int64)
+        for b in range(256):
+            place[b, : count[b]] = np.flatnonzero(bits[b])
+        _BYTES["place"], _BYTES["count"] = place, count.astype(np.int64)
+    return _BYTES["place"], _BYTES["count"]
 
 
 def merge_groups(equations: NDArray[np.float64], neighbors: NDArray[np.integer], tol: float
@@ -481,5 +482,6 @@ def incidence_runs(prod: NDArray[np.float64], offsets: NDArray[np.float64], thre
     cols = np.empty(m * len(d) + 8, dtype=np.int64)  # + 8: the last writes run over
     bounds = np.empty(m + 1, dtype=np.int64)
     mask = np.zeros(8 * words, dtype=np.uint8)  # the bytes past len(d) stay 0
-    n = _jit(_incidence_py)(p, d, float(threshold), m, cols, bounds, mask, _PLACE, _COUNT)
+    place, count = _byte_places()
+    n = _jit(_incidence_py)(p, d, float(threshold), m, cols, bounds, mask, place, count)
     return cols[:n].copy(), bounds.tolist()
