@@ -294,7 +294,7 @@ def test_drift_bound_is_never_below_the_exact_drift(k):
     labels = hull_module._merge_facets(eq, TOL.facet_merge, hull.neighbors.astype(np.int64))
     result = hull_module._certified_facets(hull, p, scale, len(p) - 1, check_drift=True)
     assert not isinstance(result, str)
-    normals, _, prod = result
+    normals, _, prod, _ = result
     d = prod.max(axis=0)  # before the facets through the origin were set to 0
     bound = (np.abs(d[labels] / scale + eq[:, 6])
              + np.linalg.norm(eq[:, :6] - normals[labels], axis=1))

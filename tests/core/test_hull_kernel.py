@@ -181,17 +181,35 @@ def test_vertex_checks_are_the_numpy_checks():
         prod = p @ normals.T
         offsets = prod.max(axis=0)
         origin = len(p) - 1
-        least, bound, at_origin = vertex_checks(prod, offsets, labels, hull.simplices,
-                                                hull.equations, normals, p, scale, origin, True)
+        least, bound, at_origin, sets = vertex_checks(prod, offsets, labels, hull.simplices,
+                                                      hull.equations, normals, p, scale, origin,
+                                                      True)
+        assert sets is None  # not asked for
         want_least, want_bound, want_origin = _numpy_checks(hull, p, scale, normals, labels,
                                                             offsets, prod, origin)
         assert least == want_least  # a minimum of the same differences: exact
         np.testing.assert_allclose(bound, want_bound, rtol=1e-9, atol=1e-18)
         np.testing.assert_array_equal(at_origin, want_origin)
         with_origin += int(at_origin.any())
-        _, no_bound, _ = vertex_checks(prod, offsets, labels, hull.simplices, hull.equations,
-                                       normals, p, scale, None, False)
+        _, no_bound, _, _ = vertex_checks(prod, offsets, labels, hull.simplices,
+                                          hull.equations, normals, p, scale, None, False)
         assert no_bound == 0.0
+        # finished: the offsets as hull_facets leaves them, the sets of incidence_from_products
+        zero, threshold = TOL.zero_offset * scale, -TOL.incidence * scale
+        want_offsets = offsets.copy()
+        want_offsets[want_origin] = 0.0
+        want_offsets[want_offsets <= zero] = 0.0
+        with use_kernel(False):
+            want_sets = incidence_from_products(prod[:origin].copy(), want_offsets, scale)
+        done = offsets.copy()
+        *_, sets = vertex_checks(prod, done, labels, hull.simplices, hull.equations, normals, p,
+                                 scale, origin, True, (0.5 * TOL.incidence, zero, threshold))
+        assert sets is not None
+        assert np.array_equal(done, want_offsets) and not np.signbit(done[done == 0]).any()
+        cols, b = sets
+        assert len(b) == origin + 1
+        for i, want in enumerate(want_sets):
+            np.testing.assert_array_equal(cols[b[i]:b[i + 1]], want)
     assert with_origin >= 5  # hulls with the origin as a vertex were among them
 
 
@@ -202,14 +220,46 @@ def test_vertex_checks_report_nan_as_nan():
     prod = p @ normals.T
     offsets = prod.max(axis=0)
     prod[hull.simplices[5, 2], labels[5]] = np.nan
-    least, bound, _ = vertex_checks(prod, offsets, labels, hull.simplices, hull.equations,
-                                    normals, p, scale, len(p) - 1, True)
-    assert np.isnan(least) and np.isnan(bound)
+    kept = offsets.copy()
+    least, bound, _, sets = vertex_checks(prod, offsets, labels, hull.simplices, hull.equations,
+                                          normals, p, scale, len(p) - 1, True,
+                                          (0.5 * TOL.incidence, 0.0, -1e-9))
+    assert np.isnan(least) and np.isnan(bound) and sets is None
+    assert np.array_equal(offsets, kept)  # not finished: nothing changed
     eq = hull.equations.copy()
     eq[7, 1] = np.nan
-    least, bound, _ = vertex_checks(p @ normals.T, offsets, labels, hull.simplices, eq, normals,
-                                    p, scale, len(p) - 1, True)
+    least, bound, _, _ = vertex_checks(p @ normals.T, offsets, labels, hull.simplices, eq,
+                                       normals, p, scale, len(p) - 1, True)
     assert np.isnan(bound)
+
+
+def test_vertex_checks_finish_only_what_passes():
+    """A vertex inside its facet by more than half the tolerance, or a drift bound above it:
+    no sets, offsets untouched (the caller reports the failure or checks the drift)."""
+    hull, p, scale = _qhull_of(builtin_example("octahedron-8-hard").extremes()[0])
+    labels, summed = merge_groups(hull.equations, hull.neighbors, TOL.facet_merge)
+    normals = summed / np.linalg.norm(summed, axis=1)[:, None]
+    prod = p @ normals.T
+    finish = (0.5 * TOL.incidence, TOL.zero_offset * scale, -TOL.incidence * scale)
+    inside = prod.copy()
+    v, lab = hull.simplices[3, 0], labels[3]
+    inside[v, lab] -= TOL.incidence * scale  # this vertex now lies inside its facet
+    offsets = inside.max(axis=0)
+    kept = offsets.copy()
+    least, _, _, sets = vertex_checks(inside, offsets, labels, hull.simplices, hull.equations,
+                                      normals, p, scale, len(p) - 1, True, finish)
+    assert sets is None and np.array_equal(offsets, kept)
+    assert -least / scale > 0.5 * TOL.incidence
+    drifted = hull.equations.copy()
+    drifted[:, -1] += TOL.incidence  # Qhull's offsets off by the tolerance: the bound fails
+    offsets = prod.max(axis=0)
+    kept = offsets.copy()
+    _, bound, _, sets = vertex_checks(prod, offsets, labels, hull.simplices, drifted, normals,
+                                      p, scale, len(p) - 1, True, finish)
+    assert bound > 0.5 * TOL.incidence and sets is None and np.array_equal(offsets, kept)
+    _, _, _, sets = vertex_checks(prod, offsets, labels, hull.simplices, drifted, normals, p,
+                                  scale, len(p) - 1, False, finish)
+    assert sets is not None  # without the drift check (a joggled hull) it finishes
 
 
 @pytest.mark.parametrize("seed", range(5))

@@ -290,15 +290,20 @@ def _drift(hull: QhullTriangulation, p: NDArray[np.float64]) -> float:
 
 def _certified_facets(
     hull: QhullTriangulation, p: NDArray[np.float64], scale: float, origin: int | None,
-    check_drift: bool = True,
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None] | str:
+    check_drift: bool = True, finish: tuple[float, float, float] | None = None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None,
+           tuple | None] | str:
     """Merged facets of a Qhull result, checked against the points; a reason string if not.
 
     ``p`` are the exact (unscaled, unjoggled) points, Qhull was given ``p / scale``
     (or a joggle of it). Returns the unit normals, the offsets (unscaled, the
     exact support ``max_i n_h . p_i``; 0 on a facet with the origin as a
-    vertex) and the product ``p @ normals.T`` (M, H) they were taken from
-    (None when it would be too large to keep).
+    vertex), the product ``p @ normals.T`` (M, H) they were taken from
+    (None when it would be too large to keep) and None, or, with ``finish``
+    ``(0.5 * TOL.incidence, zero, threshold)`` on the compiled path, the
+    offsets at or below ``zero`` set to 0 too and the incidence sets of the
+    points other than ``origin`` (``(cols, bounds)``, see
+    :func:`~exgrasp.core.hull_kernel.vertex_checks`).
 
     With ``check_drift`` (exact, unjoggled input), Qhull's own facets must
     first support the points within ``TOL.incidence`` (:func:`_drift`). That
@@ -335,8 +340,9 @@ def _certified_facets(
         prod = p @ normals.T  # (M, groups)
         offsets = prod.max(axis=0)
         if compiled:
-            least, bound_max, at_origin = vertex_checks(prod, offsets, labels, simplices, eq,
-                                                        normals, p, scale, origin, check_drift)
+            least, bound_max, at_origin, sets = vertex_checks(
+                prod, offsets, labels, simplices, eq, normals, p, scale, origin, check_drift,
+                finish)
             if check_drift and not bound_max <= 0.5 * TOL.incidence:  # a NaN fails too
                 drift = _drift(hull, p / scale)
                 if not drift <= TOL.incidence:
@@ -344,8 +350,9 @@ def _certified_facets(
             worst = -least / scale
             if not worst <= 0.5 * TOL.incidence:  # a NaN fails too
                 return _inside_reason(worst)
-            offsets[at_origin] = 0.0
-            return normals, offsets, prod
+            if sets is None:  # else vertex_checks has done it
+                offsets[at_origin] = 0.0
+            return normals, offsets, prod, sets
         facet_offsets = offsets.take(labels)
         at = np.multiply(simplices, prod.shape[1], dtype=np.int64)  # flat (vertex, facet)
         at += labels[:, None]
@@ -376,7 +383,7 @@ def _certified_facets(
         return _inside_reason(worst)
     if origin is not None:
         offsets[labels[np.flatnonzero(simplices.reshape(-1) == origin) // dim]] = 0.0
-    return normals, offsets, prod
+    return normals, offsets, prod, None
 
 
 def _inside_reason(worst: float) -> str:
@@ -438,14 +445,17 @@ def hull_facets(
         missing directions), are more than :data:`MAX_HULL_POINTS`, or no
         certified hull can be built.
     """
-    normals, offsets, prod, _ = _scaled_hull_facets(points, include_origin)
+    normals, offsets, prod, _, _ = _scaled_hull_facets(points, include_origin)
     return normals, offsets, prod
 
 
 def _scaled_hull_facets(
-    points: ArrayLike, include_origin: bool
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None, float]:
-    """:func:`hull_facets` and the points' :func:`wrench_scale`."""
+    points: ArrayLike, include_origin: bool, want_sets: bool = False
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None, float,
+           tuple | None]:
+    """:func:`hull_facets`, the points' :func:`wrench_scale` and, with ``want_sets`` on the
+    compiled path, the incidence sets of :func:`incidence` as ``(cols, bounds)`` (else
+    None), made in the certification's pass."""
     p = np.ascontiguousarray(points, dtype=np.float64)
     if p.ndim != 2 or p.shape[0] == 0 or p.shape[1] < 1:
         raise DegenerateExampleError(f"expected a non-empty (M, D) array of wrenches, got shape {p.shape}")
@@ -486,11 +496,15 @@ def _scaled_hull_facets(
         except (QhullError, ValueError) as exc:
             why.append(f"Qhull failed: {_first_line(exc)}")
             continue
-        result = _certified_facets(hull, p, scale, origin, check_drift=not joggle)
+        finish = None
+        if want_sets:
+            finish = (0.5 * TOL.incidence, TOL.zero_offset * scale if include_origin else -np.inf,
+                      -TOL.incidence * scale)
+        result = _certified_facets(hull, p, scale, origin, check_drift=not joggle, finish=finish)
         if isinstance(result, str):
             why.append(result)
             continue
-        normals, offsets, prod = result
+        normals, offsets, prod, sets = result
         if joggle:
             warnings.warn(
                 f"the exact {dim}-D hull of the example wrenches failed ({reasons[0]}); used "
@@ -498,9 +512,10 @@ def _scaled_hull_facets(
                 ExgraspWarning, stacklevel=3,
             )
         if include_origin:
-            offsets[offsets <= TOL.zero_offset * scale] = 0.0  # rho_zero is exactly zero
+            if sets is None:  # else done in the certification's pass
+                offsets[offsets <= TOL.zero_offset * scale] = 0.0  # rho_zero is exactly zero
             prod = None if prod is None else prod[:origin]
-        return normals, offsets, prod, scale
+        return normals, offsets, prod, scale, sets
     raise DegenerateExampleError(
         f"no certified {dim}-D hull of the example wrenches: exact Qhull: {reasons[0]}; "
         f"with joggle (QJ): {reasons[-1]}. A joggled hull is used only when its facets pass "
@@ -617,10 +632,16 @@ class Hull:
     @classmethod
     def of(cls, points: ArrayLike) -> Hull:
         p = np.array(points, dtype=np.float64)
-        normals, offsets, prod, scale = _scaled_hull_facets(p, True)  # the scale of p: the
-        for a in (p, normals, offsets):  # origin's norm, 0, changes no maximum
+        # the scale of p: the origin's norm, 0, changes no maximum
+        normals, offsets, prod, scale, made = _scaled_hull_facets(p, True, want_sets=True)
+        for a in (p, normals, offsets):
             a.flags.writeable = False
-        sets = None if prod is None else tuple(incidence_from_products(prod, offsets, scale))
+        if made is not None:  # incidence_from_products' sets, made in the certification
+            cols, b = made
+            cols.flags.writeable = False
+            sets = tuple(cols[i:j] for i, j in zip(b[:-1], b[1:], strict=True))
+        else:
+            sets = None if prod is None else tuple(incidence_from_products(prod, offsets, scale))
         return cls(p, normals, offsets, scale, sets)
 
     @property

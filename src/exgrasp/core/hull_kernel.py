@@ -209,11 +209,26 @@ _PAIRWISE_BLOCK = 128
 """numpy's ``PW_BLOCKSIZE``: the longest sum its pairwise summation makes without recursing."""
 
 
-def _vertex_checks_py(prod, offsets, labels, simplices, eq, normals, p, scale,  # noqa: ANN001, ANN202, PLR0913
-                      origin, check_drift, at_origin):
-    """The least vertex gap ``min prod[v, l] - offsets[l]`` (v a vertex of simplex f, l its
-    label) and the drift bound's largest value (0 without ``check_drift``; NaN when any
-    term is NaN); marks ``at_origin[l]`` for the labels with ``origin`` as a vertex."""
+def _certify_py(prod, offsets, labels, simplices, eq, normals, p, scale, origin,  # noqa: ANN001, ANN202, C901, PLR0912, PLR0913
+                check_drift, at_origin, half_tol, finish, zero, threshold, rows, cols, bounds,
+                mask, place, count):
+    """The vertex checks of the merged facets, then (``finish``, when they pass) the final
+    offsets and the incidence sets.
+
+    First the least vertex gap ``min prod[v, l] - offsets[l]`` (v a vertex of simplex f, l
+    its label) and the drift bound's largest value (0 without ``check_drift``; both NaN
+    when any term is NaN); ``at_origin[l]`` marks the labels with ``origin`` as a vertex.
+    With ``finish``, a bound within ``half_tol`` (or no drift check) and a least gap of
+    ``-half_tol * scale`` or more (the decisions of ``hull._certified_facets``): the
+    offsets of ``at_origin`` and those at or below ``zero`` become ``+0.0``, then, for each
+    of the first ``rows`` rows ``i`` of ``prod``, the columns ``h`` with ``prod[i, h] -
+    offsets[h] >= threshold`` (ascending) go into ``cols``, row ``i``'s run being
+    ``cols[bounds[i]:bounds[i + 1]]``: the tests into the bytes of ``mask`` (0 or 1; a loop
+    numba vectorises), then eight bytes at a time, gathered into one byte ``b`` by a
+    multiplication, whose set bits' places ``place[b]`` (``count[b]`` of them) are
+    written whole (eight entries, the unused ones overwritten next) without a branch.
+    Returns ``(least, bound, entries)``, ``entries`` -1 when not finished.
+    """
     dim = simplices.shape[1]
     radius = 0.0
     if check_drift:
@@ -250,8 +265,27 @@ def _vertex_checks_py(prod, offsets, labels, simplices, eq, normals, p, scale,  
             elif b != b:
                 nan = True
     if nan:
-        return np.nan, np.nan
-    return least, bound
+        return np.nan, np.nan, -1
+    if not (finish and (not check_drift or bound <= half_tol) and -least / scale <= half_tol):
+        return least, bound, -1
+    h_count = offsets.shape[0]
+    for h in range(h_count):
+        if at_origin[h] or offsets[h] <= zero:
+            offsets[h] = 0.0
+    n = 0
+    words = mask.view(np.uint64)
+    for i in range(rows):
+        bounds[i] = n
+        for h in range(h_count):
+            mask[h] = prod[i, h] - offsets[h] >= threshold
+        for q in range(words.shape[0]):
+            b = (words[q] * np.uint64(0x0102040810204080)) >> np.uint64(56)
+            base = q * 8
+            for j in range(8):
+                cols[n + j] = base + place[b, j]
+            n += count[b]
+    bounds[rows] = n
+    return least, bound, n
 
 
 def _spans_py(p, ratio2):  # noqa: ANN001, ANN202
@@ -292,33 +326,6 @@ def _spans_py(p, ratio2):  # noqa: ANN001, ANN202
         for i in range(j, dim):
             inverse_trace += inv[i, j] * inv[i, j]
     return 1.0 / (inverse_trace * trace) > ratio2
-
-
-def _incidence_py(prod, d, threshold, rows, cols, bounds, mask, place, count):  # noqa: ANN001, ANN202, PLR0913
-    """For each of the first ``rows`` rows ``i`` of ``prod``, the columns ``h`` with
-    ``prod[i, h] - d[h] >= threshold`` (ascending) into ``cols``; row ``i``'s run is
-    ``cols[bounds[i]:bounds[i + 1]]``. Returns the number of entries.
-
-    Row by row: the tests into the bytes of ``mask`` (0 or 1; a loop numba vectorises),
-    then eight bytes at a time, gathered into one byte ``b`` by a multiplication, whose
-    set bits' places ``place[b]`` (``count[b]`` of them) are written whole (eight
-    entries, the unused ones overwritten next) without a branch.
-    """
-    n = 0
-    h_count = d.shape[0]
-    words = mask.view(np.uint64)
-    for i in range(rows):
-        bounds[i] = n
-        for h in range(h_count):
-            mask[h] = prod[i, h] - d[h] >= threshold
-        for q in range(words.shape[0]):
-            b = (words[q] * np.uint64(0x0102040810204080)) >> np.uint64(56)
-            base = q * 8
-            for j in range(8):
-                cols[n + j] = base + place[b, j]
-            n += count[b]
-    bounds[rows] = n
-    return n
 
 
 _BYTES: dict[str, NDArray[np.int64]] = {}
@@ -387,15 +394,18 @@ def vertex_checks(prod: NDArray[np.float64], offsets: NDArray[np.float64],
                   labels: NDArray[np.int64], simplices: NDArray[np.integer],
                   equations: NDArray[np.float64], normals: NDArray[np.float64],
                   points: NDArray[np.float64], scale: float, origin: int | None,
-                  check_drift: bool) -> tuple[float, float, NDArray[np.bool_]]:
-    """What the certification checks of the merged facets, in one pass over the simplices.
+                  check_drift: bool, finish: tuple[float, float, float] | None = None
+                  ) -> tuple[float, float, NDArray[np.bool_], tuple | None]:
+    """What the certification checks of the merged facets, in one pass over the simplices,
+    and with ``finish`` the rest of the hull's work when they pass.
 
     Parameters
     ----------
     prod : ndarray, shape (M, G)
-        ``p_i . n_g`` for every point and merged facet.
+        ``p_i . n_g`` for every point and merged facet (C-contiguous).
     offsets : ndarray, shape (G,)
-        The merged facets' supports (column maxima of ``prod``).
+        The merged facets' supports (column maxima of ``prod``); with ``finish``, changed
+        in place when the checks pass.
     labels : ndarray of int, shape (F,)
         Each simplex's merged facet.
     simplices : ndarray of int, shape (F, D)
@@ -409,6 +419,12 @@ def vertex_checks(prod: NDArray[np.float64], offsets: NDArray[np.float64],
     origin : int or None
         The row of the origin among the points.
     check_drift : bool
+    finish : (half_tol, zero, threshold), optional
+        When the checks pass (a drift bound of at most ``half_tol``, or no drift check, and
+        a least gap of ``-half_tol * scale`` or more): the offsets of the facets with the
+        origin as a vertex and those at or below ``zero`` set to ``+0.0``, then the
+        incidence sets of the rows other than ``origin`` (``prod[i, h] - offsets[h] >=
+        threshold``).
 
     Returns
     -------
@@ -424,15 +440,29 @@ def vertex_checks(prod: NDArray[np.float64], offsets: NDArray[np.float64],
         test decides either way.
     at_origin : ndarray of bool, shape (G,)
         The merged facets with ``origin`` as a vertex.
+    sets : (cols, bounds) or None
+        With ``finish`` and the checks passed: row ``i``'s facets are
+        ``cols[bounds[i]:bounds[i + 1]]`` (ascending); else None.
     """
-    at_origin = np.zeros(prod.shape[1], dtype=bool)
-    least, bound = _jit(_vertex_checks_py)(
+    p = np.ascontiguousarray(points, dtype=np.float64)
+    g = offsets.shape[0]
+    at_origin = np.zeros(g, dtype=bool)
+    rows = len(p) if origin is None else int(origin)
+    half_tol, zero, threshold = (0.0, 0.0, 0.0) if finish is None else finish
+    words = -(-g // 8)
+    cols = np.empty(rows * g + 8 if finish else 0, dtype=np.int64)  # + 8: the last writes
+    bounds = np.empty(rows + 1, dtype=np.int64)
+    mask = np.zeros(8 * words, dtype=np.uint8)  # the bytes past g stay 0
+    place, count = _byte_places()
+    least, bound, n = _jit(_certify_py)(
         prod, offsets, np.ascontiguousarray(labels, dtype=np.int64),
         np.ascontiguousarray(simplices), np.ascontiguousarray(equations, dtype=np.float64),
-        np.ascontiguousarray(normals, dtype=np.float64),
-        np.ascontiguousarray(points, dtype=np.float64), float(scale),
-        -1 if origin is None else int(origin), bool(check_drift), at_origin)
-    return float(least), float(bound), at_origin
+        np.ascontiguousarray(normals, dtype=np.float64), p, float(scale),
+        -1 if origin is None else int(origin), bool(check_drift), at_origin, float(half_tol),
+        finish is not None, float(zero), float(threshold), rows, cols, bounds, mask, place,
+        count)
+    sets = None if n < 0 else (cols[:n].copy(), bounds.tolist())
+    return float(least), float(bound), at_origin, sets
 
 
 def surely_spans(points: NDArray[np.float64], rank_tol: float) -> bool:
@@ -459,13 +489,15 @@ def surely_spans(points: NDArray[np.float64], rank_tol: float) -> bool:
 
 def incidence_runs(prod: NDArray[np.float64], offsets: NDArray[np.float64], threshold: float
                    ) -> tuple[NDArray[np.int64], list[int]]:
-    """The columns ``h`` with ``prod[i, h] - offsets[h] >= threshold``, row by row.
+    """The columns ``h`` with ``prod[i, h] - offsets[h] >= threshold``, row by row (the
+    incidence loop of :func:`vertex_checks`, with no simplex to check).
 
     Parameters
     ----------
     prod : ndarray, shape (M, H)
         Not modified.
     offsets : ndarray, shape (H,)
+        Not modified.
     threshold : float
 
     Returns
@@ -476,12 +508,11 @@ def incidence_runs(prod: NDArray[np.float64], offsets: NDArray[np.float64], thre
         Row ``i``'s columns are ``cols[bounds[i]:bounds[i + 1]]``.
     """
     p = np.ascontiguousarray(prod, dtype=np.float64)
-    d = np.ascontiguousarray(offsets, dtype=np.float64)
-    m = len(p)
-    words = -(-len(d) // 8)
-    cols = np.empty(m * len(d) + 8, dtype=np.int64)  # + 8: the last writes run over
-    bounds = np.empty(m + 1, dtype=np.int64)
-    mask = np.zeros(8 * words, dtype=np.uint8)  # the bytes past len(d) stay 0
-    place, count = _byte_places()
-    n = _jit(_incidence_py)(p, d, float(threshold), m, cols, bounds, mask, place, count)
-    return cols[:n].copy(), bounds.tolist()
+    d = np.array(offsets, dtype=np.float64)  # a copy: nothing is zeroed (zero = -inf), but
+    dim = 1  # the loop may write it
+    _, _, _, sets = vertex_checks(p, d, np.zeros(0, dtype=np.int64),
+                                  np.zeros((0, dim), dtype=np.int64), np.zeros((0, dim + 1)),
+                                  np.zeros((0, dim)), np.zeros((len(p), dim)), 1.0, None, False,
+                                  (0.0, -np.inf, float(threshold)))
+    assert sets is not None  # nothing to check: always finished
+    return sets
