@@ -467,3 +467,25 @@ def test_quality_epsilon_and_guarantee_are_the_public_functions_on_random_tasks(
             np.testing.assert_array_equal(fam.epsilon,
                                           epsilon_from_support(sigma, task.scale, 0.6, q))
         assert fam.guaranteed_quality == quality_from_support(fam.epsilon, sigma, task.scale)
+
+
+def test_a_task_subclass_keeping_its_support_array_gets_it_back_writable():
+    """build() freezes Task.support's fresh result in place, but copies what a subclass's
+    support returns (it may keep that array)."""
+    from dataclasses import dataclass
+
+    kept = {}
+
+    @dataclass(frozen=True, eq=False)
+    class Keeping(type(gravity_task())):
+        def support(self, normals):
+            kept["sigma"] = super().support(normals)
+            return kept["sigma"]
+
+    base = gravity_task()
+    task = Keeping(base.kind, base.dim, points=base.points, spec=base.spec)
+    fam = Family.build(builtin_example("octahedron-8-hard"), task, "quality", 0.8)
+    assert kept["sigma"].flags.writeable and not fam.task_support.flags.writeable
+    ref = Family.build(builtin_example("octahedron-8-hard"), base, "quality", 0.8)
+    np.testing.assert_array_equal(fam.task_support, ref.task_support)
+    np.testing.assert_array_equal(fam.epsilon, ref.epsilon)

@@ -63,11 +63,15 @@ def _read_only_sets(rho: tuple) -> tuple[tuple[NDArray[np.int64], ...], ...]:
     return tuple(out)
 
 
-def _frozen_view(a: NDArray) -> NDArray:
-    """``a`` (an array nobody else holds: made here, or a fresh result of ``Task.support``)
-    made read-only, as a view that :func:`_read_only` keeps."""
-    a.flags.writeable = False
-    return a.view()
+def _task_support(task: Task, normals: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``task.support(normals)`` as a read-only view that :func:`_read_only` keeps: frozen in
+    place when it is ``Task.support``'s own (a fresh array every call, held by nobody else),
+    else a copy (a subclass might return an array it keeps)."""
+    sigma = task.support(normals)
+    if type(task).support is not Task.support or type(sigma) is not np.ndarray:
+        sigma = np.array(sigma, dtype=np.float64)
+    sigma.flags.writeable = False
+    return sigma.view()
 
 
 def _check_quality_goal(blocked: int, blocked_max: float, q: float) -> None:
@@ -223,7 +227,7 @@ class Family:
             rho = tuple(map(tuple, members))
             del extreme
             t1 = time.perf_counter()
-            sigma = task.support(hull.normals)  # once: quality, epsilon and acceptance use it
+            sigma = _task_support(task, hull.normals)  # once: quality, epsilon, acceptance
             task_scale = task.scale
             compiled = None
             if goal == "quality" and epsilon_compiled():  # the same numbers in one pass
@@ -235,7 +239,7 @@ class Family:
                 eps.flags.writeable = False
                 t2 = time.perf_counter()
                 return cls(example, task, goal, float(beta), hull, eps, rho, q, guaranteed,
-                           {"hull": t1 - t0, "epsilon": t2 - t1}, _frozen_view(sigma))
+                           {"hull": t1 - t0, "epsilon": t2 - t1}, sigma)
             # the facets the task pushes against, once: quality_from_support's test (and
             # epsilon_from_support's), with its numbers
             pushing = sigma > TOL.zero_offset * task_scale
@@ -270,7 +274,7 @@ class Family:
                 guaranteed = 0.0
             t2 = time.perf_counter()
             return cls(example, task, goal, float(beta), hull, eps, rho, q, guaranteed,
-                       {"hull": t1 - t0, "epsilon": t2 - t1}, _frozen_view(sigma))
+                       {"hull": t1 - t0, "epsilon": t2 - t1}, sigma)
 
     @property
     def n_contacts(self) -> int:
