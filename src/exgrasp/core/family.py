@@ -17,12 +17,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import DegenerateExampleError, InputError
 from ..tol import TOL
+from .epsilon_kernel import epsilon_compiled, quality_goal
 from .grasplike import GraspLike
 from .hull import Hull
 from .membership.blas import single_threaded_blas
 from .membership.decide import MembershipStats, decide_membership
 from .membership.game import lp_margins
-from .quality import quality_from_support
 from .task import Task
 
 GOALS: tuple[str, ...] = ("quality", "any-task", "closure")
@@ -32,15 +32,70 @@ GOALS: tuple[str, ...] = ("quality", "any-task", "closure")
 # --------------------------------------------------------------------------- epsilon
 
 
-def _read_only(a: ArrayLike) -> NDArray[np.int64]:
-    """A read-only copy of an index array (or the array itself when it is a read-only
-    int64 view of a read-only array, which nobody can make writable again)."""
-    if (isinstance(a, np.ndarray) and a.dtype == np.int64 and not a.flags.writeable
-            and isinstance(a.base, np.ndarray) and not a.base.flags.writeable):
+def _read_only(a: ArrayLike, dtype: type = np.int64) -> NDArray:
+    """A read-only copy of an array of ``dtype`` (or the array itself when it is a read-only
+    view of that dtype of a read-only array, which nobody can make writable again)."""
+    if (type(a) is np.ndarray and a.dtype == dtype and not a.flags.writeable
+            and type(a.base) is np.ndarray and not a.base.flags.writeable):
         return a
-    out = np.array(a, dtype=np.int64)
+    out = np.array(a, dtype=dtype)
     out.flags.writeable = False
     return out
+
+
+def _read_only_sets(rho: tuple) -> tuple[tuple[NDArray[np.int64], ...], ...]:
+    """``rho`` with every set :func:`_read_only`; the base of the last view found read-only
+    is not looked at again (build's sets are views of one array)."""
+    out = []
+    checked = None
+    for per_contact in rho:
+        sets = []
+        for r in per_contact:
+            if (type(r) is np.ndarray and r.base is not None and r.base is checked
+                    and r.dtype == np.int64 and not r.flags.writeable):
+                sets.append(r)
+                continue
+            r = _read_only(r)
+            sets.append(r)
+            if r.base is not None:
+                checked = r.base  # a read-only ndarray: _read_only kept a view of it
+        out.append(tuple(sets))
+    return tuple(out)
+
+
+def _task_support(task: Task, normals: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``task.support(normals)`` as a read-only view that :func:`_read_only` keeps: frozen in
+    place when it is ``Task.support``'s own (a fresh array every call, held by nobody else),
+    else a copy (a subclass might return an array it keeps)."""
+    sigma = task.support(normals)
+    if type(task).support is not Task.support or type(sigma) is not np.ndarray:
+        sigma = np.array(sigma, dtype=np.float64)
+    sigma.flags.writeable = False
+    return sigma.view()
+
+
+def _check_quality_goal(blocked: int, blocked_max: float, q: float) -> None:
+    """The quality goal's refusals: ``blocked`` facets through the origin face the task (eq.
+    28; the largest support on one, ``blocked_max``), or no facet does (``q`` infinite)."""
+    if blocked:
+        raise DegenerateExampleError(
+            "the example cannot perform the task (eq. 28): "
+            f"{blocked} hull facet(s) through the origin face the task "
+            f"(largest task component {blocked_max:.3g} along one); "
+            "the example is not force-closure and the task asks for wrenches it "
+            "cannot apply"
+        )
+    if not np.isfinite(q):
+        raise InputError("task: every task wrench is zero; there is nothing to guarantee")
+
+
+def _quality_at(offsets: NDArray[np.float64], sigma_push: NDArray[np.float64],
+                push: NDArray[np.int64]) -> float:
+    """:func:`~exgrasp.core.quality.quality_from_support` given the facets ``push`` the task
+    pushes against and the task's support on them, ``sigma_push`` (the same numbers)."""
+    if not len(push):
+        return float("inf")
+    return float(np.min(np.maximum(offsets.take(push), 0.0) / sigma_push))
 
 
 def epsilon_quality(
@@ -126,12 +181,8 @@ class Family:
 
     def __post_init__(self) -> None:
         sigma = self.task.support(self.hull.normals) if self.task_support is None else self.task_support
-        sigma = np.array(sigma, dtype=np.float64)
-        sigma.flags.writeable = False
-        object.__setattr__(self, "task_support", sigma)
-        object.__setattr__(self, "rho", tuple(
-            tuple(_read_only(r) for r in per_contact) for per_contact in self.rho
-        ))
+        object.__setattr__(self, "task_support", _read_only(sigma, np.float64))
+        object.__setattr__(self, "rho", _read_only_sets(self.rho))
         acc = self.acceptance
         acc.flags.writeable = False
         object.__setattr__(self, "_acceptance", acc)
@@ -176,23 +227,31 @@ class Family:
             rho = tuple(map(tuple, members))
             del extreme
             t1 = time.perf_counter()
-            sigma = task.support(hull.normals)  # once: quality, epsilon and acceptance use it
+            sigma = _task_support(task, hull.normals)  # once: quality, epsilon, acceptance
             task_scale = task.scale
-            q = quality_from_support(hull.offsets, sigma, task_scale)
+            compiled = None
+            if goal == "quality" and epsilon_compiled():  # the same numbers in one pass
+                compiled = quality_goal(hull.offsets, sigma, TOL.zero_offset * task_scale,
+                                        TOL.zero_offset * hull.scale, float(beta))
+            if compiled is not None:
+                q, eps, guaranteed, n_blocked, blocked_max = compiled
+                _check_quality_goal(n_blocked, blocked_max, q)
+                eps.flags.writeable = False
+                t2 = time.perf_counter()
+                return cls(example, task, goal, float(beta), hull, eps, rho, q, guaranteed,
+                           {"hull": t1 - t0, "epsilon": t2 - t1}, sigma)
+            # the facets the task pushes against, once: quality_from_support's test (and
+            # epsilon_from_support's), with its numbers
+            pushing = sigma > TOL.zero_offset * task_scale
+            push = np.flatnonzero(pushing)
+            sigma_push = sigma.take(push)
+            q = _quality_at(hull.offsets, sigma_push, push)
             zero = hull.zero_facets
-            blocked = zero[sigma[zero] > TOL.zero_offset * task_scale]
+            blocked = zero[pushing.take(zero)]
             if goal == "quality":
-                if len(blocked):
-                    raise DegenerateExampleError(
-                        "the example cannot perform the task (eq. 28): "
-                        f"{len(blocked)} hull facet(s) through the origin face the task "
-                        f"(largest task component {float(sigma[blocked].max()):.3g} along one); "
-                        "the example is not force-closure and the task asks for wrenches it "
-                        "cannot apply"
-                    )
-                if not np.isfinite(q):
-                    raise InputError("task: every task wrench is zero; there is nothing to guarantee")
-                eps = epsilon_from_support(sigma, task_scale, float(beta), q)
+                _check_quality_goal(len(blocked),
+                                    float(sigma[blocked].max()) if len(blocked) else 0.0, q)
+                eps = float(beta) * q * np.where(pushing, sigma, 0.0)  # epsilon_from_support
             elif goal == "any-task":
                 eps = epsilon_any_task(hull.offsets, float(beta))
             else:
@@ -210,7 +269,7 @@ class Family:
                         f"facet distance {float(hull.offsets[hull.offsets > 0].min()):.6g}"
                     )
             eps.flags.writeable = False
-            guaranteed = quality_from_support(eps, sigma, task_scale)
+            guaranteed = _quality_at(eps, sigma_push, push)  # quality_from_support(eps, sigma)
             if goal == "closure" and len(blocked):
                 guaranteed = 0.0
             t2 = time.perf_counter()
@@ -243,8 +302,9 @@ class Family:
             relax = self.epsilon == 0
             relax &= sigma < -TOL.zero_offset * self.task.scale
             at = np.flatnonzero(relax)
-            slack = self.beta * self.example_quality * np.abs(sigma[at]) / 2.0
-            bound[at] = -np.minimum(TOL.zero_facet_slack * scale, slack)
+            if len(at):
+                slack = self.beta * self.example_quality * np.abs(sigma[at]) / 2.0
+                bound[at] = -np.minimum(TOL.zero_facet_slack * scale, slack)
         return bound
 
     def constraints(self, n: int) -> tuple[NDArray[np.int64], list[NDArray[np.int64]]]:

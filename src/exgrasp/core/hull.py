@@ -22,6 +22,7 @@ except ImportError:  # pragma: no cover - a scipy without it: ConvexHull is used
 
 from ..errors import DegenerateExampleError, ExgraspWarning
 from ..tol import TOL
+from .hull_kernel import hull_compiled, incidence_runs, merge_groups, surely_spans, vertex_checks
 
 
 def wrench_scale(points: ArrayLike) -> float:
@@ -289,15 +290,20 @@ def _drift(hull: QhullTriangulation, p: NDArray[np.float64]) -> float:
 
 def _certified_facets(
     hull: QhullTriangulation, p: NDArray[np.float64], scale: float, origin: int | None,
-    check_drift: bool = True,
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None] | str:
+    check_drift: bool = True, finish: tuple[float, float, float] | None = None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None,
+           tuple | None] | str:
     """Merged facets of a Qhull result, checked against the points; a reason string if not.
 
     ``p`` are the exact (unscaled, unjoggled) points, Qhull was given ``p / scale``
     (or a joggle of it). Returns the unit normals, the offsets (unscaled, the
     exact support ``max_i n_h . p_i``; 0 on a facet with the origin as a
-    vertex) and the product ``p @ normals.T`` (M, H) they were taken from
-    (None when it would be too large to keep).
+    vertex), the product ``p @ normals.T`` (M, H) they were taken from
+    (None when it would be too large to keep) and None, or, with ``finish``
+    ``(0.5 * TOL.incidence, zero, threshold)`` on the compiled path, the
+    offsets at or below ``zero`` set to 0 too and the incidence sets of the
+    points other than ``origin`` (``(cols, bounds)``, see
+    :func:`~exgrasp.core.hull_kernel.vertex_checks`).
 
     With ``check_drift`` (exact, unjoggled input), Qhull's own facets must
     first support the points within ``TOL.incidence`` (:func:`_drift`). That
@@ -318,16 +324,35 @@ def _certified_facets(
     """
     dim = p.shape[1]
     eq = np.asarray(hull.equations, dtype=np.float64)
-    labels, first, merged = _facet_groups(eq, TOL.facet_merge, hull.neighbors)
-    summed = _group_sums(eq[:, :dim], labels, first, merged)  # (groups, D), labels 0, 1, ...
-    normals = summed / np.sqrt(np.einsum("gd,gd->g", summed, summed))[:, None]
     simplices = np.asarray(hull.simplices)
+    groups = merge_groups(eq, hull.neighbors, TOL.facet_merge) if hull_compiled() else None
+    compiled = groups is not None
+    if compiled:  # the same groups, the same sums (hull_kernel's docstring)
+        labels, summed = groups
+    else:
+        labels, first, merged = _facet_groups(eq, TOL.facet_merge, hull.neighbors)
+        summed = _group_sums(eq[:, :dim], labels, first, merged)  # (groups, D), labels 0, 1, ...
+    normals = summed / np.sqrt(np.einsum("gd,gd->g", summed, summed))[:, None]
     prod = None
     if len(p) * len(normals) <= _BLOCK:
         # one product gives the offsets (its column maxima), every vertex's gap and,
         # kept, the incidence sets
         prod = p @ normals.T  # (M, groups)
         offsets = prod.max(axis=0)
+        if compiled:
+            least, bound_max, at_origin, sets = vertex_checks(
+                prod, offsets, labels, simplices, eq, normals, p, scale, origin, check_drift,
+                finish)
+            if check_drift and not bound_max <= 0.5 * TOL.incidence:  # a NaN fails too
+                drift = _drift(hull, p / scale)
+                if not drift <= TOL.incidence:
+                    return f"Qhull's facets miss the points by {drift:.2g} (relative)"
+            worst = -least / scale
+            if not worst <= 0.5 * TOL.incidence:  # a NaN fails too
+                return _inside_reason(worst)
+            if sets is None:  # else vertex_checks has done it
+                offsets[at_origin] = 0.0
+            return normals, offsets, prod, sets
         facet_offsets = offsets.take(labels)
         at = np.multiply(simplices, prod.shape[1], dtype=np.int64)  # flat (vertex, facet)
         at += labels[:, None]
@@ -343,9 +368,9 @@ def _certified_facets(
             gap[f] = (np.einsum("fkd,fd->fk", p[simplices[f]], normals[labels[f]])
                       - facet_offsets[f][:, None])
     if check_drift:
+        radius = float(np.sqrt(np.einsum("md,md->m", p, p).max())) / scale if len(p) else 0.0
         raw = normals.take(labels, axis=0)
         np.subtract(eq[:, :dim], raw, out=raw)
-        radius = float(np.sqrt(np.einsum("md,md->m", p, p).max())) / scale if len(p) else 0.0
         bound = (np.abs(facet_offsets / scale + eq[:, dim])
                  + np.sqrt(np.einsum("fd,fd->f", raw, raw)) * radius)
         if not bound.max() <= 0.5 * TOL.incidence:  # a NaN fails too
@@ -355,11 +380,16 @@ def _certified_facets(
     worst = float(-gap.min()) / scale if gap.size else 0.0
     # half the incidence tolerance: rounding in incidence() must not undo the check
     if not worst <= 0.5 * TOL.incidence:  # a NaN fails too
-        return (f"a facet vertex lies {worst:.2g} (relative) inside its facet, over half the "
-                f"incidence tolerance {TOL.incidence:g}")
+        return _inside_reason(worst)
     if origin is not None:
         offsets[labels[np.flatnonzero(simplices.reshape(-1) == origin) // dim]] = 0.0
-    return normals, offsets, prod
+    return normals, offsets, prod, None
+
+
+def _inside_reason(worst: float) -> str:
+    # half the incidence tolerance: rounding in incidence() must not undo the check
+    return (f"a facet vertex lies {worst:.2g} (relative) inside its facet, over half the "
+            f"incidence tolerance {TOL.incidence:g}")
 
 
 def hull_halfspaces(
@@ -415,6 +445,17 @@ def hull_facets(
         missing directions), are more than :data:`MAX_HULL_POINTS`, or no
         certified hull can be built.
     """
+    normals, offsets, prod, _, _ = _scaled_hull_facets(points, include_origin)
+    return normals, offsets, prod
+
+
+def _scaled_hull_facets(
+    points: ArrayLike, include_origin: bool, want_sets: bool = False
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None, float,
+           tuple | None]:
+    """:func:`hull_facets`, the points' :func:`wrench_scale` and, with ``want_sets`` on the
+    compiled path, the incidence sets of :func:`incidence` as ``(cols, bounds)`` (else
+    None), made in the certification's pass."""
     p = np.ascontiguousarray(points, dtype=np.float64)
     if p.ndim != 2 or p.shape[0] == 0 or p.shape[1] < 1:
         raise DegenerateExampleError(f"expected a non-empty (M, D) array of wrenches, got shape {p.shape}")
@@ -434,14 +475,15 @@ def hull_facets(
     origin = None
     if include_origin:
         origin = len(p)
-        p = np.vstack([p, np.zeros((1, dim))])
-    sv = np.linalg.svd(p, compute_uv=False)  # the rank test of missing_directions, without
-    if not (len(sv) == dim and sv[-1] > TOL.rank * sv[0]):  # vectors unless it may fail
-        missing = missing_directions(p)
-        if len(missing):
-            raise DegenerateExampleError(describe_missing(missing, p))
+        p = np.concatenate([p, np.zeros((1, dim))])
     scale = wrench_scale(p)
     ps = p / scale
+    if not (hull_compiled() and surely_spans(ps, TOL.rank)):  # the SVD unless it surely passes
+        sv = np.linalg.svd(p, compute_uv=False)  # the rank test of missing_directions, without
+        if not (len(sv) == dim and sv[-1] > TOL.rank * sv[0]):  # vectors unless it may fail
+            missing = missing_directions(p)
+            if len(missing):
+                raise DegenerateExampleError(describe_missing(missing, p))
     reasons = []
     fast_reasons = []
     attempts = ([(False, _FAST_OPTIONS)] if dim > 4 else []) + [
@@ -454,11 +496,15 @@ def hull_facets(
         except (QhullError, ValueError) as exc:
             why.append(f"Qhull failed: {_first_line(exc)}")
             continue
-        result = _certified_facets(hull, p, scale, origin, check_drift=not joggle)
+        finish = None
+        if want_sets:
+            finish = (0.5 * TOL.incidence, TOL.zero_offset * scale if include_origin else -np.inf,
+                      -TOL.incidence * scale)
+        result = _certified_facets(hull, p, scale, origin, check_drift=not joggle, finish=finish)
         if isinstance(result, str):
             why.append(result)
             continue
-        normals, offsets, prod = result
+        normals, offsets, prod, sets = result
         if joggle:
             warnings.warn(
                 f"the exact {dim}-D hull of the example wrenches failed ({reasons[0]}); used "
@@ -466,9 +512,10 @@ def hull_facets(
                 ExgraspWarning, stacklevel=3,
             )
         if include_origin:
-            offsets[offsets <= TOL.zero_offset * scale] = 0.0  # rho_zero is exactly zero
+            if sets is None:  # else done in the certification's pass
+                offsets[offsets <= TOL.zero_offset * scale] = 0.0  # rho_zero is exactly zero
             prod = None if prod is None else prod[:origin]
-        return normals, offsets, prod
+        return normals, offsets, prod, scale, sets
     raise DegenerateExampleError(
         f"no certified {dim}-D hull of the example wrenches: exact Qhull: {reasons[0]}; "
         f"with joggle (QJ): {reasons[-1]}. A joggled hull is used only when its facets pass "
@@ -536,12 +583,17 @@ def incidence(
 def incidence_from_products(
     products: NDArray[np.float64], offsets: ArrayLike, scale: float
 ) -> list[NDArray[np.int64]]:
-    """:func:`incidence` from the products ``n_h . p_i``, shape (M, H) (overwritten).
+    """:func:`incidence` from the products ``n_h . p_i``, shape (M, H) (may be overwritten).
 
     Read-only index arrays (views of one array), one per row.
     """
     d = np.asarray(offsets, dtype=np.float64)
     h = len(d)
+    if hull_compiled() and products.ndim == 2 and products.shape[1] == h:
+        # one pass, the same subtraction and test (products left as they are)
+        cols, b = incidence_runs(products, d, -TOL.incidence * scale)
+        cols.flags.writeable = False
+        return [cols[i:j] for i, j in zip(b[:-1], b[1:], strict=True)]
     gap = products
     gap -= d[None, :]  # in place: a fresh (M, H) temporary costs more than the product
     # flat indices, row-major: by point, facets ascending (a 1-D nonzero is ~5x faster)
@@ -580,11 +632,16 @@ class Hull:
     @classmethod
     def of(cls, points: ArrayLike) -> Hull:
         p = np.array(points, dtype=np.float64)
-        normals, offsets, prod = hull_facets(p)
+        # the scale of p: the origin's norm, 0, changes no maximum
+        normals, offsets, prod, scale, made = _scaled_hull_facets(p, True, want_sets=True)
         for a in (p, normals, offsets):
             a.flags.writeable = False
-        scale = wrench_scale(p)
-        sets = None if prod is None else tuple(incidence_from_products(prod, offsets, scale))
+        if made is not None:  # incidence_from_products' sets, made in the certification
+            cols, b = made
+            cols.flags.writeable = False
+            sets = tuple(cols[i:j] for i, j in zip(b[:-1], b[1:], strict=True))
+        else:
+            sets = None if prod is None else tuple(incidence_from_products(prod, offsets, scale))
         return cls(p, normals, offsets, scale, sets)
 
     @property
