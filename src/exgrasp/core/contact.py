@@ -33,9 +33,11 @@ from .membership.kernel import HAVE_NUMBA, compiled_loop, kernel_enabled
 
 ContactType = Literal["frictionless", "hard", "soft"]
 CONTACT_TYPES: tuple[str, ...] = ("frictionless", "hard", "soft")
-COMPILED_MIN = 64
-"""Candidates from which :func:`wrench_components` runs its compiled loop (fewer: numpy,
-whose per-call cost is then small, and no numba import for a few contacts)."""
+COMPILED_MIN = 1
+"""Candidates from which :func:`wrench_components` runs its compiled loop where the kernel
+is on: any (the loop is 6 times faster than numpy's row operations even for an example's 8
+contacts, 12 against 67 us, and the hull's compiled passes import numba anyway); none go to
+numpy."""
 
 
 @dataclass(frozen=True)
