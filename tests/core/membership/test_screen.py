@@ -158,6 +158,7 @@ def test_joint_constraints_hold_each_contacts_constraint_set(name):
     """JointConstraints.of: contact n's groups are the rows of its ConstraintSet (same
     normals and bounds, in the same order), padded with empty groups at the end of its
     rows up to the most groups of any contact."""
+    from exgrasp.core.membership.kernel import bounds_up, low_precision
     from exgrasp.core.membership.screen import JointConstraints
     from exgrasp.core.task import gravity_task
     from exgrasp.mesh.examples import builtin_example
@@ -181,3 +182,40 @@ def test_joint_constraints_hold_each_contacts_constraint_set(name):
         assert np.all(pad == (joint.ends[n, g - 1] if g else pad))
     assert joint.ends.max() == len(joint.normals) == sum(
         len(r) for per in fam.rho for r in per)
+    assert np.array_equal(joint.bounds_32, bounds_up(joint.bounds, joint.normals_t))
+    assert np.array_equal(joint.normals_t32, low_precision(joint.normals_t))
+    with use_kernel(False):  # numpy's gathers: the same arrays, bit for bit
+        plain = JointConstraints.of(fam.hull.normals, fam.acceptance, fam.rho)
+    for name in ("normals", "normals_t", "normals_t32", "bounds", "bounds_32", "starts", "ends",
+                 "groups"):
+        a, b = getattr(joint, name), getattr(plain, name)
+        assert a.dtype == b.dtype and a.tobytes() == b.tobytes(), name
+
+
+def test_gather_rows_rounds_bounds_up_and_leaves_long_normals_to_float64():
+    """gather_rows, compiled and numpy: float32 bounds never below the float64 ones (ties,
+    values between floats, signed zeros, infinities), +inf for a normal longer than 1.25."""
+    from exgrasp.core.membership.kernel import HAVE_NUMBA, gather_rows
+
+    rng = np.random.default_rng(5)
+    normals = rng.normal(size=(50, 6))
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    normals[7] *= 1.3  # too long for the float32 slack
+    bounds = rng.normal(size=50)
+    bounds[:6] = [0.0, -0.0, np.inf, -np.inf, 1.0 + 2.0**-40, np.float32(0.1)]
+    rows = rng.integers(0, 50, size=300)
+    rows[:8] = np.arange(8)
+    outs = []
+    for on in ([False, True] if HAVE_NUMBA else [False]):
+        with use_kernel(on):
+            outs.append(gather_rows(normals, bounds, rows))
+    for o in outs:
+        ordered, ordered_t, low, ob, lb = o
+        assert np.array_equal(ordered, normals[rows]) and np.array_equal(ordered_t, ordered.T)
+        assert np.array_equal(ob, bounds[rows])
+        finite = np.isfinite(lb)
+        assert np.all(lb[finite].astype(np.float64) >= ob[finite])
+        assert np.all(np.isinf(lb[rows == 7]) & (lb[rows == 7] > 0))
+        assert lb[4] > np.float32(1.0) and lb[5] == np.float32(0.1)
+    for a, b in zip(outs[0], outs[-1], strict=True):
+        assert a.dtype == b.dtype and a.tobytes() == b.tobytes()

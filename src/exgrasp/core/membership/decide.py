@@ -359,7 +359,8 @@ def grow_all_prepared(
         while n_start.any():
             need = grow_all_candidates(yt, n_start, indptr, indices, joint.normals,
                                        joint.normals_t, bnd, joint.starts, joint.ends, growth,
-                                       pivots, joint.normals_t32)
+                                       pivots, joint.normals_t32,
+                                       joint.bounds_32 if threshold == 0.0 else None)
             n_start[:] = 0
             for c in np.flatnonzero(growth.hist[:, 2] > opened):  # contacts left with games
                 opened[c] = growth.hist[c, 2]

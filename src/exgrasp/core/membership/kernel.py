@@ -536,6 +536,53 @@ def _decide_work(big_l, dim, starts, ends, s=0):  # noqa: ANN001, ANN202
             + (np.empty(s, dtype=np.int64), np.empty((s, n_groups), dtype=np.int8)))
 
 
+def _gather_py(normals, bounds, rows, ordered, ordered_t, low, ordered_b, low_b):  # noqa: ANN001, ANN202
+    """The loop of :func:`gather_rows` (plain Python source; compiled by numba)."""
+    r, dim = len(rows), normals.shape[1]
+    for i in range(r):
+        h = rows[i]
+        b = bounds[h]
+        ordered_b[i] = b
+        f = np.float32(b)
+        if np.float64(f) < b:
+            f = np.nextafter(f, np.float32(np.inf))
+        sq = 0.0
+        for k in range(dim):
+            v = normals[h, k]
+            ordered[i, k] = v
+            sq += v * v
+        low_b[i] = f if (dim == 6 and sq <= 1.25**2) else np.float32(np.inf)
+    for k in range(dim):
+        for i in range(r):
+            v = normals[rows[i], k]
+            ordered_t[k, i] = v
+            low[k, i] = np.float32(v)
+
+
+def gather_rows(
+    normals: NDArray[np.float64], bounds: NDArray[np.float64], rows: NDArray[np.int64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float32], NDArray[np.float64],
+           NDArray[np.float32]]:
+    """``normals[rows]`` (R, D), its transpose (D, R, contiguous), that in float32
+    (:func:`low_precision`), ``bounds[rows]`` (R,) and those rounded up to float32
+    (:func:`bounds_up`): one compiled pass where the kernel is on (numpy's gathers,
+    transposition and rounding cost twice as much), numpy otherwise; the same numbers."""
+    normals = np.ascontiguousarray(normals, dtype=np.float64)
+    bounds = np.ascontiguousarray(bounds, dtype=np.float64)
+    rows = np.ascontiguousarray(rows, dtype=np.int64)
+    if not (HAVE_NUMBA and kernel_enabled()):
+        ordered = np.take(normals, rows, axis=0)
+        ordered_t = np.ascontiguousarray(ordered.T)
+        ordered_b = np.take(bounds, rows)
+        return (ordered, ordered_t, low_precision(ordered_t), ordered_b,
+                bounds_up(ordered_b, ordered_t))
+    r, dim = len(rows), normals.shape[1]
+    out = (np.empty((r, dim)), np.empty((dim, r)), np.empty((dim, r), dtype=np.float32),
+           np.empty(r), np.empty(r, dtype=np.float32))
+    compiled_loop(_gather_py, "row gather")(normals, bounds, rows, *out)
+    return out
+
+
 def _decide_py(yt, queue, n_start, snorm, sbnd, norm, normt, low, lowb, bnd, starts, ends, hint, recent,  # noqa: PLR0912, PLR0913, PLR0915
                max_pivots, warm, warm_set, cuts, cut_bounds, cut_next, status, need, ptr, ind,
                state, work):
@@ -1082,6 +1129,7 @@ def grow_all_candidates(
     growth: JointGrowth,
     max_pivots: int = GAME_PIVOTS,
     low: NDArray[np.float32] | None = None,
+    low_bounds: NDArray[np.float32] | None = None,
 ) -> NDArray[np.bool_]:
     """Decide candidates breadth-first over a graph for every contact, in one compiled call:
     only the members reached and their neighbours are decided, one at a time in the order
@@ -1117,6 +1165,8 @@ def grow_all_candidates(
         Simplex pivots per game.
     low : ndarray of float32, shape (D, R), optional
         :func:`low_precision` of ``normals_t`` (made here when not given).
+    low_bounds : ndarray of float32, shape (R,), optional
+        :func:`bounds_up` of ``bounds`` (made here when not given).
 
     Returns
     -------
@@ -1139,7 +1189,8 @@ def grow_all_candidates(
         np.ascontiguousarray(indices, dtype=np.int64), growth.states, growth.queues,
         growth.statuses, need, growth.members, growth.counts, growth.hist,
         np.ascontiguousarray(normals, dtype=np.float64), normals_t,
-        low_precision(normals_t) if low is None else low, bounds_up(bounds, normals_t), bounds,
+        low_precision(normals_t) if low is None else low,
+        bounds_up(bounds, normals_t) if low_bounds is None else low_bounds, bounds,
         np.ascontiguousarray(starts, dtype=np.int64), np.ascontiguousarray(ends, dtype=np.int64),
         growth.hints, growth.recents, int(max_pivots), growth.warms, growth.warm_sets,
         growth.cuts, growth.cut_bounds, growth.cut_nexts, work)

@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .blas import single_threaded_blas
-from .kernel import GameCache, low_precision
+from .kernel import GameCache, gather_rows, low_precision
 
 TRAIN = 256
 TRAIN2 = 128
@@ -127,6 +127,9 @@ class JointConstraints:
         The same rounded to float32, for the kernel's float32 test.
     bounds : ndarray, shape (R,)
         ``b_h`` (acceptance bounds).
+    bounds_32 : ndarray of float32, shape (R,)
+        ``bounds`` rounded up to float32 (:func:`~.kernel.bounds_up`), for the kernel's
+        float32 test with a threshold of 0.
     starts, ends : ndarray of int, shape (N, G)
         Rows ``starts[n, g]:ends[n, g]`` are contact ``n``'s group ``g``; ``G`` is the most
         groups of any contact, and a contact with fewer has empty groups after its own
@@ -139,6 +142,7 @@ class JointConstraints:
     normals_t: NDArray[np.float64]
     normals_t32: NDArray[np.float32]
     bounds: NDArray[np.float64]
+    bounds_32: NDArray[np.float32]
     starts: NDArray[np.int64]
     ends: NDArray[np.int64]
     groups: NDArray[np.int64]
@@ -164,12 +168,8 @@ class JointConstraints:
             last[-1] += [row] * (width - len(g))
         flat = [r for g in sets for r in g]
         rows = np.concatenate(flat) if flat else np.zeros(0, dtype=np.int64)
-        # np.take: several times faster than fancy indexing of (R, 6) rows in numpy 2
-        ordered = np.take(np.asarray(normals, dtype=np.float64), rows, axis=0)
-        ordered_t = np.ascontiguousarray(ordered.T)
-        low = low_precision(ordered_t)
-        ordered_b = np.take(np.asarray(bounds, dtype=np.float64), rows)
-        return cls(ordered, ordered_t, low, ordered_b, np.array(first, dtype=np.int64),
+        ordered, ordered_t, low, ordered_b, low_b = gather_rows(normals, bounds, rows)
+        return cls(ordered, ordered_t, low, ordered_b, low_b, np.array(first, dtype=np.int64),
                    np.array(last, dtype=np.int64),
                    np.array([len(g) for g in sets], dtype=np.int64))
 
