@@ -253,7 +253,7 @@ def case_hull(repeats: int) -> list[dict]:
             fam = Family.build(g, gravity_task(), "quality", 0.8)
         return {"facets": fam.hull.n_facets, "hull_s": fam.timings["hull"],
                 "epsilon_s": fam.timings["epsilon"]}
-    m = _measure(run, max(repeats, 15))
+    m = _measure(run, max(repeats, 31))  # milliseconds on a shared VM: many runs, median
     return [_row("hull + epsilon octahedron 8 hard", "s", m, 0.0045, 0.005,
                  note="Qhull Q0 first, certified; paper column = icrcpp's hull (4.5 ms, "
                       "2,400 facets)")]
@@ -273,7 +273,7 @@ def case_vertices(repeats: int) -> list[dict]:
             t2 = time.perf_counter()
         return {"hull_s": t1 - t0, "regions_s": t2 - t1, "vertices": len(obj.vertices),
                 "facets": fam.hull.n_facets, "members": int(r.members.sum())}
-    m = _measure(run, max(repeats, 7))
+    m = _measure(run, max(repeats, 21))  # milliseconds on a shared VM: many runs, median
 
     def run_connected():
         with single_threaded_blas():
@@ -284,7 +284,7 @@ def case_vertices(repeats: int) -> list[dict]:
             t2 = time.perf_counter()
         return {"hull_s": t1 - t0, "regions_s": t2 - t1, "vertices": len(obj.vertices),
                 "decided": r.stats.candidates, "members": int(r.members.sum())}
-    mc = _measure(run_connected, max(repeats, 7))
+    mc = _measure(run_connected, max(repeats, 21))
     return [_row("vertices 8 x 2562 (hull incl.)", "total s", m, 0.009, 0.030,
                  note="every vertex decided; icrcpp (C++, region growth from the prototype) "
                       "~9 ms on this machine (hull 4.5 ms); paper column = icrcpp"),
