@@ -391,8 +391,9 @@ def _meets_group(y, j, normals, normt, low, lowb, bnd, h0, h1, failed, t):  # no
     first tested in float32 (``low`` (6, R): the normals, component major, and ``lowb``
     (R,): the bounds rounded up, :func:`low_precision` and :func:`bounds_up`), where a
     chunk needs half the memory traffic: a float32 pass is
-    certified by its slack (:func:`_float32_slack`) and needs no float64 product, a float32
-    failure is decided again in float64. Any other dimension: the plain loop on
+    certified by its slack (:func:`_float32_slack`) and needs no float64 product; a chunk
+    float32 fails, and the rest, are decided in float64 up to the first failed facet. Any
+    other dimension: the plain loop on
     ``normals``. The wrench comes as its array and row (no view per call), and the test
     calls no other compiled function.
     """
@@ -414,45 +415,22 @@ def _meets_group(y, j, normals, normt, low, lowb, bnd, h0, h1, failed, t):  # no
         z3, z4, z5 = np.float32(y3), np.float32(y4), np.float32(y5)
         e = -_float32_slack(y0, y1, y2, y3, y4, y5)
         whole = (h1 - h0) // _CHUNK
-        bad = 0
-        c = 0
-        while c < whole:
+        for c in range(whole + 1):  # the whole chunks, then the rest (c == whole)
             off = np.uint64(h0 + c * _CHUNK)
-            miss = np.int32(0)  # an int32 OR: 5 % faster than an int64 count here
-            for u in range(_CHUNK):
-                q = off + np.uint64(u)
-                w = e + low[0, q] * z0
-                w += low[1, q] * z1
-                w += low[2, q] * z2
-                w += low[3, q] * z3
-                w += low[4, q] * z4
-                w += low[5, q] * z5
-                miss |= np.int32(w < lowb[q])
-            if miss:  # not certified in float32: the chunk in float64
+            if c < whole:
+                miss = np.int32(0)  # an int32 OR: 5 % faster than an int64 count here
                 for u in range(_CHUNK):
                     q = off + np.uint64(u)
-                    v = 0.0 + normt[0, q] * y0
-                    v += normt[1, q] * y1
-                    v += normt[2, q] * y2
-                    v += normt[3, q] * y3
-                    v += normt[4, q] * y4
-                    v += normt[5, q] * y5
-                    bad += v < bnd[q]
-                if bad:
-                    break
-            c += 1
-        if not bad:
-            for q in range(h0 + whole * _CHUNK, h1):
-                v = 0.0 + normt[0, q] * y0
-                v += normt[1, q] * y1
-                v += normt[2, q] * y2
-                v += normt[3, q] * y3
-                v += normt[4, q] * y4
-                v += normt[5, q] * y5
-                bad += v < bnd[q]
-        if bad:  # the chunk c holds a failed facet (c = whole: the rest): the first one
-            ok = False
-            off = np.uint64(h0 + c * _CHUNK)
+                    w = e + low[0, q] * z0
+                    w += low[1, q] * z1
+                    w += low[2, q] * z2
+                    w += low[3, q] * z3
+                    w += low[4, q] * z4
+                    w += low[5, q] * z5
+                    miss |= np.int32(w < lowb[q])
+                if not miss:
+                    continue
+            # not certified in float32 (or the rest): in float64, up to the first failed facet
             for u in range(min(_CHUNK, h1 - h0 - c * _CHUNK)):
                 q = off + np.uint64(u)
                 v = 0.0 + normt[0, q] * y0
@@ -463,7 +441,10 @@ def _meets_group(y, j, normals, normt, low, lowb, bnd, h0, h1, failed, t):  # no
                 v += normt[5, q] * y5
                 if v < bnd[q]:
                     failed[t] = h0 + c * _CHUNK + u
+                    ok = False
                     break
+            if not ok:
+                break
     return ok
 
 
