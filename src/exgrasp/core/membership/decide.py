@@ -248,7 +248,8 @@ def _decide_compiled(
     status, need = decide_candidates(yt, np.arange(yt.shape[2]), cs.normals[picked],
                                      cs.bounds[picked] + threshold, cs.ordered_normals, bnd,
                                      cs.starts, ends, hint, screen.recent, screen.games,
-                                     normals_t=cs.ordered_normals_t, low=cs.ordered_normals_t32)
+                                     normals_t=cs.ordered_normals_t, low=cs.ordered_normals_t32,
+                                     low_bounds=cs.ordered_bounds_32 if threshold == 0.0 else None)
     result[status > 0] = True
     _open_games(yt, cs.ordered_normals, bnd, cs.starts, ends, np.arange(yt.shape[2]), need,
                 result, st)

@@ -976,6 +976,7 @@ def decide_candidates(
     max_pivots: int = GAME_PIVOTS,
     normals_t: NDArray[np.float64] | None = None,
     low: NDArray[np.float32] | None = None,
+    low_bounds: NDArray[np.float32] | None = None,
 ) -> tuple[NDArray[np.int8], NDArray[np.bool_]]:
     """Membership of candidates ``rows``, compiled: screening, vertex certificates, games.
 
@@ -1015,6 +1016,8 @@ def decide_candidates(
         ``normals`` component major (made here when not given).
     low : ndarray of float32, shape (D, R), optional
         :func:`low_precision` of ``normals_t`` (made here when not given).
+    low_bounds : ndarray of float32, shape (R,), optional
+        :func:`bounds_up` of ``bounds`` (made here when not given).
 
     Returns
     -------
@@ -1039,7 +1042,8 @@ def decide_candidates(
         np.ascontiguousarray(yt, dtype=np.float64), rows, len(rows),
         np.ascontiguousarray(screen_normals, dtype=np.float64),
         np.ascontiguousarray(screen_bounds, dtype=np.float64), normals, normals_t,
-        low_precision(normals_t) if low is None else low, bounds_up(bounds, normals_t), bounds,
+        low_precision(normals_t) if low is None else low,
+        bounds_up(bounds, normals_t) if low_bounds is None else low_bounds, bounds,
         np.ascontiguousarray(starts, dtype=np.int64), np.ascontiguousarray(ends, dtype=np.int64),
         hint, recent, int(max_pivots), cache.warm, cache.warm_set, cache.cuts, cache.cut_bounds,
         cache.cut_next, status, need, none, none, np.zeros(0, dtype=np.int8),

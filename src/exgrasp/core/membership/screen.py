@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .blas import single_threaded_blas
-from .kernel import GameCache, gather_rows, low_precision
+from .kernel import GameCache, gather_rows
 
 TRAIN = 256
 TRAIN2 = 128
@@ -79,6 +79,9 @@ class ConstraintSet:
         ``ordered_normals`` component major (contiguous), for the compiled kernel.
     ordered_normals_t32 : ndarray of float32, shape (D, R)
         The same rounded to float32, for the kernel's float32 test.
+    ordered_bounds_32 : ndarray of float32, shape (R,)
+        ``ordered_bounds`` rounded up to float32 (:func:`~.kernel.bounds_up`), for the
+        kernel's float32 test with a threshold of 0.
     """
 
     normals: NDArray[np.float64]
@@ -89,6 +92,7 @@ class ConstraintSet:
     starts: NDArray[np.int64]
     ordered_normals_t: NDArray[np.float64]
     ordered_normals_t32: NDArray[np.float32]
+    ordered_bounds_32: NDArray[np.float32]
 
     @classmethod
     def of(cls, normals: NDArray[np.float64], bounds: NDArray[np.float64],
@@ -99,10 +103,9 @@ class ConstraintSet:
         sizes = [len(g) for g in groups]
         starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64) if groups else \
             np.zeros(0, dtype=np.int64)
-        ordered = np.take(normals, order, axis=0)  # faster than normals[order] (see below)
-        ordered_t = np.ascontiguousarray(ordered.T)
-        return cls(normals, bounds, list(groups), ordered, bounds[order], starts, ordered_t,
-                   low_precision(ordered_t))
+        ordered, ordered_t, low, ordered_b, low_b = gather_rows(normals, bounds, order)
+        return cls(normals, bounds, list(groups), ordered, ordered_b, starts, ordered_t, low,
+                   low_b)
 
     def block(self, g: int) -> slice:
         """Rows of group ``g`` among the ordered rows."""
