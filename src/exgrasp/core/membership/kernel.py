@@ -503,14 +503,14 @@ def _game_buffers(big_l, dim, width):  # noqa: ANN001, ANN202
 
 def _decide_work(big_l, dim, starts, ends, s=0):  # noqa: ANN001, ANN202
     """The work arrays of :func:`_decide_py` (made by its Python caller, which holds them for
-    the call): one candidate's wrenches, the failed facets, the groups left and their
+    the call), for groups ``starts:ends`` (any shape: one contact's, or every contact's
+    ``(N, G)``): one candidate's wrenches, the failed facets, the groups left and their
     seeds, column indices, the games' buffers (:func:`_game_buffers`), and for a growth
     over ``s`` candidates each queue entry's parent and each member's certifying extreme
     per group."""
-    n_groups = len(starts)
-    width = 1
-    for g in range(n_groups):
-        width = max(width, ends[g] - starts[g])
+    starts, ends = np.asarray(starts), np.asarray(ends)
+    n_groups = starts.shape[-1] if starts.ndim else 0
+    width = max(1, int((ends - starts).max()) if starts.size else 1)
     return ((np.empty((big_l, dim)), np.empty(big_l, dtype=np.int64),
              np.empty(n_groups, dtype=np.int64), np.empty((n_groups, big_l), dtype=np.int64),
              np.arange(width)) + _CALLEES["_game_buffers"](big_l, dim, width)  # the Python one
@@ -1047,7 +1047,7 @@ def decide_candidates(
         np.ascontiguousarray(starts, dtype=np.int64), np.ascontiguousarray(ends, dtype=np.int64),
         hint, recent, int(max_pivots), cache.warm, cache.warm_set, cache.cuts, cache.cut_bounds,
         cache.cut_next, status, need, none, none, np.zeros(0, dtype=np.int8),
-        _decide_work(big_l, dim, np.asarray(starts), np.asarray(ends)))
+        _decide_work(big_l, dim, starts, ends))
     return status, need
 
 
@@ -1164,10 +1164,7 @@ def grow_all_candidates(
     need = np.zeros((n, s, starts.shape[1]), dtype=np.bool_)
     normals_t = np.ascontiguousarray(normals_t, dtype=np.float64)
     bounds = np.ascontiguousarray(bounds, dtype=np.float64)
-    # sized for G groups of the widest group's facets
-    width = max(1, int((ends - starts).max()) if ends.size else 1)
-    work = _decide_work(big_l, dim, np.zeros(starts.shape[1], dtype=np.int64),
-                        np.full(starts.shape[1], width, dtype=np.int64), s)
+    work = _decide_work(big_l, dim, starts, ends, s)
     _jit(_grow_all_py)(
         np.ascontiguousarray(yt, dtype=np.float64), np.ascontiguousarray(n_start, dtype=np.int64),
         np.ascontiguousarray(indptr, dtype=np.int64),
