@@ -331,10 +331,13 @@ def test_grown_components_on_scattered_members_and_known_decisions(seed):
     games), three contacts with 3, 1 and 2 groups of random facets grown in one call: every
     seed's grown component is its component of the global answer, also when part of the
     decisions is passed in as known (those are not decided again), and when the kernel
-    plays no pivot (its open games go to the numpy path, and growth goes on from them)."""
+    plays no pivot (its open games go to the numpy path, and growth goes on from them).
+    On 1, 2 or 3 threads (contacts side by side) the components, counts and stats are the
+    same."""
     from exgrasp.core.membership.decide import grow_all_prepared
     from exgrasp.core.membership.kernel import HAVE_NUMBA
     from exgrasp.core.membership.screen import JointConstraints, component_major
+    from exgrasp.core.membership.threads import use_threads
     from exgrasp.regions.grow import mesh_adjacency
 
     if not HAVE_NUMBA:
@@ -360,9 +363,16 @@ def test_grown_components_on_scattered_members_and_known_decisions(seed):
         seeds = np.array([int(rng.choice(np.flatnonzero(e))) for e in every])
         want = np.array([_want(lab, s) for lab, s in zip(labels, seeds, strict=True)])
         for kn, pivots in ((None, None), (known, None), (None, 0), (known, 0)):
-            stats = MembershipStats()
-            comps, decided = grow_all_prepared(yt, joint, 0.0, stats, adj.indptr, adj.indices,
-                                               seeds, known=kn, max_pivots=pivots)
+            runs = []
+            for threads in (1, 2, 3):  # contacts side by side: the same answer and counts
+                stats = MembershipStats()
+                with use_threads(threads):
+                    comps, decided = grow_all_prepared(yt, joint, 0.0, stats, adj.indptr,
+                                                       adj.indices, seeds, known=kn,
+                                                       max_pivots=pivots)
+                runs.append((comps, decided, vars(stats)))
+            assert all(np.array_equal(r[0], comps) and np.array_equal(r[1], decided)
+                       and r[2] == vars(stats) for r in runs)
             assert np.array_equal(comps, want)
             assert decided.sum() == stats.candidates
             played += stats.lp if pivots == 0 else 0

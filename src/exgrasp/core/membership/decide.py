@@ -42,6 +42,7 @@ entry points run them single-threaded (:func:`single_threaded_blas`).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -67,6 +68,7 @@ from .screen import (
     greedy_cover,
     products,
 )
+from .threads import kernel_threads, run_all, split_evenly
 
 _CHUNK_BYTES = 2 * 2**20
 
@@ -339,7 +341,7 @@ def grow_all_prepared(
     decided : ndarray of int, shape (N,)
         Candidates decided per contact.
     """
-    from .kernel import GAME_PIVOTS, JointGrowth, grow_all_candidates
+    from .kernel import GAME_PIVOTS, JointGrowth, bounds_up, grow_all_candidates
 
     d, big_l, s = yt.shape
     n = len(joint.groups)
@@ -353,15 +355,29 @@ def grow_all_prepared(
             growth.queues[c, 0] = seed
             n_start[c] = 1
     bnd = joint.bounds + threshold
+    low_bounds = joint.bounds_32 if threshold == 0.0 else bounds_up(bnd, joint.normals_t)
     pivots = GAME_PIVOTS if max_pivots is None else max_pivots
     ok_open = 0
     opened = np.zeros(n, dtype=np.int64)  # open candidates seen so far, per contact
+
+    def grow(a: int, b: int) -> NDArray[np.bool_]:  # contacts a:b, on their own rows
+        return grow_all_candidates(
+            yt, n_start[a:b], indptr, indices, joint.normals, joint.normals_t, bnd,
+            joint.starts[a:b], joint.ends[a:b], growth.rows(a, b), pivots, joint.normals_t32,
+            low_bounds)
+
     with single_threaded_blas():
         while n_start.any():
-            need = grow_all_candidates(yt, n_start, indptr, indices, joint.normals,
-                                       joint.normals_t, bnd, joint.starts, joint.ends, growth,
-                                       pivots, joint.normals_t32,
-                                       joint.bounds_32 if threshold == 0.0 else None)
+            # contacts side by side on the kernel's threads (the same answer on one)
+            parts = [r for r in split_evenly(n, kernel_threads()) if n_start[r[0]:r[1]].any()]
+            growth.counts[:] = 0  # this round's, also for the ranges not called
+            if len(parts) > 1:
+                needs = run_all([functools.partial(grow, a, b) for a, b in parts])
+                need = np.zeros((n, s, joint.starts.shape[1]), dtype=np.bool_)
+                for (a, b), part in zip(parts, needs, strict=True):
+                    need[a:b] = part
+            else:
+                need = grow(0, n)
             n_start[:] = 0
             for c in np.flatnonzero(growth.hist[:, 2] > opened):  # contacts left with games
                 opened[c] = growth.hist[c, 2]

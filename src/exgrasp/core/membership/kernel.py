@@ -34,8 +34,9 @@ from __future__ import annotations
 import contextlib
 import importlib.util
 import os
+import threading
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 from numpy.typing import NDArray
@@ -840,6 +841,7 @@ _ROUNDS = 8
 GAME_CUTS = 8
 """Facet mixtures of the latest game rejections kept per contact (:class:`GameCache`)."""
 _compiled: dict = {}
+_JIT_LOCK = threading.RLock()
 _INLINED = ("_facet_rejects", "_meets_group", "_float32_slack")
 """Loops called several times per candidate, inlined where they are called (numba IR): 10 %
 faster on the ``--connected`` vertices case than calls (with the arrays borrowed)."""
@@ -854,7 +856,18 @@ caller, so :func:`_jit` first rebinds each to its compiled dispatcher."""
 
 
 def _jit(py_function):  # noqa: ANN001, ANN202
-    """``py_function`` compiled by numba (imported here, on first use; cached on disk)."""
+    """``py_function`` compiled by numba (imported here, on first use; cached on disk).
+
+    Under a lock, so that threads calling the kernel for the first time at once (see
+    ``threads.py``) compile and rebind each loop once."""
+    fn = _compiled.get(py_function.__name__)
+    if fn is not None:
+        return fn
+    with _JIT_LOCK:
+        return _jit_locked(py_function)
+
+
+def _jit_locked(py_function):  # noqa: ANN001, ANN202
     fn = _compiled.get(py_function.__name__)
     if fn is None:
         if not HAVE_NUMBA:
@@ -1099,6 +1112,11 @@ class JointGrowth:
                    np.zeros((n, groups, extremes)), np.zeros((n, groups), dtype=np.bool_),
                    np.zeros((n, GAME_CUTS, dim)), np.zeros((n, GAME_CUTS)),
                    np.zeros((n, 2), dtype=np.int64))
+
+    def rows(self, start: int, stop: int) -> JointGrowth:
+        """Contacts ``start:stop``: views of every array (writes reach ``self``), so that
+        separate ranges can be grown at the same time without sharing an element."""
+        return JointGrowth(*(getattr(self, f.name)[start:stop] for f in fields(self)))
 
 
 def grow_all_candidates(

@@ -1,0 +1,121 @@
+"""The kernel's threads (core/membership/threads.py): how many, the pool, a forked child."""
+
+from __future__ import annotations
+
+import multiprocessing
+import threading
+
+import numpy as np
+import pytest
+
+from exgrasp.core.membership import threads
+from exgrasp.core.membership.threads import (
+    ENV,
+    kernel_threads,
+    run_all,
+    split_evenly,
+    use_threads,
+)
+from exgrasp.errors import InputError
+
+
+@pytest.mark.parametrize("n,parts", [(0, 2), (1, 2), (2, 2), (7, 2), (8, 3), (3, 5), (5, 1)])
+def test_split_evenly_covers_the_range_in_near_equal_pieces(n, parts):
+    got = split_evenly(n, parts)
+    covered = [i for a, b in got for i in range(a, b)]
+    assert covered == list(range(n))
+    sizes = [b - a for a, b in got]
+    assert len(got) == max(1, min(parts, n))
+    assert max(sizes) - min(sizes) <= 1 and sizes == sorted(sizes, reverse=True)
+
+
+def test_threads_from_the_environment_and_the_override(monkeypatch):
+    monkeypatch.setenv(ENV, "3")
+    assert kernel_threads() == 3
+    with use_threads(1):
+        assert kernel_threads() == 1
+    assert kernel_threads() == 3
+    monkeypatch.delenv(ENV)
+    assert 1 <= kernel_threads() <= threads.MAX_THREADS
+    with pytest.raises(ValueError, match="count >= 1"):
+        with use_threads(0):
+            pass
+
+
+@pytest.mark.parametrize("text", ["0", "-2", "two", "1.5"])
+def test_a_bad_thread_count_in_the_environment_names_the_variable_and_value(monkeypatch, text):
+    monkeypatch.setenv(ENV, text)
+    with pytest.raises(InputError) as err:
+        kernel_threads()
+    message = str(err.value)
+    assert ENV in message and repr(text) in message and "\n" not in message
+
+
+def test_run_all_returns_in_order_and_runs_the_others_on_other_threads():
+    seen = []
+
+    def call(k):
+        def f():
+            seen.append(threading.get_ident())
+            return k * k
+        return f
+
+    assert run_all([call(k) for k in range(4)]) == [0, 1, 4, 9]
+    assert threading.get_ident() in seen
+    assert len(set(seen)) >= 2  # the first on this thread, the others on the pool's
+    assert run_all([]) == [] and run_all([call(5)]) == [25]
+
+
+def test_run_all_waits_for_every_call_before_it_raises():
+    done = threading.Event()
+
+    def slow():
+        done.wait(5.0)
+        return "late"
+
+    def fail():
+        done.set()  # lets the other call end only once this one has raised
+        raise RuntimeError("first call failed")
+
+    with pytest.raises(RuntimeError, match="first call failed"):
+        run_all([fail, slow])
+    assert done.is_set()
+
+    def other():
+        raise KeyError("second")
+
+    with pytest.raises(KeyError, match="second"):
+        run_all([lambda: 1, other])
+
+
+def _child(queue):  # in a forked child: the pool's threads were not copied
+    queue.put(run_all([lambda: 1, lambda: 2]))
+
+
+@pytest.mark.skipif("fork" not in multiprocessing.get_all_start_methods(),
+                    reason="no fork start method on this platform")
+def test_a_forked_child_gets_a_pool_of_its_own():
+    run_all([lambda: 0, lambda: 0])  # the parent's pool exists (its thread idles), large
+    # enough for the child's two calls: without the reset the child would reuse it and wait
+    # for a thread that was not forked
+    ctx = multiprocessing.get_context("fork")
+    queue = ctx.Queue()
+    proc = ctx.Process(target=_child, args=(queue,))
+    proc.start()
+    proc.join(20)
+    alive = proc.is_alive()
+    if alive:
+        proc.kill()
+    assert not alive, "the forked child hung on the parent's pool"
+    assert proc.exitcode == 0 and queue.get(timeout=5) == [1, 2]
+
+
+def test_growth_views_write_through_to_the_whole():
+    from exgrasp.core.membership.kernel import JointGrowth
+
+    g = JointGrowth.empty(4, 10, 3, 6, 6, 5)
+    part = g.rows(2, 4)
+    part.members[:] = True
+    part.counts[:] = 7
+    assert g.members[2:].all() and not g.members[:2].any()
+    assert np.array_equal(g.counts, [0, 0, 7, 7])
