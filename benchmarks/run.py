@@ -55,16 +55,25 @@ HARD = ContactModel("hard", 0.5, 6)
 # --------------------------------------------------------------------------- helpers
 
 
-def _measure(fn, repeats: int, memory: bool = True) -> dict:
-    """Median / min / max seconds of ``fn()`` over ``repeats`` runs (after one warm-up)."""
+def _measure(fn, repeats: int, memory: bool = True, reference=None) -> dict:
+    """Median / min / max seconds of ``fn()`` over ``repeats`` runs (after one warm-up).
+
+    With ``reference`` (a function), it is timed once after every run of ``fn``, and its
+    median is returned as ``reference_median``: the same moments of the same run, so a
+    row slowed by the machine shows a slowed reference beside it.
+    """
     info = fn()
-    times, cpu = [], []
+    times, cpu, ref = [], [], []
     for _ in range(repeats):
         t0 = time.perf_counter()
         c0 = time.process_time()
         info = fn()
         times.append(time.perf_counter() - t0)
         cpu.append(time.process_time() - c0)
+        if reference is not None:
+            t0 = time.perf_counter()
+            reference()
+            ref.append(time.perf_counter() - t0)
     peak = None
     if memory:
         tracemalloc.start()
@@ -74,7 +83,8 @@ def _measure(fn, repeats: int, memory: bool = True) -> dict:
     return {"median": float(np.median(times)), "min": float(min(times)),
             "max": float(max(times)), "runs": repeats, "peak_mb": peak,
             "cpu_median": float(np.median(cpu)),
-            "info": info if isinstance(info, dict) else {}}
+            "info": info if isinstance(info, dict) else {},
+            **({"reference_median": float(np.median(ref))} if ref else {})}
 
 
 def _fibonacci(n: int) -> np.ndarray:
@@ -116,7 +126,20 @@ def _row(name, metric, m, paper=None, target=None, unit="s", note="", value=None
             "max": m.get("max"), "runs": m.get("runs"), "peak_mb": m.get("peak_mb"),
             "cpu_median": m.get("cpu_median"),
             "paper": paper, "ratio": ratio, "target": target, "met": met, "note": note,
-            "info": m.get("info", {})}
+            "info": m.get("info", {}),
+            **({"reference_median": m["reference_median"]} if "reference_median" in m else {})}
+
+
+def bare_convex_hull(example):
+    """A function timing scipy's ``ConvexHull`` (Qhull ``Q0 Qt``, icrcpp's options) of the
+    example's wrenches and the origin, the points ``Family.build`` gives Qhull: the floor a
+    hull + epsilon built on scipy's Qhull cannot go under, run beside the rows as a
+    reference for the machine's speed at that moment."""
+    from scipy.spatial import ConvexHull
+
+    w = example.extremes()[0]
+    points = np.vstack([w, np.zeros((1, w.shape[1]))])
+    return lambda: ConvexHull(points, qhull_options="Q0")
 
 
 # --------------------------------------------------------------------------- cases
@@ -253,10 +276,12 @@ def case_hull(repeats: int) -> list[dict]:
             fam = Family.build(g, gravity_task(), "quality", 0.8)
         return {"facets": fam.hull.n_facets, "hull_s": fam.timings["hull"],
                 "epsilon_s": fam.timings["epsilon"]}
-    m = _measure(run, max(repeats, 31))  # milliseconds on a shared VM: many runs, median
+    # milliseconds on a shared VM: many runs, median, and scipy's bare hull beside each
+    m = _measure(run, max(repeats, 31), reference=bare_convex_hull(g))
     return [_row("hull + epsilon octahedron 8 hard", "s", m, 0.0045, 0.005,
                  note="Qhull Q0 first, certified; paper column = icrcpp's hull (4.5 ms, "
-                      "2,400 facets)")]
+                      f"2,400 facets); scipy ConvexHull alone {m['reference_median'] * 1e3:.2f} "
+                      "ms beside it")]
 
 
 def case_vertices(repeats: int) -> list[dict]:
@@ -273,7 +298,8 @@ def case_vertices(repeats: int) -> list[dict]:
             t2 = time.perf_counter()
         return {"hull_s": t1 - t0, "regions_s": t2 - t1, "vertices": len(obj.vertices),
                 "facets": fam.hull.n_facets, "members": int(r.members.sum())}
-    m = _measure(run, max(repeats, 21))  # milliseconds on a shared VM: many runs, median
+    hull_alone = bare_convex_hull(g)
+    m = _measure(run, max(repeats, 21), reference=hull_alone)  # ms on a shared VM: median
 
     def run_connected():
         with single_threaded_blas():
@@ -284,13 +310,14 @@ def case_vertices(repeats: int) -> list[dict]:
             t2 = time.perf_counter()
         return {"hull_s": t1 - t0, "regions_s": t2 - t1, "vertices": len(obj.vertices),
                 "decided": r.stats.candidates, "members": int(r.members.sum())}
-    mc = _measure(run_connected, max(repeats, 21))
+    mc = _measure(run_connected, max(repeats, 21), reference=hull_alone)
+    alone = f"; scipy ConvexHull alone {mc['reference_median'] * 1e3:.2f} ms beside it"
     return [_row("vertices 8 x 2562 (hull incl.)", "total s", m, 0.009, 0.030,
                  note="every vertex decided; icrcpp (C++, region growth from the prototype) "
                       "~9 ms on this machine (hull 4.5 ms); paper column = icrcpp"),
             _row("vertices 8 x 2562 --connected (hull incl.)", "total s", mc, 0.009, 0.009,
                  note="grown from the example's contacts, only the frontier decided; "
-                      "paper column = icrcpp")]
+                      "paper column = icrcpp" + alone)]
 
 
 def case_rejection(repeats: int, budget_s: float) -> list[dict]:
