@@ -411,6 +411,11 @@ def test_rho_and_acceptance_are_their_definitions_written_out():
                              bound)
             relaxed += int(relax.any())
         np.testing.assert_array_equal(fam.acceptance, bound)
+        # computed once: the same read-only array on every access, equal to a fresh one
+        assert fam.acceptance is fam.acceptance and not fam.acceptance.flags.writeable
+        fresh = fam.acceptance_bounds()
+        assert fresh.flags.writeable and fresh is not fam.acceptance
+        np.testing.assert_array_equal(fresh, bound)
     assert relaxed >= 3  # the relaxed branch was exercised, not only the plain bound
 
 

@@ -183,7 +183,7 @@ class Family:
         sigma = self.task.support(self.hull.normals) if self.task_support is None else self.task_support
         object.__setattr__(self, "task_support", _read_only(sigma, np.float64))
         object.__setattr__(self, "rho", _read_only_sets(self.rho))
-        acc = self.acceptance
+        acc = self.acceptance_bounds()
         acc.flags.writeable = False
         object.__setattr__(self, "_acceptance", acc)
 
@@ -282,7 +282,13 @@ class Family:
 
     @property
     def acceptance(self) -> NDArray[np.float64]:
-        """The bounds a candidate must meet: ``(Y(c) alpha) . n_h >= acceptance_h``, shape (H,).
+        """The bounds a candidate must meet: ``(Y(c) alpha) . n_h >= acceptance_h``, shape (H,),
+        read-only: :meth:`acceptance_bounds`, computed once when the family is made."""
+        return self._acceptance  # type: ignore[attr-defined]
+
+    def acceptance_bounds(self) -> NDArray[np.float64]:
+        """The bounds a candidate must meet: ``(Y(c) alpha) . n_h >= acceptance_h``, shape (H,),
+        computed anew (a writable array; :attr:`acceptance` is the family's own copy).
 
         ``acceptance_h = eps_h + TOL.membership * scale``: floating point can only
         shrink regions. One exception keeps the guarantee exact while letting

@@ -283,7 +283,7 @@ class FitSetup:
     groups: NDArray[np.int64] | None = None
     """:func:`~exgrasp.hands.certify.model_groups` of the family."""
     acceptance: NDArray[np.float64] | None = None
-    """``family.acceptance`` (a property computed on each access), once."""
+    """``family.acceptance`` (the family's read-only bounds), or None to read it there."""
 
 
 def prepare_fit(family: Family, regions: tuple[Any, ...], hand: Hand, obj: ObjectMesh,
