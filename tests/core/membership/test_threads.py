@@ -88,6 +88,33 @@ def test_run_all_waits_for_every_call_before_it_raises():
         run_all([lambda: 1, other])
 
 
+def test_run_all_runs_here_what_a_shut_down_pool_does_not_take(monkeypatch):
+    from concurrent.futures import Future
+
+    class ClosingPool:  # takes one call, then refuses as a pool does at interpreter exit
+        taken = 0
+
+        def submit(self, call):
+            if self.taken:
+                raise RuntimeError("cannot schedule new futures after interpreter shutdown")
+            self.taken += 1
+            f = Future()
+            f.set_result(call())
+            return f
+
+    monkeypatch.setattr(threads, "_pool", lambda workers: ClosingPool())
+    runs = []
+
+    def call(k):
+        def f():
+            runs.append(k)
+            return 10 * k
+        return f
+
+    assert run_all([call(k) for k in range(4)]) == [0, 10, 20, 30]
+    assert sorted(runs) == [0, 1, 2, 3]  # each call once
+
+
 def _child(queue):  # in a forked child: the pool's threads were not copied
     queue.put(run_all([lambda: 1, lambda: 2]))
 

@@ -106,31 +106,40 @@ def run_all(calls: Sequence[Callable[[], Any]]) -> list[Any]:
     """The results of ``calls`` (functions of no argument), in order: the first on this
     thread, the others on the pool's threads at the same time.
 
-    Every call is waited for before this returns or raises (the first exception, in
-    the order of ``calls``, is raised), so none is left writing into the caller's
-    arrays.
+    Every call is waited for before this returns or raises (the first call's exception
+    if it raised one, else another's), so none is left writing into the caller's arrays;
+    only an interrupt of that wait itself (a second Ctrl-C) can cut it short.
+    Where the pool takes no work (the interpreter shutting down), every call runs here,
+    one after another.
     """
     if len(calls) <= 1:
         return [c() for c in calls]
-    pool = _pool(len(calls) - 1)
-    futures: list[Future] = [pool.submit(c) for c in calls[1:]]
-    first: Any = None
-    error: BaseException | None = None
+    futures: list[Future] = []
     try:
-        first = calls[0]()
-    except BaseException as exc:  # noqa: BLE001 - re-raised below, after the others end
-        error = exc
-    results = [first]
+        pool = _pool(len(calls) - 1)
+        for c in calls[1:]:
+            futures.append(pool.submit(c))
+    except RuntimeError:  # "cannot schedule new futures after interpreter shutdown"
+        pass
+    here = [calls[0], *calls[1 + len(futures):]]  # what the pool did not take
+    done: list[Any] = []
+    error: BaseException | None = None
+    for c in here:
+        try:
+            done.append(c())
+        except BaseException as exc:  # noqa: BLE001 - re-raised below, after the others end
+            done.append(None)
+            error = exc if error is None else error
+    waited: list[Any] = []
     for f in futures:
         try:
-            results.append(f.result())
+            waited.append(f.result())
         except BaseException as exc:  # noqa: BLE001 - the first one is re-raised
-            results.append(None)
-            if error is None:
-                error = exc
+            waited.append(None)
+            error = exc if error is None else error
     if error is not None:
         raise error
-    return results
+    return [done[0], *waited, *done[1:]]
 
 
 def split_evenly(n: int, parts: int) -> list[tuple[int, int]]:
