@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
-import multiprocessing
+import os
+import subprocess
+import sys
 import threading
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -115,26 +118,33 @@ def test_run_all_runs_here_what_a_shut_down_pool_does_not_take(monkeypatch):
     assert sorted(runs) == [0, 1, 2, 3]  # each call once
 
 
-def _child(queue):  # in a forked child: the pool's threads were not copied
-    queue.put(run_all([lambda: 1, lambda: 2]))
+_FORK_SCRIPT = """
+import os, signal, sys
+from exgrasp.core.membership.threads import run_all
+run_all([lambda: 0, lambda: 0])  # the pool exists (its thread idles), big enough for the child
+pid = os.fork()
+if pid == 0:  # the child: without the reset it would wait for a thread that was not forked
+    signal.alarm(20)  # a hung child is killed, not left behind
+    os._exit(0 if run_all([lambda: 1, lambda: 2]) == [1, 2] else 3)
+_, status = os.waitpid(pid, 0)
+sys.exit(os.waitstatus_to_exitcode(status))
+"""
 
 
-@pytest.mark.skipif("fork" not in multiprocessing.get_all_start_methods(),
-                    reason="no fork start method on this platform")
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="no os.fork on this platform")
 def test_a_forked_child_gets_a_pool_of_its_own():
-    run_all([lambda: 0, lambda: 0])  # the parent's pool exists (its thread idles), large
-    # enough for the child's two calls: without the reset the child would reuse it and wait
-    # for a thread that was not forked
-    ctx = multiprocessing.get_context("fork")
-    queue = ctx.Queue()
-    proc = ctx.Process(target=_child, args=(queue,))
-    proc.start()
-    proc.join(20)
-    alive = proc.is_alive()
-    if alive:
-        proc.kill()
-    assert not alive, "the forked child hung on the parent's pool"
-    assert proc.exitcode == 0 and queue.get(timeout=5) == [1, 2]
+    """In a fresh interpreter (no test-runner threads at the fork): the parent's pool has an
+    idle thread; a forked child's run_all still completes (it would hang on the parent's
+    pool, whose thread the child does not have)."""
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+        [str(Path(threads.__file__).resolve().parents[3])]
+        + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p])}
+    try:
+        out = subprocess.run([sys.executable, "-c", _FORK_SCRIPT], env=env, timeout=60,
+                             capture_output=True, text=True)
+    except subprocess.TimeoutExpired:
+        pytest.fail("the forked child hung on the parent's pool")
+    assert out.returncode == 0, out.stderr
 
 
 def test_growth_views_write_through_to_the_whole():
