@@ -28,8 +28,9 @@ from typing import Any
 from ...errors import InputError
 
 MAX_THREADS = 2
-"""The most threads used by default: splitting 8 contacts further gains nothing measurable
-(each call has a fixed cost of ~60 us in Python, under the GIL)."""
+"""The most threads used by default: two halves are what was measured (the 2-core
+development machine, docs/performance.md, issue 14 ninth pass). More threads may pay on more
+cores, with ``EXGRASP_THREADS``; each part adds ~60 us of Python under the GIL."""
 ENV = "EXGRASP_THREADS"
 
 _state: dict[str, Any] = {"override": None, "pool": None, "size": 0}
