@@ -30,7 +30,8 @@ from ...errors import InputError
 MAX_THREADS = 2
 """The most threads used by default: two halves are what was measured (the 2-core
 development machine, docs/performance.md, issue 14 ninth pass). More threads may pay on more
-cores, with ``EXGRASP_THREADS``; each part adds ~60 us of Python under the GIL."""
+cores, with ``EXGRASP_THREADS``; each part adds ~25 us of Python under the GIL (its kernel
+call and views)."""
 ENV = "EXGRASP_THREADS"
 
 _state: dict[str, Any] = {"override": None, "pool": None, "size": 0}
