@@ -889,6 +889,13 @@ def _jit_locked(py_function):  # noqa: ANN001, ANN202
     return fn
 
 
+def compiled_loops() -> dict:
+    """The loops compiled so far, by name: numba dispatchers (for profiling tools, such as
+    ``benchmarks/kernel_profile.py``; the loops a caller inlines or links are in its
+    library)."""
+    return dict(_compiled)
+
+
 def _borrowed(a):  # noqa: ANN001, ANN202
     """``a`` itself (plain Python); compiled, the same array without its reference count
     (:func:`_borrowed_intrinsic`)."""
