@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import bisect
 import collections
+import gc
 import json
 import os
 import sys
@@ -68,6 +69,10 @@ def record(addresses: Path, seconds: float) -> None:
                     if at:
                         where[f"{name} {fn.name[:80]}"] = at
     addresses.write_text(json.dumps(where))
+    # numba's compile leaves many objects behind: frozen, the collector does not walk them in
+    # the loop (it took 7 % of the samples), as it does not in a process that loads the cache
+    gc.collect()
+    gc.freeze()
     print(f"{len(where)} compiled functions; growing for {seconds} s", flush=True)
     with single_threaded_blas(), use_threads(1):
         t0 = time.time()
