@@ -131,10 +131,10 @@ def _row(name, metric, m, paper=None, target=None, unit="s", note="", value=None
 
 
 def bare_convex_hull(example):
-    """A function timing scipy's ``ConvexHull`` (Qhull ``Q0 Qt``, icrcpp's options) of the
-    example's wrenches and the origin, the points ``Family.build`` gives Qhull: the floor a
-    hull + epsilon built on scipy's Qhull cannot go under, run beside the rows as a
-    reference for the machine's speed at that moment."""
+    """A function running scipy's ``ConvexHull`` (Qhull ``Q0 Qt``, icrcpp's options; plus the
+    volume and area it always computes) of the example's wrenches and the origin, the points
+    ``Family.build`` gives Qhull: an uncertified hull as a scipy user gets it, run beside
+    the rows as a reference for the machine's speed at that moment."""
     from scipy.spatial import ConvexHull
 
     w = example.extremes()[0]
