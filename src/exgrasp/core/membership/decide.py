@@ -315,11 +315,13 @@ def grow_all_prepared(
     rows of ``joint`` for ``n``): the connected component of the members that holds
     ``seeds[n]``, over the graph ``indptr``/``indices`` (CSR, symmetric). All contacts
     share the candidates ``yt`` and the graph, and the kernel grows them one after
-    another in one call (:func:`~.kernel.grow_all_candidates`): only the members and
-    their neighbours are decided, one candidate at a time in breadth-first order, by the
-    loop of :func:`decide_prepared`'s kernel. Games the kernel leaves open are played by
-    the numpy path, and growth goes on from the members among them. Needs the kernel
-    (:func:`kernel_enabled`).
+    another in one call (:func:`~.kernel.grow_all_candidates`), or, on
+    :func:`~.threads.kernel_threads` threads, one call per contiguous range of contacts
+    at the same time, each on its own rows of the state (the same answer): only the
+    members and their neighbours are decided, one candidate at a time in breadth-first
+    order, by the loop of :func:`decide_prepared`'s kernel. Games the kernel leaves open
+    are played by the numpy path, and growth goes on from the members among them. Needs
+    the kernel (:func:`kernel_enabled`).
 
     Parameters
     ----------
